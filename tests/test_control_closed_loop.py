@@ -29,8 +29,10 @@ def test_fig8_higher_degree_splines_are_tracked_better(fig8):
     rms = {t: m["cross_track_rms_m"] for t, m in fig8.items()}
     over = {t: m["max_overshoot_m"] for t, m in fig8.items()}
     print("Fig. 8 cross-track RMS [m]:", rms, "overshoot [m]:", over)
-    assert min(rms[3], rms[4]) < min(rms[1], rms[2])
-    assert rms[3] < rms[1] and rms[4] < rms[1]
+    # Each of degree 3 and 4 is tracked better than each of degree 1 and 2 (the paper's
+    # reading of Fig. 8), and the error falls with the degree.
+    assert max(rms[3], rms[4]) < min(rms[1], rms[2])
+    assert rms[1] > rms[2] > rms[3] > rms[4]
     assert over[3] < over[1] and over[4] < over[1] and over[4] < over[2]
     assert all(m["solver_failures"] == 0 for m in fig8.values())
     assert all(m["settling_time_s"] is not None for m in fig8.values())

@@ -3,14 +3,16 @@
 from mtvsim.guidance.bspline import (
     N_CONTROL_POINTS,
     ReferenceTrajectory,
-    SplineGuidance,
     along_track_speed,
     clamped_uniform_knots,
     control_points_ahead,
 )
+from mtvsim.guidance.spline_guidance import SplineGuidance
+from mtvsim.guidance.transition import BlendedReference
 
 __all__ = [
     "N_CONTROL_POINTS",
+    "BlendedReference",
     "ReferenceTrajectory",
     "SplineGuidance",
     "along_track_speed",

@@ -21,7 +21,6 @@ from mtvsim.core.errors import InputError
 __all__ = [
     "N_CONTROL_POINTS",
     "ReferenceTrajectory",
-    "SplineGuidance",
     "along_track_speed",
     "clamped_uniform_knots",
     "control_points_ahead",
@@ -81,8 +80,8 @@ def control_points_ahead(
         Spacing [m] of the extension points past the goal; default: the last leg's length.
     pass_margin_m : float, optional
         How far [m] beyond a waypoint's plane the vehicle must be to have passed it; default
-        half the incoming leg (25 m on a 50 m lattice, see :class:`SplineGuidance`); 0 = the
-        literal rule.
+        half the incoming leg (25 m on a 50 m lattice, see
+        :class:`~mtvsim.guidance.SplineGuidance`); 0 = the literal rule.
 
     Returns
     -------
@@ -353,69 +352,6 @@ class ReferenceTrajectory:
             raise InputError("guidance.sample: need speed_mps >= 0, dt_s > 0 and n >= 1")
         s = s0_m + speed_mps * dt_s * np.arange(1, int(n) + 1)
         return self.point_at(s)
-
-
-class SplineGuidance:
-    """Keeps the current reference spline and re-makes it when needed (paper §III.B).
-
-    The spline is re-made when the vehicle passes a waypoint, when the plan changes
-    (:meth:`set_plan`) or when the degree changes (e.g. per mission leg). Call
-    :meth:`reference` once per MPC step.
-
-    Parameters
-    ----------
-    degree : int
-        Initial spline degree ``T`` (1…4).
-    pass_margin_m : float, optional
-        A waypoint counts as passed (and the spline is re-made with it as the first control
-        point) when the vehicle is this far [m] beyond it along the incoming leg. Default:
-        half the incoming leg (25 m on a 50 m lattice): the vehicle then sits inside the new
-        spline rather than at its clamped start, which for a smoothed corner lies off the
-        curve the vehicle was flying.
-        With 0 (the literal rule) the reference jumps sideways at each re-make by the
-        corner-cut distance (up to 11 m for ``T = 4`` on a one-cell step).
-    """
-
-    def __init__(self, degree: int = 3, pass_margin_m: float | None = None) -> None:
-        self.degree = int(degree)
-        self.pass_margin_m = pass_margin_m
-        self.waypoints_en: np.ndarray | None = None
-        self.i_behind = 0
-        self.trajectory: ReferenceTrajectory | None = None
-        self.remakes = 0
-
-    def set_plan(self, waypoints_en: np.ndarray, i_passed: int = 0) -> None:
-        """Take a new plan (waypoints ``[n, 2|3]`` (east, north[, heading]) [m, m, rad])."""
-        self.waypoints_en = np.asarray(waypoints_en, dtype=float)
-        self.i_behind = int(i_passed)
-        self.trajectory = None
-
-    def set_degree(self, degree: int) -> None:
-        """Change the spline degree (1…4); the spline is re-made at the next call."""
-        if int(degree) != self.degree:
-            self.degree = int(degree)
-            self.trajectory = None
-
-    def update(self, position_en: np.ndarray) -> ReferenceTrajectory:
-        """Current reference spline for a vehicle at ``position_en`` (east, north) [m]."""
-        if self.waypoints_en is None:
-            raise InputError("guidance: no plan set; call set_plan(waypoints) first")
-        pts, i = control_points_ahead(
-            self.waypoints_en, position_en, self.i_behind, pass_margin_m=self.pass_margin_m
-        )
-        if self.trajectory is None or i != self.i_behind:
-            self.trajectory = ReferenceTrajectory(pts, self.degree)
-            self.i_behind = i
-            self.remakes += 1
-        return self.trajectory
-
-    def reference(
-        self, position_en: np.ndarray, speed_mps: float, dt_s: float = 0.5, n: int = 120
-    ) -> np.ndarray:
-        """Reference samples ``[n, 2]`` (east, north) [m] for the MPC from the current position."""
-        ref = self.update(position_en)
-        s0 = ref.project(float(position_en[0]), float(position_en[1]))
-        return ref.sample(s0, speed_mps, dt_s, n)
 
 
 def along_track_speed(speed_mps: float, current_ned: np.ndarray, track_heading_rad: float) -> float:

@@ -24,8 +24,7 @@ import numpy as np
 
 from mtvsim.control import MPCEnvironment
 from mtvsim.core.angles import heading_to_index
-from mtvsim.guidance import along_track_speed
-from mtvsim.guidance.bspline import SplineGuidance
+from mtvsim.guidance import SplineGuidance, along_track_speed
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
 from mtvsim.sim.legs import arrival_heading_error_deg

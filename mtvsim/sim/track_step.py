@@ -11,8 +11,11 @@ Fig. 8 ("yaw step response for different spline order"): the vehicle cruises nor
 lattice path of 50 m cells; then the path steps sideways (east) by one or two cells through
 45° moves, and continues north. Metrics:
 
-- ``cross_track_rms_m``: RMS distance from the active reference spline, from 200 m before the
-  step to the end;
+- ``cross_track_rms_m``: RMS distance from the active reference, from 200 m before the step
+  to the end. The reference passes smoothly from one five-point spline to the next when the
+  vehicle passes a waypoint (:class:`~mtvsim.guidance.BlendedReference`); handed over at once
+  it would step sideways by up to 3.3 m (degree 4), and that step, not the curve, would
+  dominate this figure;
 - ``max_overshoot_m``: largest excursion beyond the new track line (0 if none);
 - ``settling_time_s``: time from reaching the step's first waypoint until the lateral error
   to the new line stays within ``max(2 m, 5 % of the step)``.
@@ -254,7 +257,7 @@ def track_step(
         elif outside[-1] == len(run.t_s) - 1:
             settle = None
         else:
-            settle = float(run.t_s[outside[-1] + 1] - t_start)
+            settle = round(float(run.t_s[outside[-1] + 1] - t_start), 3)
     else:
         overshoot = float(np.max(np.abs(lateral[after])))
         settle = None

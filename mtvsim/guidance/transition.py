@@ -1,0 +1,195 @@
+"""A reference that passes from the previous spline to a re-made one without a jump.
+
+Frame: map frame ``(east, north)`` [m]; headings are compass angles [rad], clockwise from north.
+
+When the vehicle passes a waypoint the five-point spline is re-made with that waypoint as its
+first control point (paper §III.B). The new curve is not the old one: a clamped spline of
+degree ``T`` cuts each corner by a different amount depending on which points surround it, so
+at the vehicle's position the two curves lie up to 2–3 m apart (degree 4 on a one-cell step).
+Handing the MPC the new curve at once is a step in its reference, which it then tracks like
+any step — the error the higher degrees are meant to avoid.
+
+:class:`BlendedReference` is the curve the vehicle follows meanwhile: up to the vehicle's
+position at the re-make it is the old curve; over the next ``blend_m`` metres it moves onto the
+new one with a quintic smoothstep weight (C2, so curvature stays continuous for ``T ≥ 3``);
+beyond that it is the new curve. It is parametrised by the new curve's arc length; points on
+the old curve are taken at the same distance from the vehicle's projection, so the parameter
+stays arc length to second order in the (small) angle between the curves.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mtvsim.core.errors import InputError
+from mtvsim.guidance.bspline import ReferenceTrajectory
+
+__all__ = ["BlendedReference", "smootherstep"]
+
+_TABLE_STEP_M = 0.5
+"""Spacing [m] of the projection table over the blend (chord error < 1 mm at 65 m radius)."""
+
+_TABLE_PAD_M = 25.0
+"""How far [m] the projection table reaches before and after the blend."""
+
+_DIFF_M = 0.05
+"""Half-step [m] of the central difference for the tangent inside the blend."""
+
+
+def smootherstep(x: np.ndarray) -> np.ndarray:
+    """Quintic smoothstep ``6x⁵ − 15x⁴ + 10x³`` on ``x`` clipped to ``[0, 1]``.
+
+    Zero first and second derivatives at both ends.
+    """
+    x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+    return x * x * x * (10.0 + x * (6.0 * x - 15.0))
+
+
+class BlendedReference:
+    """The old reference up to the vehicle, then a smooth passage onto the new spline.
+
+    Make one with :meth:`handover`, at the vehicle's position when the spline is re-made.
+
+    Parameters
+    ----------
+    old : ReferenceTrajectory or BlendedReference
+        The reference the vehicle was following.
+    new : ReferenceTrajectory
+        The re-made spline.
+    s_start_m : float
+        Arc length [m] on ``new`` where the passage starts (the vehicle's projection).
+    old_offset_m : float
+        Arc length on ``old`` minus arc length on ``new`` for the same point of the blend [m].
+    blend_m : float
+        Length [m] of the passage along the new curve.
+
+    Notes
+    -----
+    ``degree`` and ``points_en`` are the new spline's (the one being taken over); arc length
+    ``s`` is the new curve's, so ``[0, length_m]`` covers the same stretch of plan as the new
+    spline, with the old curve standing in for it behind the vehicle.
+    """
+
+    def __init__(
+        self,
+        old: ReferenceTrajectory | BlendedReference,
+        new: ReferenceTrajectory,
+        s_start_m: float,
+        old_offset_m: float,
+        blend_m: float,
+    ) -> None:
+        if not blend_m > 0.0:
+            raise ValueError(f"blend_m: {blend_m}; must be > 0")
+        self.old = old
+        self.new = new
+        self.s_start_m = float(s_start_m)
+        self.old_offset_m = float(old_offset_m)
+        self.blend_m = float(blend_m)
+        self.degree = new.degree
+        self.points_en = new.points_en
+        self.length_m = new.length_m
+        lo = self.s_start_m - _TABLE_PAD_M
+        hi = self.s_start_m + self.blend_m + _TABLE_PAD_M
+        self._s_tab = np.linspace(lo, hi, int(np.ceil((hi - lo) / _TABLE_STEP_M)) + 1)
+        self._xy_tab = self.point_at(self._s_tab)
+
+    @classmethod
+    def handover(
+        cls,
+        old: ReferenceTrajectory | BlendedReference,
+        new: ReferenceTrajectory,
+        position_en: np.ndarray,
+        blend_m: float,
+    ) -> BlendedReference:
+        """Passage from ``old`` to ``new`` starting at the vehicle's position ``(east, north)`` [m].
+
+        The vehicle's projections on the two curves are matched, so at the vehicle the blend is
+        where the old reference was.
+        """
+        pos = np.asarray(position_en, dtype=float).reshape(2)
+        s_start = new.project(pos[0], pos[1])
+        s_old = old.project(pos[0], pos[1])
+        return cls(_ahead(old, s_old), new, s_start, s_old - s_start, blend_m)
+
+    def ahead_of(self, s_m: float) -> ReferenceTrajectory | BlendedReference:
+        """The simplest reference equal to this one at arc lengths ``>= s_m`` [m].
+
+        A passage that is over by ``s_m`` is just its new spline; older passages inside the old
+        curve are dropped the same way. Re-makes that come faster than the passages then keep
+        the chain as short as the overlap of the passages, not as long as the mission.
+        """
+        if s_m >= self.s_end_m:
+            return self.new
+        old = _ahead(self.old, s_m + self.old_offset_m)
+        if old is self.old:
+            return self
+        return BlendedReference(old, self.new, self.s_start_m, self.old_offset_m, self.blend_m)
+
+    @property
+    def s_end_m(self) -> float:
+        """Arc length [m] where the passage ends and the curve is the new spline."""
+        return self.s_start_m + self.blend_m
+
+    def weight(self, s_m: np.ndarray) -> np.ndarray:
+        """Share of the new curve at arc length ``s_m`` [m]: 0 behind the start, 1 past the end."""
+        return smootherstep((np.asarray(s_m, dtype=float) - self.s_start_m) / self.blend_m)
+
+    def point_at(self, s_m: float | np.ndarray) -> np.ndarray:
+        """Position ``(east, north)`` [m] at arc length ``s_m`` [m]; ndarray[..., 2]."""
+        s = np.atleast_1d(np.asarray(s_m, dtype=float))
+        w = self.weight(s)
+        out = np.asarray(self.new.point_at(s), dtype=float).reshape(s.size, 2)
+        part = w < 1.0
+        if np.any(part):
+            p_old = np.asarray(self.old.point_at(s[part] + self.old_offset_m)).reshape(-1, 2)
+            out[part] = (1.0 - w[part])[:, None] * p_old + w[part][:, None] * out[part]
+        return out.reshape((*np.shape(s_m), 2))
+
+    def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
+        """Compass heading [rad] of the tangent at arc length ``s_m`` [m]."""
+        s = np.atleast_1d(np.asarray(s_m, dtype=float))
+        h = np.asarray(self.new.heading_at(s), dtype=float).reshape(s.size)
+        inside = self.weight(s) < 1.0
+        if np.any(inside):
+            d = self.point_at(s[inside] + _DIFF_M) - self.point_at(s[inside] - _DIFF_M)
+            h[inside] = np.arctan2(d[:, 0], d[:, 1])
+        return h.reshape(np.shape(s_m))
+
+    def project(self, east_m: float, north_m: float) -> float:
+        """Arc length [m] of the nearest point of the curve to a point.
+
+        Beyond the table the new spline's own projection is used; on the table, the nearest
+        point of the 0.5 m polyline.
+        """
+        s_new = self.new.project(east_m, north_m)
+        if s_new >= self._s_tab[-1]:
+            return s_new
+        p = np.array([east_m, north_m], dtype=float)
+        a, b = self._xy_tab[:-1], self._xy_tab[1:]
+        ab = b - a
+        t = np.clip(np.sum((p - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-12), 0, 1)
+        d2 = np.sum((a + t[:, None] * ab - p) ** 2, axis=1)
+        i = int(np.argmin(d2))
+        if i == 0 and t[0] == 0.0:
+            # Behind the table: the curve there is the old one.
+            return min(self.old.project(east_m, north_m) - self.old_offset_m, self._s_tab[0])
+        return float(self._s_tab[i] + t[i] * (self._s_tab[i + 1] - self._s_tab[i]))
+
+    def cross_track(self, east_m: float, north_m: float) -> float:
+        """Signed distance [m] from the curve: positive to starboard (right) of the tangent."""
+        s = self.project(east_m, north_m)
+        c = self.point_at(s)
+        h = float(self.heading_at(s))
+        right = np.array([np.cos(h), -np.sin(h)])
+        return float(np.dot(np.array([east_m, north_m]) - c, right))
+
+    def sample(self, s0_m: float, speed_mps: float, dt_s: float = 0.5, n: int = 120) -> np.ndarray:
+        """Reference positions ``[n, 2]`` (east, north) [m] at ``s0 + speed·dt·k``, ``k = 1…n``."""
+        if not (speed_mps >= 0.0 and dt_s > 0.0 and n >= 1):
+            raise InputError("guidance.sample: need speed_mps >= 0, dt_s > 0 and n >= 1")
+        return self.point_at(s0_m + speed_mps * dt_s * np.arange(1, int(n) + 1))
+
+
+def _ahead(ref, s_m: float):
+    """``ref`` simplified for arc lengths ``>= s_m`` (a spline is already as simple as it gets)."""
+    return ref.ahead_of(s_m) if isinstance(ref, BlendedReference) else ref

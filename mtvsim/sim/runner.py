@@ -24,7 +24,7 @@ import numpy as np
 
 from mtvsim.control import MPCEnvironment
 from mtvsim.core.angles import heading_to_index
-from mtvsim.guidance import SplineGuidance, along_track_speed
+from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, along_track_speed
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
 from mtvsim.sim.legs import arrival_heading_error_deg
@@ -197,7 +197,15 @@ class _MissionRun:
         return float(x[IX.east]), float(x[IX.north]), float(x[IX.yaw])
 
     def _lattice_state(self) -> tuple[int, int, int]:
-        e, n, h = self._pose_est()
+        """The vehicle's lattice state: its cell and the heading index of its course over
+        ground. Lattice headings are directions of travel; in a cross current the yaw is off by
+        the crab angle (up to 37° at 5 kn in 3 kn), which near a goal reads as the wrong arrival
+        heading and makes the planner send the vehicle round a loop."""
+        x = self._sensed()
+        e, n = float(x[IX.east]), float(x[IX.north])
+        v_ned = Vehicle.velocity_ned(x)
+        moving = float(np.hypot(v_ned[0], v_ned[1])) > 0.1
+        h = float(np.arctan2(v_ned[1], v_ned[0])) if moving else float(x[IX.yaw])
         g = self.s.grid
         ix, iy = g.cell_of(min(max(e, 0.0), g.width_m - 1e-6), min(max(n, 0.0), g.height_m - 1e-6))
         return (ix, iy, heading_to_index(h))
@@ -476,6 +484,8 @@ class _MissionRun:
         still be turning onto the required heading. The vehicle judges this from its own
         (estimated) position.
         """
+        if not self._on_final_approach():
+            return False
         est = X if self.est is None else X + self.est.offset
         start = 0
         while True:
@@ -498,6 +508,16 @@ class _MissionRun:
             self.approaching = False
             if self._arrived(start, X):
                 return True
+
+    def _on_final_approach(self) -> bool:
+        """Whether the vehicle is flying the last stretch of a plan to the leg's goal: the
+        plan's end is among the reference spline's control points. A plan that must arrive on
+        a heading may pass through the arrival circle on another heading first and come back
+        round a loop (the lattice's way to turn); that first pass is not the arrival."""
+        plan = self.plan
+        if plan is None or self.active_planner is not self.leg_planner:
+            return False
+        return len(plan.waypoints) - 1 - self.guidance.i_behind < N_CONTROL_POINTS
 
     # -- reporting ----------------------------------------------------------------------------
     def _report(self) -> None:

@@ -255,3 +255,26 @@ def test_blocked_plan_is_constant_over_each_period_and_2hz_option():
         np.testing.assert_array_equal(u, np.repeat(u[:, :1], hold, axis=1))
         assert abs(res.yaw_rate_cmd) <= mpc.u_max + 1e-12
         assert res.yaw_rate_cmd > 0  # the reference steps to starboard (east)
+
+
+def test_a_violation_near_one_obstacle_does_not_free_the_rows_of_another():
+    # The vehicle starts inside a blocked cell (a violation of the cell rows no input can
+    # undo at once) with a contact on its track ahead. Each obstacle has its own slack, so the
+    # contact's margin is still kept; with one shared slack the cell violation would let the
+    # path close on the contact by as much.
+    s = MPCSettings(obstacle_margin_m=20.0)
+    x = cruising_state()
+    x[IX.east] += 25.0
+    x[IX.north] += 10.0
+    y_ref = straight_north(s.n_samples, x)
+    mask = np.ones((60, 60), dtype=bool)
+    mask[int(x[IX.north] // 50.0), int(x[IX.east] // 50.0)] = False
+    contact = (np.array([x[IX.east], x[IX.north] + 150.0]), np.array([0.0, 0.0]), 30.0)
+    env = MPCEnvironment(contacts=[contact], traversable=mask, cell_m=50.0)
+    mpc = LaguerreMPC(s, toy_planar())
+    for _ in range(3):
+        res = mpc.step(x, y_ref, env)
+    assert res.slack_m > 5.0  # the cell violation is there
+    pred = mpc.predictor.predict(x, res.predicted_input[None, :], 0.0).en[0]
+    dist = np.min(np.hypot(*(pred - contact[0]).T))
+    assert dist > 30.0 + 20.0 - 5.0

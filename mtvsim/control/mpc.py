@@ -11,9 +11,9 @@ Each step:
    all in one vectorised call; deviations ``E`` per unit ``α`` (eq. (14));
 3. the cost of eq. (15) with a diagonal ``Q`` plus the optional input, input-rate and
    terminal-heading terms of :class:`~mtvsim.control.settings.MPCSettings`, as a QP in ``α``;
-4. constraints: yaw-rate bounds on every sample, optional rate bounds, and soft (slack)
-   clearance rows from predicted contact positions and non-traversable cells, linearised
-   about the nominal prediction;
+4. constraints: yaw-rate bounds on every sample, optional rate bounds, and soft clearance
+   rows from predicted contact positions and non-traversable cells, linearised about the
+   nominal prediction, with one penalised slack per contact and one for the cells;
 5. solve with qpsolvers (DAQP, quadprog fallback); optionally re-linearise about the answer;
 6. apply the first sample ``ū_N(0) + B(0)α*`` (eq. (16)). If every solver fails the previous
    command is held and the result's ``status`` says so.
@@ -99,7 +99,7 @@ class MPCResult:
     alpha : ndarray[N]
         Basis coefficients of the answer (relative to the last nominal).
     slack_m : float
-        Obstacle-row slack at the answer [m] (0 when no rows or all satisfied).
+        Largest obstacle slack at the answer [m] (0 when no rows or all satisfied).
     n_rows : int
         Inequality rows in the last QP.
     """
@@ -270,18 +270,20 @@ class LaguerreMPC:
             e_big = e_mat.reshape(nb, 2 * n).T
             h_mat, f_vec, c0 = self._cost(u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head)
             g_rows, h_rows = self._input_rows(u_nom, u_prev)
-            obs_g, obs_h = self._obstacle_rows(y_nom, e_mat, env)
+            obs_g, obs_h, group = self._obstacle_rows(y_nom, e_mat, env)
             n_var = nb
             if obs_g.shape[0]:
-                n_var = nb + 1
-                h_mat = np.pad(h_mat, ((0, 1), (0, 1)))
-                h_mat[nb, nb] = 2.0 * s.slack_weight + 1e-9
-                f_vec = np.append(f_vec, s.slack_linear_weight)
-                g_rows = np.hstack([g_rows, np.zeros((g_rows.shape[0], 1))])
-                slack_row = np.zeros((1, n_var))
-                slack_row[0, nb] = -1.0
-                g_rows = np.vstack([g_rows, obs_g, slack_row])
-                h_rows = np.concatenate([h_rows, obs_h, [0.0]])
+                # One slack per obstacle (each contact, and the blocked cells): a violation
+                # nothing can undo near one obstacle must not make closing on another free.
+                m = int(group.max()) + 1
+                n_var = nb + m
+                h_mat = np.pad(h_mat, ((0, m), (0, m)))
+                h_mat[nb:, nb:] += (2.0 * s.slack_weight + 1e-9) * np.eye(m)
+                f_vec = np.append(f_vec, np.full(m, s.slack_linear_weight))
+                g_rows = np.hstack([g_rows, np.zeros((g_rows.shape[0], m))])
+                obs_rows = np.hstack([obs_g, -np.eye(m)[group]])
+                g_rows = np.vstack([g_rows, obs_rows, np.hstack([np.zeros((m, nb)), -np.eye(m)])])
+                h_rows = np.concatenate([h_rows, obs_h, np.zeros(m)])
             n_rows = g_rows.shape[0]
             init = None
             if s.warm_start and self._alpha_prev is not None:
@@ -297,7 +299,7 @@ class LaguerreMPC:
             if qp.status != "ok":
                 status = qp.status
             alpha = qp.x[:nb]
-            slack = float(qp.x[nb]) if n_var > nb else 0.0
+            slack = float(np.max(qp.x[nb:])) if n_var > nb else 0.0
             cost = float(0.5 * qp.x @ h_mat @ qp.x + f_vec @ qp.x + c0)
             y_pred = y_nom + (e_big @ alpha).reshape(n, 2)
             du = bmat @ alpha
@@ -387,12 +389,17 @@ class LaguerreMPC:
         return np.vstack(g), np.concatenate(h)
 
     def _obstacle_rows(self, y_nom, e_mat, env: MPCEnvironment):
-        """Linearised clearance rows ``−nᵀE_kα − s ≤ nᵀ(ȳ_N,k − c_k) − clearance``."""
+        """Linearised clearance rows ``−nᵀE_kα − s_j ≤ nᵀ(ȳ_N,k − c_k) − clearance``.
+
+        Returns the rows' ``α`` coefficients ``[r, nb]``, right-hand sides ``[r]`` and the
+        index ``j`` of each row's slack ``[r]`` (one per contact, then one for the cells).
+        """
         s = self.settings
         n, nb = s.n_samples, s.n_terms
         normals = []
         gaps = []  # current signed clearance minus required clearance [m]
         ks = []
+        groups = []  # which slack each row uses: one per contact, one for the cells
         t = s.dt_s * np.arange(1, n + 1)
         for contact in env.contacts:
             pos, vel, radius = contact
@@ -405,21 +412,22 @@ class LaguerreMPC:
                 normals.append(d[sel] / dist[sel, None])
                 gaps.append(dist[sel] - need)
                 ks.append(sel)
+                groups.append(np.full(sel.size, len(groups)))
         if env.traversable is not None:
             nrm, gap, k = self._cell_rows(y_nom, env)
             if k.size:
                 normals.append(nrm)
                 gaps.append(gap)
                 ks.append(k)
+                groups.append(np.full(k.size, len(groups)))
         if not ks:
-            return np.zeros((0, nb + 1)), np.zeros(0)
+            return np.zeros((0, nb)), np.zeros(0), np.zeros(0, dtype=int)
         nrm = np.vstack(normals)
         gap = np.concatenate(gaps)
         k = np.concatenate(ks)
         # n_kᵀ E_k for each row: e_mat[:, k, :] is [nb, rows, 2]
         ne = np.einsum("rj,irj->ri", nrm, e_mat[:, k, :])
-        g = np.hstack([-ne, -np.ones((k.size, 1))])
-        return g, gap
+        return -ne, gap, np.concatenate(groups)
 
     def _cell_rows(self, y_nom, env: MPCEnvironment):
         """Clearance rows from the nearest non-traversable cell of each nominal sample."""

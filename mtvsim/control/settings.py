@@ -8,7 +8,8 @@ task")::
       + input_weight      Σ_k u_k²               yaw-rate command
       + input_rate_weight Σ_k (u_k − u_{k−1})²   command change per sample (u_{−1} = previous)
       + terminal_heading_weight (ψ_n − ψ_ref,n)²
-      + slack_weight s² + slack_linear_weight s   soft obstacle rows
+      + Σ_j slack_weight s_j² + slack_linear_weight s_j   soft obstacle rows, one slack
+                                                  per contact and one for the cells
 
 All of ``J`` is dimensionless; each weight's unit makes its term so.
 """
@@ -91,9 +92,9 @@ class MPCSettings:
         Obstacle rows are added only for samples whose nominal position is within
         ``margin + lookout`` of an obstacle [m].
     slack_weight : float
-        Quadratic penalty on the obstacle slack [1/m²].
+        Quadratic penalty on each obstacle's slack [1/m²].
     slack_linear_weight : float
-        Linear penalty on the obstacle slack [1/m] (exact-penalty term).
+        Linear penalty on each obstacle's slack [1/m] (exact-penalty term).
     solvers : tuple[str, ...]
         qpsolvers names tried in order.
     primal_tol : float

@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+from mtvsim.control.clearance import cell_clearance, contact_clearance
+from mtvsim.control.evasion import choose_manoeuvre, manoeuvre_inputs
 from mtvsim.control.laguerre import make_basis
 from mtvsim.control.prediction import Predictor
 from mtvsim.control.qp import solve_dense_qp
@@ -171,6 +173,7 @@ class LaguerreMPC:
         self.u_prev: float | None = None
         self._alpha_prev: np.ndarray | None = None
         self._mask_cache: tuple[np.ndarray, np.ndarray] | None = None
+        self._manoeuvres = manoeuvre_inputs(u_max, n, settings.dt_s)
 
     # ------------------------------------------------------------------ state
     def reset(self, u_prev: float | None = None) -> None:
@@ -321,6 +324,15 @@ class LaguerreMPC:
         else:
             command = float(u_nom[0])
             self._alpha_prev = alpha
+            if s.evasive_check and n_var > nb:
+                j, clear, u_j, y_j = self._manoeuvre_check(x_vehicle, u_nom, u_prev, y_ref, env)
+                if j:
+                    status = (
+                        f"evasive: the QP answer comes {-clear[0]:.0f} m inside the clearance, "
+                        f"manoeuvre {j} keeps {clear[j]:.0f} m"
+                    )
+                    command, u_nom, y_pred = float(u_j[0]), u_j, y_j
+                    self._alpha_prev = None
         self.u_prev = command
         return MPCResult(
             yaw_rate_cmd=command,
@@ -335,6 +347,33 @@ class LaguerreMPC:
             slack_m=slack,
             n_rows=n_rows,
         )
+
+    def _manoeuvre_check(self, x_vehicle, u_nom, u_prev, y_ref, env: MPCEnvironment):
+        """Roll out the QP's answer and the fixed manoeuvres (:mod:`mtvsim.control.evasion`)
+        through the prediction model; returns the chosen index (0 = the answer), every
+        rollout's smallest clearance [m], and the chosen input and positions."""
+        s = self.settings
+        n = s.n_samples
+        inputs = np.vstack([u_nom[None, :], self._manoeuvres])
+        pred = self.predictor.predict(
+            x_vehicle,
+            inputs,
+            u_prev,
+            np.asarray(env.current_ned, dtype=float).reshape(3),
+            speed_cmd_mps=env.speed_cmd_mps,
+            depth_cmd_m=env.depth_cmd_m,
+        )
+        en = pred.en
+        t = s.dt_s * np.arange(1, n + 1)
+        clear = contact_clearance(en, t, env.contacts, s.obstacle_margin_m)
+        if env.traversable is not None and not np.all(env.traversable):
+            on, _, gap = cell_clearance(en.reshape(-1, 2), self._mask_cache[1], env.cell_m)
+            per = np.full(en.shape[0] * n, np.inf)
+            per[on] = gap - s.cell_margin_m
+            clear = np.minimum(clear, per.reshape(en.shape[0], n).min(axis=1))
+        cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
+        j = choose_manoeuvre(clear, cost, s.evasive_better_m)
+        return j, clear, inputs[j], en[j]
 
     # ------------------------------------------------------------------ QP pieces
     def _cost(self, u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head):
@@ -443,42 +482,9 @@ class LaguerreMPC:
             self._mask_cache = (mask.copy(), idx)
         if mask.all():
             return np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=int)
-        idx = self._mask_cache[1]
-        ny, nx = mask.shape
-        ix = np.floor(y_nom[:, 0] / cell).astype(int)
-        iy = np.floor(y_nom[:, 1] / cell).astype(int)
-        on = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-        k = np.nonzero(on)[0]
+        k, nrm, gap = cell_clearance(y_nom, self._mask_cache[1], cell)
         if k.size == 0:
             return np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=int)
-        by = idx[0][iy[k], ix[k]]
-        bx = idx[1][iy[k], ix[k]]
-        lo = np.stack([bx * cell, by * cell], axis=1)
-        hi = lo + cell
-        p = y_nom[k]
-        q = np.clip(p, lo, hi)
-        d = p - q
-        dist = np.hypot(d[:, 0], d[:, 1])
-        inside = dist < 1e-9
-        nrm = np.zeros_like(d)
-        nrm[~inside] = d[~inside] / dist[~inside, None]
-        gap = dist.copy()
-        if np.any(inside):
-            # Inside a blocked cell: push out through the nearest face (negative clearance).
-            pin = p[inside]
-            pen = np.stack(
-                [
-                    pin[:, 0] - lo[inside, 0],
-                    hi[inside, 0] - pin[:, 0],
-                    pin[:, 1] - lo[inside, 1],
-                    hi[inside, 1] - pin[:, 1],
-                ],
-                axis=1,
-            )
-            face = np.argmin(pen, axis=1)
-            dirs = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
-            nrm[inside] = dirs[face]
-            gap[inside] = -pen[np.arange(pin.shape[0]), face]
         need = s.cell_margin_m
         sel = gap < need + s.obstacle_lookout_m
         return nrm[sel], gap[sel] - need, k[sel]

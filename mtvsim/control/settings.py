@@ -95,6 +95,13 @@ class MPCSettings:
         Quadratic penalty on each obstacle's slack [1/m²].
     slack_linear_weight : float
         Linear penalty on each obstacle's slack [1/m] (exact-penalty term).
+    evasive_check : bool
+        With obstacle rows, roll out the answer and a fixed set of turns through the
+        prediction model and fly a turn instead when the answer breaks the clearance and the
+        turn does not (:mod:`mtvsim.control.evasion`).
+    evasive_better_m : float
+        When every rollout breaks the clearance, a turn replaces the answer only if it keeps
+        this much more clearance [m].
     solvers : tuple[str, ...]
         qpsolvers names tried in order.
     primal_tol : float
@@ -127,6 +134,8 @@ class MPCSettings:
     obstacle_lookout_m: float = 100.0
     slack_weight: float = 1.0e2
     slack_linear_weight: float = 1.0e2
+    evasive_check: bool = True
+    evasive_better_m: float = 5.0
     solvers: tuple[str, ...] = ("daqp", "quadprog")
     primal_tol: float = 1e-9
     warm_start: bool = False
@@ -147,6 +156,7 @@ class MPCSettings:
             "obstacle_lookout_m",
             "slack_weight",
             "slack_linear_weight",
+            "evasive_better_m",
             "relinearize_above_rad_s",
         )
         for name in nonneg:

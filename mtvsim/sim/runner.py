@@ -421,7 +421,9 @@ class _MissionRun:
             traj.points_en,
             self.command,
         )
-        if res.status != "ok":
+        if res.status.startswith("evasive"):
+            self.rec.event(self.t, "mpc:evasive", res.status)
+        elif res.status != "ok":
             self.rec.event(self.t, "mpc", f"solver status {res.status}")
 
     # -- dynamics and checks ------------------------------------------------------------------

@@ -1,0 +1,122 @@
+"""Evasive manoeuvres: the fixed turns, the clearance of rollouts, the choice, and the MPC
+replacing a soft QP answer that would run into a contact."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mtvsim.control import (
+    LaguerreMPC,
+    MPCEnvironment,
+    MPCSettings,
+    PlanarPredictor,
+    load_planar_model,
+)
+from mtvsim.control.clearance import cell_clearance, contact_clearance
+from mtvsim.control.evasion import (
+    TURN_FRACTIONS,
+    TURN_SECONDS,
+    choose_manoeuvre,
+    manoeuvre_inputs,
+)
+from mtvsim.vehicle.state import IX, NX
+
+
+def cruising_state(speed: float = 2.572) -> np.ndarray:
+    """MTV at (1000, 1000) m heading north at ``speed`` [m/s]."""
+    x = np.zeros(NX)
+    x[IX.u] = speed
+    x[IX.north] = 1000.0
+    x[IX.east] = 1000.0
+    return x
+
+
+def straight_north(n: int, x0: np.ndarray, speed: float = 2.5) -> np.ndarray:
+    t = 0.5 * np.arange(1, n + 1)
+    return np.stack([np.full(n, x0[IX.east]), x0[IX.north] + speed * t], axis=1)
+
+
+def test_manoeuvres_are_straight_then_timed_turns_within_the_limit():
+    u = manoeuvre_inputs(0.03, 120, 0.5)
+    assert u.shape == (1 + len(TURN_FRACTIONS) * len(TURN_SECONDS), 120)
+    assert np.all(u[0] == 0.0) and np.max(np.abs(u)) == pytest.approx(0.03)
+    lengths = sorted({int(np.count_nonzero(r)) for r in u[1:]})
+    assert lengths == [round(s / 0.5) for s in TURN_SECONDS]
+    # Every turn is one constant command, then zero.
+    for r in u[1:]:
+        k = np.count_nonzero(r)
+        assert np.all(r[:k] == r[0]) and np.all(r[k:] == 0.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    clear=st.lists(st.floats(-200.0, 200.0), min_size=2, max_size=14),
+    costs=st.lists(st.floats(0.0, 1e6), min_size=14, max_size=14),
+    better=st.floats(0.0, 50.0),
+)
+def test_choice_never_loses_clearance_and_prefers_safe_cheap(clear, costs, better):
+    c = np.array(clear)
+    cost = np.array(costs[: len(clear)])
+    j = choose_manoeuvre(c, cost, better)
+    assert c[j] >= c[0]
+    if c[0] >= 0:
+        assert j == 0
+    elif np.any(c >= 0):
+        assert c[j] >= 0 and cost[j] == np.min(cost[c >= 0])
+    elif j != 0:
+        assert c[j] >= c[0] + better and c[j] == np.max(c)
+
+
+def test_contact_clearance_matches_a_loop():
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(0, 500, size=(4, 30, 2))
+    t = 0.5 * np.arange(1, 31)
+    contacts = [
+        (rng.uniform(0, 500, 2), rng.uniform(-2, 2, 2), 40.0),
+        (rng.uniform(0, 500, 2), rng.uniform(-2, 2, 2), 10.0),
+    ]
+    got = contact_clearance(pts, t, contacts, 5.0)
+    for m in range(4):
+        best = np.inf
+        for p, v, r in contacts:
+            for k in range(30):
+                best = min(best, float(np.hypot(*(pts[m, k] - (p + t[k] * v)))) - r - 5.0)
+        assert got[m] == pytest.approx(best)
+    assert np.all(np.isinf(contact_clearance(pts, t, [], 5.0)))
+
+
+def test_cell_clearance_sign_and_distance():
+    from scipy.ndimage import distance_transform_edt
+
+    mask = np.ones((10, 10), dtype=bool)
+    mask[5, 5] = False  # cell covering [250, 300) x [250, 300)
+    _, idx = distance_transform_edt(mask, return_indices=True)
+    pts = np.array([[275.0, 260.0], [200.0, 275.0], [320.0, 320.0], [-5.0, 10.0]])
+    on, normal, gap = cell_clearance(pts, idx, 50.0)
+    assert on.tolist() == [0, 1, 2]  # the last point is off the map
+    np.testing.assert_allclose(gap, [-10.0, 50.0, np.hypot(20.0, 20.0)])
+    np.testing.assert_allclose(normal[0], [0.0, -1.0])  # out through the south face
+
+
+def test_mpc_flies_a_turn_when_the_soft_answer_runs_into_a_contact():
+    # Slack nearly free: the QP tracks the reference straight through the contact ahead.
+    s = MPCSettings(obstacle_margin_m=20.0, slack_weight=1e-6, slack_linear_weight=0.0)
+    x = cruising_state()
+    y_ref = straight_north(s.n_samples, x)
+    contact = (np.array([x[IX.east], x[IX.north] + 120.0]), np.zeros(2), 30.0)
+    env = MPCEnvironment(contacts=[contact])
+    t = s.dt_s * np.arange(1, s.n_samples + 1)
+    out = {}
+    for check in (False, True):
+        predictor = PlanarPredictor(load_planar_model("mtv"), IX)
+        mpc = LaguerreMPC(replace(s, evasive_check=check), predictor)
+        res = mpc.step(x, y_ref, env)
+        flown = mpc.predictor.predict(x, res.predicted_input[None, :], 0.0).en
+        out[check] = (res, float(contact_clearance(flown, t, [contact], 20.0)[0]))
+    assert out[False][1] < 0.0 and out[False][0].status == "ok"
+    assert out[True][1] >= 0.0 and out[True][0].status.startswith("evasive")

@@ -324,7 +324,10 @@ class LaguerreMPC:
         else:
             command = float(u_nom[0])
             self._alpha_prev = alpha
-            if s.evasive_check and n_var > nb:
+            # The rollouts cost as much as the QP's own; skip them while the answer's
+            # (linearised) prediction keeps well clear.
+            near = n_var > nb and self._clearance(y_pred[None], env)[0] < s.evasive_better_m
+            if s.evasive_check and near:
                 j, clear, u_j, y_j = self._manoeuvre_check(x_vehicle, u_nom, u_prev, y_ref, env)
                 if j:
                     status = (
@@ -353,7 +356,6 @@ class LaguerreMPC:
         through the prediction model; returns the chosen index (0 = the answer), every
         rollout's smallest clearance [m], and the chosen input and positions."""
         s = self.settings
-        n = s.n_samples
         inputs = np.vstack([u_nom[None, :], self._manoeuvres])
         pred = self.predictor.predict(
             x_vehicle,
@@ -364,16 +366,25 @@ class LaguerreMPC:
             depth_cmd_m=env.depth_cmd_m,
         )
         en = pred.en
-        t = s.dt_s * np.arange(1, n + 1)
-        clear = contact_clearance(en, t, env.contacts, s.obstacle_margin_m)
-        if env.traversable is not None and not np.all(env.traversable):
-            on, _, gap = cell_clearance(en.reshape(-1, 2), self._mask_cache[1], env.cell_m)
-            per = np.full(en.shape[0] * n, np.inf)
-            per[on] = gap - s.cell_margin_m
-            clear = np.minimum(clear, per.reshape(en.shape[0], n).min(axis=1))
+        clear = self._clearance(en, env)
         cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
         j = choose_manoeuvre(clear, cost, s.evasive_better_m)
         return j, clear, inputs[j], en[j]
+
+    def _clearance(self, en: np.ndarray, env: MPCEnvironment) -> np.ndarray:
+        """Smallest clearance [m] of trajectories ``en[m, n, 2]`` from the contacts (beyond
+        radius + ``obstacle_margin_m``) and the blocked cells (beyond ``cell_margin_m``)."""
+        s = self.settings
+        m, n = en.shape[:2]
+        clear = contact_clearance(
+            en, s.dt_s * np.arange(1, n + 1), env.contacts, s.obstacle_margin_m
+        )
+        if env.traversable is not None and not np.all(env.traversable):
+            on, _, gap = cell_clearance(en.reshape(-1, 2), self._mask_cache[1], env.cell_m)
+            per = np.full(m * n, np.inf)
+            per[on] = gap - s.cell_margin_m
+            clear = np.minimum(clear, per.reshape(m, n).min(axis=1))
+        return clear
 
     # ------------------------------------------------------------------ QP pieces
     def _cost(self, u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head):

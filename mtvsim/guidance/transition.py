@@ -158,20 +158,18 @@ class BlendedReference:
     def project(self, east_m: float, north_m: float) -> float:
         """Arc length [m] of the nearest point of the curve to a point.
 
-        Beyond the table the new spline's own projection is used; on the table, the nearest
-        point of the 0.5 m polyline.
+        On the passage (and ``_TABLE_PAD_M`` either side) the nearest point of a 0.5 m
+        polyline; past it the new spline's own projection, behind it the old curve's.
         """
-        s_new = self.new.project(east_m, north_m)
-        if s_new >= self._s_tab[-1]:
-            return s_new
         p = np.array([east_m, north_m], dtype=float)
         a, b = self._xy_tab[:-1], self._xy_tab[1:]
         ab = b - a
         t = np.clip(np.sum((p - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-12), 0, 1)
         d2 = np.sum((a + t[:, None] * ab - p) ** 2, axis=1)
         i = int(np.argmin(d2))
+        if i == len(t) - 1 and t[i] == 1.0:
+            return max(self.new.project(east_m, north_m), float(self._s_tab[-1]))
         if i == 0 and t[0] == 0.0:
-            # Behind the table: the curve there is the old one.
             return min(self.old.project(east_m, north_m) - self.old_offset_m, self._s_tab[0])
         return float(self._s_tab[i] + t[i] * (self._s_tab[i + 1] - self._s_tab[i]))
 

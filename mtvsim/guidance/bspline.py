@@ -134,7 +134,56 @@ def _extend(wp: np.ndarray, pts: np.ndarray, pos: np.ndarray, spacing: float | N
     return np.vstack([pts, extra])
 
 
-class ReferenceTrajectory:
+class ArcLengthPath:
+    """What a reference parametrised by arc length offers once it can ``project``, give
+    ``point_at`` and ``heading_at`` (map frame, metres, compass radians)."""
+
+    def project(self, east_m: float, north_m: float) -> float:
+        raise NotImplementedError
+
+    def point_at(self, s_m: float | np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def cross_track(self, east_m: float, north_m: float) -> float:
+        """Signed distance [m] from the curve: positive to starboard (right) of the tangent."""
+        s = self.project(east_m, north_m)
+        c = self.point_at(s)
+        h = float(self.heading_at(s))
+        right = np.array([np.cos(h), -np.sin(h)])
+        return float(np.dot(np.array([east_m, north_m]) - c, right))
+
+    def sample(self, s0_m: float, speed_mps: float, dt_s: float = 0.5, n: int = 120) -> np.ndarray:
+        """Reference positions at arc lengths ``s0 + speed·dt·k`` for ``k = 1…n``.
+
+        Sample ``k`` is where the vehicle should be ``k·dt`` seconds from now (the MPC's output
+        samples). Past the curve's end the samples continue straight along the end tangent.
+
+        Parameters
+        ----------
+        s0_m : float
+            Arc length of the vehicle's projection [m] (from :meth:`project`).
+        speed_mps : float
+            Commanded speed [m/s] (over ground along the track).
+        dt_s : float
+            Sample interval [s].
+        n : int
+            Number of samples.
+
+        Returns
+        -------
+        ndarray[n, 2]
+            ``(east, north)`` [m].
+        """
+        if not (speed_mps >= 0.0 and dt_s > 0.0 and n >= 1):
+            raise InputError("guidance.sample: need speed_mps >= 0, dt_s > 0 and n >= 1")
+        s = s0_m + speed_mps * dt_s * np.arange(1, int(n) + 1)
+        return self.point_at(s)
+
+
+class ReferenceTrajectory(ArcLengthPath):
     """Clamped B-spline of degree 1–4 over five control points, parametrised by arc length.
 
     Parameters
@@ -317,41 +366,6 @@ class ReferenceTrajectory:
         i = int(np.argmin(np.sum((q - p) ** 2, axis=1)))
         s_leg = np.concatenate([[0.0], np.cumsum(np.sqrt(ln2))])
         return float(s_leg[i] + t[i] * np.sqrt(ln2[i]))
-
-    def cross_track(self, east_m: float, north_m: float) -> float:
-        """Signed distance [m] from the curve: positive to starboard (right) of the tangent."""
-        s = self.project(east_m, north_m)
-        c = self.point_at(s)
-        h = float(self.heading_at(s))
-        right = np.array([np.cos(h), -np.sin(h)])
-        return float(np.dot(np.array([east_m, north_m]) - c, right))
-
-    def sample(self, s0_m: float, speed_mps: float, dt_s: float = 0.5, n: int = 120) -> np.ndarray:
-        """Reference positions at arc lengths ``s0 + speed·dt·k`` for ``k = 1…n``.
-
-        Sample ``k`` is where the vehicle should be ``k·dt`` seconds from now (the MPC's output
-        samples). Past the curve's end the samples continue straight along the end tangent.
-
-        Parameters
-        ----------
-        s0_m : float
-            Arc length of the vehicle's projection [m] (from :meth:`project`).
-        speed_mps : float
-            Commanded speed [m/s] (over ground along the track).
-        dt_s : float
-            Sample interval [s].
-        n : int
-            Number of samples.
-
-        Returns
-        -------
-        ndarray[n, 2]
-            ``(east, north)`` [m].
-        """
-        if not (speed_mps >= 0.0 and dt_s > 0.0 and n >= 1):
-            raise InputError("guidance.sample: need speed_mps >= 0, dt_s > 0 and n >= 1")
-        s = s0_m + speed_mps * dt_s * np.arange(1, int(n) + 1)
-        return self.point_at(s)
 
 
 def along_track_speed(speed_mps: float, current_ned: np.ndarray, track_heading_rad: float) -> float:

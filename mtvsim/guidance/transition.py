@@ -21,8 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mtvsim.core.errors import InputError
-from mtvsim.guidance.bspline import ReferenceTrajectory
+from mtvsim.guidance.bspline import ArcLengthPath, ReferenceTrajectory
 
 __all__ = ["BlendedReference", "smootherstep"]
 
@@ -45,7 +44,7 @@ def smootherstep(x: np.ndarray) -> np.ndarray:
     return x * x * x * (10.0 + x * (6.0 * x - 15.0))
 
 
-class BlendedReference:
+class BlendedReference(ArcLengthPath):
     """The old reference up to the vehicle, then a smooth passage onto the new spline.
 
     Make one with :meth:`handover`, at the vehicle's position when the spline is re-made.
@@ -172,20 +171,6 @@ class BlendedReference:
         if i == 0 and t[0] == 0.0:
             return min(self.old.project(east_m, north_m) - self.old_offset_m, self._s_tab[0])
         return float(self._s_tab[i] + t[i] * (self._s_tab[i + 1] - self._s_tab[i]))
-
-    def cross_track(self, east_m: float, north_m: float) -> float:
-        """Signed distance [m] from the curve: positive to starboard (right) of the tangent."""
-        s = self.project(east_m, north_m)
-        c = self.point_at(s)
-        h = float(self.heading_at(s))
-        right = np.array([np.cos(h), -np.sin(h)])
-        return float(np.dot(np.array([east_m, north_m]) - c, right))
-
-    def sample(self, s0_m: float, speed_mps: float, dt_s: float = 0.5, n: int = 120) -> np.ndarray:
-        """Reference positions ``[n, 2]`` (east, north) [m] at ``s0 + speed·dt·k``, ``k = 1…n``."""
-        if not (speed_mps >= 0.0 and dt_s > 0.0 and n >= 1):
-            raise InputError("guidance.sample: need speed_mps >= 0, dt_s > 0 and n >= 1")
-        return self.point_at(s0_m + speed_mps * dt_s * np.arange(1, int(n) + 1))
 
 
 def _ahead(ref, s_m: float):

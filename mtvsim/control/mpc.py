@@ -326,8 +326,11 @@ class LaguerreMPC:
             self._alpha_prev = alpha
             # The rollouts cost as much as the QP's own; skip them while the answer's
             # (linearised) prediction keeps well clear.
-            near = n_var > nb and self._clearance(y_pred[None], env)[0] < s.evasive_better_m
-            if s.evasive_check and near:
+            if (
+                s.evasive_check
+                and n_var > nb
+                and self._clearance(y_pred[None], env)[0] < s.evasive_better_m
+            ):
                 j, clear, u_j, y_j = self._manoeuvre_check(x_vehicle, u_nom, u_prev, y_ref, env)
                 if j:
                     status = (

@@ -487,6 +487,7 @@ class _MissionRun:
         (estimated) position.
         """
         if not self._on_final_approach():
+            self.approaching = False
             return False
         est = X if self.est is None else X + self.est.offset
         start = 0

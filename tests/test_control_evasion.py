@@ -17,7 +17,7 @@ from mtvsim.control import (
     PlanarPredictor,
     load_planar_model,
 )
-from mtvsim.control.clearance import cell_clearance, contact_clearance
+from mtvsim.control.clearance import cell_clearance, contact_clearance, nearest_blocked_cells
 from mtvsim.control.evasion import (
     TURN_FRACTIONS,
     TURN_SECONDS,
@@ -72,6 +72,21 @@ def test_choice_never_loses_clearance_and_prefers_safe_cheap(clear, costs, bette
         assert c[j] >= c[0] + better and c[j] == np.max(c)
 
 
+@settings(max_examples=200, deadline=None)
+@given(
+    clear=st.lists(st.floats(-60.0, -0.1), min_size=2, max_size=14),
+    margin=st.lists(st.floats(0.0, 30.0), min_size=14, max_size=14),
+)
+def test_when_every_margin_is_broken_touching_nothing_comes_first(clear, margin):
+    c = np.array(clear)
+    free = c + np.array(margin[: len(clear)])  # clearance without the margins
+    j = choose_manoeuvre(c, np.zeros(len(c)), 0.0, free)
+    if np.any(free >= 0):
+        assert free[j] >= 0 and c[j] == np.max(c[free >= 0])
+    else:
+        assert free[j] == np.max(free)
+
+
 def test_contact_clearance_matches_a_loop():
     rng = np.random.default_rng(3)
     pts = rng.uniform(0, 500, size=(4, 30, 2))
@@ -81,26 +96,58 @@ def test_contact_clearance_matches_a_loop():
         (rng.uniform(0, 500, 2), rng.uniform(-2, 2, 2), 10.0),
     ]
     got = contact_clearance(pts, t, contacts, 5.0)
+    assert got.shape == (4, 30)
     for m in range(4):
-        best = np.inf
-        for p, v, r in contacts:
-            for k in range(30):
-                best = min(best, float(np.hypot(*(pts[m, k] - (p + t[k] * v)))) - r - 5.0)
-        assert got[m] == pytest.approx(best)
+        for k in range(30):
+            best = min(
+                float(np.hypot(*(pts[m, k] - (p + t[k] * v)))) - r - 5.0 for p, v, r in contacts
+            )
+            assert got[m, k] == pytest.approx(best)
     assert np.all(np.isinf(contact_clearance(pts, t, [], 5.0)))
 
 
-def test_cell_clearance_sign_and_distance():
-    from scipy.ndimage import distance_transform_edt
-
+def test_cell_clearance_sign_distance_and_map_edge():
     mask = np.ones((10, 10), dtype=bool)
     mask[5, 5] = False  # cell covering [250, 300) x [250, 300)
-    _, idx = distance_transform_edt(mask, return_indices=True)
-    pts = np.array([[275.0, 260.0], [200.0, 275.0], [320.0, 320.0], [-5.0, 10.0]])
-    on, normal, gap = cell_clearance(pts, idx, 50.0)
-    assert on.tolist() == [0, 1, 2]  # the last point is off the map
-    np.testing.assert_allclose(gap, [-10.0, 50.0, np.hypot(20.0, 20.0)])
+    pts = np.array([[275.0, 260.0], [200.0, 275.0], [320.0, 320.0], [-5.0, 10.0], [20.0, 100.0]])
+    normal, gap = cell_clearance(pts, nearest_blocked_cells(mask), 50.0)
+    # Inside the blocked cell; beside it; diagonally off its corner; 5 m off the map's west
+    # edge; 20 m inside that edge (the edge counts as blocked).
+    np.testing.assert_allclose(gap, [-10.0, 50.0, np.hypot(20.0, 20.0), -5.0, 20.0])
     np.testing.assert_allclose(normal[0], [0.0, -1.0])  # out through the south face
+    np.testing.assert_allclose(normal[3], [1.0, 0.0])  # back onto the map
+    np.testing.assert_allclose(normal[4], [1.0, 0.0])  # away from the edge
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    e=st.floats(-100.0, 600.0),
+    n=st.floats(-100.0, 600.0),
+    seed=st.integers(0, 10_000),
+)
+def test_cell_clearance_matches_brute_force(e, n, seed):
+    rng = np.random.default_rng(seed)
+    mask = rng.random((10, 10)) > 0.2
+    _, gap = cell_clearance(np.array([[e, n]]), nearest_blocked_cells(mask), 50.0)
+    # Brute force over the blocked cells of the map and of the ring around it.
+    blocked = ~np.pad(mask, 1, constant_values=False)
+    iy, ix = np.nonzero(blocked)
+    lo = np.stack([(ix - 1) * 50.0, (iy - 1) * 50.0], axis=1)
+    q = np.clip(np.array([e, n]), lo, lo + 50.0)
+    dist = np.hypot(*(q - [e, n]).T)
+    inside = (lo[:, 0] <= e) & (e < lo[:, 0] + 50.0) & (lo[:, 1] <= n) & (n < lo[:, 1] + 50.0)
+    if not (0.0 <= e < 500.0 and 0.0 <= n < 500.0):
+        expect = -float(np.hypot(*(np.clip([e, n], 0.0, 500.0) - np.array([e, n]))))
+    elif np.any(inside):  # inside a blocked cell: minus the depth to its nearest face
+        j = int(np.nonzero(inside)[0][0])
+        expect = -float(min(e - lo[j, 0], lo[j, 0] + 50 - e, n - lo[j, 1], lo[j, 1] + 50 - n))
+    else:
+        expect = float(dist.min())
+    # Exact next to a blocked cell; farther away never below the true clearance.
+    if expect < 50.0:
+        assert gap[0] == pytest.approx(expect, abs=1e-9)
+    else:
+        assert gap[0] >= expect - 1e-9
 
 
 def test_mpc_flies_a_turn_when_the_soft_answer_runs_into_a_contact():
@@ -117,6 +164,6 @@ def test_mpc_flies_a_turn_when_the_soft_answer_runs_into_a_contact():
         mpc = LaguerreMPC(replace(s, evasive_check=check), predictor)
         res = mpc.step(x, y_ref, env)
         flown = mpc.predictor.predict(x, res.predicted_input[None, :], 0.0).en
-        out[check] = (res, float(contact_clearance(flown, t, [contact], 20.0)[0]))
+        out[check] = (res, float(contact_clearance(flown, t, [contact], 20.0).min()))
     assert out[False][1] < 0.0 and out[False][0].status == "ok"
     assert out[True][1] >= 0.0 and out[True][0].status.startswith("evasive")

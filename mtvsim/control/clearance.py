@@ -1,7 +1,9 @@
 """Signed clearance of predicted positions from blocked cells and from moving contacts.
 
 Frame: map frame ``(east, north)`` [m]; cell ``(ix, iy)`` of side ``cell_m`` covers
-``[ix·c, (ix+1)·c) × [iy·c, (iy+1)·c)``. Clearances are in metres, negative inside.
+``[ix·c, (ix+1)·c) × [iy·c, (iy+1)·c)``. Clearances are in metres, negative inside. The map's
+edge counts as blocked: a vehicle that leaves the map has failed its mission as surely as one
+that grounds.
 """
 
 from __future__ import annotations
@@ -9,73 +11,104 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.ndimage import distance_transform_edt
 
-__all__ = ["cell_clearance", "contact_clearance"]
+__all__ = ["cell_clearance", "contact_clearance", "nearest_blocked_cells"]
 
 _FACES = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
+_RING = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (row, column) steps
+
+
+def nearest_blocked_cells(traversable: np.ndarray) -> np.ndarray:
+    """For each cell of the map and of a one-cell ring around it, the ``(iy, ix)`` of the
+    nearest blocked cell in that padded grid (the ring is blocked: the map's edge is as hard
+    as a shore). Input ``[ny, nx]`` bool (True = traversable); output ``[2, ny+2, nx+2]``."""
+    padded = np.pad(np.asarray(traversable, dtype=bool), 1, constant_values=False)
+    _, idx = distance_transform_edt(padded, return_indices=True)
+    return idx
 
 
 def cell_clearance(
     points_en: np.ndarray, nearest_blocked: np.ndarray, cell_m: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Clearance of points from their nearest blocked cell.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clearance of points from their nearest blocked cell, the map's edge counting as one.
 
     Parameters
     ----------
     points_en : ndarray[k, 2]
         Positions (east, north) [m].
-    nearest_blocked : ndarray[2, ny, nx] int
-        For each cell, the ``(iy, ix)`` of the nearest blocked cell (the indices output of
-        ``scipy.ndimage.distance_transform_edt`` on the traversable mask).
+    nearest_blocked : ndarray[2, ny+2, nx+2] int
+        From :func:`nearest_blocked_cells`.
     cell_m : float
         Cell size [m].
 
     Returns
     -------
-    on : ndarray[j] int
-        Indices of the points on the map (the others have no clearance here).
-    normal : ndarray[j, 2]
+    normal : ndarray[k, 2]
         Unit vector from the nearest blocked cell toward the point (out through the nearest
-        face for a point inside a blocked cell).
-    gap : ndarray[j]
-        Signed clearance [m]: distance to the nearest blocked cell, minus the depth into it.
+        face for a point inside a blocked cell; back onto the map for a point off it).
+    gap : ndarray[k]
+        Signed clearance [m]: distance to the nearest blocked cell, minus the depth into it;
+        off the map, minus the distance to the map.
     """
-    p_all = np.asarray(points_en, dtype=float).reshape(-1, 2)
-    ny, nx = nearest_blocked.shape[1:]
-    ix = np.floor(p_all[:, 0] / cell_m).astype(int)
-    iy = np.floor(p_all[:, 1] / cell_m).astype(int)
-    on = np.nonzero((ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny))[0]
-    by = nearest_blocked[0][iy[on], ix[on]]
-    bx = nearest_blocked[1][iy[on], ix[on]]
-    lo = np.stack([bx * cell_m, by * cell_m], axis=1).astype(float)
+    p = np.asarray(points_en, dtype=float).reshape(-1, 2)
+    ny, nx = nearest_blocked.shape[1] - 2, nearest_blocked.shape[2] - 2
+    size = np.array([nx * cell_m, ny * cell_m])
+    normal = np.zeros_like(p)
+    gap = np.zeros(p.shape[0])
+    inside_map = np.all((p >= 0.0) & (p < size), axis=1)
+    off = ~inside_map
+    if np.any(off):
+        q = np.clip(p[off], 0.0, size)
+        d = q - p[off]
+        dist = np.hypot(d[:, 0], d[:, 1])
+        gap[off] = -dist
+        normal[off] = d / np.maximum(dist, 1e-12)[:, None]
+    on = np.nonzero(inside_map)[0]
+    ix = np.floor(p[on, 0] / cell_m).astype(int) + 1
+    iy = np.floor(p[on, 1] / cell_m).astype(int) + 1
+    # The nearest blocked cell by centre distance from the point's cell can miss a blocked
+    # neighbour whose face the point is right next to (ties between neighbours): take the
+    # nearest box among the nearest blocked cells of the point's cell and its 8 neighbours.
+    # Exact whenever a blocked cell is within one cell; never below the true clearance.
+    ys = np.clip(iy[:, None] + _RING[None, :, 0], 0, ny + 1)
+    xs = np.clip(ix[:, None] + _RING[None, :, 1], 0, nx + 1)
+    cand_y = nearest_blocked[0][ys, xs] - 1
+    cand_x = nearest_blocked[1][ys, xs] - 1
+    lo9 = np.stack([cand_x * cell_m, cand_y * cell_m], axis=-1).astype(float)  # [j, 9, 2]
+    d9 = p[on][:, None, :] - np.clip(p[on][:, None, :], lo9, lo9 + cell_m)
+    best = np.argmin(np.hypot(d9[..., 0], d9[..., 1]), axis=1)
+    rows = np.arange(on.size)
+    lo = lo9[rows, best]
     hi = lo + cell_m
-    p = p_all[on]
-    d = p - np.clip(p, lo, hi)
-    gap = np.hypot(d[:, 0], d[:, 1])
-    inside = gap < 1e-9
-    normal = np.zeros_like(d)
-    normal[~inside] = d[~inside] / gap[~inside, None]
-    if np.any(inside):
-        pin = p[inside]
+    d = d9[rows, best]
+    g = np.hypot(d[:, 0], d[:, 1])
+    n = np.zeros_like(d)
+    blocked = g < 1e-9
+    n[~blocked] = d[~blocked] / g[~blocked, None]
+    if np.any(blocked):
+        pin = p[on][blocked]
         pen = np.stack(
             [
-                pin[:, 0] - lo[inside, 0],
-                hi[inside, 0] - pin[:, 0],
-                pin[:, 1] - lo[inside, 1],
-                hi[inside, 1] - pin[:, 1],
+                pin[:, 0] - lo[blocked, 0],
+                hi[blocked, 0] - pin[:, 0],
+                pin[:, 1] - lo[blocked, 1],
+                hi[blocked, 1] - pin[:, 1],
             ],
             axis=1,
         )
         face = np.argmin(pen, axis=1)
-        normal[inside] = _FACES[face]
-        gap[inside] = -pen[np.arange(pin.shape[0]), face]
-    return on, normal, gap
+        n[blocked] = _FACES[face]
+        g[blocked] = -pen[np.arange(pin.shape[0]), face]
+    normal[on] = n
+    gap[on] = g
+    return normal, gap
 
 
 def contact_clearance(
     points_en: np.ndarray, t_s: np.ndarray, contacts: Sequence[tuple], margin_m: float
 ) -> np.ndarray:
-    """Smallest clearance [m] of each trajectory from the contacts' predicted discs.
+    """Clearance [m] of each sample of each trajectory from the contacts' predicted discs.
 
     Parameters
     ----------
@@ -90,14 +123,14 @@ def contact_clearance(
 
     Returns
     -------
-    ndarray[m]
-        ``min_k |p_k − c_k| − radius − margin`` over the samples and contacts (``+inf``
-        without contacts).
+    ndarray[m, n]
+        ``|p_k − c_k| − radius − margin``, the smallest over the contacts (``+inf`` without
+        contacts).
     """
     pts = np.asarray(points_en, dtype=float)
-    out = np.full(pts.shape[0], np.inf)
+    out = np.full(pts.shape[:2], np.inf)
     for pos, vel, radius in contacts:
         c = np.asarray(pos, float)[None, :] + np.asarray(t_s)[:, None] * np.asarray(vel, float)
         d = np.hypot(*(pts - c[None, :, :]).transpose(2, 0, 1)) - float(radius) - margin_m
-        out = np.minimum(out, d.min(axis=1))
+        out = np.minimum(out, d)
     return out

@@ -27,9 +27,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.ndimage import distance_transform_edt
 
-from mtvsim.control.clearance import cell_clearance, contact_clearance
+from mtvsim.control.clearance import cell_clearance, contact_clearance, nearest_blocked_cells
 from mtvsim.control.evasion import choose_manoeuvre, manoeuvre_inputs
 from mtvsim.control.laguerre import make_basis
 from mtvsim.control.prediction import Predictor
@@ -329,7 +328,7 @@ class LaguerreMPC:
             if (
                 s.evasive_check
                 and n_var > nb
-                and self._clearance(y_pred[None], env)[0] < s.evasive_better_m
+                and self._clearance(y_pred[None], env)[0][0] < s.evasive_better_m
             ):
                 j, clear, u_j, y_j = self._manoeuvre_check(x_vehicle, u_nom, u_prev, y_ref, env)
                 if j:
@@ -369,25 +368,30 @@ class LaguerreMPC:
             depth_cmd_m=env.depth_cmd_m,
         )
         en = pred.en
-        clear = self._clearance(en, env)
+        clear, free, first = self._clearance(en, env)
         cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
-        j = choose_manoeuvre(clear, cost, s.evasive_better_m)
+        j = choose_manoeuvre(clear, cost, s.evasive_better_m, free, first)
         return j, clear, inputs[j], en[j]
 
-    def _clearance(self, en: np.ndarray, env: MPCEnvironment) -> np.ndarray:
-        """Smallest clearance [m] of trajectories ``en[m, n, 2]`` from the contacts (beyond
-        radius + ``obstacle_margin_m``) and the blocked cells (beyond ``cell_margin_m``)."""
+    def _clearance(self, en: np.ndarray, env: MPCEnvironment):
+        """Clearance of trajectories ``en[m, n, 2]`` from the contacts and the blocked cells.
+
+        Returns, per trajectory: the smallest clearance beyond the margins (radius +
+        ``obstacle_margin_m``, ``cell_margin_m``) [m]; the smallest without them [m]
+        (negative = touching); and the first sample that touches (``n`` if none).
+        """
         s = self.settings
         m, n = en.shape[:2]
-        clear = contact_clearance(
-            en, s.dt_s * np.arange(1, n + 1), env.contacts, s.obstacle_margin_m
-        )
-        if env.traversable is not None and not np.all(env.traversable):
-            on, _, gap = cell_clearance(en.reshape(-1, 2), self._mask_cache[1], env.cell_m)
-            per = np.full(m * n, np.inf)
-            per[on] = gap - s.cell_margin_m
-            clear = np.minimum(clear, per.reshape(m, n).min(axis=1))
-        return clear
+        free_k = contact_clearance(en, s.dt_s * np.arange(1, n + 1), env.contacts, 0.0)
+        soft_k = free_k - s.obstacle_margin_m
+        if env.traversable is not None:
+            _, gap = cell_clearance(en.reshape(-1, 2), self._mask_cache[1], env.cell_m)
+            gap = gap.reshape(m, n)
+            soft_k = np.minimum(soft_k, gap - s.cell_margin_m)
+            free_k = np.minimum(free_k, gap)
+        touching = free_k < 0.0
+        first = np.where(touching.any(axis=1), np.argmax(touching, axis=1), n)
+        return soft_k.min(axis=1), free_k.min(axis=1), first
 
     # ------------------------------------------------------------------ QP pieces
     def _cost(self, u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head):
@@ -483,22 +487,17 @@ class LaguerreMPC:
         return -ne, gap, np.concatenate(groups)
 
     def _cell_rows(self, y_nom, env: MPCEnvironment):
-        """Clearance rows from the nearest non-traversable cell of each nominal sample."""
+        """Clearance rows from the nearest non-traversable cell (or the map's edge) of each
+        nominal sample."""
         s = self.settings
         mask = np.asarray(env.traversable, dtype=bool)
         cell = float(env.cell_m)
         if mask.ndim != 2 or cell <= 0:
             raise InputError("mpc.environment.traversable: need a 2-D bool array and cell_m > 0")
-        if not mask.all() and (
-            self._mask_cache is None or not np.array_equal(self._mask_cache[0], mask)
-        ):
-            _, idx = distance_transform_edt(mask, return_indices=True)
-            self._mask_cache = (mask.copy(), idx)
-        if mask.all():
-            return np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=int)
-        k, nrm, gap = cell_clearance(y_nom, self._mask_cache[1], cell)
-        if k.size == 0:
-            return np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=int)
+        if self._mask_cache is None or not np.array_equal(self._mask_cache[0], mask):
+            self._mask_cache = (mask.copy(), nearest_blocked_cells(mask))
+        nrm, gap = cell_clearance(y_nom, self._mask_cache[1], cell)
+        k = np.arange(y_nom.shape[0])
         need = s.cell_margin_m
         sel = gap < need + s.obstacle_lookout_m
         return nrm[sel], gap[sel] - need, k[sel]

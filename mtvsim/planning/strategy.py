@@ -621,6 +621,11 @@ class ReplanStrategy:
             return None
         d = np.hypot((ix + 0.5) * s.cell_m - target[0], (iy + 0.5) * s.cell_m - target[1])
         j = int(np.argmin(d))
+        if d[j] > s.alternate_behind_m + 2.0 * s.cell_m:
+            # The point behind lies on land or across it: the nearest usable cell is not
+            # behind the contact (measured: a cell 2.7 km away, round an island), and a plan
+            # to it is a detour that never ends the leg. Re-plan simply instead.
+            return None
         goal = (int(ix[j]), int(iy[j]), int(k) % 8)
         # Already about there (or the point is behind the vehicle's turn circle): no
         # alternate; the caller falls back to a simple re-plan.

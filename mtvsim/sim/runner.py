@@ -327,11 +327,35 @@ class _MissionRun:
 
     def _decide(self, d) -> None:
         self.rec.event(self.t, f"strategy:{d.kind}", d.reason)
+        before = None if self.plan is None else self.plan.cost
         if d.kind == "alternate":
             self.active_planner = make_planner(self.s.algorithm, self.s.lattice(), d.goal_state)
         elif d.kind == "final":
             self.active_planner = self.leg_planner
         self._replan(d.kind)
+        if d.kind == "alternate" and self._detour(before):
+            # A point "behind" a contact whose velocity is badly estimated can lie kilometres
+            # away round an island (measured: a 10 km plan against 1.6 km to the goal); going
+            # there never ends the leg. Give the alternate up for a plan to the goal.
+            fallback = self.s.strategy.on_plan_failed(self.t)
+            if fallback is not None:
+                self.rec.event(
+                    self.t,
+                    f"strategy:{fallback.kind}",
+                    f"the alternate plan ({self.plan.cost:.0f} m) is a detour against the "
+                    f"{before:.0f} m plan to the goal; final plan to the goal instead",
+                )
+                self.active_planner = self.leg_planner
+                self._replan(fallback.kind)
+
+    def _detour(self, goal_cost_m: float | None) -> bool:
+        """Whether the plan just made to an alternate point is longer than twice the plan to
+        the goal it replaces, plus ten cells [m]."""
+        if goal_cost_m is None or self.plan is None or self.plan.cost is None:
+            return False
+        if self.s.strategy.mode != "alternate":
+            return False
+        return self.plan.cost > 2.0 * goal_cost_m + 10.0 * self.s.grid.cell_m
 
     def _arrived(self, i: int, X: np.ndarray) -> bool:
         """Leg reached at row ``i`` of the chunk; True when it was the last leg."""

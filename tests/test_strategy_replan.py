@@ -305,3 +305,20 @@ def test_an_unreachable_alternate_does_not_count_as_passed():
     assert s2.on_scan(1.0, (10, 20, 2), plan, ([(30, 20)], []), [tr], _free()).kind == "alternate"
     s2.on_plan_failed(2.0)
     assert s2.on_scan(3.0, (10, 20, 2), plan, ([(30, 20)], []), [tr], _free()).kind == "replan"
+
+
+def test_no_alternate_when_the_point_behind_is_far_inside_land():
+    # A contact heading north at 2 m/s: the point behind it when the vehicle gets there is
+    # predicted several hundred metres north. With land over the whole north of the map that
+    # point is deep inside it, the nearest usable cell is nowhere behind the contact, and a
+    # second block is a simple re-plan; with open water it is an alternate.
+    plan = _east_plan()
+    tr = _track(2, (30, 20), (0.0, 2.0))
+    for land_from, expect in ((None, "alternate"), (23, "replan")):
+        free = _free()
+        if land_from is not None:
+            free[land_from:, :] = False
+        s = _strategy(alternate_behind_m=200.0)
+        s.on_scan(0.0, (10, 20, 2), plan, ([(30, 20)], []), [tr], free)
+        d = s.on_scan(1.0, (10, 20, 2), plan, ([(30, 20)], []), [tr], free)
+        assert d.kind == expect, land_from

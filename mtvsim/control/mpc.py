@@ -232,14 +232,7 @@ class LaguerreMPC:
             central = s.differences == "central" or (s.differences == "auto" and shifted)
             if it > 1 and s.relinearize == "nominal":
                 # Chord step: a new nominal rollout only, the sensitivities kept.
-                pred = self.predictor.predict(
-                    x_vehicle,
-                    u_nom[None, :],
-                    u_prev,
-                    current,
-                    speed_cmd_mps=env.speed_cmd_mps,
-                    depth_cmd_m=env.depth_cmd_m,
-                )
+                pred = self._rollout(x_vehicle, u_nom[None, :], u_prev, current, env)
                 y_nom = pred.en[0]
                 h_nom = pred.heading[0]
             else:
@@ -249,14 +242,7 @@ class LaguerreMPC:
                     batch.append(u_lin[None, :] - pert)
                 elif shifted:
                     batch.append(u_lin[None, :])
-                pred = self.predictor.predict(
-                    x_vehicle,
-                    np.vstack(batch),
-                    u_prev,
-                    current,
-                    speed_cmd_mps=env.speed_cmd_mps,
-                    depth_cmd_m=env.depth_cmd_m,
-                )
+                pred = self._rollout(x_vehicle, np.vstack(batch), u_prev, current, env)
                 y_nom = pred.en[0]
                 h_nom = pred.heading[0]
                 if central:
@@ -330,7 +316,9 @@ class LaguerreMPC:
                 and n_var > nb
                 and self._clearance(y_pred[None], env)[0][0] < s.evasive_better_m
             ):
-                j, clear, u_j, y_j = self._manoeuvre_check(x_vehicle, u_nom, u_prev, y_ref, env)
+                j, clear, u_j, y_j = self._manoeuvre_check(
+                    x_vehicle, u_nom, u_prev, current, y_ref, env
+                )
                 if j:
                     status = (
                         f"evasive: the QP answer comes {-clear[0]:.0f} m inside the clearance, "
@@ -353,21 +341,26 @@ class LaguerreMPC:
             n_rows=n_rows,
         )
 
-    def _manoeuvre_check(self, x_vehicle, u_nom, u_prev, y_ref, env: MPCEnvironment):
+    def _rollout(self, x_vehicle, inputs, u_prev: float, current, env: MPCEnvironment):
+        """The prediction model's rollouts of input sequences ``[m, n]`` [rad/s] from the
+        vehicle's state, in the current ``current`` (NED) [m/s] and the environment's speed and
+        depth commands."""
+        return self.predictor.predict(
+            x_vehicle,
+            inputs,
+            u_prev,
+            current,
+            speed_cmd_mps=env.speed_cmd_mps,
+            depth_cmd_m=env.depth_cmd_m,
+        )
+
+    def _manoeuvre_check(self, x_vehicle, u_nom, u_prev, current, y_ref, env: MPCEnvironment):
         """Roll out the QP's answer and the fixed manoeuvres (:mod:`mtvsim.control.evasion`)
         through the prediction model; returns the chosen index (0 = the answer), every
         rollout's smallest clearance [m], and the chosen input and positions."""
         s = self.settings
         inputs = np.vstack([u_nom[None, :], self._manoeuvres])
-        pred = self.predictor.predict(
-            x_vehicle,
-            inputs,
-            u_prev,
-            np.asarray(env.current_ned, dtype=float).reshape(3),
-            speed_cmd_mps=env.speed_cmd_mps,
-            depth_cmd_m=env.depth_cmd_m,
-        )
-        en = pred.en
+        en = self._rollout(x_vehicle, inputs, u_prev, current, env).en
         clear, free, first = self._clearance(en, env)
         cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
         j = choose_manoeuvre(clear, cost, s.evasive_better_m, free, first)

@@ -96,3 +96,14 @@ def test_bad_inputs_raise_input_error(mtv, x0):
         mtv.simulate(x0[:5], [0.0, 1.0, 2.0], None, 0.04, 5)
     with pytest.raises(InputError, match="unknown vehicle"):
         Vehicle("titanic")
+
+
+def test_course_over_ground_is_the_ground_velocity_direction_not_the_yaw():
+    x = np.zeros(NX)
+    x[IX.yaw] = np.deg2rad(30.0)
+    x[IX.u], x[IX.v] = 2.0, 2.0  # crabbing: forward and to starboard at once
+    assert np.rad2deg(Vehicle.course_over_ground(x)) == pytest.approx(75.0)
+    slow = x.copy()
+    slow[IX.u], slow[IX.v] = 0.05, 0.05
+    assert Vehicle.course_over_ground(slow, yaw_below_mps=0.1) == pytest.approx(np.deg2rad(30))
+    assert np.rad2deg(Vehicle.course_over_ground(slow)) == pytest.approx(75.0)

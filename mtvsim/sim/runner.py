@@ -203,9 +203,7 @@ class _MissionRun:
         heading and makes the planner send the vehicle round a loop."""
         x = self._sensed()
         e, n = float(x[IX.east]), float(x[IX.north])
-        v_ned = Vehicle.velocity_ned(x)
-        moving = float(np.hypot(v_ned[0], v_ned[1])) > 0.1
-        h = float(np.arctan2(v_ned[1], v_ned[0])) if moving else float(x[IX.yaw])
+        h = Vehicle.course_over_ground(x, yaw_below_mps=0.1)
         g = self.s.grid
         ix, iy = g.cell_of(min(max(e, 0.0), g.width_m - 1e-6), min(max(n, 0.0), g.height_m - 1e-6))
         return (ix, iy, heading_to_index(h))
@@ -362,9 +360,7 @@ class _MissionRun:
         leg = self.leg
         # The required heading is a direction of travel (a lattice heading), so it is judged
         # on the course over ground; in a cross current the yaw differs by the crab angle.
-        v_ned = Vehicle.velocity_ned(X[i])
-        course = float(np.arctan2(v_ned[1], v_ned[0]))
-        err = arrival_heading_error_deg(course, leg.heading_rad)
+        err = arrival_heading_error_deg(Vehicle.course_over_ground(X[i]), leg.heading_rad)
         yaw_err = arrival_heading_error_deg(float(X[i, IX.yaw]), leg.heading_rad)
         t = self.t - (len(X) - 1 - i) * self.dt
         self.legs[self.leg_index] = LegResult(

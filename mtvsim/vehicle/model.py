@@ -119,6 +119,18 @@ class Vehicle:
         R = rotation_body_to_ned(x[IX.roll], x[IX.pitch], x[IX.yaw])
         return R @ x[0:3]
 
+    @staticmethod
+    def course_over_ground(x: np.ndarray, yaw_below_mps: float | None = None) -> float:
+        """Direction of the velocity over ground [rad, compass].
+
+        With ``yaw_below_mps`` [m/s], the yaw instead when the horizontal ground speed is no
+        more than that (a vehicle barely moving has no meaningful course).
+        """
+        v_ned = Vehicle.velocity_ned(x)
+        if yaw_below_mps is not None and float(np.hypot(v_ned[0], v_ned[1])) <= yaw_below_mps:
+            return float(np.asarray(x, dtype=float)[IX.yaw])
+        return float(np.arctan2(v_ned[1], v_ned[0]))
+
     def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, env=None) -> np.ndarray:
         """Pure numpy state derivative (reference, see ``dynamics.derivatives``)."""
         return derivatives(t, x, u, _vec3(env, "env"), self.params)

@@ -304,12 +304,16 @@ class _MissionRun:
             "predicted-sweep-dropped",
             f"no path with the predicted sweep; {len(freed)} cells freed",
         )
-        for p in {
-            id(self.leg_planner): self.leg_planner,
-            id(self.active_planner): self.active_planner,
-        }.values():
-            p.update(cells_blocked=blocked, cells_freed=freed)
+        self._update_planners(blocked, freed)
         return self._make_plan(kind)
+
+    def _update_planners(self, blocked, freed) -> None:
+        """Pass belief changes to the leg's planner and, if another, the alternate's."""
+        planners = [self.leg_planner]
+        if self.active_planner is not self.leg_planner:
+            planners.append(self.active_planner)
+        for p in planners:
+            p.update(cells_blocked=blocked, cells_freed=freed)
 
     def _no_path_now(self) -> None:
         # A detected contact can close a passage for a while: keep the old plan and retry at
@@ -381,12 +385,7 @@ class _MissionRun:
         res = scan_and_update(self.s, self.t, truth, self._pose_est(), state[:2])
         self.rec.sonar(self.t, res)
         if res.blocked or res.freed:
-            planners = {
-                id(self.leg_planner): self.leg_planner,
-                id(self.active_planner): self.active_planner,
-            }
-            for p in planners.values():
-                p.update(cells_blocked=res.blocked, cells_freed=res.freed)
+            self._update_planners(res.blocked, res.freed)
         d = self.s.strategy.on_scan(
             self.t,
             state,

@@ -7,7 +7,7 @@ from mtvsim.guidance.bspline import (
     clamped_uniform_knots,
     control_points_ahead,
 )
-from mtvsim.guidance.spline_guidance import SplineGuidance
+from mtvsim.guidance.spline_guidance import SplineGuidance, reference_samples
 from mtvsim.guidance.transition import BlendedReference
 
 __all__ = [
@@ -18,4 +18,5 @@ __all__ = [
     "along_track_speed",
     "clamped_uniform_knots",
     "control_points_ahead",
+    "reference_samples",
 ]

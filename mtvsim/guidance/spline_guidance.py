@@ -8,10 +8,15 @@ from __future__ import annotations
 import numpy as np
 
 from mtvsim.core.errors import InputError
-from mtvsim.guidance.bspline import ReferenceTrajectory, control_points_ahead
+from mtvsim.guidance.bspline import (
+    ArcLengthPath,
+    ReferenceTrajectory,
+    along_track_speed,
+    control_points_ahead,
+)
 from mtvsim.guidance.transition import BlendedReference
 
-__all__ = ["SplineGuidance"]
+__all__ = ["SplineGuidance", "reference_samples"]
 
 
 class SplineGuidance:
@@ -108,6 +113,42 @@ class SplineGuidance:
         self, position_en: np.ndarray, speed_mps: float, dt_s: float = 0.5, n: int = 120
     ) -> np.ndarray:
         """Reference samples ``[n, 2]`` (east, north) [m] for the MPC from the current position."""
-        ref = self.update(position_en)
-        s0 = ref.project(float(position_en[0]), float(position_en[1]))
-        return ref.sample(s0, speed_mps, dt_s, n)
+        return reference_samples(self.update(position_en), position_en, speed_mps, dt_s, n)[1]
+
+
+def reference_samples(
+    trajectory: ArcLengthPath,
+    position_en: np.ndarray,
+    speed_mps: float,
+    dt_s: float = 0.5,
+    n: int = 120,
+    current_ned: np.ndarray | None = None,
+) -> tuple[float, np.ndarray]:
+    """The reference the MPC is handed, from the vehicle's projection on ``trajectory``.
+
+    Parameters
+    ----------
+    trajectory : ReferenceTrajectory or BlendedReference
+        The current reference (:meth:`SplineGuidance.update`).
+    position_en : ndarray[2]
+        Vehicle position ``(east, north)`` [m].
+    speed_mps : float
+        Speed through the water [m/s].
+    dt_s, n : float, int
+        Sample interval [s] and number of samples.
+    current_ned : ndarray[3], optional
+        Current (north, east, down) [m/s] the MPC assumes: the samples then move at the
+        ground speed the vehicle makes along the curve in it (:func:`along_track_speed`);
+        without it, at ``speed_mps``.
+
+    Returns
+    -------
+    heading_rad : float
+        Compass heading of the curve at the vehicle's projection [rad].
+    samples : ndarray[n, 2]
+        ``(east, north)`` [m] at ``k·dt_s``, ``k = 1…n``.
+    """
+    s0 = trajectory.project(float(position_en[0]), float(position_en[1]))
+    heading = float(trajectory.heading_at(s0))
+    v = speed_mps if current_ned is None else along_track_speed(speed_mps, current_ned, heading)
+    return heading, trajectory.sample(s0, v, dt_s, n)

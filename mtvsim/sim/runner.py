@@ -24,7 +24,7 @@ import numpy as np
 
 from mtvsim.control import MPCEnvironment
 from mtvsim.core.angles import heading_to_index
-from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, along_track_speed
+from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
 from mtvsim.sim.legs import arrival_heading_error_deg
@@ -411,12 +411,11 @@ class _MissionRun:
             else self.est.current_ned
         )
         traj = self.guidance.update(pos)
-        s0 = traj.project(pos[0], pos[1])
-        heading_ref = float(traj.heading_at(s0))
         # The reference moves at the ground speed the vehicle makes along it in the current the
         # MPC assumes; at the water speed it would run away from (or lag) the vehicle.
-        v_ref = along_track_speed(self.command[1], current, heading_ref)
-        y_ref = traj.sample(s0, v_ref, cfg.dt_s, cfg.n_samples)
+        heading_ref, y_ref = reference_samples(
+            traj, pos, self.command[1], cfg.dt_s, cfg.n_samples, current
+        )
         env = MPCEnvironment(
             current_ned=current,
             contacts=[

@@ -31,7 +31,7 @@ import numpy as np
 from mtvsim.control import LaguerreMPC, MPCEnvironment, MPCSettings, make_predictor
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import FOOT_M, KNOT_MPS
-from mtvsim.guidance import SplineGuidance, along_track_speed
+from mtvsim.guidance import SplineGuidance, along_track_speed, reference_samples
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
 
 __all__ = [
@@ -177,9 +177,9 @@ def run_track(
         t0 = j * s.period_s
         pos = np.array([x[IX.east], x[IX.north]])
         ref = guidance.update(pos)
-        heading_ref = float(ref.heading_at(ref.project(*pos)))
-        v_ref = along_track_speed(speed, mcur, heading_ref) if ground_speed_reference else speed
-        y_ref = guidance.reference(pos, v_ref, s.dt_s, s.n_samples)
+        _, y_ref = reference_samples(
+            ref, pos, speed, s.dt_s, s.n_samples, mcur if ground_speed_reference else None
+        )
         t_wall = time.perf_counter()
         res = mpc.step(x, y_ref, env)
         secs.append(time.perf_counter() - t_wall)

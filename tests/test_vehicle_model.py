@@ -32,7 +32,7 @@ def test_state_names_and_indices():
 def test_limits_are_attributes(mtv):
     assert mtv.max_yaw_rate_rad_s == pytest.approx(np.radians(1.5))
     assert mtv.min_speed_mps == pytest.approx(2 * KNOT)
-    assert mtv.max_speed_mps == pytest.approx(7 * KNOT)
+    assert mtv.max_speed_mps == pytest.approx(10 * KNOT)  # the 10-kn set is usable
     assert mtv.params.max_yaw_rate_rad_s == mtv.max_yaw_rate_rad_s
     assert "ESTIMATE" in mtv.label
 

@@ -1,4 +1,4 @@
-"""``mtvsim maneuver``: standard trials (turn, zigzag, speed, step) of a vehicle model.
+"""``mtvsim maneuver``: standard trials (turn, zigzag, spiral, speed, step) of a vehicle model.
 
 Units at this boundary: knots, feet, degrees and rpm (SI inside). Every trial writes an HDF5
 log (``--log``, default ``maneuver-<trial>-<vehicle>.h5`` in the working directory) and, with
@@ -91,18 +91,34 @@ def _with_common(f):
 
 @maneuver.command("turn")
 @click.option("--speed-knots", type=float, required=True, help="Approach speed [kn].")
-@click.option("--yaw-rate-deg-s", type=float, help="Yaw-rate command [deg/s] (default: maximum).")
-@click.option("--rudder-deg", type=float, help="Open-loop helm rudder [deg] (positive starboard).")
+@click.option(
+    "--yaw-rate-deg-s",
+    type=float,
+    help="Yaw-rate command [deg/s], negative to port (default: the autopilot's limit).",
+)
+@click.option(
+    "--rudder-deg",
+    type=float,
+    help="Open-loop helm rudder [deg]: positive starboard, negative port, 0 straight.",
+)
 @_with_common
 def turn_cmd(speed_knots, yaw_rate_deg_s, rudder_deg, vehicle, depth_ft, log, plot, as_json):
-    """Turning circle to starboard at constant depth: time to 90°, tactical diameter, ..."""
+    """Turning circle to either side at constant depth: time to 90° (with the autopilot's
+    yaw-rate limit, and the hull's with the rudder hard over), diameters, steady yaw rate."""
     from mtvsim.sim.maneuvers import turn
 
     if yaw_rate_deg_s is not None and rudder_deg is not None:
         raise InputError("--yaw-rate-deg-s and --rudder-deg: give one of them, not both")
     _positive(speed_knots, "--speed-knots", "kn")
-    _positive(yaw_rate_deg_s, "--yaw-rate-deg-s", "deg/s")
-    _positive(rudder_deg, "--rudder-deg", "deg")
+    for value, option, unit in ((yaw_rate_deg_s, "--yaw-rate-deg-s", "deg/s"),
+                                (rudder_deg, "--rudder-deg", "deg")):  # fmt: skip
+        if value is not None and not math.isfinite(value):
+            raise InputError(f"{option}: {value:g} {unit} must be a finite number")
+    if yaw_rate_deg_s == 0:
+        raise InputError(
+            "--yaw-rate-deg-s: 0 is no turn; give a non-zero rate (negative to port) "
+            "or --rudder-deg 0 for the straight run"
+        )
     veh = _vehicle(vehicle)
     res = turn(
         veh,
@@ -138,6 +154,41 @@ def zigzag_cmd(speed_knots, rudder_deg, switch_deg, vehicle, depth_ft, log, plot
         depth_m=depth_ft * FOOT_M,
     )
     _emit(res, log, plot, as_json, "zigzag")
+
+
+@maneuver.command("spiral")
+@click.option("--speed-knots", type=float, required=True, help="Speed through the water [kn].")
+@click.option("--max-rudder-deg", type=float, help="Largest helm angle [deg] (default: fin limit).")
+@click.option("--step-deg", type=float, default=5.0, show_default=True, help="Rudder step [deg].")
+@click.option("--hold-s", type=float, help="Hold per rudder angle [s] (default max(60, 40 L/U)).")
+@click.option("--no-reverse", is_flag=True, help="Skip the reverse (Bech) spiral.")
+@click.option("--vehicle", default="mtv", show_default=True, help="mtv | remus100 | FILE.yaml")
+@click.option("--depth-ft", type=float, default=20.0, show_default=True, help="Depth held [ft].")
+@click.option(
+    "--log", "log", metavar="PATH", help="HDF5 log (default maneuver-spiral-<vehicle>.h5)."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
+def spiral_cmd(
+    speed_knots, max_rudder_deg, step_deg, hold_s, no_reverse, vehicle, depth_ft, log, as_json
+):
+    """Dieudonné direct spiral (rudder +max → −max → +max) and reverse spiral: steady yaw
+    rate against rudder and the width of any hysteresis loop (directional instability)."""
+    from mtvsim.sim.maneuvers import spiral
+
+    _positive(speed_knots, "--speed-knots", "kn")
+    _positive(max_rudder_deg, "--max-rudder-deg", "deg")
+    _positive(step_deg, "--step-deg", "deg")
+    _positive(hold_s, "--hold-s", "s")
+    res = spiral(
+        _vehicle(vehicle),
+        speed_knots * KNOT_MPS,
+        max_rudder_rad=None if max_rudder_deg is None else math.radians(max_rudder_deg),
+        step_rad=math.radians(step_deg),
+        hold_s=hold_s,
+        depth_m=depth_ft * FOOT_M,
+        reverse=not no_reverse,
+    )
+    _emit(res, log, None, as_json, "spiral")
 
 
 @maneuver.command("speed")

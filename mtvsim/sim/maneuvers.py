@@ -1,6 +1,7 @@
-"""Standard maneuvering trials of a :class:`~mtvsim.vehicle.Vehicle`: turn, zigzag, speed, and
-the closed-loop yaw-rate step response. Each returns a result object (arrays with units and a
-``summary()`` dict); :func:`write_maneuver_log` writes one to an HDF5 log; the CLI only prints.
+"""Standard maneuvering trials of a :class:`~mtvsim.vehicle.Vehicle`: turn (to either side),
+zigzag, direct and reverse spiral, speed, and the closed-loop yaw-rate step response. Each
+returns a result object (arrays with units and a ``summary()`` dict);
+:func:`write_maneuver_log` writes one to an HDF5 log; the CLI only prints.
 
 Frames: NED positions [m], yaw [rad] continuous; yaw rate > 0 turns to starboard. A rudder
 angle given to these trials is *helm* rudder: positive turns to starboard (the model's virtual
@@ -23,8 +24,10 @@ from mtvsim.vehicle.model import BASE_STEP_S
 __all__ = [
     "DEFAULT_DEPTH_M",
     "ManeuverResult",
+    "hull_time_to_heading_change",
     "speed_at_rpm",
     "speed_table",
+    "spiral",
     "turn",
     "write_maneuver_log",
     "yaw_rate_step",
@@ -119,6 +122,45 @@ def _water_speed(states: np.ndarray) -> np.ndarray:
     return np.linalg.norm(states[:, IX.u : IX.w + 1], axis=1)
 
 
+def _turn_side(value: float) -> float:
+    """+1 for a turn to starboard (or straight ahead), -1 to port."""
+    return -1.0 if value < 0.0 else 1.0
+
+
+def hull_time_to_heading_change(
+    vehicle: Vehicle,
+    speed_mps: float,
+    angle_rad: float = math.pi / 2,
+    side: float = 1.0,
+    depth_m: float = DEFAULT_DEPTH_M,
+    max_duration_s: float = 600.0,
+) -> float | None:
+    """Time for the hull to turn ``angle_rad`` with the rudder hard over [s], or None.
+
+    From trimmed straight flight at ``speed_mps`` [m/s] the helm rudder steps to the fin limit
+    (to starboard for ``side`` > 0) and stays there, open loop; depth, roll and speed loops
+    stay closed. This is a property of hull, fins and speed, not of the autopilot's yaw-rate
+    limit (compare :func:`turn`'s ``time_to_90deg_s``).
+    """
+    speed_mps = _check_speed(vehicle, speed_mps)
+    depth_m = _check_depth(depth_m)
+    rud = _turn_side(side) * vehicle.params.fins.max_angle_rad
+    x0 = vehicle.initial_state(0.0, 0.0, depth_m, 0.0, speed_mps)
+    cmd = np.array([0.0, speed_mps, depth_m])
+    chunk = 250
+    parts = [x0[None, :]]
+    x = x0
+    for _ in range(max(1, int(max_duration_s / (chunk * BASE_STEP_S)))):
+        X = vehicle.simulate(x, cmd, None, BASE_STEP_S, chunk, rudder_override_rad=-rud)
+        parts.append(X)
+        x = X[-1]
+        if _turn_side(side) * (x[IX.yaw] - x0[IX.yaw]) >= angle_rad:
+            break
+    S = np.vstack(parts)
+    t = np.arange(len(S)) * BASE_STEP_S
+    return _first_time(t, _turn_side(side) * (S[:, IX.yaw] - x0[IX.yaw]), angle_rad)
+
+
 def turn(
     vehicle: Vehicle,
     speed_mps: float,
@@ -126,8 +168,9 @@ def turn(
     rudder_rad: float | None = None,
     depth_m: float = DEFAULT_DEPTH_M,
     max_duration_s: float = 1800.0,
+    hull_figure: bool = True,
 ) -> ManeuverResult:
-    """Turning circle from trimmed straight flight at constant depth, to starboard.
+    """Turning circle from trimmed straight flight at constant depth, to either side.
 
     Parameters
     ----------
@@ -135,21 +178,30 @@ def turn(
     speed_mps : float
         Approach speed through the water [m/s] (held by the autopilot).
     yaw_rate_rad_s : float, optional
-        Yaw-rate command [rad/s]; default the autopilot's maximum.
+        Yaw-rate command [rad/s], positive to starboard, negative to port, within the
+        autopilot's limit; default the limit, to starboard.
     rudder_rad : float, optional
-        Open-loop helm rudder [rad] (positive to starboard) instead of a yaw-rate command.
+        Open-loop helm rudder [rad] (positive to starboard, negative to port, zero for
+        straight ahead) instead of a yaw-rate command.
     depth_m : float
         Depth held [m].
     max_duration_s : float
-        Stop after this long if 360° has not been reached [s].
+        Stop after this long if 360° has not been reached [s] (a zero rudder stops after at
+        most 600 s).
+    hull_figure : bool
+        Also run the hard-over trial of :func:`hull_time_to_heading_change` for
+        ``hull_time_to_90deg_s``.
 
     Returns
     -------
     ManeuverResult
-        ``metrics``: ``time_to_90deg_s``, ``tactical_diameter_m`` (transfer perpendicular to
-        the approach at 180° of heading change), ``steady_yaw_rate_deg_s`` and
-        ``steady_speed_knots`` (means from 180° to 360°, or the last quarter), and
-        ``depth_error_max_m``.
+        ``metrics``: ``time_to_90deg_s`` (this trial: with a yaw-rate command it is limited
+        by the autopilot's ``max_yaw_rate``), ``hull_time_to_90deg_s`` (rudder hard over to
+        the same side, open loop), ``autopilot_yaw_rate_limit_deg_s``,
+        ``tactical_diameter_m`` (transfer perpendicular to the approach at 180° of heading
+        change, positive), ``turning_diameter_m`` (``2 U / |r|`` in the steady turn),
+        ``steady_yaw_rate_deg_s`` (signed: positive to starboard) and ``steady_speed_knots``
+        (means from 180° to 360°, or the last quarter), ``depth_error_max_m``.
     """
     speed_mps = _check_speed(vehicle, speed_mps)
     depth_m = _check_depth(depth_m)
@@ -157,45 +209,63 @@ def turn(
         raise InputError("turn: give a yaw rate or a rudder angle, not both")
     if rudder_rad is not None:
         lim = vehicle.params.fins.max_angle_rad
-        if not math.isfinite(rudder_rad) or not 0 < rudder_rad <= lim + 1e-12:
+        if not math.isfinite(rudder_rad) or abs(rudder_rad) > lim + 1e-12:
             raise InputError(
-                f"rudder: {math.degrees(rudder_rad):g} deg must be in (0, {math.degrees(lim):g}]"
+                f"rudder: {math.degrees(rudder_rad):g} deg must be within "
+                f"+/-{math.degrees(lim):g} (the fin limit)"
             )
         r_cmd = 0.0
         override = -float(rudder_rad)
+        side = _turn_side(rudder_rad)
+        if rudder_rad == 0.0:
+            max_duration_s = min(max_duration_s, 600.0)
     else:
         r_cmd = vehicle.max_yaw_rate_rad_s if yaw_rate_rad_s is None else float(yaw_rate_rad_s)
-        if not math.isfinite(r_cmd) or r_cmd <= 0:
-            raise InputError(f"yaw rate: {math.degrees(r_cmd):g} deg/s must be positive")
-        if r_cmd > vehicle.max_yaw_rate_rad_s * (1 + 1e-9):
+        if not math.isfinite(r_cmd) or r_cmd == 0:
             raise InputError(
-                f"yaw rate: {math.degrees(r_cmd):g} deg/s exceeds {vehicle.name}'s maximum "
-                f"{math.degrees(vehicle.max_yaw_rate_rad_s):g} deg/s"
+                f"yaw rate: {math.degrees(r_cmd):g} deg/s must be non-zero "
+                "(positive starboard, negative port)"
+            )
+        if abs(r_cmd) > vehicle.max_yaw_rate_rad_s * (1 + 1e-9):
+            raise InputError(
+                f"yaw rate: {math.degrees(r_cmd):g} deg/s exceeds {vehicle.name}'s autopilot "
+                f"limit +/-{math.degrees(vehicle.max_yaw_rate_rad_s):g} deg/s"
             )
         override = None
+        side = _turn_side(r_cmd)
     x0 = vehicle.initial_state(0.0, 0.0, depth_m, 0.0, speed_mps)
     cmd = np.array([r_cmd, speed_mps, depth_m])
     chunk = 250  # 10 s
     parts = []
     x = x0
     t_end = 0.0
-    while t_end < max_duration_s:
+    while t_end < max_duration_s - 1e-9:
         X = vehicle.simulate(x, cmd, None, BASE_STEP_S, chunk, rudder_override_rad=override)
         parts.append(X)
         x = X[-1]
         t_end += chunk * BASE_STEP_S
-        if x[IX.yaw] - x0[IX.yaw] >= 2 * math.pi + math.radians(10):
+        if side * (x[IX.yaw] - x0[IX.yaw]) >= 2 * math.pi + math.radians(10):
             break
     S = _series(x0, np.vstack(parts))
     t = np.arange(len(S)) * BASE_STEP_S
-    dpsi = S[:, IX.yaw] - x0[IX.yaw]
+    dpsi = side * (S[:, IX.yaw] - x0[IX.yaw])  # heading change towards the turn's side
+    hull = (
+        hull_time_to_heading_change(vehicle, speed_mps, math.pi / 2, side, depth_m)
+        if hull_figure
+        else None
+    )
     metrics = {
         "speed_cmd_knots": speed_mps / KNOT_MPS,
         "yaw_rate_cmd_deg_s": None if override is not None else math.degrees(r_cmd),
         "rudder_deg": None if rudder_rad is None else math.degrees(rudder_rad),
+        "side": "starboard" if side > 0 else "port",
         "time_to_90deg_s": _first_time(t, dpsi, math.pi / 2),
+        "hull_time_to_90deg_s": hull,
+        "autopilot_yaw_rate_limit_deg_s": math.degrees(vehicle.max_yaw_rate_rad_s),
+        "autopilot_yaw_rate_limit_reason": vehicle.params.max_yaw_rate_reason,
         "time_to_180deg_s": _first_time(t, dpsi, math.pi),
         "tactical_diameter_m": None,
+        "turning_diameter_m": None,
         "steady_yaw_rate_deg_s": None,
         "steady_speed_knots": None,
         "depth_error_max_m": float(np.max(np.abs(S[:, IX.down] - depth_m))),
@@ -204,12 +274,16 @@ def turn(
     }
     i180 = int(np.argmax(dpsi >= math.pi)) if np.any(dpsi >= math.pi) else None
     if i180 is not None:
-        metrics["tactical_diameter_m"] = float(S[i180, IX.east] - x0[IX.east])
+        metrics["tactical_diameter_m"] = float(side * (S[i180, IX.east] - x0[IX.east]))
         sel = (dpsi >= math.pi) & (dpsi <= 2 * math.pi)
     else:
         sel = t >= 0.75 * t[-1]
-    metrics["steady_yaw_rate_deg_s"] = float(np.degrees(np.mean(S[sel, IX.r])))
-    metrics["steady_speed_knots"] = float(np.mean(_water_speed(S[sel])) / KNOT_MPS)
+    r_ss = float(np.mean(S[sel, IX.r]))
+    u_ss = float(np.mean(_water_speed(S[sel])))
+    metrics["steady_yaw_rate_deg_s"] = math.degrees(r_ss)
+    metrics["steady_speed_knots"] = u_ss / KNOT_MPS
+    if abs(r_ss) > 1e-6:
+        metrics["turning_diameter_m"] = 2.0 * u_ss / abs(r_ss)
     cmds = np.tile(cmd, (len(S), 1))
     rud = np.full(len(S), np.nan)
     if override is not None:
@@ -303,6 +377,141 @@ def zigzag(
     cmds = np.tile(cmd, (len(S), 1))
     cmds[:, 0] = np.nan
     return ManeuverResult("zigzag", vehicle.name, vehicle.label, t, S, cmds, np.array(rud), metrics)
+
+
+def _spiral_rudders(max_deg: float, step_deg: float) -> list[float]:
+    """Helm angles [deg] from +max down to −max, finer near zero (where a loop opens)."""
+    fine = [a for a in (0.5, 1.0, 2.0, 3.0) if a < step_deg and a < max_deg]
+    coarse = list(np.arange(step_deg, max_deg + 1e-9, step_deg))
+    if not coarse or abs(coarse[-1] - max_deg) > 1e-9:
+        coarse.append(max_deg)
+    pos = sorted(set([round(float(a), 6) for a in fine + coarse]))
+    return [*reversed(pos), 0.0, *[-a for a in pos]]
+
+
+def spiral(
+    vehicle: Vehicle,
+    speed_mps: float,
+    max_rudder_rad: float | None = None,
+    step_rad: float = math.radians(5.0),
+    hold_s: float | None = None,
+    depth_m: float = DEFAULT_DEPTH_M,
+    reverse: bool = True,
+) -> ManeuverResult:
+    """Dieudonné direct spiral, and Bech's reverse spiral, from trimmed straight flight.
+
+    Direct spiral (ITTC 7.5-04-02-01): the helm rudder steps from +max to −max and back to
+    +max without resetting the vehicle, each angle held ``hold_s`` so the yaw rate settles; the
+    steady yaw rate (mean over the last 30 % of each hold) is recorded against the rudder. A
+    directionally unstable hull keeps turning the same way while the rudder crosses zero, so
+    the down- and up-sweeps differ over a band of angles: the hysteresis loop, whose width is
+    the measure of the instability. Reverse spiral: the yaw-rate loop of the autopilot holds
+    a series of yaw rates (its command limit lifted to the hull's hard-over rate) and the mean
+    rudder it needs is recorded; for an unstable hull this curve is not monotonic.
+    Depth, roll and speed loops stay closed throughout.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    speed_mps : float
+        Speed through the water [m/s], held by the speed loop.
+    max_rudder_rad : float, optional
+        Largest helm angle [rad]; default the fin limit.
+    step_rad : float
+        Step between angles away from zero [rad] (0.5°, 1°, 2°, 3° are added near zero).
+    hold_s : float, optional
+        Hold per angle [s]; default ``max(60, 40 L/U)``.
+    depth_m : float
+        Depth held [m].
+    reverse : bool
+        Also run the reverse spiral.
+
+    Returns
+    -------
+    ManeuverResult
+        ``metrics``: ``rudder_deg``, ``yaw_rate_deg_s``, ``sweep`` (``"down"``/``"up"``, one
+        per point, in the order flown), ``hysteresis_width_deg`` (span of rudder angles at
+        which the two sweeps' yaw rates differ by more than ``loop_threshold_deg_s``; 0 for
+        a stable hull), ``loop_threshold_deg_s``, and with ``reverse``
+        ``reverse_yaw_rate_cmd_deg_s``, ``reverse_yaw_rate_deg_s``, ``reverse_rudder_deg``.
+    """
+    speed_mps = _check_speed(vehicle, speed_mps)
+    depth_m = _check_depth(depth_m)
+    lim = vehicle.params.fins.max_angle_rad
+    max_rud = lim if max_rudder_rad is None else float(max_rudder_rad)
+    if not math.isfinite(max_rud) or not 0 < max_rud <= lim + 1e-12:
+        raise InputError(
+            f"max rudder: {math.degrees(max_rud):g} deg must be in (0, {math.degrees(lim):g}]"
+        )
+    if not math.isfinite(step_rad) or not 0 < step_rad <= max_rud + 1e-12:
+        raise InputError(
+            f"rudder step: {math.degrees(step_rad):g} deg must be in (0, {math.degrees(max_rud):g}]"
+        )
+    if hold_s is None:
+        hold_s = max(60.0, 40.0 * vehicle.params.length_m / speed_mps)
+    if not math.isfinite(hold_s) or not 10.0 <= hold_s <= 3600.0:
+        raise InputError(f"hold: {hold_s:g} s must be in [10, 3600]")
+    down = _spiral_rudders(math.degrees(max_rud), math.degrees(step_rad))
+    seq = [(a, "down") for a in down] + [(a, "up") for a in reversed(down[:-1])]
+    n_hold = max(5, round(hold_s / BASE_STEP_S / 5) * 5)
+    cmd = np.array([0.0, speed_mps, depth_m])
+    x = vehicle.initial_state(0.0, 0.0, depth_m, 0.0, speed_mps)
+    rows, rud_rows = [x[None, :]], [np.array([math.radians(seq[0][0])])]
+    rudders, rates, sweeps = [], [], []
+    tail = int(0.3 * n_hold / 5)
+    for deg, sweep in seq:
+        rad = math.radians(deg)
+        X = vehicle.simulate(x, cmd, None, BASE_STEP_S, n_hold, record_every=5,
+                             rudder_override_rad=-rad)  # fmt: skip
+        x = X[-1]
+        rows.append(X)
+        rud_rows.append(np.full(len(X), rad))
+        rudders.append(deg)
+        rates.append(float(np.degrees(np.mean(X[-tail:, IX.r]))))
+        sweeps.append(sweep)
+    r_arr = np.array(rates)
+    threshold = max(0.1, 0.1 * float(np.max(np.abs(r_arr))))
+    by_angle: dict[float, dict[str, float]] = {}
+    for deg, r, sw in zip(rudders, rates, sweeps, strict=True):
+        by_angle.setdefault(deg, {})[sw] = r
+    loop = [d for d, v in by_angle.items() if len(v) == 2 and abs(v["down"] - v["up"]) > threshold]
+    width = float(max(loop) - min(loop)) if loop else 0.0
+    if len(loop) == 1:
+        width = min(abs(loop[0]) * 2.0, math.degrees(step_rad)) or 0.5
+    metrics = {
+        "speed_cmd_knots": speed_mps / KNOT_MPS,
+        "hold_s": n_hold * BASE_STEP_S,
+        "rudder_deg": rudders,
+        "yaw_rate_deg_s": rates,
+        "sweep": sweeps,
+        "hysteresis_width_deg": width,
+        "loop_threshold_deg_s": threshold,
+    }
+    S = np.vstack(rows)
+    R = np.concatenate(rud_rows)
+    if reverse:
+        r_top = 0.9 * float(np.min([abs(rates[0]), abs(rates[len(down) - 1])]))
+        r_top = max(r_top, 0.1)
+        fast = Vehicle(vehicle.params.with_changes(max_yaw_rate_rad_s=math.radians(r_top)))
+        cmds_deg = list(np.linspace(-r_top, r_top, 9))
+        rev_rud, rev_r = [], []
+        xr = fast.initial_state(0.0, 0.0, depth_m, 0.0, speed_mps)
+        for rc in cmds_deg:
+            c = np.array([math.radians(rc), speed_mps, depth_m])
+            X = fast.simulate(xr, c, None, BASE_STEP_S, n_hold, record_every=5)
+            xr = X[-1]
+            # helm rudder = minus the virtual rudder, (top - bottom) / 2
+            helm = -0.5 * (X[-tail:, IX.fin_top] - X[-tail:, IX.fin_btm])
+            rev_rud.append(float(np.degrees(np.mean(helm))))
+            rev_r.append(float(np.degrees(np.mean(X[-tail:, IX.r]))))
+        metrics["reverse_yaw_rate_cmd_deg_s"] = [float(v) for v in cmds_deg]
+        metrics["reverse_yaw_rate_deg_s"] = rev_r
+        metrics["reverse_rudder_deg"] = rev_rud
+    metrics["duration_s"] = float((len(S) - 1) * 5 * BASE_STEP_S)
+    t = np.arange(len(S)) * 5 * BASE_STEP_S
+    cmds = np.tile(cmd, (len(S), 1))
+    cmds[:, 0] = np.nan
+    return ManeuverResult("spiral", vehicle.name, vehicle.label, t, S, cmds, R, metrics)
 
 
 def speed_at_rpm(

@@ -179,7 +179,15 @@ def build_stack(mission, seed: int) -> Stack:
         raise InputError(speeds[0])
     speed0 = mission.leg_speed_mps(0)
     start = mission.start
-    x0 = vehicle.initial_state(start.north_m, start.east_m, v.depth_m, start.heading_rad, speed0)
+    # Trimmed in the mission's current: the run starts in steady flight, moving with the water.
+    x0 = vehicle.initial_state(
+        start.north_m,
+        start.east_m,
+        v.depth_m,
+        start.heading_rad,
+        speed0,
+        current_ned=mission.current.velocity_ned,
+    )
     p = mission.planner
     schedule = Schedule.from_rates(
         mission.base_step_s, sonar=mission.sonar.rate_hz, planner=p.rate_hz, mpc=mission.mpc.rate_hz

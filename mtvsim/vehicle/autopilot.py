@@ -18,7 +18,8 @@ Loops (gains from the vehicle's data file, ``autopilot:`` section):
   while saturated in the same direction), then ``δe = s(U)·(k_θ (θ − θ_cmd) + k_q q)``
   (positive elevator pitches nose down). The depth gains are scheduled with
   ``clip(U_ref/U, min, max)`` since the depth rate per pitch angle grows with ``U``.
-- Roll through the aileron: ``δa = −s(U)·(k_φ φ + k_p p)``.
+- Roll through the aileron: ``δa = −s(U)·(k_φ φ + k_p p) + Q(n, Va)/(K_uuδa u²)``, the last
+  term a feed-forward of the propeller's reaction torque.
 - Speed through the propeller: ``n_cmd = clip(n_ff(U_cmd) + k_u e_u + k_iu ∫e_u, n_min,
   n_max)`` with ``e_u`` the forward water-speed error, ``n_ff`` the rpm at which thrust
   balances axial drag at ``U_cmd``, and conditional integration.
@@ -37,6 +38,7 @@ import math
 from numba import njit
 
 from mtvsim.vehicle import layout as L
+from mtvsim.vehicle.actuators import prop_load_torque
 from mtvsim.vehicle.dynamics import _blend
 
 __all__ = ["autopilot_kernel", "feedforward_rps"]
@@ -130,8 +132,14 @@ def autopilot_kernel(xs, x, cmd, vc, P, dt, overrides, cw, act):
     de = s * (P[L.I_K_THETA] * (th - th_c) + P[L.I_K_Q] * xs[4])
     de = _clip(de, -P[L.I_ELEV_MAX], P[L.I_ELEV_MAX])
 
-    # roll
+    # roll, with a feed-forward of the propeller's reaction torque: without it the roll
+    # settles where hydrostatics and the proportional loop balance that torque (4° on
+    # REMUS), and the depth-holding elevator force, tilted by the roll, turns the vehicle.
     da = -s * (P[L.I_K_PHI] * phi + P[L.I_K_P] * xs[3])
+    _blend(uabs, P, cw)
+    k_ail = cw[L.C_KUUDA] * uabs * uabs
+    if k_ail > 1e-9:
+        da += prop_load_torque(xs[20], P[L.I_WAKE] * ur, P) / k_ail
     da = _clip(da, -P[L.I_AIL_MAX], P[L.I_AIL_MAX])
 
     fmax = P[L.I_FIN_MAX]

@@ -82,7 +82,8 @@ class PropellerParams:
     diameter_m : float
         Propeller diameter [m] (documentation only).
     Tnn, TnVa : float
-        Thrust ``T = Tnn n|n| + TnVa n Va`` [N/rps²], [N/(rps·m/s)].
+        Thrust on the hull ``T = Tnn n|n| + TnVa n Va`` [N/rps²], [N/(rps·m/s)]: the file's
+        open-water coefficients times ``1 − thrust_deduction``.
     Qnn, QnVa : float
         Load torque ``Q = Qnn n|n| + QnVa n Va`` [N·m/rps²], [N·m/(rps·m/s)].
     wake_factor : float
@@ -95,6 +96,9 @@ class PropellerParams:
         Motor torque limit [N·m] (both directions).
     max_rps, min_rps : float
         Propeller speed limits [rev/s].
+    thrust_deduction : float
+        Thrust deduction fraction ``t`` [-]: the propeller's suction on the afterbody adds
+        drag ``t T`` (Fossen 2021 §9.1), so the hull feels ``(1 − t) T``.
     """
 
     diameter_m: float
@@ -108,6 +112,7 @@ class PropellerParams:
     max_torque_nm: float
     max_rps: float
     min_rps: float
+    thrust_deduction: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -275,6 +280,13 @@ class VehicleParams:
         Speed-command range [m/s].
     substeps : int
         RK4 substeps per base step.
+    max_yaw_rate_reason : str
+        Why the autopilot's yaw-rate command is limited to ``max_yaw_rate_rad_s`` (from the
+        file's ``limits.max_yaw_rate_reason``); the hull may turn faster (``maneuver turn``).
+    munk_moment_fraction : float
+        Fraction of the potential-flow Munk moment (the ``u v`` yaw and ``u w`` pitch parts of
+        the added-mass Coriolis moment) that acts on the hull [-]; the rest is cancelled
+        through ``Nuv`` and ``Muw`` (see :func:`load_vehicle`).
     """
 
     name: str
@@ -301,6 +313,8 @@ class VehicleParams:
     max_speed_mps: float
     substeps: int
     notes: tuple[str, ...] = field(default=())
+    munk_moment_fraction: float = 1.0
+    max_yaw_rate_reason: str = ""
 
     # --- matrices -------------------------------------------------------------------------
     def rigid_body_mass_matrix(self) -> np.ndarray:
@@ -555,6 +569,14 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
             )
     combined = bool(data.get("combined_lift_includes_added_mass", False))
     parts = _added_mass_lift_parts(added) if combined else {}
+    munk = rd.num(data, "", "munk_moment_fraction", 1.0)
+    if not 0.0 <= munk <= 1.0:
+        raise rd.fail("munk_moment_fraction", f"{munk:g} must be in [0, 1]")
+    # The Munk moment (Nuv, Muw parts of -C_A(nu_r) nu_r) stays in C_A so that the ideal-fluid
+    # terms conserve energy; the fraction not acting on the real hull is cancelled here, in the
+    # lift terms (they are zeroed with the rest of the hydrodynamics when damping is off).
+    munk_parts = _added_mass_lift_parts(added)
+    munk_cancel = {k: (1.0 - munk) * munk_parts[k] for k in ("Nuv", "Muw")}
 
     raw_sets = data.get("hydrodynamic_sets")
     if not isinstance(raw_sets, list) or not 1 <= len(raw_sets) <= L.MAXSETS:
@@ -584,6 +606,8 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
                 )
         for k, v in parts.items():
             coef[k] = coef[k] - v
+        for k, v in munk_cancel.items():
+            coef[k] = coef[k] - v
         sets.append(HydroSet(speed_mps=speed, coef=MappingProxyType(coef)))
     speeds = [s.speed_mps for s in sets]
     if any(b <= a for a, b in itertools.pairwise(speeds)):
@@ -604,6 +628,9 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
     wake = rd.positive(pr, pp, "wake_factor")
     if wake > 1.0:
         raise rd.fail("propeller.wake_factor", f"{wake:g} must be in (0, 1] (Va = factor * u)")
+    t_ded = rd.nonneg(pr, pp, "thrust_deduction", 0.0)
+    if t_ded >= 0.5:
+        raise rd.fail("propeller.thrust_deduction", f"{t_ded:g} must be in [0, 0.5)")
     mo = rd.section(pr, "propeller.motor")
     mp = "propeller.motor"
     max_rpm = rd.positive(mo, mp, "max_rpm")
@@ -612,8 +639,8 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
         raise rd.fail("propeller.motor.min_rpm", f"{min_rpm:g} must be below max_rpm {max_rpm:g}")
     prop = PropellerParams(
         diameter_m=rd.positive(pr, pp, "diameter_m"),
-        Tnn=tnn,
-        TnVa=tnva,
+        Tnn=tnn * (1.0 - t_ded),
+        TnVa=tnva * (1.0 - t_ded),
         Qnn=qnn,
         QnVa=qnva,
         wake_factor=wake,
@@ -622,6 +649,7 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
         max_torque_nm=rd.positive(mo, mp, "max_torque_nm"),
         max_rps=max_rpm / 60.0,
         min_rps=min_rpm / 60.0,
+        thrust_deduction=t_ded,
     )
 
     fi = rd.section(data, "fins")
@@ -710,6 +738,8 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
         max_speed_mps=u_max,
         substeps=int(nsub),
         notes=notes,
+        munk_moment_fraction=munk,
+        max_yaw_rate_reason=str(lim.get("max_yaw_rate_reason", "") or "").strip(),
     )
     try:
         np.linalg.cholesky(params.mass_matrix())

@@ -2,8 +2,8 @@
 
 Each base step (default 0.04 s = 25 Hz): the autopilot updates once from the state it sees,
 then RK4 integrates the dynamics over ``substeps`` equal substeps with the actuator commands
-held, applying the fins' angle and rate stops and the propeller's speed limits after every
-substep.
+held, applying the fins' angle and rate stops, the propeller's speed limits and the sea
+surface (the body origin stays at z ≥ 0) after every substep.
 
 Stiffness: the fin servos' electrical mode (≈ −R/L, thousands of rad/s) is removed by
 neglecting armature inductance (current is algebraic); the remaining servo position loop has
@@ -12,6 +12,8 @@ accurately with the data files' 2 substeps (h = 0.02 s).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -50,6 +52,19 @@ def _apply_limits(x, P):
         x[20] = P[L.I_NMAX]
     elif n < P[L.I_NMIN]:
         x[20] = P[L.I_NMIN]
+    # Sea surface: the origin (centre of buoyancy) cannot rise above z = 0. At the surface the
+    # upward part of the vertical velocity is removed (an inelastic stop, like the fins'), so
+    # a buoyant vehicle floats there instead of flying out of the water.
+    if x[8] < 0.0:
+        x[8] = 0.0
+        cf = math.cos(x[9])
+        sf = math.sin(x[9])
+        ct = math.cos(x[10])
+        st = math.sin(x[10])
+        zdot = -st * x[0] + ct * sf * x[1] + ct * cf * x[2]
+        c22 = ct * cf
+        if zdot < 0.0 and abs(c22) > 1e-3:
+            x[2] -= zdot / c22
 
 
 @njit(cache=True)

@@ -145,6 +145,7 @@ class Vehicle:
         speed_mps: float,
         trim: bool = True,
         settle_s: float = 120.0,
+        current_ned=None,
     ) -> np.ndarray:
         """A state at a position, heading and forward speed, trimmed for straight flight.
 
@@ -164,6 +165,12 @@ class Vehicle:
             ``u = speed_mps``, everything else zero, propeller at the feed-forward rpm.
         settle_s : float
             Trim settling time [s].
+        current_ned : array_like[3], optional
+            Uniform current (north, east, down) [m/s]. The steady state in a uniform current
+            is the still-water one relative to the water (relative-velocity formulation), so
+            the body velocity over ground gets the current added, ``ν = ν_r + [Rᵀ v_c; 0]``:
+            the vehicle starts moving with the water at ``heading_rad`` and the hull feels
+            no cross-flow transient.
 
         Returns
         -------
@@ -185,8 +192,9 @@ class Vehicle:
         x[IX.psi_ref] = heading_rad
         x[IX.prop_rps] = min(self.feedforward_rps(speed_mps), self.params.propeller.max_rps)
         x[IX.cmd_prop_rps] = x[IX.prop_rps]
+        vc = _vec3(current_ned, "current_ned")
         if not trim:
-            return x
+            return self._with_current(x, vc)
         lo, hi = self.min_speed_mps, self.max_speed_mps
         if not lo - 1e-9 <= speed_mps <= hi + 1e-9:
             raise InputError(
@@ -201,7 +209,17 @@ class Vehicle:
         xt[IX.down] = depth_m
         xt[IX.yaw] = heading_rad
         xt[IX.psi_ref] = heading_rad + (xt[IX.psi_ref] - X[-1, IX.yaw])
-        return xt
+        return self._with_current(xt, vc)
+
+    @staticmethod
+    def _with_current(x: np.ndarray, vc: np.ndarray) -> np.ndarray:
+        """``x`` (moving through still water) with the current added to its body velocity."""
+        if not np.any(vc):
+            return x
+        R = rotation_body_to_ned(x[IX.roll], x[IX.pitch], x[IX.yaw])
+        x = x.copy()
+        x[IX.nu][:3] += R.T @ vc
+        return x
 
     # --- stepping ---------------------------------------------------------------------------
     def step(

@@ -58,7 +58,7 @@ def make_runs(veh: Vehicle, speed_mps: float, seed: int = SEED, random_s: float 
         runs.append(
             (f"maneuver_step_{np.degrees(amp):+.2f}deg_s", res.states, res.commands[:-1, 0])
         )
-    res = maneuvers.turn(veh, speed_mps, rmax, depth_m=depth)
+    res = maneuvers.turn(veh, speed_mps, rmax, depth_m=depth, hull_figure=False)
     runs.append(("maneuver_turn_360", res.states, res.commands[:-1, 0]))
     # A 90° turn back to straight, and random commands held 2 s each (as the MPC issues them).
     specs = []

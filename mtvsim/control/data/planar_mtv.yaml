@@ -6,14 +6,14 @@ speed_knots: 5.0
 max_yaw_rate_rad_s: 0.026179938779914945
 dt_s: 0.5
 model:
-  a_re: 0.19702730928283077
-  a_rr: -1.5458241045182388
-  a_rv: -0.06585367030994334
-  b_r: 1.56324173433116
-  a_ve: -0.2822703638195073
-  a_vr: 0.9452741000058829
-  a_vv: -0.27881152155071576
-  b_v: -1.9157510620499625
+  a_re: 1.4945529513131093
+  a_rr: -2.2017779973298444
+  a_rv: 0.11566549101332294
+  b_r: 1.861392817724653
+  a_ve: 1.5188964674392176
+  a_vr: 3.7572268979039936
+  a_vv: 0.03076264971896114
+  b_v: -4.805330621242176
 units:
   a_re: 1/s^2
   a_rr: 1/s
@@ -24,10 +24,10 @@ units:
   a_vv: 1/s
   b_v: m/rad
 residual:
-  position_rms_m: 0.140815545591611
-  position_max_m: 0.5083358162170597
-  heading_rms_rad: 0.001621152500029816
-  equation_error_start_position_rms_m: 0.20813570489133718
+  position_rms_m: 0.25451230986578105
+  position_max_m: 0.8676459772223991
+  heading_rms_rad: 0.001115067847033583
+  equation_error_start_position_rms_m: 0.2747095966214519
   windows: 97
   window_s: 60.0
 runs:
@@ -42,4 +42,4 @@ source: 'Fitted by mtvsim/control/data/fit_planar.py to the 6-DOF model + autopi
   of vehicle ''mtv'' (MTV-class ESTIMATE (scaled REMUS 100; not the real Manta Test
   Vehicle)) at 5.0 kn, 20 ft, no current: equation-error start, then output-error
   least squares on 60 s position/heading windows. Regenerate with: python -m mtvsim.control.data.fit_planar'
-generated_utc: '2026-12-12T15:58:41Z'
+generated_utc: '2026-12-15T06:51:42Z'

@@ -6,14 +6,14 @@ speed_knots: 3.0
 max_yaw_rate_rad_s: 0.17453292519943295
 dt_s: 0.5
 model:
-  a_re: -62.00974748778828
-  a_rr: 128.54502364566252
-  a_rv: 134.97345954336413
-  b_r: -83.41603737429512
-  a_ve: 225.31966435384027
-  a_vr: -468.3934075477076
-  a_vv: -486.66125781982043
-  b_v: 306.11033302501545
+  a_re: -0.027059464162435848
+  a_rr: -1.1774593832298055
+  a_rv: -0.09685305988557096
+  b_r: 0.6514974785843887
+  a_ve: 0.04189868975078159
+  a_vr: 1.282098905245978
+  a_vv: 0.10254235378703434
+  b_v: -0.9066888721723145
 units:
   a_re: 1/s^2
   a_rr: 1/s
@@ -24,11 +24,11 @@ units:
   a_vv: 1/s
   b_v: m/rad
 residual:
-  position_rms_m: 1.0659401116343552
-  position_max_m: 9.286177550499378
-  heading_rms_rad: 0.03435302020413126
-  equation_error_start_position_rms_m: 1.264980888535594
-  windows: 78
+  position_rms_m: 13.887334707034352
+  position_max_m: 58.29403967232656
+  heading_rms_rad: 0.4917779959939767
+  equation_error_start_position_rms_m: 84.7027875273321
+  windows: 80
   window_s: 60.0
 runs:
 - maneuver_step_+10.00deg_s
@@ -42,4 +42,4 @@ source: 'Fitted by mtvsim/control/data/fit_planar.py to the 6-DOF model + autopi
   of vehicle ''remus100'' (REMUS 100 (Prestero 2001 model)) at 3.0 kn, 20 ft, no current:
   equation-error start, then output-error least squares on 60 s position/heading windows.
   Regenerate with: python -m mtvsim.control.data.fit_planar'
-generated_utc: '2026-12-12T16:09:13Z'
+generated_utc: '2026-12-15T06:52:48Z'

@@ -15,12 +15,24 @@ How the estimate is made (the real Manta Test Vehicle's coefficients are not pub
    with Re = U L / ν, ν = 1.19e-6 m²/s, REMUS at 1.5 m/s (form-factor method: axial drag of a
    streamlined body ∝ (1 + k) C_F). Cross-flow drag, lift, fin and added-mass coefficients are
    taken speed independent (added mass is a potential-flow quantity).
-3. Neutral buoyancy (W = B), CG 0.098 m below CB: the MTV is trimmed for its 20 ft runs.
+3. Neutral buoyancy (W = B), CG 0.02 m below CB (not REMUS's scaled 0.098 m): the MTV is
+   trimmed for its 20 ft runs. Why: below a critical speed the stern planes' direct heave
+   force beats the lift of the pitch attitude they set against the hydrostatic moment
+   W·BG, and depth control reverses. For steady flight (q = 0) the sink rate per elevator
+   angle is ż/δe = −(Zuuδe/Zuw)·u + u³·(Muuδe − Muw·Zuuδe/Zuw)/(W·BG)·(−1), zero at
+   u_crit² = (Zuuδe/Zuw)·W·BG / (Muw·Zuuδe/Zuw − Muuδe); with the stable hull (Munk
+   fraction 0) and BG = 0.098 m that is 1.95 m/s = 3.8 kn, inside the paper's 2–7 kn;
+   BG = 0.02 m gives 0.88 m/s = 1.7 kn (roll is then held by the aileron loop and its
+   propeller-torque feed-forward).
 4. Fins limited to ±20°; servos, propeller motor and autopilot gains are mtvsim's choices,
-   tuned so the paper's facts hold: 2–7 knots within the rpm limit (the 10-knot set is
-   reachable at full rpm), depth held at 20 ft, and a 90° turn at cruise in about one minute
-   — the autopilot's yaw-rate command is limited to 1.5°/s (90° in 60 s); the hull itself
-   turns faster under full rudder (``mtvsim maneuver turn --rudder-deg 20``).
+   tuned so the paper's facts hold: 2–7 knots within the rpm limit and the 10-knot set
+   usable (10 kn at about 540 of 560 rpm), depth held at 20 ft, and a 90° turn at cruise in
+   about one minute — the autopilot's yaw-rate command is limited to 1.5°/s (90° in 60 s,
+   ``limits.max_yaw_rate_reason``); the hull itself turns faster under full rudder, the more
+   so the faster it goes (``mtvsim maneuver turn`` reports ``hull_time_to_90deg_s``).
+5. Axial drag, thrust deduction and the Munk-moment fraction come from ``remus100.yaml``
+   (Allen et al. 2000's whole-vehicle Cd = 0.42 and Fossen's t = 0.1 and Munk-moment
+   choice; see that file's notes).
 """
 
 from __future__ import annotations
@@ -36,6 +48,7 @@ NU_WATER = 1.19e-6  # kinematic viscosity of sea water at about 15 °C [m²/s]
 REMUS_SPEED = 1.5  # speed Prestero's coefficients were made for [m/s]
 KNOT = 0.514444
 SET_KNOTS = (2.5, 5.0, 10.0)
+MTV_BG_M = 0.02  # CG below CB [m]; see point 3 of the docstring (stern-plane reversal speed)
 
 # Power of length in each coefficient's dimensional form.
 SET_POWERS = {
@@ -78,7 +91,7 @@ def build() -> dict:
         "diameter_m": sig(rb["diameter_m"] * lam),
         "frontal_area_m2": sig(rb["frontal_area_m2"] * lam**2),
         "rho_kg_m3": rb["rho_kg_m3"],
-        "r_g_m": [sig(c * lam) for c in rb["r_g_m"]],
+        "r_g_m": [0.0, 0.0, MTV_BG_M],
         "r_b_m": [sig(c * lam) for c in rb["r_b_m"]],
         "inertia_kg_m2": {k: sig(v * lam**5) for k, v in rb["inertia_kg_m2"].items()},
     }
@@ -106,11 +119,12 @@ def build() -> dict:
         "Qnn": sig(pr["Qnn"] * d_ratio**5),
         "QnVa": sig(pr["QnVa"] * d_ratio**4),
         "wake_factor": pr["wake_factor"],
+        "thrust_deduction": pr["thrust_deduction"],
         "motor": {
             "inertia_kg_m2": 2.0,
             "speed_gain_nm_per_rps": 60.0,
-            "max_torque_nm": 300.0,
-            "max_rpm": 480.0,
+            "max_torque_nm": 600.0,
+            "max_rpm": 560.0,
             "min_rpm": 0.0,
         },
     }
@@ -128,7 +142,7 @@ def build() -> dict:
         "schedule_min": 0.25,
         "schedule_max": 6.0,
         "yaw_rate_gain_s": 16.0,
-        "heading_gain": 2.0,
+        "heading_gain": 8.0,  # retuned for the directionally stable hull (settles in 1 s at 5 kn)
         "max_heading_error_deg": 10.0,
         "max_rudder_deg": 20.0,
         "depth_gain_rad_per_m": 0.08,
@@ -157,16 +171,32 @@ def build() -> dict:
         ),
         "notes": [
             "ESTIMATE: the Manta Test Vehicle's coefficients are not public.",
-            *remus.get("notes", [])[:2],
+            *remus.get("notes", [])[:4],
+            "The Munk-moment note above applies unchanged: the scaling keeps every "
+            "non-dimensional coefficient, so the MTV estimate is directionally stable with the "
+            "fins fixed at every speed set, and its hard-over turn rate grows with speed.",
+            "Speed range 2 to 10 knots: the 10-knot set is reached at about 540 rpm of the "
+            "560 rpm limit (the paper operates the vehicle at 2 to 7 knots).",
         ],
         "rigid_body": rigid,
         "added_mass": added,
         "combined_lift_includes_added_mass": remus["combined_lift_includes_added_mass"],
+        "munk_moment_fraction": remus["munk_moment_fraction"],
         "hydrodynamic_sets": sets,
         "propeller": prop,
         "fins": fins,
         "autopilot": autopilot,
-        "limits": {"max_yaw_rate_deg_s": 1.5, "min_speed_knots": 2.0, "max_speed_knots": 7.0},
+        "limits": {
+            "max_yaw_rate_deg_s": 1.5,
+            "max_yaw_rate_reason": (
+                "autopilot setting, not a hull limit: the paper says a 90-degree turn of the "
+                "Manta Test Vehicle takes of the order of one minute, so the yaw-rate command "
+                "is limited to 1.5 deg/s (90 deg in 60 s); the hull with the rudder hard over "
+                "turns faster, the more so the faster it goes (maneuver turn reports both)"
+            ),
+            "min_speed_knots": 2.0,
+            "max_speed_knots": 10.0,
+        },
         "integrator": {"substeps": 2},
     }
 

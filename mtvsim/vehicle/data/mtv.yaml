@@ -22,6 +22,21 @@ notes:
   totals (combined_lift_includes_added_mass: true). Prestero''s separate added-mass cross terms (Xwq,
   Xqq, Xvr, Xrr, Ywp, Ypq, Zvp, Zrp, Mvp, Mrp, Nwp, Npq) follow from the added-mass matrix and are
   not read; note the table''s Mrp = +4.86 differs slightly from Kpdot - Nrdot = +4.81 used here.'
+- 'Prestero gives no aileron (roll) fin coefficient: Kuuda is derived as 4 fins x (Yuudr/2 per fin)
+  x 0.12 m (fin centre of pressure radius) = 2 x 0.12 x Yuudr.'
+- 'Axial drag: Prestero''s Xuu = -1.62 kg/m is his bare-hull estimate (no fins, transducers or other
+  appendages); with it the Allen et al. (2000) propeller drives the vehicle at 3.4 m/s at 1525 rpm
+  where the field figure is 2.5 m/s. We use instead the whole-vehicle axial drag coefficient Cd =
+  0.42 on the frontal area from Allen et al. (2000), as Fossen''s public REMUS 100 model does (PythonVehicleSimulator,
+  remus100.py): Xuu = -0.5 rho Cd Af = -0.5 x 1030 x 0.42 x 0.0285 = -6.16 kg/m, 3.8 x the bare hull.
+  With the thrust deduction t = 0.1 (also Fossen''s) the straight run is 2.55 m/s at 1525 rpm, 1.67
+  at 1000 and 0.83 at 500: speed proportional to rpm, as a quadratic propeller law against quadratic
+  drag implies (`mtvsim maneuver speed --vehicle remus100 --rpm 1525`).'
+- 'The Munk-moment note above applies unchanged: the scaling keeps every non-dimensional coefficient,
+  so the MTV estimate is directionally stable with the fins fixed at every speed set, and its hard-over
+  turn rate grows with speed.'
+- 'Speed range 2 to 10 knots: the 10-knot set is reached at about 540 rpm of the 560 rpm limit (the
+  paper operates the vehicle at 2 to 7 knots).'
 rigid_body:
   mass_kg: 3810.0
   weight_n: 37375.0
@@ -33,7 +48,7 @@ rigid_body:
   r_g_m:
   - 0.0
   - 0.0
-  - 0.098
+  - 0.02
   r_b_m:
   - 0.0
   - 0.0
@@ -57,11 +72,12 @@ added_mass:
   Mwdot: -1206.2
   Nvdot: 1206.2
 combined_lift_includes_added_mass: true
+munk_moment_fraction: 0.0
 hydrodynamic_sets:
 - speed_knots: 2.5
   reynolds_number: 7187100.0
   axial_drag_ratio_cf: 0.75661
-  Xuu: -30.643
+  Xuu: -116.52
   Xu: 0.0
   Yvv: -3275.0
   Yrr: 395.0
@@ -97,7 +113,7 @@ hydrodynamic_sets:
 - speed_knots: 5.0
   reynolds_number: 14374000.0
   axial_drag_ratio_cf: 0.67087
-  Xuu: -27.17
+  Xuu: -103.31
   Xu: 0.0
   Yvv: -3275.0
   Yrr: 395.0
@@ -133,7 +149,7 @@ hydrodynamic_sets:
 - speed_knots: 10.0
   reynolds_number: 28748000.0
   axial_drag_ratio_cf: 0.59891
-  Xuu: -24.256
+  Xuu: -92.233
   Xu: 0.0
   Yvv: -3275.0
   Yrr: 395.0
@@ -174,11 +190,12 @@ propeller:
   Qnn: 12.072
   QnVa: -14.412
   wake_factor: 0.944
+  thrust_deduction: 0.1
   motor:
     inertia_kg_m2: 2.0
     speed_gain_nm_per_rps: 60.0
-    max_torque_nm: 300.0
-    max_rpm: 480.0
+    max_torque_nm: 600.0
+    max_rpm: 560.0
     min_rpm: 0.0
 fins:
   source: 'mtvsim choice: DC servo through a position loop (about 4 Hz, 40 deg/s)'
@@ -201,7 +218,7 @@ autopilot:
   schedule_min: 0.25
   schedule_max: 6.0
   yaw_rate_gain_s: 16.0
-  heading_gain: 2.0
+  heading_gain: 8.0
   max_heading_error_deg: 10.0
   max_rudder_deg: 20.0
   depth_gain_rad_per_m: 0.08
@@ -219,7 +236,11 @@ autopilot:
   max_speed_integral_m: 50.0
 limits:
   max_yaw_rate_deg_s: 1.5
+  max_yaw_rate_reason: 'autopilot setting, not a hull limit: the paper says a 90-degree turn of the
+    Manta Test Vehicle takes of the order of one minute, so the yaw-rate command is limited to 1.5
+    deg/s (90 deg in 60 s); the hull with the rudder hard over turns faster, the more so the faster
+    it goes (maneuver turn reports both)'
   min_speed_knots: 2.0
-  max_speed_knots: 7.0
+  max_speed_knots: 10.0
 integrator:
   substeps: 2

@@ -7,8 +7,9 @@ label: "REMUS 100 (Prestero 2001 model)"
 estimate: false
 source: >-
   Prestero, T. (2001), MS thesis MIT/WHOI, Tables 4.x and Appendix A (hydrodynamic
-  coefficients), as transcribed consistently in public models; propeller from Allen et al.
-  (2000) calibration in the Q(n, Va) form; fin servos, propeller motor and autopilot are
+  coefficients), as transcribed consistently in public models; axial drag (Cd = 0.42, hull
+  with appendages) and propeller from Allen et al. (2000) calibration in the Q(n, Va) form;
+  Munk-moment treatment and thrust deduction after Fossen (2021) (see notes); fin servos, propeller motor and autopilot are
   mtvsim's own choices (no published source).
 notes:
   - >-
@@ -30,10 +31,40 @@ notes:
     Prestero gives no aileron (roll) fin coefficient: Kuuda is derived as 4 fins x (Yuudr/2
     per fin) x 0.12 m (fin centre of pressure radius) = 2 x 0.12 x Yuudr.
   - >-
+    Axial drag: Prestero's Xuu = -1.62 kg/m is his bare-hull estimate (no fins, transducers or
+    other appendages); with it the Allen et al. (2000) propeller drives the vehicle at 3.4 m/s
+    at 1525 rpm where the field figure is 2.5 m/s. We use instead the whole-vehicle axial drag
+    coefficient Cd = 0.42 on the frontal area from Allen et al. (2000), as Fossen's public
+    REMUS 100 model does (PythonVehicleSimulator, remus100.py): Xuu = -0.5 rho Cd Af =
+    -0.5 x 1030 x 0.42 x 0.0285 = -6.16 kg/m, 3.8 x the bare hull. With the thrust deduction
+    t = 0.1 (also Fossen's) the straight run is 2.55 m/s at 1525 rpm, 1.67 at 1000 and 0.83 at
+    500: speed proportional to rpm, as a quadratic propeller law against quadratic drag
+    implies (`mtvsim maneuver speed --vehicle remus100 --rpm 1525`).
+  - >-
     The thesis propeller is a constant Xprop = 3.86 N, Kprop = -0.543 N m (1.54 m/s steady on
-    Xuu); mtvsim uses the Allen et al. (2000) open-water fit instead so that rpm matters; with
-    Prestero's Xuu this fit gives about 3.4 m/s at 1525 rpm where the field figure is about
-    2.5 m/s (see `mtvsim maneuver speed --vehicle remus100 --rpm 1525`).
+    Prestero's Xuu); mtvsim uses the Allen et al. (2000) open-water fit instead so that rpm
+    matters.
+  - >-
+    Munk moment (munk_moment_fraction: 0). The potential-flow (Munk) yaw and pitch moments,
+    Nuv_a = -(Xudot - Yvdot) = -34.6 and Muw_a = +34.6 kg, are larger than the restoring lift
+    of the four fins (Nuv_f = +6.2): with Prestero's totals (Nuv = -24.0, Nur = -2.0) the
+    linearised sway-yaw dynamics with the fins fixed have an eigenvalue of +1.66 1/s at
+    2.5 m/s (stability index Yv Nr - Nv (Yr - m u) = -549 u^2 < 0), so the hull spirals on
+    its own at about 26 deg/s even at zero rudder; the field vehicle runs straight. Potential
+    flow overstates the Munk moment of a real hull, whose afterbody flow separates (the
+    reason slender-body theory is corrected by viscous cross-flow, Allen and Perkins 1951,
+    NACA TR 1048). Fossen's REMUS 100 and torpedo models (PythonVehicleSimulator, after
+    Fossen 2021, Handbook of Marine Craft Hydrodynamics and Motion Control, 2nd ed.) set the
+    Munk terms of C_A to zero for this reason ("CA-terms in roll, pitch and yaw can
+    destabilize the model if quadratic rotational damping is missing"); we follow that
+    choice with munk_moment_fraction = 0 (the loader cancels the Munk parts through Nuv and
+    Muw; C_A keeps them, so the ideal-fluid terms still conserve energy). The hull is then
+    directionally stable (eigenvalues -0.91 +/- 1.70i 1/s at 2.5 m/s); it stays stable up to a
+    fraction of about 0.37. The result is checked against Fossen's trials: turning diameters
+    at 5/10/15 deg rudder and 1525 rpm near his 81/49/37 m (`mtvsim maneuver turn --vehicle
+    remus100 --speed-knots 4.86 --rudder-deg 10`), and `mtvsim maneuver spiral` finds no
+    hysteresis loop. A copy of this file with munk_moment_fraction: 1 reproduces Prestero's
+    unstable totals (tests/test_vehicle_maneuvers.py uses it).
 rigid_body:
   mass_kg: 30.48
   weight_n: 299.0
@@ -57,10 +88,11 @@ added_mass:
   Mwdot: -1.93
   Nvdot: 1.93
 combined_lift_includes_added_mass: true
+munk_moment_fraction: 0.0     # see notes: Fossen's choice; 1.0 gives Prestero's unstable totals
 # One set: Prestero's model is speed independent.
 hydrodynamic_sets:
   - speed_knots: 2.9158         # 1.5 m/s, the speed Prestero's coefficients were made for
-    Xuu: -1.62
+    Xuu: -6.16                  # Allen et al. (2000) Cd = 0.42 on Af (hull + appendages); notes
     Xu: 0.0
     Yvv: -131.0
     Yrr: 0.632
@@ -101,6 +133,7 @@ propeller:
   Qnn: 3.863e-3        # N m/rps^2
   QnVa: -2.306e-2      # N m/(rps m/s)
   wake_factor: 0.944   # Va = wake_factor * u_r
+  thrust_deduction: 0.1  # hull feels (1 - t) T (Fossen's remus100.py, t_prop = 0.1)
   motor:               # mtvsim choice: speed loop on a torque-limited motor
     inertia_kg_m2: 0.005        # rotor + propeller + entrained water
     speed_gain_nm_per_rps: 0.15 # torque per rev/s of speed error (about 4.8 rad/s loop)
@@ -127,8 +160,8 @@ autopilot:
   schedule_exponent: 1.0         # fin-loop gains x (U_ref/U)^exponent ...
   schedule_min: 0.25             # ... clipped to [min, max]
   schedule_max: 4.0
-  yaw_rate_gain_s: 4.0           # rad rudder per rad/s yaw-rate error
-  heading_gain: 1.5              # rad rudder per rad heading error (integral of rate error)
+  yaw_rate_gain_s: 2.0           # rad rudder per rad/s yaw-rate error (retuned for the stable hull)
+  heading_gain: 4.0              # rad rudder per rad heading error (integral of rate error)
   max_heading_error_deg: 10.0
   max_rudder_deg: 15.0
   depth_gain_rad_per_m: 0.35
@@ -145,8 +178,13 @@ autopilot:
   speed_integral_gain_rps_per_m: 0.5
   max_speed_integral_m: 20.0
 limits:
-  max_yaw_rate_deg_s: 10.0
-  min_speed_knots: 2.9158       # 1.5 m/s: below it the 9 N of buoyancy overpowers the fins
+  max_yaw_rate_deg_s: 4.0
+  max_yaw_rate_reason: >-
+    autopilot setting: below the hull's hard-over rate at the slowest speed (about 5 deg/s at
+    1.5 m/s, maneuver turn --rudder-deg 15), so that the yaw loop keeps rudder in hand and
+    the stern planes keep the depth in a turn
+  min_speed_knots: 3.9          # 2.0 m/s: below it the 9 N of net buoyancy needs most of the
+                                # stern planes and a turn loses depth (1.5 m/s: 19 m)
   max_speed_knots: 4.86
 integrator:
   substeps: 2          # RK4 substeps per 0.04 s base step

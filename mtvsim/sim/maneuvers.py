@@ -667,7 +667,8 @@ def yaw_rate_step(
 def write_maneuver_log(result: ManeuverResult, path: str | Path) -> Path:
     """Write a trial to an HDF5 log (``mtvsim.io.log``, kind ``"maneuver"``).
 
-    Groups: ``vehicle`` (``t`` and every state by name, with units and frames),
+    Groups: ``vehicle`` (``t``, every state by name, with units and frames, and ``surfaced``,
+    1 where the sea surface holds the vehicle at depth 0),
     ``autopilot`` (commands and the helm rudder override); root attributes ``maneuver``,
     ``vehicle``, ``vehicle_label`` and every scalar metric as ``metric_<name>``.
     """
@@ -686,8 +687,10 @@ def write_maneuver_log(result: ManeuverResult, path: str | Path) -> Path:
         for k, v in result.metrics.items():
             if isinstance(v, int | float) and not isinstance(v, bool):
                 log.attrs[f"metric_{k}"] = float(v)
-        log.table("vehicle", {"t": "s", **STATE_UNITS}, frame=frames)
+        log.table("vehicle", {"t": "s", **STATE_UNITS, "surfaced": "1"}, frame=frames)
         cols = {n: result.states[:, i] for i, n in enumerate(STATE_NAMES)}
+        # 1 where the sea surface holds the vehicle at depth 0 (vehicle.integrator)
+        cols["surfaced"] = (result.states[:, IX.down] <= 0.0).astype(float)
         log.append("vehicle", t=result.t, **cols)
         log.table(
             "autopilot",

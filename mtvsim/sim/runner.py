@@ -475,6 +475,19 @@ class _MissionRun:
         self.rec.navigation(self.t, self.x, self.est, nav.truth_filter_state())
 
     def _safety(self, t, X, keel, on_map, sep) -> None:
+        # The sea surface stops the vehicle at depth 0 (vehicle.integrator); say so in /events.
+        surfaced = X[:, IX.down] <= 0.0
+        was = getattr(self, "_surfaced", False)
+        if np.any(surfaced != was):
+            i = int(np.argmax(surfaced != was))
+            now = bool(surfaced[-1])
+            if now != was:
+                self.rec.event(
+                    float(t[i]),
+                    "surfaced" if now else "dived",
+                    f"at ({X[i, IX.east]:.0f}, {X[i, IX.north]:.0f}) m",
+                )
+                self._surfaced = now
         if not np.all(on_map):
             i = int(np.argmin(on_map))
             raise _Failure(

@@ -1,19 +1,19 @@
 # Planar MPC prediction model; generated, do not edit by hand.
 vehicle: remus100
 vehicle_label: REMUS 100 (Prestero 2001 model)
-speed_mps: 1.543332
-speed_knots: 3.0
-max_yaw_rate_rad_s: 0.17453292519943295
+speed_mps: 2.057776
+speed_knots: 4.0
+max_yaw_rate_rad_s: 0.06981317007977318
 dt_s: 0.5
 model:
-  a_re: -0.027059464162435848
-  a_rr: -1.1774593832298055
-  a_rv: -0.09685305988557096
-  b_r: 0.6514974785843887
-  a_ve: 0.04189868975078159
-  a_vr: 1.282098905245978
-  a_vv: 0.10254235378703434
-  b_v: -0.9066888721723145
+  a_re: -0.9856138677467098
+  a_rr: 1.8991352686105938
+  a_rv: 0.004379329212142722
+  b_r: -1.3123207944884872
+  a_ve: 4385.648871707526
+  a_vr: -10286.99446812575
+  a_vv: -2.529944981013547
+  b_v: 7705.2752219084305
 units:
   a_re: 1/s^2
   a_rr: 1/s
@@ -24,22 +24,22 @@ units:
   a_vv: 1/s
   b_v: m/rad
 residual:
-  position_rms_m: 13.887334707034352
-  position_max_m: 58.29403967232656
-  heading_rms_rad: 0.4917779959939767
-  equation_error_start_position_rms_m: 84.7027875273321
-  windows: 80
+  position_rms_m: 0.24275916968830555
+  position_max_m: 0.7253382406745601
+  heading_rms_rad: 0.0016914174605053194
+  equation_error_start_position_rms_m: 0.326089310308969
+  windows: 82
   window_s: 60.0
 runs:
-- maneuver_step_+10.00deg_s
-- maneuver_step_-10.00deg_s
-- maneuver_step_+5.00deg_s
+- maneuver_step_+4.00deg_s
+- maneuver_step_-4.00deg_s
+- maneuver_step_+2.00deg_s
 - maneuver_turn_360
 - turn_90
 - random_2s
 seed: 20260101
 source: 'Fitted by mtvsim/control/data/fit_planar.py to the 6-DOF model + autopilot
-  of vehicle ''remus100'' (REMUS 100 (Prestero 2001 model)) at 3.0 kn, 20 ft, no current:
+  of vehicle ''remus100'' (REMUS 100 (Prestero 2001 model)) at 4.0 kn, 20 ft, no current:
   equation-error start, then output-error least squares on 60 s position/heading windows.
   Regenerate with: python -m mtvsim.control.data.fit_planar'
-generated_utc: '2026-12-15T06:52:48Z'
+generated_utc: '2026-12-15T06:56:08Z'

@@ -121,7 +121,7 @@ CASES = [
     ("rate-too-fast", edited(sonar={"rate_hz": 30}), ["sonar.rate_hz", "use at most 25"]),
     ("horizon-samples", edited(mpc={"horizon_s": 60.3}), ["mpc.horizon_s", "use horizon_s: 60.5"]),
     ("pole-1", edited(mpc={"laguerre_pole": 1.0}), ["mpc.laguerre_pole", "less than 1"]),
-    ("too-fast", edited(**{"vehicle.speed_knots": 9}), ["vehicle.speed_knots", "2.0–7.0 kn"]),
+    ("too-fast", edited(**{"vehicle.speed_knots": 12}), ["vehicle.speed_knots", "2.0–10.0 kn"]),
     # A sensor must sample on base steps: 7 Hz is not a whole number of 0.04 s steps.
     (
         "sensor-rate",

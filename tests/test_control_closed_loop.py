@@ -53,7 +53,8 @@ def test_cross_current_needs_the_measured_current_in_the_prediction():
     )
     assert known["cross_track_rms_m"] <= 10.0
     assert left_out["cross_track_rms_m"] > 3.0 * known["cross_track_rms_m"]
-    assert left_out["cross_track_rms_m"] > 20.0
+    # 7.7 m with the directionally stable hull of issue 14 (over 20 m with the old one)
+    assert left_out["cross_track_rms_m"] > 5.0
 
 
 def test_along_track_speed_in_a_current():

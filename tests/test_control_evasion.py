@@ -155,7 +155,9 @@ def test_mpc_flies_a_turn_when_the_soft_answer_runs_into_a_contact():
     s = MPCSettings(obstacle_margin_m=20.0, slack_weight=1e-6, slack_linear_weight=0.0)
     x = cruising_state()
     y_ref = straight_north(s.n_samples, x)
-    contact = (np.array([x[IX.east], x[IX.north] + 120.0]), np.zeros(2), 30.0)
+    # 125 m ahead: the directionally stable hull of issue 14 builds its yaw rate a little more
+    # slowly than the old unstable one, and its best fixed turn keeps 3 m here (-0.3 m at 120)
+    contact = (np.array([x[IX.east], x[IX.north] + 125.0]), np.zeros(2), 30.0)
     env = MPCEnvironment(contacts=[contact])
     t = s.dt_s * np.arange(1, s.n_samples + 1)
     out = {}

@@ -74,7 +74,7 @@ def test_grounding_and_sonar_judge_the_same_truth_with_shoals():
     [
         ("", "vehicle.speed_knots"),
         (
-            "legs: [{east_m: 800, north_m: 1500, heading_deg: 180, speed_knots: 9}]\n",
+            "legs: [{east_m: 800, north_m: 1500, heading_deg: 180, speed_knots: 12}]\n",
             "legs[0].speed_knots",
         ),
     ],

@@ -109,6 +109,41 @@ def test_wrong_sign(tmp_path, section, key, value, words):
     assert str(p) in msg and key in msg and words in msg
 
 
+@pytest.mark.parametrize(
+    ("where", "key", "value", "words"),
+    [
+        ("top", "munk_moment_fraction", 1.5, "must be in [0, 1]"),
+        ("top", "munk_moment_fraction", "half", "is not a number"),
+        ("propeller", "thrust_deduction", 0.7, "must be in [0, 0.5)"),
+        ("propeller", "thrust_deduction", -0.1, "must be >= 0"),
+    ],
+)
+def test_bad_munk_fraction_and_thrust_deduction(tmp_path, where, key, value, words):
+    d = _remus()
+    (d if where == "top" else d[where])[key] = value
+    p = _write(tmp_path, d)
+    with pytest.raises(InputError) as e:
+        load_vehicle(p)
+    msg = _one_line(e)
+    assert str(p) in msg and key in msg and words in msg
+
+
+def test_munk_fraction_cancels_the_munk_moment_through_the_lift_terms():
+    """Nuv and Muw seen by the hull = Prestero's totals minus (1 - f) x the potential-flow Munk
+    part -(Xudot - Yvdot) (resp. -(Zwdot - Xudot)); the loader stores them without the part the
+    added-mass Coriolis matrix adds."""
+    d = _remus()
+    a = d["added_mass"]
+    f = d["munk_moment_fraction"]
+    nuv_a = -(a["Xudot"] - a["Yvdot"])
+    muw_a = -(a["Zwdot"] - a["Xudot"])
+    c = load_vehicle("remus100").sets[0].coef
+    tot = d["hydrodynamic_sets"][0]
+    assert c["Nuv"] + nuv_a == pytest.approx(tot["Nuv"] - (1 - f) * nuv_a)
+    assert c["Muw"] + muw_a == pytest.approx(tot["Muw"] - (1 - f) * muw_a)
+    assert c["Yuv"] == tot["Yuv"]  # no Munk part in the sway force
+
+
 def test_nan_coefficient(tmp_path):
     text = (DATA / "remus100.yaml").read_text().replace("Mww: 3.18", "Mww: .nan")
     p = tmp_path / "nan.yaml"

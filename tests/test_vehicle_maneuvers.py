@@ -297,3 +297,27 @@ def test_cli_bad_values_exit_2_with_one_line(tmp_path, args, words):
     assert res.exit_code == 2
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and words in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("name", "knots"), [("mtv", 2.5), ("mtv", 5.0), ("mtv", 10.0), ("remus100", 4.0)]
+)
+def test_fins_fixed_hull_is_directionally_stable_at_every_speed_set(name, knots):
+    veh = Vehicle(name)
+    ev = _sway_yaw_eigenvalues(veh, knots * KNOT)
+    assert np.max(ev.real) < 0.0
+
+
+def test_maneuver_log_marks_the_surfaced_rows(remus, tmp_path):
+    x0 = remus.initial_state(0.0, 0.0, 1.0, 0.0, 2.3)
+    X = remus.simulate(x0, [0.0, 2.3, 1.0], None, 0.04, 25 * 60, prop_rps_override=0.0)
+    S = np.vstack([x0[None, :], X])
+    t = np.arange(len(S)) * 0.04
+    res = mn.ManeuverResult(
+        "speed", remus.name, remus.label, t, S, np.zeros((len(S), 3)), np.full(len(S), np.nan)
+    )
+    path = mn.write_maneuver_log(res, tmp_path / "float.h5")
+    with open_log(path) as r:
+        v = r.table("vehicle")
+    assert v["surfaced"][0] == 0.0 and v["surfaced"][-1] == 1.0
+    np.testing.assert_array_equal(v["surfaced"] == 1.0, v["down"] <= 0.0)

@@ -19,9 +19,9 @@ How the estimate is made (the real Manta Test Vehicle's coefficients are not pub
    trimmed for its 20 ft runs. Why: below a critical speed the stern planes' direct heave
    force beats the lift of the pitch attitude they set against the hydrostatic moment
    W·BG, and depth control reverses. For steady flight (q = 0) the sink rate per elevator
-   angle is ż/δe = −(Zuuδe/Zuw)·u + u³·(Muuδe − Muw·Zuuδe/Zuw)/(W·BG)·(−1), zero at
-   u_crit² = (Zuuδe/Zuw)·W·BG / (Muw·Zuuδe/Zuw − Muuδe); with the stable hull (Munk
-   fraction 0) and BG = 0.098 m that is 1.95 m/s = 3.8 kn, inside the paper's 2–7 kn;
+   angle is ż/δe = −(Zuuδe/Zuw)·u − u³·(Muuδe − Muw·Zuuδe/Zuw)/(W·BG) (Muw the hull's
+   net value), zero at u_crit² = (Zuuδe/Zuw)·W·BG / (Muw·Zuuδe/Zuw − Muuδe); with the
+   stable hull (Munk fraction 0) and BG = 0.098 m that is 1.95 m/s = 3.8 kn, inside 2–7 kn;
    BG = 0.02 m gives 0.88 m/s = 1.7 kn (roll is then held by the aileron loop and its
    propeller-torque feed-forward).
 4. Fins limited to ±20°; servos, propeller motor and autopilot gains are mtvsim's choices,
@@ -171,10 +171,13 @@ def build() -> dict:
         ),
         "notes": [
             "ESTIMATE: the Manta Test Vehicle's coefficients are not public.",
-            *remus.get("notes", [])[:4],
+            *(f"REMUS 100 (scaled as above): {n}" for n in remus.get("notes", [])),
             "The Munk-moment note above applies unchanged: the scaling keeps every "
             "non-dimensional coefficient, so the MTV estimate is directionally stable with the "
             "fins fixed at every speed set, and its hard-over turn rate grows with speed.",
+            f"CG {MTV_BG_M:g} m below CB, not REMUS's scaled 0.098 m: with the stable hull the "
+            "stern planes' control would reverse below 3.8 kn (inside the paper's 2-7 kn) with "
+            "the scaled value, below 1.7 kn with this one (make_mtv.py, point 3).",
             "Speed range 2 to 10 knots: the 10-knot set is reached at about 540 rpm of the "
             "560 rpm limit (the paper operates the vehicle at 2 to 7 knots).",
         ],

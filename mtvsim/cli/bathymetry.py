@@ -29,9 +29,20 @@ def _format_info(info: dict) -> str:
     ]
     meta = info["metadata"]
     if "origin_lat" in meta and "origin_lon" in meta:
-        lines.append(f"SW corner       {meta['origin_lat']:.6f} N, {meta['origin_lon']:.6f} E")
+        from mtvsim.core.latlon import format_latlon
+
+        where = format_latlon(meta["origin_lat"], meta["origin_lon"], style="deg")
+        lines.append(f"SW corner       {where}")
+    if "crs_name" in meta:
+        lines.append(
+            f"CRS             {meta['crs_name']} (SW corner at x {meta['origin_x_m']:.2f}"
+            f" m, y {meta['origin_y_m']:.2f} m)"
+        )
     if "projection" in meta:
         lines.append(f"projection      {meta['projection']}")
+    for key in ("licence", "warning"):
+        if key in meta:
+            lines.append(f"{key:<16}{meta[key]}")
     return "\n".join(lines)
 
 

@@ -73,6 +73,9 @@ cli.add_command(info)
 from mtvsim.cli.plot import plot  # noqa: E402
 
 cli.add_command(plot)
+from mtvsim.cli.export import export  # noqa: E402
+
+cli.add_command(export)
 
 
 def main() -> None:

@@ -12,7 +12,14 @@ from typing import Any
 import click
 
 from mtvsim.core.errors import EXIT_BAD_INPUT, InputError
-from mtvsim.io.mission import Mission, MissionError, check_against_map, load_mission
+from mtvsim.io.mission import (
+    Mission,
+    MissionError,
+    check_against_map,
+    describe_point,
+    load_mission,
+    resolve_geographic,
+)
 from mtvsim.sensing.navsensors import load_navsensor_settings
 from mtvsim.sim.setup import speed_problems
 from mtvsim.vehicle import Vehicle, load_vehicle
@@ -53,6 +60,25 @@ class ValidationReport:
             f"OK: mission {m.name!r}: {len(m.legs)} legs{contacts}, map {g.name!r}"
             f" ({g.nx}x{g.ny} cells of {g.cell_m:g} m), vehicle {m.vehicle.model}"
         )
+
+    def points(self) -> list[str]:
+        """On a georeferenced map, one line per point of a good mission in both forms: lat/lon
+        (N/S, E/W) and map metres; nothing on a map without a georeference."""
+        from mtvsim.core.latlon import format_latlon
+        from mtvsim.io.mission import mission_points
+
+        m, g = self.mission, self.grid
+        georef = getattr(g, "georef", None)
+        if m is None or georef is None:  # without a georeference there is only one form
+            return []
+        lat, lon = georef.origin_latlon
+        out = [f"  map {g.name!r}: {georef.crs_name}, SW corner {format_latlon(lat, lon)}"]
+        for path, p in mission_points(m):
+            text = describe_point(p)
+            if not p.is_geographic:
+                text = f"{format_latlon(*georef.to_geographic(p.east_m, p.north_m))} {text}"
+            out.append(f"  {path}: {text}")
+        return out
 
 
 def _load_grid(spec: str, key: str, source: str) -> tuple[Any, list[str]]:
@@ -125,7 +151,12 @@ def validate_mission(path: str) -> ValidationReport:
     problems += _check_vehicle(mission)
     problems += _check_navigation(mission)
     if grid is not None:
-        problems += check_against_map(mission, grid)
+        try:  # lat/lon points need the map's georeference
+            report.mission = mission = resolve_geographic(mission, grid.georef, grid.name)
+        except MissionError as exc:
+            problems += exc.problems
+        else:
+            problems += check_against_map(mission, grid)
     report.problems = problems
     return report
 
@@ -141,3 +172,5 @@ def validate(ctx: click.Context, mission: str) -> None:
             click.echo(problem, err=True)
         ctx.exit(EXIT_BAD_INPUT)
     click.echo(report.summary())
+    for line in report.points():
+        click.echo(line)

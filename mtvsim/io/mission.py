@@ -6,6 +6,9 @@ units. Every class offers SI properties (``speed_mps``, ``depth_m``, ``heading_r
 this module is the boundary where knots, feet and degrees become SI and radians.
 
 Frame: positions are the map frame, metres east and north of the map's south-west corner.
+Wherever a point takes ``east_m``/``north_m`` it may instead take ``lat``/``lon`` [deg]
+(decimal degrees or ``"41 30.3 N"``-style text, see :mod:`mtvsim.core.latlon`); such a point
+is placed on the map by :func:`resolve_geographic` once the (georeferenced) grid is loaded.
 Headings, courses and current directions are compass angles, clockwise from north
 (0 = N, 90 = E); a current's ``toward_deg`` is the direction the water flows toward.
 
@@ -43,6 +46,7 @@ from pydantic_core import PydanticCustomError
 
 from mtvsim.core.errors import InputError
 from mtvsim.core.frames import velocity_from_course
+from mtvsim.core.latlon import format_latlon, parse_lat, parse_lon
 from mtvsim.core.units import deg_to_rad, ft_to_m, knots_to_mps
 
 __all__ = [
@@ -65,8 +69,11 @@ __all__ = [
     "VehicleSettings",
     "check_against_map",
     "default_mission_path",
+    "describe_point",
     "load_mission",
+    "mission_points",
     "parse_mission",
+    "resolve_geographic",
 ]
 
 SCHEMA_VERSION = 1
@@ -133,6 +140,18 @@ def _name(value: Any) -> Any:
     return value
 
 
+def _lat(value: Any) -> Any:
+    return parse_lat(value)  # ValueError -> one line naming the key
+
+
+def _lon(value: Any) -> Any:
+    return parse_lon(value)
+
+
+Latitude = Annotated[float, BeforeValidator(_lat)]
+"""Latitude [deg], positive north, in [-90, 90]: a number or text such as ``"41 30.3 N"``."""
+Longitude = Annotated[float, BeforeValidator(_lon)]
+"""Longitude [deg], positive east, in [-180, 180]: a number or text such as ``"71 21 W"``."""
 Degrees = Annotated[float, AfterValidator(_heading)]
 """A compass angle [deg] in ``[0, 360)``."""
 Name = Annotated[str, BeforeValidator(_name), Field(min_length=1)]
@@ -172,6 +191,40 @@ class _Model(BaseModel):
 
 def _period(rate_hz: float) -> float:
     return 1.0 / rate_hz
+
+
+class _Positioned(_Model):
+    """A section with a point: ``east_m`` and ``north_m`` [m], or ``lat`` and ``lon`` [deg]."""
+
+    @model_validator(mode="after")
+    def _one_position(self) -> Any:
+        metric = {k: getattr(self, k) is not None for k in ("east_m", "north_m")}
+        geo = {k: getattr(self, k) is not None for k in ("lat", "lon")}
+        found: list[tuple[str, str]] = []
+        if any(metric.values()) and any(geo.values()):
+            found.append(
+                (
+                    "lat" if geo["lat"] else "lon",
+                    "give the point either as east_m/north_m or as"
+                    " lat/lon, not both; remove one pair",
+                )
+            )
+        elif not all(metric.values()) and not all(geo.values()):
+            pair = geo if any(geo.values()) else metric
+            for key, given in pair.items():
+                if not given:
+                    other = "lat and lon [deg]" if pair is metric else "east_m and north_m [m]"
+                    found.append(
+                        (key, f"required key is missing; add {key}: ... (or give {other})")
+                    )
+        if found:
+            raise _problems(found)
+        return self
+
+    @property
+    def is_geographic(self) -> bool:
+        """True when the point was given as ``lat``/``lon``."""
+        return getattr(self, "lat", None) is not None
 
 
 # --------------------------------------------------------------------------------------------
@@ -222,13 +275,17 @@ class VehicleSettings(_Model):
         return self.model in VEHICLE_MODELS
 
 
-class Start(_Model):
+class Start(_Positioned):
     """``start``: where the vehicle begins and which way it points."""
 
-    east_m: float
-    """Required. Start position east of the map's south-west corner [m]."""
-    north_m: float
-    """Required. Start position north of the map's south-west corner [m]."""
+    east_m: float | None = None
+    """Start position east of the map's south-west corner [m] (or give ``lat``/``lon``)."""
+    north_m: float | None = None
+    """Start position north of the map's south-west corner [m]."""
+    lat: Latitude | None = None
+    """Start latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
+    lon: Longitude | None = None
+    """Start longitude [deg], with ``lat``."""
     heading_deg: Degrees
     """Required. Initial compass heading [deg] in [0, 360); any value (the planner rounds it
     to the nearest lattice heading)."""
@@ -244,15 +301,19 @@ class Start(_Model):
         return np.array([self.east_m, self.north_m])
 
 
-class Leg(_Model):
+class Leg(_Positioned):
     """One entry of ``legs``: a point to reach with a required arrival heading."""
 
     name: Name = "L?"
     """Leg name, default ``L1``, ``L2``, ... by position; names must be unique."""
-    east_m: float
-    """Required. Leg point east of the map's south-west corner [m]."""
-    north_m: float
-    """Required. Leg point north of the map's south-west corner [m]."""
+    east_m: float | None = None
+    """Leg point east of the map's south-west corner [m] (or give ``lat``/``lon``)."""
+    north_m: float | None = None
+    """Leg point north of the map's south-west corner [m]."""
+    lat: Latitude | None = None
+    """Leg point latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
+    lon: Longitude | None = None
+    """Leg point longitude [deg], with ``lat``."""
     heading_deg: Degrees
     """Required. Arrival heading [deg] in [0, 360); must be a lattice heading (a multiple of
     45 with 8 headings), checked by :func:`check_against_map`."""
@@ -303,13 +364,17 @@ class CurrentSettings(_Model):
         return velocity_from_course(self.speed_mps, self.toward_rad)
 
 
-class ContactWaypoint(_Model):
+class ContactWaypoint(_Positioned):
     """One entry of a contact's ``waypoints``."""
 
-    east_m: float
-    """Required. Waypoint east [m], map frame."""
-    north_m: float
-    """Required. Waypoint north [m], map frame."""
+    east_m: float | None = None
+    """Waypoint east [m], map frame (or give ``lat``/``lon``)."""
+    north_m: float | None = None
+    """Waypoint north [m], map frame."""
+    lat: Latitude | None = None
+    """Waypoint latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
+    lon: Longitude | None = None
+    """Waypoint longitude [deg], with ``lat``."""
     speed_knots: Positive
     """Required. Speed of the contact while heading to this waypoint [kn]."""
 
@@ -319,7 +384,7 @@ class ContactWaypoint(_Model):
         return float(knots_to_mps(self.speed_knots))
 
 
-class Contact(_Model):
+class Contact(_Positioned):
     """One entry of ``contacts``: a moving obstacle (truth; the planner learns of it by sonar).
 
     With ``waypoints`` the contact goes from its start position through them in order (then
@@ -329,10 +394,14 @@ class Contact(_Model):
 
     name: Name = "C?"
     """Contact name, default ``C1``, ``C2``, ... by position; names must be unique."""
-    east_m: float
-    """Required. Position east at ``start_time_s`` [m], map frame."""
-    north_m: float
-    """Required. Position north at ``start_time_s`` [m], map frame."""
+    east_m: float | None = None
+    """Position east at ``start_time_s`` [m], map frame (or give ``lat``/``lon``)."""
+    north_m: float | None = None
+    """Position north at ``start_time_s`` [m], map frame."""
+    lat: Latitude | None = None
+    """Start latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
+    lon: Longitude | None = None
+    """Start longitude [deg], with ``lat``."""
     course_deg: Degrees = 0.0
     """Course over ground [deg], compass, default 0 (ignored with ``waypoints``)."""
     speed_knots: NonNegative = 0.0
@@ -388,15 +457,19 @@ class Contact(_Model):
         return self.speed_mps * np.array([np.sin(self.course_rad), np.cos(self.course_rad)])
 
 
-class UnchartedShoal(_Model):
+class UnchartedShoal(_Positioned):
     """One entry of ``uncharted_shoals``: a shallow spot in the truth that the map lacks."""
 
     name: Name | None = None
     """Optional name for messages and plots."""
-    east_m: float
-    """Required. Centre east [m], map frame."""
-    north_m: float
-    """Required. Centre north [m], map frame."""
+    east_m: float | None = None
+    """Centre east [m], map frame (or give ``lat``/``lon``)."""
+    north_m: float | None = None
+    """Centre north [m], map frame."""
+    lat: Latitude | None = None
+    """Centre latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
+    lon: Longitude | None = None
+    """Centre longitude [deg], with ``lat``."""
     radius_m: Positive
     """Required. Radius [m]."""
     depth_m: NonNegative
@@ -1152,6 +1225,103 @@ def default_mission_path() -> Path:
     return Path(str(resources.files("mtvsim") / "missions" / "default.yaml"))
 
 
+def mission_points(mission: Mission) -> list[tuple[str, Any]]:
+    """Every point of a mission as ``(key path, section)``, in file order."""
+    out: list[tuple[str, Any]] = [("start", mission.start)]
+    out += [(f"legs[{i}]", leg) for i, leg in enumerate(mission.legs)]
+    for i, c in enumerate(mission.contacts):
+        out.append((f"contacts[{i}]", c))
+        out += [(f"contacts[{i}].waypoints[{j}]", w) for j, w in enumerate(c.waypoints or [])]
+    out += [(f"uncharted_shoals[{i}]", sh) for i, sh in enumerate(mission.uncharted_shoals)]
+    return out
+
+
+def resolve_geographic(mission: Mission, georef: Any, map_name: str = "the map") -> Mission:
+    """The mission with every ``lat``/``lon`` point placed on the map (``east_m``/``north_m``).
+
+    Parameters
+    ----------
+    mission : Mission
+        A validated mission; points given in metres are left as they are.
+    georef : Georeference-like or None
+        Anything with ``to_map(lat_deg, lon_deg) -> (east_m, north_m)`` (a
+        :class:`mtvsim.world.georef.Georeference`), or None for a map without one.
+    map_name : str
+        The map's name, for messages.
+
+    Returns
+    -------
+    Mission
+        A copy (``text`` and ``source`` kept) whose lat/lon points also carry map metres; the
+        same object when no point is in lat/lon.
+
+    Raises
+    ------
+    MissionError
+        A lat/lon point on a map without a georeference (one line per point, naming its key),
+        or a point that cannot be projected.
+    """
+    geographic = [(path, p) for path, p in mission_points(mission) if p.is_geographic]
+    if not geographic:
+        return mission
+    source = mission.source
+    if georef is None:
+        raise MissionError(
+            [
+                f"{source}: {path}.lat: the map {map_name!r} has no georeference (no CRS), so"
+                " a lat/lon point cannot be placed on it; give east_m/north_m, or use a"
+                " georeferenced grid (e.g. bathymetry: narragansett-noaa, a .nc, an .asc with"
+                " a .prj)"
+                for path, _ in geographic
+            ]
+        )
+    problems: list[str] = []
+
+    def place(path: str, p: Any) -> Any:
+        if not p.is_geographic:
+            return p
+        try:
+            east, north = georef.to_map(p.lat, p.lon)
+        except InputError as exc:
+            problems.append(f"{source}: {path}.lat: {exc}")
+            return p
+        return p.model_copy(update={"east_m": float(east), "north_m": float(north)})
+
+    contacts = []
+    for i, c in enumerate(mission.contacts):
+        c = place(f"contacts[{i}]", c)
+        if c.waypoints:
+            wps = [place(f"contacts[{i}].waypoints[{j}]", w) for j, w in enumerate(c.waypoints)]
+            c = c.model_copy(update={"waypoints": wps})
+        contacts.append(c)
+    update = {
+        "start": place("start", mission.start),
+        "legs": [place(f"legs[{i}]", leg) for i, leg in enumerate(mission.legs)],
+        "contacts": contacts,
+        "uncharted_shoals": [
+            place(f"uncharted_shoals[{i}]", sh) for i, sh in enumerate(mission.uncharted_shoals)
+        ],
+    }
+    if problems:
+        raise MissionError(problems)
+    out = mission.model_copy(update=update)
+    out._text, out._source = mission.text, mission.source
+    return out
+
+
+def describe_point(point: Any) -> str:
+    """A point as the user wrote it and on the map: ``41 30.300 N, 71 21.000 W
+    (east 1234 m, north 567 m)``, or ``(east 1234 m, north 567 m)`` for a metric point."""
+    metric = (
+        f"east {point.east_m:.1f} m, north {point.north_m:.1f} m"
+        if point.east_m is not None
+        else "not placed"
+    )
+    if point.is_geographic:
+        return f"{format_latlon(point.lat, point.lon)} ({metric})"
+    return f"({metric})"
+
+
 def check_against_map(mission: Mission, grid: Any, headings: int = 8) -> list[str]:
     """Problems of a valid mission on a particular map, one line each (empty when fine).
 
@@ -1185,21 +1355,25 @@ def check_against_map(mission: Mission, grid: Any, headings: int = 8) -> list[st
         else ""
     )
 
-    def where(e: float, n: float) -> str:
+    labels = {id(p): p for _, p in mission_points(mission) if p.is_geographic}
+
+    def where(e: float, n: float, point: Any = None) -> str:
+        if point is not None and id(point) in labels:
+            return f"({format_latlon(point.lat, point.lon)} = east {e:.0f} m, north {n:.0f} m)"
         return f"({e:g}, {n:g})"
 
-    def inside(path: str, e: float, n: float) -> bool:
+    def inside(path: str, e: float, n: float, point: Any = None) -> bool:
         if grid.contains(e, n):
             return True
-        out.append(f"{source}: {path}: {where(e, n)} is off the map{extent}; move it inside")
+        out.append(f"{source}: {path}: {where(e, n, point)} is off the map{extent}; move it inside")
         return False
 
-    def in_water(path: str, e: float, n: float) -> None:
-        if not inside(path, e, n):
+    def in_water(path: str, e: float, n: float, point: Any = None) -> None:
+        if not inside(path, e, n, point):
             return
         depth = float(grid.depth_at(e, n))
         if not math.isfinite(depth):
-            out.append(f"{source}: {path}: {where(e, n)} is on land; move it into water")
+            out.append(f"{source}: {path}: {where(e, n, point)} is on land; move it into water")
         elif depth < min_depth:
             lower = math.floor(depth * 10) / 10
             fix = (
@@ -1208,14 +1382,19 @@ def check_against_map(mission: Mission, grid: Any, headings: int = 8) -> list[st
                 else f" (the vehicle needs {need:.1f} m: depth plus keel clearance)"
             )
             out.append(
-                f"{source}: {path}: {where(e, n)} is in water {depth:.1f} m deep, shallower"
+                f"{source}: {path}: {where(e, n, point)} is in water {depth:.1f} m deep, shallower"
                 f" than planner.min_depth_m = {min_depth:g}; move the point to deeper water" + fix
             )
 
-    in_water("start", mission.start.east_m, mission.start.north_m)
+    if any(p.east_m is None for _, p in mission_points(mission)):
+        raise InputError(
+            f"{source}: the mission has lat/lon points not yet placed on the map; call"
+            " resolve_geographic(mission, grid.georef) first"
+        )
+    in_water("start", mission.start.east_m, mission.start.north_m, mission.start)
     step = 360.0 / headings
     for i, leg in enumerate(mission.legs):
-        in_water(f"legs[{i}]", leg.east_m, leg.north_m)
+        in_water(f"legs[{i}]", leg.east_m, leg.north_m, leg)
         ratio = leg.heading_deg / step
         if abs(leg.heading_deg - round(ratio) * step) > _HEADING_TOL_DEG:
             nearest = (round(ratio) * step) % 360.0
@@ -1224,9 +1403,9 @@ def check_against_map(mission: Mission, grid: Any, headings: int = 8) -> list[st
                 f" (a multiple of {step:g}); use {nearest:g}"
             )
     for i, contact in enumerate(mission.contacts):
-        inside(f"contacts[{i}]", contact.east_m, contact.north_m)
+        inside(f"contacts[{i}]", contact.east_m, contact.north_m, contact)
         for j, wp in enumerate(contact.waypoints or []):
-            inside(f"contacts[{i}].waypoints[{j}]", wp.east_m, wp.north_m)
+            inside(f"contacts[{i}].waypoints[{j}]", wp.east_m, wp.north_m, wp)
     for i, shoal in enumerate(mission.uncharted_shoals):
-        inside(f"uncharted_shoals[{i}]", shoal.east_m, shoal.north_m)
+        inside(f"uncharted_shoals[{i}]", shoal.east_m, shoal.north_m, shoal)
     return out

@@ -190,6 +190,8 @@ class Recorder:
                 "name": str(g.name),
                 "synthetic": bool(g.metadata.get("synthetic", False)),
                 "layout": "depth[iy, ix]",
+                # where the map sits on the Earth (crs WKT, SW corner): see world/georef.py
+                **(g.georef.to_attrs() if g.georef is not None else {}),
             },
         )
         if c.truth_depth is not None and not np.array_equal(

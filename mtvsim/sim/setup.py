@@ -14,7 +14,7 @@ import numpy as np
 from mtvsim.control import LaguerreMPC, MPCSettings, make_predictor
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import mps_to_knots
-from mtvsim.io.mission import check_against_map
+from mtvsim.io.mission import check_against_map, resolve_geographic
 from mtvsim.planning import HeadingLattice, shore_cost_factor
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap
@@ -163,6 +163,7 @@ def build_stack(mission, seed: int) -> Stack:
             f"true_bathymetry: shape {truth_grid.shape} differs from the map's {grid.shape}; "
             "give a truth grid on the same cells"
         )
+    mission = resolve_geographic(mission, grid.georef, grid.name)  # lat/lon -> map metres
     problems = check_against_map(mission, grid)
     if problems:
         raise InputError(

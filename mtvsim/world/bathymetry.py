@@ -46,8 +46,13 @@ FORMAT_NAME = "mtvsim-bathymetry"
 FORMAT_VERSION = 1
 """Version of the project's own grid file layout."""
 
-BUNDLED_GRIDS = ("narragansett",)
-"""Names :func:`load_bathymetry` accepts instead of a path."""
+BUNDLED_GRIDS = ("narragansett", "narragansett-noaa")
+"""Names :func:`load_bathymetry` accepts instead of a path: the synthetic bay (generated in
+memory) and the real lower bay from NOAA's mesh (a packaged file, see
+``tools/make_narragansett_noaa.py``)."""
+
+_PACKAGED_GRIDS = {"narragansett-noaa": "narragansett_noaa.npz"}
+"""Bundled names read from ``mtvsim/world/data/``."""
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest zip timestamp: fixed, so bytes are repeatable
 
@@ -106,7 +111,9 @@ class BathymetryGrid:
     metadata : mapping, optional
         JSON-able facts about the grid. ``source`` (text) and ``synthetic`` (bool) are always
         present (defaults ``"unspecified"`` and ``False``); importers add e.g. ``origin_lat``,
-        ``origin_lon`` [deg] of the south-west corner and ``projection`` when known.
+        ``origin_lon`` [deg] of the south-west corner and ``projection`` when known. A
+        georeferenced grid carries ``crs``, ``origin_x_m``, ``origin_y_m`` (see
+        :mod:`mtvsim.world.georef`); they are checked with pyproj here.
     where : str, optional
         Label for error messages (e.g. the file the grid came from); defaults to the name.
 
@@ -117,7 +124,7 @@ class BathymetryGrid:
         is all NaN, or the cell size is not a positive finite number.
     """
 
-    __slots__ = ("_cell_m", "_depth", "_metadata", "_name")
+    __slots__ = ("_cell_m", "_depth", "_georef", "_metadata", "_name")
 
     def __init__(
         self,
@@ -165,6 +172,13 @@ class BathymetryGrid:
         self._cell_m = cell
         self._name = name
         self._metadata = _check_metadata(metadata or {}, where)
+        self._georef: Any = None
+        if "crs" in self._metadata:  # checked now, so a bad CRS fails at load, naming the file
+            from mtvsim.world.georef import Georeference
+
+            if not Georeference.present(self._metadata):
+                raise InputError(f"{where}: metadata has crs but no origin_x_m/origin_y_m")
+            self._georef = Georeference.from_attrs(self._metadata, where=where)
 
     # ----------------------------------------------------------------- properties
     @property
@@ -186,6 +200,13 @@ class BathymetryGrid:
     def metadata(self) -> dict[str, Any]:
         """A copy of the metadata dict (``source``, ``synthetic``, origin, ...)."""
         return {k: (list(v) if isinstance(v, list) else v) for k, v in self._metadata.items()}
+
+    @property
+    def georef(self) -> Any:
+        """The :class:`~mtvsim.world.georef.Georeference` (CRS and SW corner), or None when
+        the source gave none; it comes from the metadata keys ``crs``, ``origin_x_m``,
+        ``origin_y_m``."""
+        return self._georef
 
     @property
     def synthetic(self) -> bool:
@@ -322,16 +343,17 @@ class BathymetryGrid:
         )
 
     # ----------------------------------------------------------------- files
-    def save(self, path: str | Path) -> Path:
+    def save(self, path: str | Path, *, compress: bool = False) -> Path:
         """Write the grid to ``path`` (``.npz`` or ``.h5``, see the module docstring).
 
-        The ``.npz`` bytes depend only on the grid (fixed zip timestamps, no compression).
-        Returns the path written.
+        The ``.npz`` bytes depend only on the grid (fixed zip timestamps, no compression);
+        ``compress=True`` deflates the entries (same bytes for the same zlib). Returns the
+        path written.
         """
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix == ".npz":
-            _write_npz(self, path)
+            _write_npz(self, path, compress)
         elif suffix in (".h5", ".hdf5"):
             _write_h5(self, path)
         else:
@@ -346,7 +368,7 @@ def _npy_bytes(array: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def _write_npz(grid: BathymetryGrid, path: Path) -> None:
+def _write_npz(grid: BathymetryGrid, path: Path, compress: bool = False) -> None:
     entries = {
         "format": np.array(FORMAT_NAME),
         "format_version": np.array(FORMAT_VERSION, dtype=np.int64),
@@ -355,9 +377,11 @@ def _write_npz(grid: BathymetryGrid, path: Path) -> None:
         "name": np.array(grid.name),
         "metadata_json": np.array(json.dumps(grid.metadata, sort_keys=True)),
     }
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_STORED) as zf:
+    method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+    with zipfile.ZipFile(path, "w", compression=method) as zf:
         for key, value in entries.items():
             info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_DATE)
+            info.compress_type = method
             info.external_attr = 0o644 << 16
             info.create_system = 3
             zf.writestr(info, _npy_bytes(value))
@@ -468,7 +492,8 @@ def load_bathymetry(spec: str | Path, cell_m: float | None = None) -> Bathymetry
     ----------
     spec : str or Path
         A bundled name (``"narragansett"``: generated in memory, so it works from any
-        directory and any install) or a file path, dispatched by extension:
+        directory and any install; ``"narragansett-noaa"``: the real lower bay, a packaged
+        georeferenced file) or a file path, dispatched by extension:
         ``.asc`` (ESRI ASCII grid), ``.nc`` (CF/GEBCO-style NetCDF-4, read through h5py),
         ``.npz`` / ``.h5`` (mtvsim's own files).
     cell_m : float, optional
@@ -496,7 +521,13 @@ def load_bathymetry(spec: str | Path, cell_m: float | None = None) -> Bathymetry
     if isinstance(spec, str) and text.lower() in BUNDLED_GRIDS:
         from mtvsim.world.narragansett import generate_narragansett
 
-        grid = generate_narragansett()
+        if text.lower() in _PACKAGED_GRIDS:
+            from importlib import resources
+
+            packaged = resources.files("mtvsim") / "world" / "data" / _PACKAGED_GRIDS[text.lower()]
+            grid = read_grid(Path(str(packaged)))
+        else:
+            grid = generate_narragansett()
         return grid if cell_m is None else importers.resample(grid, cell_m)
 
     path = Path(spec)

@@ -217,7 +217,30 @@ def read_asc(path: str | Path, positive: str = "auto") -> BathymetryGrid:
         "xllcorner": float(xll),
         "yllcorner": float(yll),
     }
+    meta.update(_prj_georef(path, float(xll), float(yll)))
     return BathymetryGrid(depth, cell, path.stem, meta, where=str(path))
+
+
+def _prj_georef(path: Path, xll: float, yll: float) -> dict[str, Any]:
+    """The georeference of an ``.asc`` from the ``.prj`` beside it (same stem), or {}.
+
+    The ``.prj`` holds the CRS as WKT (ESRI or OGC); the corner ``(xllcorner, yllcorner)`` is
+    in that CRS, so it is the map's origin.
+    """
+    from mtvsim.world.georef import Georeference
+
+    beside = (path.with_suffix(".prj"), path.with_suffix(".PRJ"))
+    prj = next((p for p in beside if p.is_file()), None)
+    if prj is None:
+        return {}
+    try:
+        text = prj.read_text(encoding="utf-8").strip()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{prj}: cannot read the projection file ({exc})") from None
+    if not text:
+        raise InputError(f"{prj}: the projection file is empty; write the CRS as WKT or remove it")
+    georef = Georeference(text, xll, yll, where=str(prj))
+    return {**georef.to_attrs(), "projection": f"{georef.crs_name} (from {prj.name})"}
 
 
 # --------------------------------------------------------------------------- NetCDF-4
@@ -279,6 +302,141 @@ def _regular_step(values: np.ndarray, what: str, path: Path) -> float:
     return step
 
 
+def _find_z(f: Any, path: Path) -> Any:
+    """The 2-D variable holding heights or depths."""
+    by_lower = {k.lower(): k for k in f}
+    for name in _Z_NAMES:
+        key = by_lower.get(name)
+        if key is not None and getattr(f[key], "ndim", 0) == 2:
+            return f[key]
+    candidates = [k for k in f if getattr(f[k], "ndim", 0) == 2 and f[k].dtype.kind in "fiu"]
+    if len(candidates) != 1:
+        raise InputError(
+            f"{path}: cannot tell which 2-D variable holds the heights "
+            f"(found {candidates or 'none'}); name it 'elevation'"
+        )
+    return f[candidates[0]]
+
+
+def _z_values(z_var: Any) -> tuple[np.ndarray, str, str]:
+    """``(values, name, positive)`` of the height variable, scale/offset/fill applied."""
+    z = _read_scaled(z_var)
+    z_name = z_var.name.lstrip("/")
+    positive = _attr_text(z_var, "positive").lower()
+    if positive not in ("up", "down"):
+        standard = _attr_text(z_var, "standard_name").lower()
+        positive = "down" if ("depth" in standard or z_name.lower() == "depth") else "up"
+    return z, z_name, positive
+
+
+_METRES = ("m", "metre", "metres", "meter", "meters")
+
+
+def _projected_coords(f: Any) -> tuple[Any, Any] | None:
+    """The 1-D projected ``(x, y)`` coordinate variables [m], or None for a lat/lon file.
+
+    CF marks them with ``standard_name = projection_x_coordinate`` / ``..._y_...``; variables
+    named ``x``/``y`` in metres count too.
+    """
+    found: dict[str, Any] = {}
+    for key in f:
+        obj = f[key]
+        if getattr(obj, "ndim", 0) != 1:
+            continue
+        standard = _attr_text(obj, "standard_name")
+        units = _attr_text(obj, "units").lower()
+        for axis in ("x", "y"):
+            if standard == f"projection_{axis}_coordinate" or (
+                key.lower() == axis and units in _METRES
+            ):
+                found.setdefault(axis, obj)
+    return (found["x"], found["y"]) if len(found) == 2 else None
+
+
+def _nc_crs(f: Any, z_var: Any, path: Path) -> str | None:
+    """The CRS of a projected NetCDF grid from its CF ``grid_mapping`` variable, or None."""
+    name = _attr_text(z_var, "grid_mapping")
+    if not name:
+        return None
+    if name not in f:
+        raise InputError(
+            f"{path}: {z_var.name.lstrip('/')} names grid_mapping {name!r} but the file has "
+            "no such variable; add it or remove the attribute"
+        )
+    gm = f[name]
+    for key in ("crs_wkt", "spatial_ref"):
+        text = _attr_text(gm, key)
+        if text:
+            return text
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
+    attrs = {
+        k: (v.item() if isinstance(v, np.ndarray) and v.size == 1 else v)
+        for k, v in gm.attrs.items()
+        if not k.startswith(("_", "DIMENSION", "REFERENCE", "CLASS", "NAME"))
+    }
+    attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in attrs.items()}
+    try:
+        return str(CRS.from_cf(attrs).to_wkt())
+    except (CRSError, KeyError, ValueError, TypeError) as exc:
+        raise InputError(
+            f"{path}: pyproj cannot read grid_mapping {name!r} ({str(exc)[:100]}); "
+            "add a crs_wkt attribute"
+        ) from None
+
+
+def _read_projected(
+    f: Any, path: Path, coords: tuple[Any, Any], cell_m: float | None
+) -> BathymetryGrid:
+    """A NetCDF grid on projected ``x``/``y`` [m], georeferenced by its ``grid_mapping``."""
+    from mtvsim.world.georef import Georeference
+
+    x = np.asarray(coords[0][...], dtype=np.float64)
+    y = np.asarray(coords[1][...], dtype=np.float64)
+    z_var = _find_z(f, path)
+    z, z_name, positive = _z_values(z_var)
+    crs = _nc_crs(f, z_var, path)
+    title, source = _attr_text(f, "title"), _attr_text(f, "source")
+    if z.shape == (x.size, y.size) and x.size != y.size:
+        z = z.T
+    if z.shape != (y.size, x.size):
+        raise InputError(f"{path}: {z_name} has shape {z.shape}, expected (y {y.size}, x {x.size})")
+    if y[0] > y[-1]:
+        y, z = y[::-1], z[::-1, :]
+    if x[0] > x[-1]:
+        x, z = x[::-1], z[:, ::-1]
+    dx = _regular_step(x, "x", path)
+    dy = _regular_step(y, "y", path)
+    if not math.isclose(dx, dy, rel_tol=1e-6):
+        raise InputError(f"{path}: x step {dx:g} m != y step {dy:g} m; only square cells")
+    if positive == "up":
+        depth = np.where(np.isnan(z) | (z >= 0), np.nan, -z)
+    else:
+        depth = np.where(np.isnan(z) | (z < 0), np.nan, z)
+    if np.isnan(depth).all():
+        raise InputError(f"{path}: no cell is under water ({z_name} positive {positive})")
+    x0, y0 = float(x[0] - 0.5 * dx), float(y[0] - 0.5 * dy)
+    meta: dict[str, Any] = {
+        "source": f"NetCDF {path.name}" + (f": {source}" if source else ""),
+        "title": title,
+        "synthetic": False,
+        "file_format": "netcdf4",
+        "variable": z_name,
+        "values_positive": positive,
+        "xllcorner": x0,
+        "yllcorner": y0,
+    }
+    if crs is not None:
+        georef = Georeference(crs, x0, y0, where=f"{path}: grid_mapping")
+        meta.update(georef.to_attrs())
+        meta["projection"] = georef.crs_name
+    grid = BathymetryGrid(depth, dx, path.stem, meta, where=str(path))
+    if cell_m is not None and not math.isclose(cell_m, dx, rel_tol=1e-9):
+        grid = resample(grid, cell_m)
+    return grid
+
+
 def read_netcdf(path: str | Path, cell_m: float | None = None) -> BathymetryGrid:
     """Read a CF/GEBCO-style NetCDF-4 lat/lon grid (see the module docstring).
 
@@ -312,29 +470,11 @@ def read_netcdf(path: str | Path, cell_m: float | None = None) -> BathymetryGrid
         lon_var = _find_coord(f, _LON_NAMES, "longitude", path)
         lat = np.asarray(lat_var[...], dtype=np.float64)
         lon = np.asarray(lon_var[...], dtype=np.float64)
-        by_lower = {k.lower(): k for k in f}
-        z_var = None
-        for name in _Z_NAMES:
-            key = by_lower.get(name)
-            if key is not None and getattr(f[key], "ndim", 0) == 2:
-                z_var = f[key]
-                break
-        if z_var is None:
-            candidates = [
-                k for k in f if getattr(f[k], "ndim", 0) == 2 and f[k].dtype.kind in "fiu"
-            ]
-            if len(candidates) != 1:
-                raise InputError(
-                    f"{path}: cannot tell which 2-D variable holds the heights "
-                    f"(found {candidates or 'none'}); name it 'elevation'"
-                )
-            z_var = f[candidates[0]]
-        z = _read_scaled(z_var)
-        z_name = z_var.name.lstrip("/")
-        positive = _attr_text(z_var, "positive").lower()
-        if positive not in ("up", "down"):
-            standard = _attr_text(z_var, "standard_name").lower()
-            positive = "down" if ("depth" in standard or z_name.lower() == "depth") else "up"
+        projected = _projected_coords(f)
+        if projected is not None:
+            return _read_projected(f, path, projected, cell_m)
+        z_var = _find_z(f, path)
+        z, z_name, positive = _z_values(z_var)
         title = _attr_text(f, "title")
         source = _attr_text(f, "source")
 
@@ -357,6 +497,9 @@ def read_netcdf(path: str | Path, cell_m: float | None = None) -> BathymetryGrid
 
     lat0 = 0.5 * (lat[0] + lat[-1])
     lon0 = 0.5 * (lon[0] + lon[-1])
+    # A grid regular in lat/lon is exactly regular on an equidistant cylindrical CRS; the map
+    # frame is that CRS shifted to the grid's south-west corner (every conversion by pyproj).
+    crs = _eqc_crs(float(lat0), float(lon0))
     dy = EARTH_RADIUS_M * math.radians(dlat)
     dx = EARTH_RADIUS_M * math.cos(math.radians(lat0)) * math.radians(dlon)
     if cell_m is None:
@@ -377,6 +520,13 @@ def read_netcdf(path: str | Path, cell_m: float | None = None) -> BathymetryGrid
         raise InputError(f"{path}: no cell is under water ({z_name} positive {positive})")
     south_edge = float(lat[0] - 0.5 * dlat)
     west_edge = float(lon[0] - 0.5 * dlon)
+    from pyproj import Transformer
+
+    from mtvsim.world.georef import Georeference
+
+    sphere = f"+proj=longlat +R={EARTH_RADIUS_M:.0f} +no_defs +type=crs"
+    x0, y0 = Transformer.from_crs(sphere, crs, always_xy=True).transform(west_edge, south_edge)
+    georef = Georeference(crs, x0, y0, where=str(path))
     meta: dict[str, Any] = {
         "source": f"NetCDF {path.name}" + (f": {source}" if source else ""),
         "title": title,
@@ -389,10 +539,21 @@ def read_netcdf(path: str | Path, cell_m: float | None = None) -> BathymetryGrid
         "center_lat": float(lat0),
         "center_lon": float(lon0),
         "projection": (
-            f"equirectangular about ({lat0:.6f} N, {lon0:.6f} E), sphere R = {EARTH_RADIUS_M:.0f} m"
+            f"equidistant cylindrical (PROJ eqc) about ({lat0:.6f}, {lon0:.6f}) deg,"
+            f" sphere R = {EARTH_RADIUS_M:.0f} m"
         ),
         "native_dx_m": dx,
         "native_dy_m": dy,
         "resampling": "nearest",
+        **georef.to_attrs(),
     }
+    meta["origin_lat"], meta["origin_lon"] = south_edge, west_edge  # exact, not re-projected
     return BathymetryGrid(depth, cell_m, path.stem, meta, where=str(path))
+
+
+def _eqc_crs(lat0_deg: float, lon0_deg: float) -> str:
+    """PROJ text of the equidistant cylindrical CRS a lat/lon grid is laid out on."""
+    return (
+        f"+proj=eqc +lat_ts={lat0_deg!r} +lat_0={lat0_deg!r} +lon_0={lon0_deg!r} +x_0=0 +y_0=0"
+        f" +R={EARTH_RADIUS_M:.0f} +units=m +no_defs +type=crs"
+    )

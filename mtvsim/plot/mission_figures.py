@@ -21,6 +21,7 @@ from matplotlib.patches import Circle, Wedge
 
 from mtvsim.io.log import LogReader
 from mtvsim.plot.bathymetry_map import draw_bathymetry
+from mtvsim.plot.geo_axes import draw_geo_axes
 from mtvsim.plot.nav_figures import navigation_figures
 
 __all__ = [
@@ -94,6 +95,7 @@ def _draw_map(ax, log: LogReader, t_max: float | None) -> None:
     _draw_contacts(ax, log, t_max)
     _draw_sonar(ax, log, t_max)
     _draw_current(ax, log, depth.shape, cell)
+    draw_geo_axes(ax, log.dataset_attrs("environment/bathymetry"))  # lat/lon if georeferenced
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
 
 

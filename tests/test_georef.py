@@ -238,6 +238,7 @@ def test_latlon_netcdf_cell_centres_are_the_files_lat_lon(tmp_path):
     for ix in range(grid.nx):
         got_lat, got_lon = r.to_geographic(*grid.cell_center(ix, 0))
         assert got_lon == pytest.approx(lon[ix], abs=1e-9)
+        assert abs(got_lat - lat[0]) < 0.00025  # inside the file's first row
     assert r.origin_latlon == pytest.approx((lat[0] - 0.00025, lon[0] - 0.0003), abs=1e-9)
 
 

@@ -238,6 +238,11 @@ def read_tracks(
 
 
 # --------------------------------------------------------------------------- writers
+def _heading_out(heading_deg: np.ndarray) -> np.ndarray:
+    """Headings rounded to 0.01° for output, kept in [0, 360) (359.999 is 0.00, not 360.00)."""
+    return np.round(heading_deg, 2) % 360.0
+
+
 def _num(x: float, digits: int) -> str:
     return "nan" if not math.isfinite(x) else f"{x:.{digits}f}"
 
@@ -265,7 +270,7 @@ def write_csv(tracks: list[Track], out: TextIO, comments: list[str] = ()) -> Non
             "north_m": tr.north_m,
             "depth_m": tr.depth_m,
             "speed_mps": tr.speed_mps,
-            "heading_deg": tr.heading_deg,
+            "heading_deg": _heading_out(tr.heading_deg),
         }
         for i in range(len(tr)):
             row = [tr.name] + [_num(float(arrays[c][i]), digits.get(c, 3)) for c, _ in cols]
@@ -305,7 +310,7 @@ def write_geojson(tracks: list[Track], out: TextIO, properties: dict[str, Any]) 
                     "time_s": _json_list(tr.t_s, 3),
                     "depth_m": _json_list(tr.depth_m, 3),
                     "speed_mps": _json_list(tr.speed_mps, 3),
-                    "heading_deg": _json_list(tr.heading_deg, 2),
+                    "heading_deg": _json_list(_heading_out(tr.heading_deg), 2),
                 },
             }
         )

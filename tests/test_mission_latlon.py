@@ -181,3 +181,11 @@ def test_latlon_mission_and_metres_mission_give_identical_logs(tmp_path, bay):
         for k in a[key][1]:
             assert _same(a[key][1][k], b[key][1][k]), (key, k)
     assert "crs" in a["environment/bathymetry"][1]
+
+
+@pytest.mark.parametrize("bad", ['"41 26.64 Q"', '"41 26.64 E"', '"north-ish"', '"41 75 N"'])
+def test_a_malformed_coordinate_is_one_line_exit_2(tmp_path, bad):
+    result = _validate(tmp_path, LATLON.replace('lat: "41 26.64 N"', f"lat: {bad}"))
+    assert result.exit_code == 2
+    (line,) = result.output.strip().splitlines()
+    assert "m.yaml: start.lat: " in line and "Traceback" not in result.output

@@ -1,4 +1,4 @@
-"""The bundled real bay ``narragansett-noaa``: its generator reproduces it, its missions fly.
+"""The bundled real bay ``narragansett-noaa``: its generator reproduces it.
 
 The generator (``tools/make_narragansett_noaa.py``) is re-run from NOAA's mesh and shoreline
 (copies in ``tools/data/noaa/``) and compared with the packaged file grid for grid, metadata
@@ -14,10 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from mtvsim.cli.main import cli
-from mtvsim.io.log import open_log
 from mtvsim.world.bathymetry import load_bathymetry
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,17 +62,5 @@ def test_cell_depths_lie_between_their_triangles_node_depths(tool, rebuilt):
         assert nodes.min() - 0.006 <= d <= nodes.max() + 0.006
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["bay_east_passage", "bay_west_passage"])
-def test_real_bay_missions_complete_within_15_degrees_never_grounded(tmp_path, name):
-    log = tmp_path / f"{name}.h5"
-    result = CliRunner().invoke(
-        cli, ["run", str(ROOT / "missions" / f"{name}.yaml"), "-o", str(log), "--quiet"]
-    )
-    assert result.exit_code == 0, result.output
-    with open_log(log) as f:
-        arrivals = f.table("mission/arrivals")
-        assert len(arrivals["leg"]) == len(f.array("mission/leg_names"))
-        assert np.all(np.abs(arrivals["heading_error"]) <= 15.0)
-        assert np.nanmin(f.array("vehicle/water_under_keel")) > 0.0
-        assert "crs" in f.dataset_attrs("environment/bathymetry")
+# The bay missions themselves (complete, every leg within 15°, never grounded) are flown by
+# tests/test_sim_missions.py::test_example_mission_completes with every example mission.

@@ -65,8 +65,9 @@ def crs_from_text(text: str, where: str) -> Any:
 def local_tmerc(lat0_deg: float, lon0_deg: float, ellps: str = "WGS84") -> str:
     """PROJ text of a transverse Mercator centred on ``(lat0, lon0)`` [deg], scale 1.
 
-    Within 15 km of the centre its scale error is below 3e-6 and its meridian convergence
-    below 0.1°: map metres are ground metres and map north is true north for our purposes.
+    Within 15 km of the centre its scale error is below 3e-6, and within 10 km east or west
+    its meridian convergence is below 0.1° (≈ Δlon·sin lat): map metres are ground metres
+    and map north is true north for our purposes.
     """
     return (
         f"+proj=tmerc +lat_0={lat0_deg:.6f} +lon_0={lon0_deg:.6f} +k=1 +x_0=0 +y_0=0 "

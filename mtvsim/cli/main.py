@@ -1,12 +1,13 @@
 """The ``mtvsim`` click group: version, error handling and exit codes.
 
-Every command module adds itself here explicitly (no plugin discovery). Library errors become
-one-line messages on stderr with the exit codes of :mod:`mtvsim.core.errors`; no traceback
-reaches the user for bad input.
+Every command is listed here explicitly (no plugin discovery) and imported when it runs.
+Library errors become one-line messages on stderr with the exit codes of
+:mod:`mtvsim.core.errors`; no traceback reaches the user for bad input.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 import click
@@ -23,8 +24,56 @@ from mtvsim.core.errors import (
 __all__ = ["cli", "main"]
 
 
+_COMMANDS: dict[str, tuple[str, str, str]] = {
+    "bathymetry": (
+        "mtvsim.cli.bathymetry",
+        "bathymetry",
+        "Inspect, draw and import bathymetry grids.",
+    ),
+    "campaign": ("mtvsim.cli.campaign", "campaign", "Run a Monte-Carlo campaign file."),
+    "campaign-report": (
+        "mtvsim.cli.campaign",
+        "campaign_report",
+        "Draw a campaign's figures and tables.",
+    ),
+    "info": ("mtvsim.cli.run", "info", "Summarize a run log: status, summary, plans, datasets."),
+    "maneuver": ("mtvsim.cli.maneuver", "maneuver", "Standard manoeuvring trials of a vehicle."),
+    "plan": ("mtvsim.cli.plan", "plan", "Plan one path on the 8-heading lattice."),
+    "plot": ("mtvsim.cli.plot", "plot", "Draw the figures of a run log."),
+    "run": ("mtvsim.cli.run", "run", "Fly a mission and write its HDF5 log."),
+    "validate": ("mtvsim.cli.validate", "validate", "Check a mission or campaign file."),
+}
+"""Command name → (module, attribute, one-line help). Modules are imported only when their
+command runs, so that ``--version`` and ``--help`` start without numba, scipy, h5py, pydantic
+or matplotlib (``bench/cli_startup.py``)."""
+
+
 class _Group(click.Group):
-    """A click group that maps mtvsim's exceptions to exit codes and one-line messages."""
+    """A click group that loads its commands on first use and maps mtvsim's exceptions to
+    exit codes and one-line messages."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(set(_COMMANDS) | set(self.commands))
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name in self.commands:
+            return self.commands[cmd_name]
+        if cmd_name not in _COMMANDS:
+            return None
+        module, attr, _ = _COMMANDS[cmd_name]
+        command = getattr(importlib.import_module(module), attr)
+        if cmd_name == "maneuver":
+            from mtvsim.cli.track_step import track_step
+
+            command.add_command(track_step)
+        self.add_command(command, cmd_name)
+        return command
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        # The stored one-line help, so that --help imports no command module.
+        rows = [(name, _COMMANDS[name][2]) for name in sorted(_COMMANDS)]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
 
     def invoke(self, ctx: click.Context):
         try:
@@ -44,35 +93,6 @@ class _Group(click.Group):
 @click.version_option(__version__, prog_name="mtvsim")
 def cli() -> None:
     """mtvsim: mission simulator for UUV path planning, guidance and control."""
-
-
-# Command registration: one explicit line per command module.
-from mtvsim.cli.bathymetry import bathymetry  # noqa: E402
-
-cli.add_command(bathymetry)
-from mtvsim.cli.validate import validate  # noqa: E402
-
-cli.add_command(validate)
-from mtvsim.cli.campaign import campaign, campaign_report  # noqa: E402
-
-cli.add_command(campaign)
-cli.add_command(campaign_report)
-from mtvsim.cli.plan import plan  # noqa: E402
-
-cli.add_command(plan)
-from mtvsim.cli.maneuver import maneuver  # noqa: E402
-
-cli.add_command(maneuver)
-from mtvsim.cli.track_step import track_step  # noqa: E402
-
-maneuver.add_command(track_step)
-from mtvsim.cli.run import info, run  # noqa: E402
-
-cli.add_command(run)
-cli.add_command(info)
-from mtvsim.cli.plot import plot  # noqa: E402
-
-cli.add_command(plot)
 
 
 def main() -> None:

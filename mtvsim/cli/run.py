@@ -9,12 +9,14 @@ from pathlib import Path
 
 import click
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.console import Group
 from rich.table import Table
+from rich.text import Text
 
 from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED
 from mtvsim.io.log import open_log
 from mtvsim.io.mission import load_mission, parse_mission
+from mtvsim.plot.tables import group_plan_rows, num
 from mtvsim.sim.runner import run_mission
 from mtvsim.sim.summary import RunSummary
 
@@ -74,28 +76,13 @@ def run(
 
 
 def _run_with_bar(mission, log_path, seed, console) -> RunSummary:
-    columns = (
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("t = {task.completed:>6.0f} s"),
-        TextColumn("{task.fields[leg]}"),
-        TextColumn("replans {task.fields[replans]}"),
-        TextColumn("{task.fields[rtf]}× real time"),
-        TimeElapsedColumn(),
-    )
-    with Progress(*columns, console=console, transient=True) as bar:
-        task = bar.add_task(mission.name, total=mission.time_limit_s, leg="", replans=0, rtf="-")
+    from mtvsim.cli.progress import run_bar
 
-        def update(p) -> None:
-            bar.update(
-                task,
-                completed=p.sim_time_s,
-                leg=f"leg {p.leg_index + 1}/{p.n_legs} {mission.legs[p.leg_index].name}",
-                replans=p.replans,
-                rtf=f"{p.realtime_factor:.0f}",
-            )
-
-        return run_mission(mission, log_path, seed=seed, progress=update)
+    with run_bar(mission.name, len(mission.legs), console) as update:
+        summary = run_mission(mission, log_path, seed=seed, progress=update)
+        if summary.status == "complete":
+            update(None)
+    return summary
 
 
 def _report(summary: RunSummary, log_path: Path, quiet: bool, summary_json: str | None) -> None:
@@ -107,55 +94,115 @@ def _report(summary: RunSummary, log_path: Path, quiet: bool, summary_json: str 
         Console().print(summary_table(summary.to_dict(), str(log_path)))
 
 
-def summary_table(s: dict, log_path: str) -> Table:
-    """A rich table of a run summary (``RunSummary.to_dict()`` form)."""
-    table = Table(title=f"{log_path}: {s['status']}" + (f" — {s['reason']}" if s["reason"] else ""))
-    table.add_column("leg")
-    table.add_column("reached")
-    table.add_column("time [s]", justify="right")
-    table.add_column("heading error [deg]", justify="right")
+def summary_table(s: dict, log_path: str) -> Group:
+    """Rich tables of a run summary (``RunSummary.to_dict()`` form): legs, then metrics.
+
+    Every column header and quantity carries its unit; no number prints as ``-0.0``.
+    """
+    title = f"{log_path}: {s['status']}" + (f" — {s['reason']}" if s.get("reason") else "")
+    legs = Table(title=title, title_justify="left")
+    legs.add_column(Text("leg"))
+    legs.add_column(Text("reached"))
+    legs.add_column(Text("arrival [s]"), justify="right")
+    legs.add_column(Text("heading err [deg]"), justify="right")
+    legs.add_column(Text("yaw err [deg]"), justify="right")
     for leg in s["legs"]:
-        table.add_row(
+        legs.add_row(
             leg["name"],
             "yes" if leg["reached"] else "no",
-            _num(leg["time_s"], "{:.1f}"),
-            _num(leg["heading_error_deg"], "{:+.1f}"),
+            num(leg["time_s"], 1),
+            num(leg["heading_error_deg"], 1, signed=True),
+            num(leg.get("yaw_error_deg"), 1, signed=True),
         )
+    metrics = Table(show_header=True)
+    metrics.add_column(Text("quantity"))
+    metrics.add_column(Text("value"), justify="right")
+    metrics.add_column(Text("unit"))
+    plans = s["replans"]
     rows = [
-        ("sim time [s]", _num(s["sim_time_s"], "{:.1f}")),
-        ("wall time [s]", _num(s["wall_time_s"], "{:.2f}")),
-        ("real-time factor", _num(s["realtime_factor"], "{:.0f}")),
-        ("path length [m]", _num(s["path_length_m"], "{:.0f}")),
-        ("cross-track RMS [m]", _num(s["cross_track_rms_m"], "{:.2f}")),
-        ("min water under keel [m]", _num(s["min_water_under_keel_m"], "{:.2f}")),
-        ("min contact separation [m]", _num(s["min_contact_separation_m"], "{:.1f}")),
+        ("sim time", num(s["sim_time_s"], 1), "s"),
+        ("wall time", num(s["wall_time_s"], 2), "s"),
+        ("real-time factor", num(s["realtime_factor"], 0), "sim s / wall s"),
+        ("path length", num(s["path_length_m"], 0), "m"),
+        ("cross-track RMS", num(s["cross_track_rms_m"], 2), "m"),
+        ("min water under keel", num(s["min_water_under_keel_m"], 2), "m"),
+        ("min contact separation", num(s["min_contact_separation_m"], 1), "m"),
         (
-            "plans (initial/replan/alternate/final)",
-            "/".join(
-                str(s["replans"].get(k, 0)) for k in ("initial", "replan", "alternate", "final")
-            ),
+            "plans init/replan/alt/final",
+            "/".join(str(plans.get(k, 0)) for k in ("initial", "replan", "alternate", "final")),
+            "count",
         ),
-        ("planner / MPC CPU [s]", f"{s['planner_cpu_s']:.3f} / {s['mpc_cpu_s']:.3f}"),
+        ("periodic re-plans", str(plans.get("periodic", 0)), "count"),
+        ("planner / MPC CPU", f"{num(s['planner_cpu_s'], 3)} / {num(s['mpc_cpu_s'], 3)}", "s"),
     ]
-    for name, value in rows:
-        table.add_row(name, "", value, "")
+    for row in rows:
+        metrics.add_row(*row)
+    return Group(legs, metrics)
+
+
+_INFO_PLAN_ROWS = 12
+"""Plan rows ``info`` prints without ``--all`` (the first and last ones)."""
+
+
+def _plans_table(plans: list[dict], show_all: bool) -> Table:
+    grouped = group_plan_rows(plans)
+    table = Table(title=f"plans ({len(plans)}; periodic re-plans that found the same path grouped)")
+    for col in ("#", "t [s]", "kind", "leg", "states", "CPU [ms]", "cost [m]"):
+        table.add_column(Text(col), justify="right")
+    shown = grouped
+    if not show_all and len(grouped) > _INFO_PLAN_ROWS:
+        half = _INFO_PLAN_ROWS // 2
+        shown = [*grouped[:half], None, *grouped[-half:]]
+    for r in shown:
+        if r is None:
+            table.add_row("…", "", f"{len(grouped) - 2 * half} more (--all)", "", "", "", "")
+            continue
+        many = r["count"] > 1
+        table.add_row(
+            f"{r['plan']}–{r['plan_end']}" if many else str(r["plan"]),
+            f"{num(r['t_s'], 0)}–{num(r['t_end_s'], 0)}" if many else num(r["t_s"], 0),
+            f"same path ×{r['count']}" if many else r["kind"],
+            str(r["leg"] + 1),
+            str(r["states_considered"]),
+            num(r["ms"], 2),
+            num(r["cost_m"], 0, missing="no path"),
+        )
     return table
 
 
-def _num(v, fmt: str) -> str:
-    return "-" if v is None else fmt.format(v)
+def _datasets_table(datasets: dict, show_all: bool) -> Table | Text:
+    if show_all:
+        table = Table(title="datasets")
+        table.add_column(Text("dataset"))
+        table.add_column(Text("units"))
+        table.add_column(Text("frame"))
+        for path, meta in datasets.items():
+            table.add_row(Text(path), Text(str(meta["units"])), Text(str(meta["frame"] or "")))
+        return table
+    groups: dict[str, int] = {}
+    for path in datasets:
+        parts = path.split("/")
+        if parts[0] == "planner" and len(parts) > 2 and parts[1].startswith("plan_"):
+            key = "planner/plan_NNNN"
+        else:
+            key = "/".join(parts[:-1]) or "/"
+        groups[key] = groups.get(key, 0) + 1
+    listing = ", ".join(f"{k} {n}" for k, n in groups.items())
+    return Text(f"datasets ({len(datasets)}; --all for each with units and frame): {listing}")
 
 
 @click.command()
 @click.argument("log_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="Print the summary and groups as JSON.")
-def info(log_file: Path, as_json: bool) -> None:
+@click.option("--all", "show_all", is_flag=True, help="Every plan and every dataset, one a row.")
+def info(log_file: Path, as_json: bool, show_all: bool) -> None:
     """Summarize a run log: status, the run summary, and its groups and datasets with units."""
-    from mtvsim.plot.mission_figures import planner_rows, summary_from_log
+    from mtvsim.plot.tables import planner_rows
 
     with open_log(log_file) as log:
         attrs = log.attrs
-        summary = summary_from_log(log)
+        text = attrs.get("summary")
+        summary = json.loads(text) if text else None
         datasets = {}
         for path in log.datasets():
             a = log.dataset_attrs(path)
@@ -163,7 +210,7 @@ def info(log_file: Path, as_json: bool) -> None:
         plans = planner_rows(log)
     doc = {
         "status": attrs["status"],
-        "reason": attrs.get("reason", ""),
+        "reason": attrs.get("reason") or None,
         "seed": attrs["seed"],
         "schema_version": attrs["schema_version"],
         "mtvsim_version": attrs["mtvsim_version"],
@@ -182,26 +229,5 @@ def info(log_file: Path, as_json: bool) -> None:
     )
     if summary:
         console.print(summary_table(summary, str(log_file)))
-    table = Table(title="plans")
-    for col in ("#", "t [s]", "kind", "leg", "states considered", "ms", "cost [m]"):
-        table.add_column(col, justify="right")
-    for r in plans:
-        table.add_row(
-            str(r["plan"]),
-            f"{r['t_s']:.0f}",
-            r["kind"],
-            str(r["leg"]),
-            str(r["states_considered"]),
-            f"{r['ms']:.2f}",
-            _num(r["cost_m"], "{:.0f}"),
-        )
-    console.print(table)
-    groups = Table(title="datasets")
-    groups.add_column("dataset")
-    groups.add_column("units")
-    groups.add_column("frame")
-    for path, meta in datasets.items():
-        if "/plan_" in path:
-            continue
-        groups.add_row(path, str(meta["units"]), str(meta["frame"] or ""))
-    console.print(groups)
+    console.print(_plans_table(plans, show_all))
+    console.print(_datasets_table(datasets, show_all))

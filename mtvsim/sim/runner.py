@@ -56,6 +56,9 @@ class Progress:
         Event-driven plans so far (replan + alternate + final).
     realtime_factor : float
         Simulated seconds per wall-clock second so far.
+    leg_fraction : float
+        How far along the current leg the vehicle is, 0–1: one minus its straight-line
+        distance to the leg point over that of the leg's start (the previous point).
     """
 
     sim_time_s: float
@@ -64,6 +67,7 @@ class Progress:
     n_legs: int
     replans: int
     realtime_factor: float
+    leg_fraction: float = 0.0
 
 
 class _Failure(Exception):
@@ -554,8 +558,23 @@ class _MissionRun:
                 len(self.s.legs),
                 event_plans,
                 self.t / wall,
+                self._leg_fraction(),
             )
         )
+
+    def _leg_fraction(self) -> float:
+        legs = self.s.legs
+        if self.leg_index >= len(legs):
+            return 1.0
+        goal = np.asarray(legs[self.leg_index].point_en, dtype=float)
+        prev = (
+            np.asarray(legs[self.leg_index - 1].point_en, dtype=float)
+            if self.leg_index > 0
+            else np.asarray(self.s.start_en_heading[:2], dtype=float)
+        )
+        here = np.array([self.x[IX.east], self.x[IX.north]])
+        total = max(float(np.hypot(*(goal - prev))), 1.0)
+        return float(np.clip(1.0 - np.hypot(*(goal - here)) / total, 0.0, 1.0))
 
     def summary(self, status: str, reason: str | None) -> RunSummary:
         wall = time.perf_counter() - self.wall0

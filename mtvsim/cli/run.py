@@ -8,8 +8,7 @@ from importlib import resources
 from pathlib import Path
 
 import click
-from rich.console import Console
-from rich.console import Group
+from rich.console import Console, Group
 from rich.table import Table
 from rich.text import Text
 

@@ -24,7 +24,7 @@ __all__ = ["plot"]
     "--animate",
     "gif",
     type=click.Path(dir_okay=False, path_type=Path),
-    help="Also write an animated GIF of the map.",
+    help="Also write an animation of the map: .gif, or .mp4 when ffmpeg is installed.",
 )
 def plot(log_file: Path, out_dir: Path | None, gif: Path | None) -> None:
     """Draw the map, time series and planner table of LOG_FILE as PNGs."""
@@ -35,4 +35,10 @@ def plot(log_file: Path, out_dir: Path | None, gif: Path | None) -> None:
     for path in save_run_figures(log_file, out_dir):
         click.echo(str(path))
     if gif:
-        click.echo(str(save_animation(log_file, gif)))
+        from rich.console import Console
+
+        from mtvsim.cli.progress import count_bar
+
+        with count_bar("animation frames", 60, Console(stderr=True)) as advance:
+            path = save_animation(log_file, gif, frames=60, progress=lambda k, n: advance(k))
+        click.echo(str(path))

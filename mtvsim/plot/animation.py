@@ -51,7 +51,7 @@ def key_colors() -> list[tuple[int, int, int]]:
     cols += [CONTACT_COLOR, NO_GO_COLOR, "#000000", "#ffffff", "#1b7f74"]
     cmap = plt.get_cmap(TRACK_CMAP)
     rgb = [to_rgb(c) for c in cols] + [cmap(x)[:3] for x in np.linspace(0, 1, 24)]
-    return [tuple(int(round(255 * v)) for v in c) for c in rgb]
+    return [tuple(round(255 * v) for v in c) for c in rgb]
 
 
 def _palette_image(samples: list[Image.Image]) -> Image.Image:

@@ -96,7 +96,7 @@ def timeseries_figure(log: Any) -> plt.Figure:
     if len(t) > 2:
         # Course over ground, on the yaw's branch: differs from the yaw by the crab angle.
         dt = max(float(np.median(np.diff(t))), 1e-6)
-        k = max(1, int(round(2.0 / dt)))  # over 2 s, so that the course is not noise
+        k = max(1, round(2.0 / dt))  # over 2 s, so that the course is not noise
         cog = np.arctan2(v["east"][k:] - v["east"][:-k], v["north"][k:] - v["north"][:-k])
         yaw_c = np.unwrap(v["yaw"])[k:]
         ax.plot(

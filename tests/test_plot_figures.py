@@ -8,6 +8,7 @@ by their size.
 
 from __future__ import annotations
 
+import itertools
 import re
 from pathlib import Path
 
@@ -20,22 +21,22 @@ from hypothesis import strategies as st
 from PIL import Image
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from mtvsim.cli.main import cli  # noqa: E402
-from mtvsim.io.log import open_log  # noqa: E402
-from mtvsim.io.mission import load_mission  # noqa: E402
-from mtvsim.plot.mission_figures import (  # noqa: E402
+from mtvsim.cli.main import cli
+from mtvsim.io.log import open_log
+from mtvsim.io.mission import load_mission
+from mtvsim.plot.mission_figures import (
     FIGURE_DPI,
     MAP_FIGSIZE,
     map_figure,
     planner_table_figure,
     timeseries_figure,
 )
-from mtvsim.plot.planner_figure import MAX_TABLE_ROWS, PLANNER_FIGSIZE  # noqa: E402
-from mtvsim.plot.run_timeseries import TIMESERIES_FIGSIZE  # noqa: E402
-from mtvsim.plot.tables import group_plan_rows, num, planner_rows  # noqa: E402
-from mtvsim.sim.runner import run_mission  # noqa: E402
+from mtvsim.plot.planner_figure import MAX_TABLE_ROWS, PLANNER_FIGSIZE
+from mtvsim.plot.run_timeseries import TIMESERIES_FIGSIZE
+from mtvsim.plot.tables import group_plan_rows, num, planner_rows
+from mtvsim.sim.runner import run_mission
 
 MISSIONS = sorted((Path(__file__).resolve().parents[1] / "missions").glob("*.yaml"))
 _LOGS: dict[str, Path] = {}
@@ -136,7 +137,7 @@ def test_timeseries_and_planner_figures_of_each_mission(stem, fly, tmp_path):
     assert fins == ["top", "stbd", "btm", "port"] and len(styles) == 4
     assert _png_size(fig, tmp_path, "ts") == _px(TIMESERIES_FIGSIZE)
     # Planner: fixed size whatever the number of plans, and a bounded table.
-    table = [a for a in pfig.findobj(matplotlib.table.Table)][0]
+    table = next(iter(pfig.findobj(matplotlib.table.Table)))
     n_rows = max(r for r, _ in table.get_celld()) if table.get_celld() else 0
     assert n_rows <= MAX_TABLE_ROWS + 1
     assert len(rows) > n_rows or len(rows) <= MAX_TABLE_ROWS
@@ -164,7 +165,9 @@ def test_gif_of_quickstart_is_small_and_keeps_plan_colours(fly, tmp_path):
     from mtvsim.plot.animation import key_colors, save_animation
 
     seen = []
-    gif = save_animation(fly("quickstart"), tmp_path / "q.gif", progress=lambda k, n: seen.append(k))
+    gif = save_animation(
+        fly("quickstart"), tmp_path / "q.gif", progress=lambda k, n: seen.append(k)
+    )
     assert gif.stat().st_size <= 2_000_000
     assert seen[-1] == 60
     with Image.open(gif) as im:
@@ -207,7 +210,7 @@ def test_group_plan_rows_keeps_every_plan_once_in_order(rows):
             assert all(m["kind"] == "periodic" and m["same_as"] >= 0 for m in members)
             assert len({m["leg"] for m in members}) == 1
             assert g["states_considered"] == sum(m["states_considered"] for m in members)
-    for a, b in zip(groups, groups[1:], strict=False):
+    for a, b in itertools.pairwise(groups):
         mergeable = (
             a["kind"] == "periodic (same path)"
             and b["kind"] == "periodic (same path)"

@@ -174,14 +174,23 @@ def stats_table(doc: dict, parameters=()) -> Table:
     title = f"{doc['campaign']}: {doc['recorded']} of {doc['runs']} runs"
     if doc.get("success_rate") is not None:
         title += f", success {100.0 * doc['success_rate']:.1f} %"
+    from rich.text import Text
+
+    from mtvsim.plot.tables import unit_of
+
     table = Table(title=title)
-    table.add_column("")
+    table.add_column(Text("quantity"))
+    table.add_column(Text("unit"))
     for col in ("n", "min", "p5", "median", "p95", "max"):
-        table.add_column(col, justify="right")
+        table.add_column(Text(col), justify="right")
+    paths = parameters if isinstance(parameters, dict) else {}
     for s in doc["stats"]:
         label = f"{s['name']} (parameter)" if s["name"] in parameters else s["name"]
+        path = paths.get(s["name"])
+        unit = unit_of(str(getattr(path, "path", path) or s["name"]))
         table.add_row(
-            label,
+            Text(label),
+            Text(unit),
             str(s["n"]),
             *(_g(s[k]) for k in ("min", "p5", "median", "p95", "max")),
         )
@@ -189,7 +198,20 @@ def stats_table(doc: dict, parameters=()) -> Table:
 
 
 def _g(v) -> str:
-    return "-" if v is None else f"{v:.4g}"
+    if v is None:
+        return "-"
+    text = f"{v:.4g}"
+    return "0" if text in ("-0", "+0") else text
+
+
+def _units(manifest: dict) -> dict[str, str]:
+    """Column → unit: a parameter's from its mission path (``contacts[0].speed_knots`` →
+    kn), a metric's from its name."""
+    from mtvsim.plot.tables import unit_of
+
+    out = {k: unit_of(str(p.get("path", k))) for k, p in manifest.get("parameters", {}).items()}
+    out.update({m: unit_of(m) for m in manifest.get("metrics", [])})
+    return out
 
 
 @click.command("campaign-report")
@@ -236,6 +258,7 @@ def campaign_report(
     out_dir.mkdir(parents=True, exist_ok=True)
     params = list(manifest["parameters"])
     metrics = list(manifest["metrics"])
+    units = _units(manifest)
     known = [*params, *metrics, *NONDETERMINISTIC_COLUMNS, "seed"]
     pairs = []
     for text in scatters:
@@ -257,10 +280,11 @@ def campaign_report(
             out_dir / "histograms.png",
             bins=bins,
             title=manifest["campaign"],
+            units=units,
         )
     ]
     for x, y in pairs:
-        written.append(save_scatter(rows, x, y, out_dir / f"scatter_{x}_vs_{y}.png"))
+        written.append(save_scatter(rows, x, y, out_dir / f"scatter_{x}_vs_{y}.png", units=units))
     if not no_tracks:
         tracks, bathy = read_tracks(rows, campaign_dir)
         if tracks:

@@ -165,6 +165,7 @@ def plan(bathy, min_depth, from_, to, algorithm, blocks, shore_penalty, as_json,
             start=(*lat.cell_center(sx, sy), math.radians(45.0 * start[2])),
             goal=(*lat.cell_center(gx, gy), math.radians(45.0 * goal[2])),
             blocked_cells=blocked,
+            min_depth_m=min_depth,
             title=f"{grid.name}: {result.algorithm}, {cost}, {result.expanded} states expanded",
         )
     if as_json:

@@ -13,10 +13,12 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from mtvsim.core.errors import InputError
 from mtvsim.io.log import open_log
 from mtvsim.plot.bathymetry_map import draw_bathymetry
+from mtvsim.plot.tables import is_count, unit_of
 
 __all__ = [
     "Track",
@@ -52,6 +54,16 @@ def _ok(rows: Sequence[dict[str, str]]) -> np.ndarray:
     return np.array([r.get("status") == "complete" for r in rows], dtype=bool)
 
 
+def _label(name: str, units: dict[str, str] | None) -> str:
+    unit = (units or {}).get(name) or unit_of(name)
+    return f"{name} [{unit}]" if unit else name
+
+
+def _integer_valued(values: np.ndarray, name: str) -> bool:
+    finite = values[np.isfinite(values)]
+    return is_count(name) or (finite.size > 0 and bool(np.all(finite == np.round(finite))))
+
+
 def save_histograms(
     rows: Sequence[dict[str, str]],
     columns: Sequence[str],
@@ -59,6 +71,7 @@ def save_histograms(
     *,
     bins: int = 20,
     title: str = "",
+    units: dict[str, str] | None = None,
 ) -> Path:
     """One histogram per column (stacked: successful runs, failed runs); text columns as bars.
 
@@ -71,7 +84,10 @@ def save_histograms(
     path : path
         PNG to write.
     bins : int
-        Bins per numeric histogram.
+        Bins per numeric histogram (integer columns: one bin per value).
+    units : dict, optional
+        Column → unit for the axis labels (parameters, whose names carry none); other
+        columns take the unit their suffix names (``_m``, ``_s``, ``_knots`` ...).
     """
     n = max(1, len(columns))
     ncol = min(3, n)
@@ -83,7 +99,13 @@ def save_histograms(
         finite = np.isfinite(values)
         if finite.any():
             data = [values[finite & ok], values[finite & ~ok]]
-            ax.hist(data, bins=bins, stacked=True, color=[_OK, _BAD], label=["complete", "failed"])
+            edges: int | np.ndarray = bins
+            if _integer_valued(values, name):
+                lo, hi = np.nanmin(values), np.nanmax(values)
+                if hi - lo <= 60:
+                    edges = np.arange(lo - 0.5, hi + 1.5)
+                ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+            ax.hist(data, bins=edges, stacked=True, color=[_OK, _BAD], label=["complete", "failed"])
         else:
             cats = sorted({t for t in texts if t})
             good = [sum(t == c and o for t, o in zip(texts, ok, strict=True)) for c in cats]
@@ -91,8 +113,9 @@ def save_histograms(
             ax.bar(cats, good, color=_OK, label="complete")
             ax.bar(cats, bad, bottom=good, color=_BAD, label="failed")
             ax.tick_params(axis="x", labelrotation=30)
-        ax.set_xlabel(name)
+        ax.set_xlabel(_label(name, units))
         ax.set_ylabel("runs")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     for ax in list(axes.flat)[len(columns) :]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize="small")
@@ -105,7 +128,14 @@ def save_histograms(
     return path
 
 
-def save_scatter(rows: Sequence[dict[str, str]], x: str, y: str, path: str | Path) -> Path:
+def save_scatter(
+    rows: Sequence[dict[str, str]],
+    x: str,
+    y: str,
+    path: str | Path,
+    *,
+    units: dict[str, str] | None = None,
+) -> Path:
     """Scatter of column ``y`` against column ``x``, failed runs in red.
 
     Text columns (e.g. ``planner.algorithm`` choices) are placed at category positions.
@@ -119,12 +149,14 @@ def save_scatter(rows: Sequence[dict[str, str]], x: str, y: str, path: str | Pat
             cats = sorted({t for t in texts if t})
             values = np.array([cats.index(t) if t in cats else np.nan for t in texts])
             axis.set_ticks(range(len(cats)), cats)
+        elif _integer_valued(values, name):
+            axis.set_major_locator(MaxNLocator(integer=True))
         coords.append(values)
     ax.scatter(coords[0][ok], coords[1][ok], s=16, color=_OK, label="complete")
     if (~ok).any():
         ax.scatter(coords[0][~ok], coords[1][~ok], s=22, color=_BAD, marker="x", label="failed")
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(_label(x, units))
+    ax.set_ylabel(_label(y, units))
     ax.legend(fontsize="small")
     ax.grid(alpha=0.3)
     fig.tight_layout()

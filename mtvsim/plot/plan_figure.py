@@ -63,6 +63,18 @@ def _pose(ax: Any, pose: Sequence[float], marker: str, color: str, label: str) -
     )
 
 
+def _no_go(ax: Any, grid: Any, min_depth_m: float) -> None:
+    depth = np.where(np.isnan(grid.depth_m), 0.0, np.asarray(grid.depth_m, dtype=float))
+    if not (depth.min() < min_depth_m < depth.max()):
+        return
+    ny, nx = depth.shape
+    cell = float(grid.cell_m)
+    xc, yc = (np.arange(nx) + 0.5) * cell, (np.arange(ny) + 0.5) * cell
+    cs = ax.contour(xc, yc, depth, levels=[min_depth_m], colors=["#ff3d00"], linewidths=1.2)
+    ax.clabel(cs, fmt=f"no-go {min_depth_m:g} m", fontsize=6, inline=True)
+    ax.plot([], [], color="#ff3d00", lw=1.2, label=f"no-go depth ({min_depth_m:g} m)")
+
+
 def save_plan_figure(
     grid: Any,
     path: str | Path,
@@ -73,6 +85,7 @@ def save_plan_figure(
     blocked_cells: Iterable[tuple[int, int]] = (),
     title: str | None = None,
     dpi: int = 150,
+    min_depth_m: float | None = None,
 ) -> Path:
     """Save a figure of one plan over the bathymetry of ``grid``.
 
@@ -87,18 +100,32 @@ def save_plan_figure(
     start, goal : (east [m], north [m], heading [rad])
         Drawn as markers with heading arrows.
     blocked_cells : iterable of (ix, iy)
-        Cells marked blocked (drawn as red squares).
+        Cells marked blocked (drawn as black hatched squares, apart from the red path).
+    min_depth_m : float, optional
+        The planner's no-go depth [m], drawn as a labelled contour.
     """
     path = Path(path)
     cell = float(grid.cell_m)
     fig, ax = plt.subplots(figsize=(7.0, 6.2), layout="constrained")
     try:
         draw_bathymetry(ax, grid, label_contours=False)
-        for ix, iy in blocked_cells:
+        for k, (ix, iy) in enumerate(blocked_cells):
             ax.add_patch(
-                Rectangle((ix * cell, iy * cell), cell, cell, color="red", alpha=0.8, zorder=3)
+                Rectangle(
+                    (ix * cell, iy * cell),
+                    cell,
+                    cell,
+                    facecolor="0.1",
+                    edgecolor="white",
+                    hatch="xx",
+                    lw=0.4,
+                    zorder=3,
+                    label="blocked cell (--block)" if k == 0 else None,
+                )
             )
-        draw_plan(ax, waypoints, label="plan")
+        if min_depth_m is not None:
+            _no_go(ax, grid, float(min_depth_m))
+        draw_plan(ax, waypoints, label="plan", color="k")
         _pose(ax, start, "o", "lime", "start")
         _pose(ax, goal, "*", "gold", "goal")
         ax.legend(loc="upper left", fontsize=7)

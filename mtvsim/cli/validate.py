@@ -130,11 +130,42 @@ def validate_mission(path: str) -> ValidationReport:
     return report
 
 
+def _is_campaign_file(path: str) -> bool:
+    """True for a campaign file: top-level ``campaign:`` and ``parameters:`` keys (read
+    from the file's first 64 kB without parsing it; the loader then checks it whole)."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            head = fh.read(65536)
+    except OSError:
+        return False
+    keys = {line.split(":", 1)[0] for line in head.splitlines() if line[:1].isalpha()}
+    return {"campaign", "parameters"} <= keys
+
+
+def _validate_campaign(ctx: click.Context, path: str) -> None:
+    from mtvsim.sim.campaign import CampaignError, load_campaign
+
+    try:
+        c = load_campaign(path)
+    except CampaignError as exc:
+        for problem in exc.problems:
+            click.echo(problem, err=True)
+        ctx.exit(EXIT_BAD_INPUT)
+    params = ", ".join(f"{k} ({getattr(p, 'path', '?')})" for k, p in c.parameters.items())
+    click.echo(
+        f"OK: campaign {c.name!r}: {c.runs} runs, seed {c.seed}, parameters {params or 'none'}"
+    )
+
+
 @click.command("validate")
 @click.argument("mission", metavar="MISSION")
 @click.pass_context
 def validate(ctx: click.Context, mission: str) -> None:
-    """Check a mission file and its map; print every problem, or a one-line summary."""
+    """Check a mission or campaign file and its map; print every problem, or a one-line
+    summary."""
+    if _is_campaign_file(mission):
+        _validate_campaign(ctx, mission)
+        return
     report = validate_mission(mission)
     if not report.ok:
         for problem in report.problems:

@@ -322,8 +322,10 @@ class ContactWaypoint(_Model):
 class Contact(_Model):
     """One entry of ``contacts``: a moving obstacle (truth; the planner learns of it by sonar).
 
-    With ``waypoints`` the contact goes from its start position through them in order (then
-    stops); otherwise it moves in a straight line at ``course_deg`` and ``speed_knots``. A box
+    It waits at its start position until ``start_time_s``. With ``waypoints`` it then goes
+    through them in order and stops at the last one (it stays there, an obstacle, for the
+    rest of the run); otherwise it moves in a straight line at ``course_deg`` and
+    ``speed_knots`` for the whole run (leaving the map is allowed). A box
     is aligned with its direction of motion (``length_m`` along it).
     """
 
@@ -334,9 +336,10 @@ class Contact(_Model):
     north_m: float
     """Required. Position north at ``start_time_s`` [m], map frame."""
     course_deg: Degrees = 0.0
-    """Course over ground [deg], compass, default 0 (ignored with ``waypoints``)."""
+    """Course over ground [deg], compass, default 0 (an error beside ``waypoints``)."""
     speed_knots: NonNegative = 0.0
-    """Speed over ground [kn], default 0 = stationary (ignored with ``waypoints``)."""
+    """Speed over ground [kn], default 0 = stationary (an error beside ``waypoints``, whose
+    entries carry their own)."""
     radius_m: Positive = 50.0
     """Radius of a circle contact [m], default 50."""
     shape: Literal["circle", "box"] = "circle"
@@ -363,6 +366,18 @@ class Contact(_Model):
                 found.append((key, "only used with shape: box; remove it or set shape: box"))
         if self.waypoints is not None and not self.waypoints:
             found.append(("waypoints", "empty list; give at least one waypoint or remove it"))
+        if self.waypoints:
+            # With waypoints the contact's motion is theirs: a course or speed beside them
+            # would be silently ignored, so it is an error.
+            for key in ("speed_knots", "course_deg"):
+                if key in self.model_fields_set:
+                    found.append(
+                        (
+                            key,
+                            "conflicts with waypoints (each waypoint gives its own "
+                            f"speed_knots); remove {key} or remove waypoints",
+                        )
+                    )
         if found:
             raise _problems(found)
         return self

@@ -178,14 +178,14 @@ def stats_table(doc: dict, parameters=()) -> Table:
 
     from mtvsim.plot.tables import unit_of
 
-    table = Table(title=title)
+    table = Table(title=title, caption="* a parameter of the campaign (file units)")
     table.add_column(Text("quantity"))
     table.add_column(Text("unit"))
     for col in ("n", "min", "p5", "median", "p95", "max"):
         table.add_column(Text(col), justify="right")
     paths = parameters if isinstance(parameters, dict) else {}
     for s in doc["stats"]:
-        label = f"{s['name']} (parameter)" if s["name"] in parameters else s["name"]
+        label = f"{s['name']} *" if s["name"] in parameters else s["name"]
         path = paths.get(s["name"])
         unit = unit_of(str(getattr(path, "path", path) or s["name"]))
         table.add_row(

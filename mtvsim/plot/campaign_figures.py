@@ -104,6 +104,8 @@ def save_histograms(
                 lo, hi = np.nanmin(values), np.nanmax(values)
                 if hi - lo <= 60:
                     edges = np.arange(lo - 0.5, hi + 1.5)
+                if hi - lo < 2:
+                    ax.set_xlim(lo - 1.5, hi + 1.5)  # integer ticks need two integers in view
                 ax.xaxis.set_major_locator(MaxNLocator(integer=True))
             ax.hist(data, bins=edges, stacked=True, color=[_OK, _BAD], label=["complete", "failed"])
         else:

@@ -63,7 +63,7 @@ __all__ = [
 FIGURE_DPI = 110
 """Resolution of the saved figures [dots per inch]."""
 
-MAP_FIGSIZE = (14.0, 9.0)
+MAP_FIGSIZE = (12.6, 9.0)
 """Size of the map figure [in]: the whole map on the left, up to six close-ups on the right."""
 
 
@@ -94,7 +94,7 @@ def map_figure(log: LogReader, *, insets: bool = True) -> plt.Figure:
     rows, cols = _inset_grid(len(events))
     fig = plt.figure(figsize=MAP_FIGSIZE, layout="constrained")
     fig.get_layout_engine().set(w_pad=0.03, h_pad=0.03, wspace=0.03, hspace=0.02)
-    outer = fig.add_gridspec(1, 2, width_ratios=(3.0, 2.2 if rows else 0.01))
+    outer = fig.add_gridspec(1, 2, width_ratios=(3.0, 2.0 if rows else 0.01))
     left = outer[0].subgridspec(2, 1, height_ratios=(5.0, 1.0))
     ax = fig.add_subplot(left[0])
     legend_ax = fig.add_subplot(left[1])

@@ -337,7 +337,7 @@ class Recorder:
             t=t,
             east=_fit(samples[:, 0], n)[None, :],
             north=_fit(samples[:, 1], n)[None, :],
-            heading=heading,
+            heading=float(heading) % (2.0 * np.pi),  # compass, [0, 2π) as its frame says
             degree=float(degree),
             control_east=_fit(ctrl[:, 0], 5)[None, :],
             control_north=_fit(ctrl[:, 1], 5)[None, :],

@@ -112,6 +112,7 @@ def save_animation(
         cb.ax.invert_yaxis()
         draw_no_go(ax, log, label=False)
         draw_legs(ax, log)
+        _zoom(ax, log, depth.shape, cell)
         title = ax.set_title(f"t = {t_end:5.0f} s of {t_end:.0f} s", fontsize=10)
         # Fix the layout once so that every frame has the same geometry.
         fig.canvas.draw()
@@ -163,6 +164,23 @@ def save_animation(
     return out
 
 
+def _zoom(ax, log: LogReader, shape: tuple[int, int], cell: float, margin_m: float = 500.0) -> None:
+    """Limit the view to the square around the track, the start and the legs (plus
+    ``margin_m`` [m]), inside the map: the run, not the whole bay, fills the frame."""
+    e = np.r_[log.array("vehicle/east"), log.array("mission/leg_points")[:, 0]]
+    n = np.r_[log.array("vehicle/north"), log.array("mission/leg_points")[:, 1]]
+    start = log.array("mission/start")
+    e, n = np.r_[e, start[0]], np.r_[n, start[1]]
+    half = 0.5 * max(float(np.ptp(e)), float(np.ptp(n))) + margin_m
+    ce, cn = 0.5 * (e.min() + e.max()), 0.5 * (n.min() + n.max())
+    width, height = shape[1] * cell, shape[0] * cell
+    half = min(half, 0.5 * width, 0.5 * height)
+    ce = float(np.clip(ce, half, width - half))
+    cn = float(np.clip(cn, half, height - half))
+    ax.set_xlim(ce - half, ce + half)
+    ax.set_ylim(cn - half, cn + half)
+
+
 def _live_sonar(ax, log: LogReader, t: float) -> list:
     """The sonar's field of view at its last scan up to ``t`` [s]."""
     if not log.has("sonar/t"):
@@ -195,5 +213,5 @@ def _live_sonar(ax, log: LogReader, t: float) -> list:
 
 def _remove(artists: list) -> None:
     for a in artists:
-        if hasattr(a, "remove") and a.axes is not None and not isinstance(a, plt.Text):
+        if getattr(a, "axes", None) is not None:
             a.remove()

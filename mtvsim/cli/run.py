@@ -145,7 +145,7 @@ _INFO_PLAN_ROWS = 12
 
 def _plans_table(plans: list[dict], show_all: bool) -> Table:
     grouped = group_plan_rows(plans)
-    table = Table(title=f"plans ({len(plans)}; periodic re-plans that found the same path grouped)")
+    table = Table(title=f"plans ({len(plans)}; same-path periodic re-plans as one row)")
     for col in ("#", "t [s]", "kind", "leg", "states", "CPU [ms]", "cost [m]"):
         table.add_column(Text(col), justify="right")
     shown = grouped
@@ -228,5 +228,6 @@ def info(log_file: Path, as_json: bool, show_all: bool) -> None:
     )
     if summary:
         console.print(summary_table(summary, str(log_file)))
-    console.print(_plans_table(plans, show_all))
+    if plans:
+        console.print(_plans_table(plans, show_all))
     console.print(_datasets_table(datasets, show_all))

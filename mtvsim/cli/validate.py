@@ -131,15 +131,16 @@ def validate_mission(path: str) -> ValidationReport:
 
 
 def _is_campaign_file(path: str) -> bool:
-    """True for a campaign file: top-level ``campaign:`` and ``parameters:`` keys (read
-    from the file's first 64 kB without parsing it; the loader then checks it whole)."""
+    """True for a campaign file: a top-level key only campaigns have (``campaign``,
+    ``parameters``, ``runs``, ``metrics``) and no ``legs`` (read from the file's first 64 kB
+    without parsing it; the campaign loader then checks the whole file)."""
     try:
         with open(path, encoding="utf-8", errors="replace") as fh:
             head = fh.read(65536)
     except OSError:
         return False
     keys = {line.split(":", 1)[0] for line in head.splitlines() if line[:1].isalpha()}
-    return {"campaign", "parameters"} <= keys
+    return bool(keys & {"campaign", "parameters", "runs", "metrics"}) and "legs" not in keys
 
 
 def _validate_campaign(ctx: click.Context, path: str) -> None:

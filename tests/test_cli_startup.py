@@ -28,3 +28,13 @@ def test_help_lists_every_command_and_each_loads():
         sub = CliRunner().invoke(cli, [name, "--help"])
         assert sub.exit_code == 0, (name, sub.output)
     assert "track-step" in CliRunner().invoke(cli, ["maneuver", "--help"]).output
+
+
+def test_version_is_the_installed_distributions():
+    from importlib.metadata import version
+
+    import mtvsim
+
+    assert mtvsim.__version__ == version("mtvsim")
+    out = CliRunner().invoke(cli, ["--version"])
+    assert out.exit_code == 0 and out.output.strip() == f"mtvsim, version {version('mtvsim')}"

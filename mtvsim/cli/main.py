@@ -12,7 +12,6 @@ import sys
 
 import click
 
-from mtvsim import __version__
 from mtvsim.core.errors import (
     EXIT_BAD_INPUT,
     EXIT_INTERRUPTED,
@@ -89,8 +88,24 @@ class _Group(click.Group):
             ctx.exit(EXIT_INTERRUPTED)
 
 
+def _print_version(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
+    if not value or ctx.resilient_parsing:
+        return
+    from mtvsim import __version__
+
+    click.echo(f"mtvsim, version {__version__}")
+    ctx.exit()
+
+
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="mtvsim")
+@click.option(
+    "--version",
+    is_flag=True,
+    expose_value=False,
+    is_eager=True,
+    callback=_print_version,
+    help="Show the version and exit.",
+)
 def cli() -> None:
     """mtvsim: mission simulator for UUV path planning, guidance and control."""
 

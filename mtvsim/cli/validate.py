@@ -126,8 +126,23 @@ def validate_mission(path: str) -> ValidationReport:
     problems += _check_navigation(mission)
     if grid is not None:
         problems += check_against_map(mission, grid)
+    if not problems:
+        problems += _check_setup(mission)
     report.problems = problems
     return report
+
+
+def _check_setup(mission: Mission) -> list[str]:
+    """Build the run as ``mtvsim run`` does before flying (the same function, so the two can
+    never disagree): the controller's rules, a contact on the start, every component's own
+    checks. Cheap (about 0.1 s): it builds, it does not fly."""
+    from mtvsim.sim.setup import build_stack
+
+    try:
+        build_stack(mission, mission.seed)
+    except InputError as exc:
+        return [f"{mission.source}: {exc}"]
+    return []
 
 
 @click.command("validate")

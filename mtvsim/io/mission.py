@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -44,6 +43,8 @@ from pydantic_core import PydanticCustomError
 from mtvsim.core.errors import InputError
 from mtvsim.core.frames import velocity_from_course
 from mtvsim.core.units import deg_to_rad, ft_to_m, knots_to_mps
+from mtvsim.io.limits import SENSOR_LIMITS, limit_for
+from mtvsim.io.yamlfile import YamlError, load_yaml
 
 __all__ = [
     "BATHYMETRY_SUFFIXES",
@@ -118,12 +119,10 @@ def _problems(items: list[tuple[str, str]]) -> PydanticCustomError:
 # Reusable field types
 
 
-def _heading(value: float) -> float:
-    if not 0.0 <= value < 360.0:
-        raise ValueError(
-            f"{value:g} is outside [0, 360); use {value % 360.0:g} (the same direction)"
-        )
-    return value
+MAX_NAME_CHARS = 100
+"""Longest mission, leg, contact or shoal name [characters]."""
+MAX_PATH_CHARS = 4096
+"""Longest path (``bathymetry``, ``vehicle.model``) [characters], as Linux's PATH_MAX."""
 
 
 def _name(value: Any) -> Any:
@@ -133,11 +132,34 @@ def _name(value: Any) -> Any:
     return value
 
 
-Degrees = Annotated[float, AfterValidator(_heading)]
-"""A compass angle [deg] in ``[0, 360)``."""
-Name = Annotated[str, BeforeValidator(_name), Field(min_length=1)]
+def _printable(value: str, limit: int, what: str) -> str:
+    if len(value) > limit:
+        raise ValueError(f"{len(value)} characters is too long; write a {what} of at most {limit}")
+    bad = next((c for c in value if not c.isprintable()), None)
+    if bad is not None:
+        raise ValueError(
+            f"{_short(value)} holds the control character {bad!a}; write a {what} of"
+            " printable characters"
+        )
+    return value
+
+
+def _check_name(value: str) -> str:
+    return _printable(value, MAX_NAME_CHARS, "name")
+
+
+def _check_path(value: str) -> str:
+    return _printable(value, MAX_PATH_CHARS, "path")
+
+
+Name = Annotated[str, BeforeValidator(_name), Field(min_length=1), AfterValidator(_check_name)]
+"""A name: text of 1 to :data:`MAX_NAME_CHARS` printable characters (numbers become text)."""
+PathText = Annotated[str, Field(min_length=1), AfterValidator(_check_path)]
+"""A bundled name or a file path: printable, at most :data:`MAX_PATH_CHARS` characters."""
+# Older aliases for a lower bound only; every number's range is a row of limits.LIMITS now.
 Positive = Annotated[float, Field(gt=0.0)]
 NonNegative = Annotated[float, Field(ge=0.0)]
+Degrees = float
 
 
 class _Model(BaseModel):
@@ -150,6 +172,17 @@ class _Model(BaseModel):
         use_attribute_docstrings=True,
         validate_default=False,
     )
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _within_limits(cls, value: Any, info: ValidationInfo) -> Any:
+        # Every number's physical range, from the one table (mtvsim.io.limits).
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            limit = limit_for(cls.__name__, str(info.field_name))
+            problem = limit.problem(value) if limit is not None else None
+            if problem:
+                raise ValueError(problem)
+        return value
 
     @model_validator(mode="before")
     @classmethod
@@ -181,14 +214,14 @@ def _period(rate_hz: float) -> float:
 class VehicleSettings(_Model):
     """``vehicle``: which vehicle flies, how fast and how deep."""
 
-    model: str
+    model: PathText
     """Required. ``mtv`` (MTV-class estimate), ``remus100``, or a path to a .yaml coefficient
     file (relative paths are read from the mission file's folder; stored resolved)."""
-    speed_knots: Positive = 5.0
+    speed_knots: float = 5.0
     """Cruise speed through the water [kn], default 5; a leg may override it."""
-    depth_ft: Positive = 20.0
+    depth_ft: float = 20.0
     """Constant operating depth below the surface [ft], default 20."""
-    keel_clearance_m: NonNegative = 1.0
+    keel_clearance_m: float = 1.0
     """Clearance under the vehicle [m], default 1.0: the vehicle is grounded where the true
     water depth is less than its depth plus this."""
 
@@ -229,7 +262,7 @@ class Start(_Model):
     """Required. Start position east of the map's south-west corner [m]."""
     north_m: float
     """Required. Start position north of the map's south-west corner [m]."""
-    heading_deg: Degrees
+    heading_deg: float
     """Required. Initial compass heading [deg] in [0, 360); any value (the planner rounds it
     to the nearest lattice heading)."""
 
@@ -253,14 +286,14 @@ class Leg(_Model):
     """Required. Leg point east of the map's south-west corner [m]."""
     north_m: float
     """Required. Leg point north of the map's south-west corner [m]."""
-    heading_deg: Degrees
+    heading_deg: float
     """Required. Arrival heading [deg] in [0, 360); must be a lattice heading (a multiple of
     45 with 8 headings), checked by :func:`check_against_map`."""
-    speed_knots: Positive | None = None
+    speed_knots: float | None = None
     """Speed on this leg [kn]; default null = ``vehicle.speed_knots``."""
-    spline_degree: Annotated[int, Field(ge=1, le=4)] | None = None
+    spline_degree: int | None = None
     """B-spline degree on this leg (1-4); default null = ``guidance.spline_degree``."""
-    arrival_radius_m: Positive | None = None
+    arrival_radius_m: float | None = None
     """Arrival radius for this leg [m]; default null = the mission's ``arrival_radius_m``."""
 
     @property
@@ -282,9 +315,9 @@ class Leg(_Model):
 class CurrentSettings(_Model):
     """``current``: a uniform, steady water current."""
 
-    speed_knots: NonNegative = 0.0
+    speed_knots: float = 0.0
     """Current speed [kn], default 0."""
-    toward_deg: Degrees = 0.0
+    toward_deg: float = 0.0
     """Compass direction the water flows toward [deg], default 0 (northward)."""
 
     @property
@@ -310,7 +343,7 @@ class ContactWaypoint(_Model):
     """Required. Waypoint east [m], map frame."""
     north_m: float
     """Required. Waypoint north [m], map frame."""
-    speed_knots: Positive
+    speed_knots: float
     """Required. Speed of the contact while heading to this waypoint [kn]."""
 
     @property
@@ -333,22 +366,22 @@ class Contact(_Model):
     """Required. Position east at ``start_time_s`` [m], map frame."""
     north_m: float
     """Required. Position north at ``start_time_s`` [m], map frame."""
-    course_deg: Degrees = 0.0
+    course_deg: float = 0.0
     """Course over ground [deg], compass, default 0 (ignored with ``waypoints``)."""
-    speed_knots: NonNegative = 0.0
+    speed_knots: float = 0.0
     """Speed over ground [kn], default 0 = stationary (ignored with ``waypoints``)."""
-    radius_m: Positive = 50.0
+    radius_m: float = 50.0
     """Radius of a circle contact [m], default 50."""
     shape: Literal["circle", "box"] = "circle"
     """``circle`` (default) or ``box``."""
-    length_m: Positive | None = None
+    length_m: float | None = None
     """Box length along the direction of motion [m]; required for ``shape: box``."""
-    width_m: Positive | None = None
+    width_m: float | None = None
     """Box width across the direction of motion [m]; required for ``shape: box``."""
     waypoints: list[ContactWaypoint] | None = None
     """Optional path ``[{east_m, north_m, speed_knots}, ...]`` followed instead of
     course/speed; default null."""
-    start_time_s: NonNegative = 0.0
+    start_time_s: float = 0.0
     """Mission time at which the contact is at its start position and begins to move [s],
     default 0."""
 
@@ -397,26 +430,26 @@ class UnchartedShoal(_Model):
     """Required. Centre east [m], map frame."""
     north_m: float
     """Required. Centre north [m], map frame."""
-    radius_m: Positive
+    radius_m: float
     """Required. Radius [m]."""
-    depth_m: NonNegative
+    depth_m: float
     """Required. True water depth over the shoal [m], positive down (0 = dries)."""
 
 
 class SonarSettings(_Model):
     """``sonar``: the forward-looking obstacle sonar."""
 
-    range_m: Positive = 400.0
+    range_m: float = 400.0
     """Maximum range [m], default 400."""
-    fov_deg: Annotated[float, Field(gt=0.0, le=360.0)] = 120.0
+    fov_deg: float = 120.0
     """Total horizontal field of view [deg], centred on the heading, default 120."""
-    rate_hz: Positive = 1.0
+    rate_hz: float = 1.0
     """Scan rate [Hz], default 1; at most the base rate."""
-    detection_probability: Annotated[float, Field(gt=0.0, le=1.0)] = 1.0
+    detection_probability: float = 1.0
     """Probability that an occupied cell in view is detected per scan (0, 1], default 1."""
-    false_alarms_per_scan: NonNegative = 0.0
+    false_alarms_per_scan: float = 0.0
     """Mean number of false detections per scan (Poisson), default 0."""
-    inflate_m: NonNegative = 50.0
+    inflate_m: float = 50.0
     """Margin added around detections in the belief map [m], default 50."""
     report_shoals: bool = True
     """Whether the sonar also reports water shallower than the planner's minimum depth
@@ -438,15 +471,15 @@ class PlannerSettings(_Model):
 
     algorithm: Literal["dstar-lite", "dstar", "astar"] = "dstar-lite"
     """``dstar-lite`` (default), ``dstar`` or ``astar`` (re-plans from scratch)."""
-    rate_hz: Positive = 0.1
+    rate_hz: float = 0.1
     """Re-planning rate [Hz], default 0.1 (plus at once when the path ahead is blocked)."""
-    min_depth_m: Positive = 8.0
+    min_depth_m: float = 8.0
     """Minimum charted water depth for a traversable cell [m], default 8."""
-    shore_penalty: NonNegative = 0.0
+    shore_penalty: float = 0.0
     """Extra cost factor for cells near the minimum depth [-], default 0 (cost = length)."""
     predicted_motion: bool = False
     """Block the cells a detected contact will sweep, not only where it is, default false."""
-    alternate_behind_m: NonNegative = 150.0
+    alternate_behind_m: float = 150.0
     """Goal of an alternate plan: this far behind a contact that blocks the path again,
     against its estimated motion [m], default 150 (paper Fig. 6)."""
 
@@ -459,48 +492,48 @@ class PlannerSettings(_Model):
 class GuidanceSettings(_Model):
     """``guidance``: the B-spline reference trajectory."""
 
-    spline_degree: Annotated[int, Field(ge=1, le=4)] = 3
+    spline_degree: int = 3
     """B-spline degree over the five control points (1-4), default 3."""
 
 
 class MPCSettings(_Model):
     """``mpc``: the Laguerre-basis model predictive controller."""
 
-    rate_hz: Positive = 0.5
+    rate_hz: float = 0.5
     """Controller rate [Hz], default 0.5 (every 2 s); 2 is the paper's fast option."""
-    horizon_s: Positive = 60.0
+    horizon_s: float = 60.0
     """Prediction horizon [s], default 60."""
-    sample_hz: Positive = 2.0
+    sample_hz: float = 2.0
     """Prediction sample rate [Hz], default 2; ``horizon_s * sample_hz`` must be whole."""
-    laguerre_order: Annotated[int, Field(ge=1)] = 12
+    laguerre_order: int = 12
     """Number of Laguerre functions N [-], default 12."""
-    laguerre_pole: Annotated[float, Field(gt=0.0, lt=1.0)] | None = None
+    laguerre_pole: float | None = None
     """Discrete Laguerre pole a, 0 < a < 1 [-]; default null = the controller's tuned value
     (``mtvsim.control.MPCSettings.laguerre_pole``)."""
     basis: Literal["laguerre", "step", "polynomial"] = "laguerre"
     """Input perturbation basis, default ``laguerre``."""
     prediction: Literal["planar", "full"] = "planar"
     """Prediction model: ``planar`` (fast kinematic) or ``full`` (6-DOF rollouts)."""
-    weight_position: Positive | None = None
+    weight_position: float | None = None
     """Weight on squared position error [1/m^2]; default null = the controller's tuned
     value (``mtvsim.control.MPCSettings.position_weight``)."""
-    weight_input: Positive | None = None
+    weight_input: float | None = None
     """Weight on squared yaw-rate command [s^2/rad^2]; default null = the controller's
     tuned value (``input_weight``)."""
-    weight_input_rate: NonNegative | None = None
+    weight_input_rate: float | None = None
     """Weight on squared yaw-rate change between samples [s^2/rad^2]; default null = the
     controller's tuned value (``input_rate_weight``)."""
-    weight_terminal_heading: NonNegative | None = None
+    weight_terminal_heading: float | None = None
     """Weight on squared heading error at the end of the horizon [1/rad^2]; default null =
     the controller's value (``terminal_heading_weight``)."""
-    max_yaw_rate_deg_s: Positive | None = None
+    max_yaw_rate_deg_s: float | None = None
     """Yaw-rate command limit [deg/s]; default null = the vehicle's limit."""
     current_model: Literal["measured", "none", "given"] = "measured"
     """Current used in prediction: ``measured`` (default, the true current, as the paper),
     ``none``, or ``given`` (then ``current_given`` is required)."""
     current_given: CurrentSettings | None = None
     """``{speed_knots, toward_deg}`` assumed when ``current_model: given``; default null."""
-    contact_margin_m: NonNegative | None = None
+    contact_margin_m: float | None = None
     """Keep-out margin around detected contacts in the QP constraints [m]; default null =
     the controller's value (``obstacle_margin_m``)."""
     solver: Literal["daqp", "quadprog"] = "daqp"
@@ -526,6 +559,12 @@ class MPCSettings(_Model):
                 "horizon_s",
                 f"{self.horizon_s:g} s at sample_hz {self.sample_hz:g} is {n:g} samples, not a"
                 f" whole number; use horizon_s: {max(1, round(n)) / self.sample_hz:g}",
+            )
+        if round(n) < 2:
+            raise _problem(
+                "horizon_s",
+                f"{self.horizon_s:g} s at sample_hz {self.sample_hz:g} is one sample; the"
+                f" horizon needs at least 2, use horizon_s: {2 / self.sample_hz:g}",
             )
         return self
 
@@ -612,8 +651,11 @@ class NavigationSettings(_Model):
                     continue
                 if not _is_plain_number(value):
                     found.append((path, f"expected a number, got {_kind(value)}; write a number"))
-                elif not math.isfinite(value):
+                elif isinstance(value, float) and not math.isfinite(value):
                     found.append((path, f"{value!r} is not a finite number; write a number"))
+                elif (limit := SENSOR_LIMITS.get(f"navigation.{path}")) is not None:
+                    if (problem := limit.problem(value)) is not None:
+                        found.append((path, problem))
                 elif key == "rate_hz" and value <= 0:
                     found.append((path, f"{value:g} Hz must be positive"))
                 elif value < 0:
@@ -664,10 +706,10 @@ class Mission(_Model):
     """Mission name for logs and plots; default the mission file's stem."""
     schema_version: Literal[1] = 1
     """Mission file version, default 1 (the only one)."""
-    bathymetry: Annotated[str, Field(min_length=1)]
+    bathymetry: PathText
     """Required. A bundled grid's name (``narragansett``) or a path to a .asc, .nc, .npz or
     .h5 file (relative paths are read from the mission file's folder; stored resolved)."""
-    true_bathymetry: Annotated[str, Field(min_length=1)] | None = None
+    true_bathymetry: PathText | None = None
     """The truth grid the world uses (grounding, sonar); default null = ``bathymetry``."""
     uncharted_shoals: list[UnchartedShoal] = Field(default_factory=list)
     """Shallow spots in the truth that the map lacks; default none."""
@@ -677,7 +719,7 @@ class Mission(_Model):
     """Required. See :class:`Start`."""
     legs: Annotated[list[Leg], BeforeValidator(_fill_names("L")), Field(min_length=1)]
     """Required, at least one. Visited in order."""
-    arrival_radius_m: Positive | None = None
+    arrival_radius_m: float | None = None
     """A leg counts as reached within this distance of its point [m]; default null = one
     map cell."""
     current: CurrentSettings = Field(default_factory=CurrentSettings)
@@ -696,12 +738,12 @@ class Mission(_Model):
     """Defaults as documented in :class:`MPCSettings`."""
     navigation: NavigationSettings = Field(default_factory=NavigationSettings)
     """Defaults as documented in :class:`NavigationSettings`."""
-    base_step_s: Positive = 0.04
+    base_step_s: float = 0.04
     """Base step of the autopilot and dynamics integrator [s], default 0.04 (25 Hz); no
     ``rate_hz`` may exceed ``1 / base_step_s``."""
-    time_limit_s: Positive = 5000.0
+    time_limit_s: float = 5000.0
     """Mission time limit [s], default 5000; the run fails when it is reached."""
-    seed: Annotated[int, Field(ge=0)] = 1
+    seed: int = 1
     """Random seed (sonar false alarms, sensor noise), default 1."""
 
     _text: str = PrivateAttr(default="")
@@ -1023,41 +1065,15 @@ def _format_errors(exc: ValidationError, source: str) -> list[str]:
 # YAML reading
 
 
-class _Loader(yaml.SafeLoader):
-    """A safe YAML loader that refuses a key given twice in one mapping."""
-
-
-def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    seen: dict[Any, Any] = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            mark = key_node.start_mark
-            raise yaml.constructor.ConstructorError(
-                None,
-                None,
-                f"key {key!r} is given twice in one mapping; keep one",
-                mark,
-            )
-        seen[key] = True
-    return loader.construct_mapping(node, deep=deep)
-
-
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
 def _read_yaml(text: str, source: str) -> dict[str, Any]:
     try:
-        data = yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "somewhere"
-        what = exc.problem or exc.context or "invalid YAML"
-        if "keep one" not in what:
+        data = load_yaml(text, source)  # strict: size, depth, aliases, duplicate keys
+    except YamlError as exc:
+        what = exc.problem
+        if exc.syntax:
             what += "; check the indentation, colons and brackets there"
-        raise MissionError([f"{source}: YAML error at {where}: {what}"]) from None
-    except yaml.YAMLError as exc:
-        raise MissionError([f"{source}: YAML error: {exc}"]) from None
+        where = f" {exc.where}" if exc.where else ""
+        raise MissionError([f"{source}: YAML error{where}: {what}"]) from None
     if data is None:
         raise MissionError(
             [f"{source}: the mission file is empty; write bathymetry, vehicle, start and legs"]

@@ -27,7 +27,7 @@ from mtvsim.vehicle import IX, Vehicle, load_vehicle
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
 
-__all__ = ["Stack", "build_stack", "mpc_settings", "speed_problems"]
+__all__ = ["Stack", "build_stack", "mpc_problems", "mpc_settings", "speed_problems"]
 
 
 @dataclass
@@ -107,8 +107,71 @@ class Stack:
         return HeadingLattice(self.belief.traversable, self.grid.cell_m, self.cost_factor)
 
 
+# The controller's names for the mission's mpc keys, so that its messages name the file's.
+_MPC_FILE_KEYS = {
+    "mpc.period_s": "mpc.rate_hz",
+    "mpc.dt_s": "mpc.sample_hz",
+    "mpc.n_terms": "mpc.laguerre_order",
+    "mpc.position_weight": "mpc.weight_position",
+    "mpc.input_weight": "mpc.weight_input",
+    "mpc.input_rate_weight": "mpc.weight_input_rate",
+    "mpc.terminal_heading_weight": "mpc.weight_terminal_heading",
+    "mpc.obstacle_margin_m": "mpc.contact_margin_m",
+    "mpc.yaw_rate_max_rad_s": "mpc.max_yaw_rate_deg_s",
+}
+
+
+def mpc_problems(mission) -> list[str]:
+    """The controller's rules on the ``mpc`` section, one line each naming the file's keys.
+
+    The controller holds each command for whole prediction samples (input blocking), so
+    ``sample_hz / rate_hz`` must be whole, the horizon a whole number of controller periods,
+    and ``laguerre_order`` at most the horizon's input blocks.
+    """
+    m = mission.mpc
+    per = m.sample_hz / m.rate_hz
+    if abs(per - round(per)) > 1e-9 * max(1.0, per) or round(per) < 1:
+        best = m.sample_hz / max(1, round(per))
+        return [
+            f"mpc.rate_hz: {m.rate_hz:g} Hz is not sample_hz ({m.sample_hz:g} Hz) divided by a"
+            f" whole number (each command is held for whole prediction samples); use {best:g}"
+        ]
+    if m.n_samples % round(per):
+        period = 1.0 / m.rate_hz
+        fix = max(1, round(m.horizon_s / period)) * period
+        return [
+            f"mpc.horizon_s: {m.horizon_s:g} s is not a whole number of controller periods"
+            f" ({period:g} s at rate_hz {m.rate_hz:g}); use horizon_s: {fix:g}"
+        ]
+    blocks = m.n_samples // round(per)
+    if m.laguerre_order > blocks:
+        return [
+            f"mpc.laguerre_order: {m.laguerre_order} is more than the horizon's {blocks} input"
+            f" blocks (horizon_s x rate_hz); use at most {blocks}, or a longer horizon_s"
+        ]
+    return []
+
+
+def _file_keys(exc: InputError) -> InputError:
+    text = str(exc)
+    for inner, outer in _MPC_FILE_KEYS.items():
+        if text.startswith(inner + ":"):
+            return InputError(outer + text[len(inner) :])
+    return exc
+
+
 def mpc_settings(mission, vehicle: Vehicle) -> MPCSettings:
-    """The controller's settings (SI) from the mission's ``mpc`` section."""
+    """The controller's settings (SI) from the mission's ``mpc`` section.
+
+    Raises
+    ------
+    InputError
+        One line naming the mission file's key (:func:`mpc_problems`, then the controller's
+        own checks with its names mapped back to the file's).
+    """
+    problems = mpc_problems(mission)
+    if problems:
+        raise InputError(problems[0])
     m = mission.mpc
     max_rate = m.max_yaw_rate_rad_s
     # Tuning keys left out of the mission (null) keep the controller's tuned defaults, so
@@ -121,6 +184,13 @@ def mpc_settings(mission, vehicle: Vehicle) -> MPCSettings:
         "terminal_heading_weight": m.weight_terminal_heading,
         "obstacle_margin_m": m.contact_margin_m,
     }
+    try:
+        return _mpc_settings(m, vehicle, max_rate, tuning)
+    except InputError as exc:
+        raise _file_keys(exc) from None
+
+
+def _mpc_settings(m, vehicle: Vehicle, max_rate, tuning: dict) -> MPCSettings:
     return MPCSettings(
         horizon_s=m.horizon_s,
         dt_s=m.sample_s,
@@ -169,6 +239,9 @@ def build_stack(mission, seed: int) -> Stack:
             problems[0] + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else "")
         )
     contacts = ContactSet.from_specs(mission.contacts)
+    problem = _contact_on_start(mission, contacts)
+    if problem:
+        raise InputError(problem)
     # One truth for the sonar and for grounding: the truth grid made shallower by the
     # uncharted shoals (every cell a shoal's disc overlaps).
     sonar_truth = SonarTruth.from_world(grid, contacts, truth_grid, mission.uncharted_shoals)
@@ -244,6 +317,21 @@ def build_stack(mission, seed: int) -> Stack:
         rng_sonar=np.random.default_rng(children[0]),
         start_en_heading=(start.east_m, start.north_m, start.heading_rad),
     )
+
+
+def _contact_on_start(mission, contacts: ContactSet) -> str | None:
+    """A contact whose footprint covers the vehicle's start at t = 0 (a collision before the
+    run begins), as one line naming it, else None."""
+    start = np.array([mission.start.east_m, mission.start.north_m])
+    for i, contact in enumerate(contacts.contacts):
+        gap = contact.distance_m(start, 0.0)
+        if gap < 0.0:
+            return (
+                f"contacts[{i}]: {mission.contacts[i].name!r} covers the vehicle's start at t = 0"
+                f" ({-gap:.0f} m inside its edge), a collision before the run begins; move it"
+                " or the start apart"
+            )
+    return None
 
 
 def speed_problems(mission, vehicle: Vehicle) -> list[str]:

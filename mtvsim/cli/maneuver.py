@@ -31,8 +31,11 @@ def maneuver() -> None:
 
 
 def _vehicle(name: str):
+    from mtvsim.io.yamlfile import check_yaml_file
     from mtvsim.vehicle import Vehicle
 
+    if Path(name).suffix.lower() in (".yaml", ".yml") and Path(name).is_file():
+        check_yaml_file(name)  # size, depth and alias limits before the vehicle parses it
     return Vehicle(name)
 
 

@@ -44,7 +44,7 @@ from mtvsim.core.errors import InputError
 from mtvsim.core.frames import velocity_from_course
 from mtvsim.core.units import deg_to_rad, ft_to_m, knots_to_mps
 from mtvsim.io.limits import SENSOR_LIMITS, limit_for
-from mtvsim.io.yamlfile import YamlError, load_yaml
+from mtvsim.io.yamlfile import YamlError, check_yaml_file, load_yaml
 
 __all__ = [
     "BATHYMETRY_SUFFIXES",
@@ -229,7 +229,12 @@ class VehicleSettings(_Model):
     @classmethod
     def _model_name_or_path(cls, value: str, info: ValidationInfo) -> str:
         if _looks_like_path(value, _VEHICLE_SUFFIXES):
-            return _resolve_existing(value, info, "a vehicle coefficient .yaml file")
+            path = _resolve_existing(value, info, "a vehicle coefficient .yaml file")
+            try:  # the vehicle package parses it; the strict loader's limits apply first
+                check_yaml_file(path)
+            except YamlError as exc:
+                raise ValueError(str(exc)) from None
+            return path
         if value.lower() in VEHICLE_MODELS:
             return value.lower()
         if value not in VEHICLE_MODELS:

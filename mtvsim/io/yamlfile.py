@@ -22,6 +22,7 @@ Errors are :class:`YamlError` (an :class:`~mtvsim.core.errors.InputError`) with 
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -29,7 +30,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from mtvsim.core.errors import InputError
 
-__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "YamlError", "load_yaml"]
+__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "YamlError", "check_yaml_file", "load_yaml"]
 
 MAX_BYTES = 256 * 1024
 """Largest file text accepted [characters] (bundled files are at most 6 kB)."""
@@ -261,3 +262,26 @@ def load_yaml(text: str, source: str = "<string>") -> Any:
     finally:
         if loader is not None:
             loader.dispose()
+
+
+def check_yaml_file(path: str | Path) -> Any:
+    """Read a YAML file with the limits of this module (for files that a lower package, such
+    as :mod:`mtvsim.vehicle`, parses itself: the caller checks them here first).
+
+    Returns
+    -------
+    Any
+        The data, as :func:`load_yaml`.
+
+    Raises
+    ------
+    YamlError
+        The file is unreadable, too large or not acceptable YAML (one line).
+    """
+    path = Path(path)
+    try:
+        with path.open(encoding="utf-8") as fh:
+            text = fh.read(MAX_BYTES + 1)
+    except (OSError, UnicodeDecodeError) as exc:
+        raise YamlError(str(path), "", f"cannot read the file ({exc})") from None
+    return load_yaml(text, str(path))

@@ -79,6 +79,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from mtvsim import __version__
 from mtvsim.core.errors import InputError
 from mtvsim.io.mission import Mission, MissionError, parse_mission
+from mtvsim.io.yamlfile import YamlError, load_yaml
 from mtvsim.sim.summary import LegResult, RunSummary
 
 __all__ = [
@@ -662,11 +663,10 @@ def _format_pydantic(exc: ValidationError, source: str) -> list[str]:
 
 def _read_yaml(text: str, source: str, what: str) -> dict[str, Any]:
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or "invalid YAML"
+        data = load_yaml(text, source)  # the strict loader: size, depth, aliases, keys
+    except YamlError as exc:
+        where = f" {exc.where}" if exc.where else ""
+        problem = exc.problem
         if "'['" in problem:
             problem += ' (quote a path with [i] inside {...} or [...], e.g. "contacts[0].east_m")'
         raise CampaignError([f"{source}: YAML error{where}: {problem}"]) from None

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from mtvsim.cli.outputs import PICTURE_SUFFIXES, check_output_file
 from mtvsim.core.errors import InputError
 
 __all__ = ["bathymetry"]
@@ -85,9 +86,8 @@ def show(spec: str, out: Path, contours: str | None, title: str | None) -> None:
     from mtvsim.world.bathymetry import load_bathymetry
 
     levels = _parse_levels(contours)
+    check_output_file(out, "-o/--out", suffixes=PICTURE_SUFFIXES)  # before the grid is read
     grid = load_bathymetry(spec)
-    if not out.parent.exists():
-        raise InputError(f"{out}: folder {out.parent} does not exist; create it first")
     save_bathymetry_map(
         grid, out, title=title, contours=DEFAULT_CONTOURS_M if levels is None else levels
     )
@@ -119,8 +119,9 @@ def import_(src: str, out: Path, cell_m: float | None, positive: str) -> None:
 
     if out.suffix.lower() not in (".npz", ".h5", ".hdf5"):
         raise InputError(f"{out}: output must end .npz or .h5")
-    if not out.parent.exists():
-        raise InputError(f"{out}: folder {out.parent} does not exist; create it first")
+    check_output_file(out, "-o/--out")
+    if Path(src).resolve() == out.resolve():
+        raise InputError(f"-o/--out: {out} is the source grid; write the import to another file")
     if Path(src).suffix.lower() == ".asc" and positive != "auto":
         if not Path(src).is_file():
             raise InputError(f"{src}: no such file; check the path")

@@ -38,6 +38,19 @@ class _Group(click.Group):
         except KeyboardInterrupt:
             click.echo("Interrupted.", err=True)
             ctx.exit(EXIT_INTERRUPTED)
+        except click.exceptions.NoArgsIsHelpError:
+            raise
+        except click.UsageError as exc:
+            # One line, as for every other bad input (click would print usage + hint + error).
+            where = exc.ctx.command_path if exc.ctx is not None else ctx.command_path
+            click.echo(f"Error: {exc.format_message()} (see '{where} --help')", err=True)
+            ctx.exit(EXIT_BAD_INPUT)
+        except OSError as exc:
+            # A file the checks before the work could not foresee (a full disk, a folder
+            # removed meanwhile): one line, not a traceback.
+            name = f"{exc.filename}: " if exc.filename else ""
+            click.echo(f"Error: {name}{exc.strerror or exc}", err=True)
+            ctx.exit(EXIT_BAD_INPUT)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})

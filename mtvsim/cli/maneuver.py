@@ -9,14 +9,17 @@ The ``maneuver`` group is exported so that other modules can attach more trials 
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 from pathlib import Path
 
 import click
 
+from mtvsim.cli.outputs import PICTURE_SUFFIXES, check_output_file
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import FOOT_M, KNOT_MPS
+from mtvsim.io.limits import LIMITS
 
 __all__ = ["maneuver"]
 
@@ -87,9 +90,37 @@ _common = [
 
 
 def _with_common(f):
+    @functools.wraps(f)
+    def checked(*args, **kwargs):
+        # Bad options and unwritable outputs fail here, in one line, before the trial runs.
+        problem = LIMITS["VehicleSettings.depth_ft"].problem(kwargs["depth_ft"])
+        if problem:
+            raise InputError(f"--depth-ft: {problem}")
+        for option, bound in _BOUNDS.items():
+            value = kwargs.get(option.lstrip("-").replace("-", "_"))
+            if value is not None and math.isfinite(value) and abs(value) > bound:
+                raise InputError(f"--{option}: {value:g} is out of range; at most {bound:g}")
+        if kwargs.get("log"):
+            check_output_file(Path(kwargs["log"]), "--log", create=True)
+        if kwargs.get("plot"):
+            check_output_file(Path(kwargs["plot"]), "--plot", PICTURE_SUFFIXES, create=True)
+        if kwargs.get("csv_path"):
+            check_output_file(Path(kwargs["csv_path"]), "--csv")
+        return f(*args, **kwargs)
+
     for opt in reversed(_common):
-        f = opt(f)
-    return f
+        checked = opt(checked)
+    return checked
+
+
+# Largest magnitudes of the trial options (beyond them a trial means nothing, or never ends).
+_BOUNDS = {
+    "yaw-rate-deg-s": 90.0,
+    "rudder-deg": 90.0,
+    "switch-deg": 180.0,
+    "step-deg-s": 90.0,
+    "duration-s": 10_000.0,
+}
 
 
 @maneuver.command("turn")

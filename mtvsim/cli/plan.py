@@ -11,7 +11,9 @@ import math
 
 import click
 
+from mtvsim.cli.outputs import PICTURE_SUFFIXES, check_output_file
 from mtvsim.core.errors import InputError, RunFailed
+from mtvsim.io.limits import LIMITS
 
 __all__ = ["plan"]
 
@@ -131,8 +133,22 @@ def plan(bathy, min_depth, from_, to, algorithm, blocks, shore_penalty, as_json,
         raise InputError(f"--min-depth: {min_depth!r} is not a finite depth in metres")
     if not math.isfinite(shore_penalty) or shore_penalty < 0:
         raise InputError(f"--shore-penalty: {shore_penalty!r} must be a finite number >= 0")
+    # The same ranges as the mission keys these options stand for (mtvsim.io.limits).
+    for option, value, key in (
+        ("--min-depth", min_depth, "PlannerSettings.min_depth_m"),
+        ("--shore-penalty", shore_penalty, "PlannerSettings.shore_penalty"),
+    ):
+        problem = LIMITS[key].problem(value)
+        if problem:
+            raise InputError(f"{option}: {problem}")
+    if plot_path is not None:
+        check_output_file(plot_path, "--plot", suffixes=PICTURE_SUFFIXES)
     se, sn, shdg = _numbers(from_, "--from", "E,N,HDG", "1000,2000,0")
     ge, gn, ghdg = _numbers(to, "--to", "E,N,HDG", "3000,2000,180")
+    for option, heading in (("--from", shdg), ("--to", ghdg)):
+        problem = LIMITS["Start.heading_deg"].problem(heading)
+        if problem:
+            raise InputError(f"{option}: heading {problem}")
     kg = round(ghdg / 45.0)
     if abs(ghdg - 45.0 * kg) > 1e-9:
         raise InputError(
@@ -151,7 +167,10 @@ def plan(bathy, min_depth, from_, to, algorithm, blocks, shore_penalty, as_json,
     )
     start = (sx, sy, heading_to_index(math.radians(shdg)))
     goal = (gx, gy, kg % 8)
-    planner = make_planner(algorithm, lat, goal)
+    try:
+        planner = make_planner(algorithm, lat, goal)
+    except InputError as exc:  # it names the mission key; here the option was given
+        raise InputError(str(exc).replace("planner.algorithm", "--algorithm", 1)) from None
     result = planner.plan(start)
 
     if plot_path is not None:

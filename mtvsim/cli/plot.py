@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from mtvsim.cli.outputs import check_output_dir, check_output_file
 from mtvsim.io.log import open_log
 
 __all__ = ["plot"]
@@ -32,6 +33,9 @@ def plot(log_file: Path, out_dir: Path | None, gif: Path | None) -> None:
 
     open_log(log_file).close()  # a clear one-line error for a missing or foreign file
     out_dir = out_dir or log_file.with_name(f"{log_file.stem}_plots")
+    check_output_dir(out_dir, "-o/--out")  # before any figure is drawn
+    if gif:
+        check_output_file(gif, "--animate", suffixes=(".gif",))
     for path in save_run_figures(log_file, out_dir):
         click.echo(str(path))
     if gif:

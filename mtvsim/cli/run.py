@@ -12,6 +12,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from mtvsim.cli.outputs import SEED, check_output_file, safe_file_stem
 from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED
 from mtvsim.io.log import open_log
 from mtvsim.io.mission import load_mission, parse_mission
@@ -35,7 +36,9 @@ def _default_mission():
     type=click.Path(dir_okay=False, path_type=Path),
     help="HDF5 log to write [default: <mission name>.h5 in the current folder].",
 )
-@click.option("--seed", type=int, help="Seed for every random draw [default: the mission's].")
+@click.option(
+    "--seed", type=SEED, help="Seed for every random draw, 0 … 2^64-1 [default: the mission's]."
+)
 @click.option("--quiet", is_flag=True, help="No progress bar and no summary table.")
 @click.option(
     "--summary-json",
@@ -56,7 +59,11 @@ def run(
     path, time limit), 130 when interrupted; the log's ``status`` says the same.
     """
     mission = load_mission(mission_file) if mission_file else _default_mission()
-    log_path = log_path or Path(f"{mission.name}.h5")
+    # The mission name is free text: the default log is a safe file name in this folder.
+    log_path = log_path or Path(f"{safe_file_stem(mission.name)}.h5")
+    check_output_file(log_path, "-o/--log", create=True)
+    if summary_json and summary_json != "-":
+        check_output_file(Path(summary_json), "--summary-json")
     err = Console(stderr=True)
     show_bar = not quiet and err.is_terminal
     try:

@@ -378,6 +378,11 @@ def _write_h5(grid: BathymetryGrid, path: Path) -> None:
         ds.attrs["frame"] = "map: depth[iy, ix], row 0 = south, cell centres (i + 0.5) * cell_m"
 
 
+MAX_CELLS = 5000 * 5000
+"""Most cells a grid may have [-] (200 MB of depths; the bundled map has 10 000): a resample
+or a header asking for more is refused before anything is allocated."""
+
+
 def _as_text(value: Any) -> str:
     if isinstance(value, bytes):
         return value.decode("utf-8")
@@ -399,7 +404,14 @@ def _from_fields(fields: Mapping[str, Any], path: Path) -> BathymetryGrid:
         )
     if _as_text(fields["format"]) != FORMAT_NAME:
         raise InputError(f"{path}: format is {_as_text(fields['format'])!r}, not {FORMAT_NAME!r}")
-    version = int(np.asarray(fields.get("format_version", FORMAT_VERSION)))
+    try:
+        version = int(np.asarray(fields.get("format_version", FORMAT_VERSION)))
+    except (TypeError, ValueError):
+        raise InputError(f"{path}: format_version is not a whole number") from None
+    for key in ("name", "metadata_json"):
+        kind = np.asarray(fields[key]).dtype.kind
+        if kind not in "SUO" or np.asarray(fields[key]).size != 1:
+            raise InputError(f"{path}: {key} is not text; the file is corrupt")
     if version > FORMAT_VERSION:
         raise InputError(
             f"{path}: format_version {version} is newer than this mtvsim reads "
@@ -409,6 +421,10 @@ def _from_fields(fields: Mapping[str, Any], path: Path) -> BathymetryGrid:
         metadata = json.loads(_as_text(fields["metadata_json"]))
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: metadata_json is not valid JSON ({exc.msg})") from None
+    except (UnicodeDecodeError, RecursionError):
+        raise InputError(f"{path}: metadata_json is not readable JSON text") from None
+    if not isinstance(metadata, dict):
+        raise InputError(f"{path}: metadata_json is not a JSON object of names to values")
     try:
         cell = float(np.asarray(fields["cell_m"]))
     except (TypeError, ValueError):
@@ -439,6 +455,8 @@ def _read_h5(path: Path) -> BathymetryGrid:
         with h5py.File(path, "r") as f:
             fields: dict[str, Any] = {k: f.attrs[k] for k in f.attrs}
             if "depth_m" in f:
+                if not isinstance(f["depth_m"], h5py.Dataset):
+                    raise InputError(f"{path}: depth_m is not a dataset; the file is corrupt")
                 fields["depth_m"] = f["depth_m"][...]
     except OSError as exc:
         raise InputError(

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from mtvsim.core.errors import InputError
-from mtvsim.world.bathymetry import BathymetryGrid
+from mtvsim.world.bathymetry import MAX_CELLS, BathymetryGrid
 
 __all__ = ["EARTH_RADIUS_M", "read_asc", "read_netcdf", "resample"]
 
@@ -76,6 +76,7 @@ def resample(grid: BathymetryGrid, cell_m: float) -> BathymetryGrid:
         raise InputError(f"cell_m: {cell_m:g} m must be a positive finite number")
     nx = max(2, round(grid.width_m / cell_m))
     ny = max(2, round(grid.height_m / cell_m))
+    _check_cells(nx, ny, f"cell_m: {cell_m:g} m")
     ix = _nearest_index(nx, cell_m, grid.cell_m, grid.nx)
     iy = _nearest_index(ny, cell_m, grid.cell_m, grid.ny)
     depth = grid.depth_m[np.ix_(iy, ix)]
@@ -83,6 +84,15 @@ def resample(grid: BathymetryGrid, cell_m: float) -> BathymetryGrid:
     meta["resampled_from_cell_m"] = grid.cell_m
     meta["resampling"] = "nearest"
     return BathymetryGrid(depth, cell_m, grid.name, meta)
+
+
+def _check_cells(nx: int, ny: int, what: str) -> None:
+    """Refuse a grid larger than :data:`~mtvsim.world.bathymetry.MAX_CELLS` before allocating."""
+    if nx * ny > MAX_CELLS:
+        raise InputError(
+            f"{what} makes {nx} x {ny} = {nx * ny:,} cells, more than the {MAX_CELLS:,} a grid"
+            " may have; use a larger cell"
+        )
 
 
 # --------------------------------------------------------------------------- ESRI ASCII
@@ -150,9 +160,12 @@ def read_asc(path: str | Path, positive: str = "auto") -> BathymetryGrid:
         else:
             raise InputError(f"{path}: ESRI ASCII header lacks cellsize; add 'cellsize <m>'")
     ncols, nrows = header["ncols"], header["nrows"]
+    if not (math.isfinite(ncols) and math.isfinite(nrows)):
+        raise InputError(f"{path}: ncols {ncols:g} / nrows {nrows:g} must be whole numbers >= 2")
     if ncols != int(ncols) or nrows != int(nrows) or ncols < 2 or nrows < 2:
         raise InputError(f"{path}: ncols {ncols:g} / nrows {nrows:g} must be whole numbers >= 2")
     ncols, nrows = int(ncols), int(nrows)
+    _check_cells(ncols, nrows, f"{path}: ncols {ncols} x nrows {nrows}")
     cell = header["cellsize"]
     if not math.isfinite(cell) or cell <= 0:
         raise InputError(f"{path}: cellsize {cell:g} must be a positive number of metres")
@@ -307,6 +320,19 @@ def read_netcdf(path: str | Path, cell_m: float | None = None) -> BathymetryGrid
         raise InputError(
             f"{path}: cannot read as NetCDF-4/HDF5 ({exc}); the file is corrupt or not NetCDF-4"
         ) from None
+    try:
+        return _read_netcdf_file(f, path, cell_m)
+    except InputError:
+        raise
+    except (TypeError, ValueError, KeyError, OSError) as exc:
+        # Coordinates or attributes of the wrong type (text latitudes, a text scale_factor).
+        raise InputError(
+            f"{path}: a coordinate, variable or attribute does not hold numbers"
+            f" ({type(exc).__name__}: {' '.join(str(exc).split())[:120]}); fix the file"
+        ) from None
+
+
+def _read_netcdf_file(f: Any, path: Path, cell_m: float | None) -> BathymetryGrid:
     with f:
         lat_var = _find_coord(f, _LAT_NAMES, "latitude", path)
         lon_var = _find_coord(f, _LON_NAMES, "longitude", path)
@@ -361,10 +387,16 @@ def read_netcdf(path: str | Path, cell_m: float | None = None) -> BathymetryGrid
     dx = EARTH_RADIUS_M * math.cos(math.radians(lat0)) * math.radians(dlon)
     if cell_m is None:
         cell_m = round(0.5 * (dx + dy), 1)
+        if not cell_m > 0:
+            raise InputError(
+                f"{path}: the spacing ({dx:.3g} m x {dy:.3g} m) rounds the cell to 0 m; the grid"
+                " is not in degrees, or give a cell size (--cell-m)"
+            )
     width = lon.size * dx
     height = lat.size * dy
     nx = max(2, round(width / cell_m))
     ny = max(2, round(height / cell_m))
+    _check_cells(nx, ny, f"{path}: cell {cell_m:g} m over {width:.0f} m x {height:.0f} m")
     ix = _nearest_index(nx, cell_m, dx, lon.size)
     iy = _nearest_index(ny, cell_m, dy, lat.size)
     z = z[np.ix_(iy, ix)]

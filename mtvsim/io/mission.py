@@ -133,6 +133,8 @@ def _name(value: Any) -> Any:
 
 
 def _printable(value: str, limit: int, what: str) -> str:
+    if not value:
+        raise ValueError(f"is empty; write a {what}")
     if len(value) > limit:
         raise ValueError(f"{len(value)} characters is too long; write a {what} of at most {limit}")
     bad = next((c for c in value if not c.isprintable()), None)
@@ -152,9 +154,9 @@ def _check_path(value: str) -> str:
     return _printable(value, MAX_PATH_CHARS, "path")
 
 
-Name = Annotated[str, BeforeValidator(_name), Field(min_length=1), AfterValidator(_check_name)]
+Name = Annotated[str, BeforeValidator(_name), AfterValidator(_check_name)]
 """A name: text of 1 to :data:`MAX_NAME_CHARS` printable characters (numbers become text)."""
-PathText = Annotated[str, Field(min_length=1), AfterValidator(_check_path)]
+PathText = Annotated[str, AfterValidator(_check_path)]
 """A bundled name or a file path: printable, at most :data:`MAX_PATH_CHARS` characters."""
 # Older aliases for a lower bound only; every number's range is a row of limits.LIMITS now.
 Positive = Annotated[float, Field(gt=0.0)]

@@ -336,3 +336,21 @@ def test_a_read_only_output_folder_is_refused_before_the_run(place, tmp_path):
         one_line(invoke("plot", "log.h5", "-o", str(ro / "p"), cwd=place), "not writable")
     finally:
         ro.chmod(0o755)
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full on this machine")
+def test_a_full_disk_for_the_summary_is_one_line(place):
+    line = one_line(
+        invoke("run", "m.yaml", "-o", "full.h5", "--summary-json", "/dev/full", cwd=place),
+        "No space left on device",
+    )
+    assert "the run ended failed, its log is full.h5" in line
+    (place / "full.h5").unlink()
+
+
+def test_info_on_a_log_with_a_damaged_summary(place, tmp_path):
+    damaged = tmp_path / "damaged.h5"
+    damaged.write_bytes((place / "log.h5").read_bytes())
+    with h5py.File(damaged, "r+") as f:
+        f.attrs["summary"] = "{not json"
+    one_line(invoke("info", str(damaged)), "damaged.h5", "summary is not readable JSON")

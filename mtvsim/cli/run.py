@@ -13,7 +13,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from mtvsim.cli.outputs import SEED, check_output_file, safe_file_stem
-from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED
+from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED, InputError
 from mtvsim.io.log import open_log
 from mtvsim.io.mission import load_mission, parse_mission
 from mtvsim.sim.runner import run_mission
@@ -109,7 +109,13 @@ def _report(summary: RunSummary, log_path: Path, quiet: bool, summary_json: str 
     if summary_json == "-":
         click.echo(summary.to_json())
     elif summary_json:
-        Path(summary_json).write_text(summary.to_json() + "\n")
+        try:
+            Path(summary_json).write_text(summary.to_json() + "\n")
+        except OSError as exc:  # checked before the run; the disk filled up meanwhile
+            raise InputError(
+                f"--summary-json: cannot write {summary_json} ({exc.strerror or exc}); the run"
+                f" ended {summary.status}, its log is {log_path}"
+            ) from None
     if not quiet and summary_json != "-":
         Console().print(summary_table(summary.to_dict(), str(log_path)))
 
@@ -162,7 +168,12 @@ def info(log_file: Path, as_json: bool) -> None:
 
     with open_log(log_file) as log:
         attrs = log.attrs
-        summary = summary_from_log(log)
+        try:
+            summary = summary_from_log(log)
+        except ValueError as exc:  # a damaged summary attribute (not JSON)
+            raise InputError(
+                f"{log_file}: the log's summary is not readable JSON ({exc}); the log is damaged"
+            ) from None
         datasets = {}
         for path in log.datasets():
             a = log.dataset_attrs(path)

@@ -14,8 +14,8 @@ import click
 from mtvsim.core.errors import EXIT_BAD_INPUT, InputError
 from mtvsim.io.mission import Mission, MissionError, check_against_map, load_mission
 from mtvsim.sensing.navsensors import load_navsensor_settings
-from mtvsim.sim.setup import speed_problems
-from mtvsim.vehicle import Vehicle, load_vehicle
+from mtvsim.sim.setup import load_checked_vehicle, speed_problems
+from mtvsim.vehicle import Vehicle
 
 __all__ = ["ValidationReport", "validate", "validate_mission"]
 
@@ -68,7 +68,7 @@ def _load_grid(spec: str, key: str, source: str) -> tuple[Any, list[str]]:
 
 def _check_vehicle(mission: Mission) -> list[str]:
     try:
-        vehicle = Vehicle(load_vehicle(mission.vehicle.model))
+        vehicle = Vehicle(load_checked_vehicle(mission.vehicle.model))
     except InputError as exc:
         return [f"{mission.source}: vehicle.model: {exc}"]
     return [f"{mission.source}: {p}" for p in speed_problems(mission, vehicle)]

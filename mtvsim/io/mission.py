@@ -12,6 +12,9 @@ Headings, courses and current directions are compass angles, clockwise from nort
 Loading never shows a traceback for a bad file: :func:`load_mission` and
 :func:`parse_mission` raise :class:`MissionError` (an :class:`~mtvsim.core.errors.InputError`)
 whose ``problems`` are one line each, ``"<file>: legs[2].heading_deg: <what>; <fix>"``.
+The text is read by the strict loader of :mod:`mtvsim.io.yamlfile` (size, nesting and alias
+limits); every number's physical range is a row of :data:`mtvsim.io.limits.LIMITS`, checked
+for every section by :class:`_Model`; names are printable text of at most 100 characters.
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ from mtvsim.core.errors import InputError
 from mtvsim.core.frames import velocity_from_course
 from mtvsim.core.units import deg_to_rad, ft_to_m, knots_to_mps
 from mtvsim.io.limits import SENSOR_LIMITS, limit_for
-from mtvsim.io.yamlfile import YamlError, check_yaml_file, load_yaml
+from mtvsim.io.yamlfile import YamlError, load_yaml
 
 __all__ = [
     "BATHYMETRY_SUFFIXES",
@@ -231,12 +234,7 @@ class VehicleSettings(_Model):
     @classmethod
     def _model_name_or_path(cls, value: str, info: ValidationInfo) -> str:
         if _looks_like_path(value, _VEHICLE_SUFFIXES):
-            path = _resolve_existing(value, info, "a vehicle coefficient .yaml file")
-            try:  # the vehicle package parses it; the strict loader's limits apply first
-                check_yaml_file(path)
-            except YamlError as exc:
-                raise ValueError(str(exc)) from None
-            return path
+            return _resolve_existing(value, info, "a vehicle coefficient .yaml file")
         if value.lower() in VEHICLE_MODELS:
             return value.lower()
         if value not in VEHICLE_MODELS:
@@ -660,9 +658,6 @@ class NavigationSettings(_Model):
                     found.append((path, f"expected a number, got {_kind(value)}; write a number"))
                 elif isinstance(value, float) and not math.isfinite(value):
                     found.append((path, f"{value!r} is not a finite number; write a number"))
-                elif (limit := SENSOR_LIMITS.get(f"navigation.{path}")) is not None:
-                    if (problem := limit.problem(value)) is not None:
-                        found.append((path, problem))
                 elif key == "rate_hz" and value <= 0:
                     found.append((path, f"{value:g} Hz must be positive"))
                 elif value < 0:
@@ -671,6 +666,9 @@ class NavigationSettings(_Model):
                     )
                 elif key == "dropout_probability" and value >= 1:
                     found.append((path, f"{value:g} must be below 1; use 0 for no dropouts"))
+                elif (limit := SENSOR_LIMITS.get(f"navigation.{path}")) is not None:
+                    if (problem := limit.problem(value)) is not None:  # the upper bounds
+                        found.append((path, problem))
         if found:
             raise _problems(found)
         return self

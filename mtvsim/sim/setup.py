@@ -14,7 +14,8 @@ import numpy as np
 from mtvsim.control import LaguerreMPC, MPCSettings, make_predictor
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import mps_to_knots
-from mtvsim.io.mission import check_against_map
+from mtvsim.io.mission import VEHICLE_MODELS, check_against_map
+from mtvsim.io.yamlfile import YamlError, check_yaml_file
 from mtvsim.planning import HeadingLattice, shore_cost_factor
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap
@@ -27,7 +28,14 @@ from mtvsim.vehicle import IX, Vehicle, load_vehicle
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
 
-__all__ = ["Stack", "build_stack", "mpc_problems", "mpc_settings", "speed_problems"]
+__all__ = [
+    "Stack",
+    "build_stack",
+    "load_checked_vehicle",
+    "mpc_problems",
+    "mpc_settings",
+    "speed_problems",
+]
 
 
 @dataclass
@@ -107,8 +115,10 @@ class Stack:
         return HeadingLattice(self.belief.traversable, self.grid.cell_m, self.cost_factor)
 
 
-# The controller's names for the mission's mpc keys, so that its messages name the file's.
-_MPC_FILE_KEYS = {
+# The components' names for the mission's keys, so that their messages name the file's.
+_FILE_KEYS = {
+    "sonar.margin_m": "sonar.inflate_m",
+    "sonar.min_depth_m": "planner.min_depth_m",
     "mpc.period_s": "mpc.rate_hz",
     "mpc.dt_s": "mpc.sample_hz",
     "mpc.n_terms": "mpc.laguerre_order",
@@ -154,7 +164,7 @@ def mpc_problems(mission) -> list[str]:
 
 def _file_keys(exc: InputError) -> InputError:
     text = str(exc)
-    for inner, outer in _MPC_FILE_KEYS.items():
+    for inner, outer in _FILE_KEYS.items():
         if text.startswith(inner + ":"):
             return InputError(outer + text[len(inner) :])
     return exc
@@ -225,7 +235,15 @@ def build_stack(mission, seed: int) -> Stack:
 
     Random streams: ``SeedSequence(seed)`` is spawned into independent children for the
     sonar and the navigation sensors, so adding draws to one never shifts the other.
+    ``mtvsim validate`` calls this too, so that it refuses exactly what a run refuses.
     """
+    try:
+        return _build_stack(mission, seed)
+    except InputError as exc:
+        raise _file_keys(exc) from None
+
+
+def _build_stack(mission, seed: int) -> Stack:
     grid = load_bathymetry(mission.bathymetry)
     truth_grid = load_bathymetry(mission.true_bathymetry) if mission.true_bathymetry else None
     if truth_grid is not None and truth_grid.shape != grid.shape:
@@ -246,7 +264,7 @@ def build_stack(mission, seed: int) -> Stack:
     # uncharted shoals (every cell a shoal's disc overlaps).
     sonar_truth = SonarTruth.from_world(grid, contacts, truth_grid, mission.uncharted_shoals)
     v = mission.vehicle
-    vehicle = Vehicle(load_vehicle(v.model))
+    vehicle = Vehicle(load_checked_vehicle(v.model))
     speeds = speed_problems(mission, vehicle)
     if speeds:
         raise InputError(speeds[0])
@@ -317,6 +335,18 @@ def build_stack(mission, seed: int) -> Stack:
         rng_sonar=np.random.default_rng(children[0]),
         start_en_heading=(start.east_m, start.north_m, start.heading_rad),
     )
+
+
+def load_checked_vehicle(model: str):
+    """:func:`~mtvsim.vehicle.load_vehicle`, after a coefficient file (not a bundled name) has
+    passed the strict YAML loader's size, depth and alias limits (the vehicle package parses
+    the file itself and may not import io)."""
+    if model not in VEHICLE_MODELS:
+        try:
+            check_yaml_file(model)
+        except YamlError as exc:
+            raise InputError(str(exc)) from None
+    return load_vehicle(model)
 
 
 def _contact_on_start(mission, contacts: ContactSet) -> str | None:

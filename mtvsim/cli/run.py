@@ -12,7 +12,8 @@ from rich.console import Console, Group
 from rich.table import Table
 from rich.text import Text
 
-from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED
+from mtvsim.cli.outputs import SEED, check_output_file, safe_file_stem
+from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED, InputError
 from mtvsim.io.log import open_log
 from mtvsim.io.mission import load_mission, parse_mission
 from mtvsim.plot.tables import group_plan_rows, num
@@ -36,7 +37,9 @@ def _default_mission():
     type=click.Path(dir_okay=False, path_type=Path),
     help="HDF5 log to write [default: <mission name>.h5 in the current folder].",
 )
-@click.option("--seed", type=int, help="Seed for every random draw [default: the mission's].")
+@click.option(
+    "--seed", type=SEED, help="Seed for every random draw, 0 … 2^64-1 [default: the mission's]."
+)
 @click.option("--quiet", is_flag=True, help="No progress bar and no summary table.")
 @click.option(
     "--summary-json",
@@ -57,7 +60,11 @@ def run(
     path, time limit), 130 when interrupted; the log's ``status`` says the same.
     """
     mission = load_mission(mission_file) if mission_file else _default_mission()
-    log_path = log_path or Path(f"{mission.name}.h5")
+    # The mission name is free text: the default log is a safe file name in this folder.
+    log_path = log_path or Path(f"{safe_file_stem(mission.name)}.h5")
+    check_output_file(log_path, "-o/--log", create=True)
+    if summary_json and summary_json != "-":
+        check_output_file(Path(summary_json), "--summary-json")
     err = Console(stderr=True)
     show_bar = not quiet and err.is_terminal
     try:
@@ -88,7 +95,13 @@ def _report(summary: RunSummary, log_path: Path, quiet: bool, summary_json: str 
     if summary_json == "-":
         click.echo(summary.to_json())
     elif summary_json:
-        Path(summary_json).write_text(summary.to_json() + "\n")
+        try:
+            Path(summary_json).write_text(summary.to_json() + "\n")
+        except OSError as exc:  # checked before the run; the disk filled up meanwhile
+            raise InputError(
+                f"--summary-json: cannot write {summary_json} ({exc.strerror or exc}); the run"
+                f" ended {summary.status}, its log is {log_path}"
+            ) from None
     if not quiet and summary_json != "-":
         Console().print(summary_table(summary.to_dict(), str(log_path)))
 
@@ -201,7 +214,12 @@ def info(log_file: Path, as_json: bool, show_all: bool) -> None:
     with open_log(log_file) as log:
         attrs = log.attrs
         text = attrs.get("summary")
-        summary = json.loads(text) if text else None
+        try:
+            summary = json.loads(text) if text else None
+        except ValueError as exc:  # a damaged summary attribute (not JSON)
+            raise InputError(
+                f"{log_file}: the log's summary is not readable JSON ({exc}); the log is damaged"
+            ) from None
         datasets = {}
         for path in log.datasets():
             a = log.dataset_attrs(path)

@@ -21,8 +21,8 @@ from mtvsim.io.mission import (
     resolve_geographic,
 )
 from mtvsim.sensing.navsensors import load_navsensor_settings
-from mtvsim.sim.setup import speed_problems
-from mtvsim.vehicle import Vehicle, load_vehicle
+from mtvsim.sim.setup import load_checked_vehicle, speed_problems
+from mtvsim.vehicle import Vehicle
 
 __all__ = ["ValidationReport", "validate", "validate_mission"]
 
@@ -94,7 +94,7 @@ def _load_grid(spec: str, key: str, source: str) -> tuple[Any, list[str]]:
 
 def _check_vehicle(mission: Mission) -> list[str]:
     try:
-        vehicle = Vehicle(load_vehicle(mission.vehicle.model))
+        vehicle = Vehicle(load_checked_vehicle(mission.vehicle.model))
     except InputError as exc:
         return [f"{mission.source}: vehicle.model: {exc}"]
     return [f"{mission.source}: {p}" for p in speed_problems(mission, vehicle)]
@@ -157,6 +157,8 @@ def validate_mission(path: str) -> ValidationReport:
             problems += exc.problems
         else:
             problems += check_against_map(mission, grid)
+    if not problems:
+        problems += _check_setup(mission)
     report.problems = problems
     return report
 
@@ -187,6 +189,19 @@ def _validate_campaign(ctx: click.Context, path: str) -> None:
     click.echo(
         f"OK: campaign {c.name!r}: {c.runs} runs, seed {c.seed}, parameters {params or 'none'}"
     )
+
+
+def _check_setup(mission: Mission) -> list[str]:
+    """Build the run as ``mtvsim run`` does before flying (the same function, so the two can
+    never disagree): the controller's rules, a contact on the start, every component's own
+    checks. Cheap (about 0.1 s): it builds, it does not fly."""
+    from mtvsim.sim.setup import build_stack
+
+    try:
+        build_stack(mission, mission.seed)
+    except InputError as exc:
+        return [f"{mission.source}: {exc}"]
+    return []
 
 
 @click.command("validate")

@@ -96,6 +96,8 @@ def test_values_outside_the_range_are_one_line_naming_the_key(owner, key, path):
     for value in _outside(limit):
         if limit.angle and value >= 0:
             expect = "outside [0, 360); use"
+        elif key in ("lat", "lon"):  # parsed first by core.latlon, which states the range
+            expect = f"is outside [{limit.lo:g}, {limit.hi:g}] degrees"
         else:
             expect = "out of range"
         found = problems(mission_with(path, value))

@@ -25,7 +25,7 @@ start: {lat: "41 26.64 N", lon: "71 22.67 W", heading_deg: 0}
 legs:
   - {name: A, lat: 41.464667, lon: -71.368167, heading_deg: 45}
 contacts:
-  - {name: c1, lat: "41 27.5 N", lon: "71 21.5 W", course_deg: 200, speed_knots: 1,
+  - {name: c1, lat: "41 27.5 N", lon: "71 21.5 W",
      waypoints: [{lat: "41 27.0 N", lon: "71 22.0 W", speed_knots: 1}]}
 uncharted_shoals:
   - {lat: 41.455, lon: -71.372, radius_m: 40, depth_m: 12}
@@ -62,7 +62,7 @@ start: {{{en(s)}, heading_deg: 0}}
 legs:
   - {{name: A, {en(a)}, heading_deg: 45}}
 contacts:
-  - {{name: c1, {en(c)}, course_deg: 200, speed_knots: 1,
+  - {{name: c1, {en(c)},
      waypoints: [{{{en(w)}, speed_knots: 1}}]}}
 uncharted_shoals:
   - {{{en(sh)}, radius_m: 40, depth_m: 12}}

@@ -58,6 +58,7 @@ __all__ = [
     "Mission",
     "MissionError",
     "NavigationSettings",
+    "PassiveSonarSettings",
     "PlannerSettings",
     "SonarSettings",
     "Start",
@@ -433,6 +434,34 @@ class SonarSettings(_Model):
         return _period(self.rate_hz)
 
 
+class PassiveSonarSettings(_Model):
+    """``passive_sonar``: the passive array that hears contacts on bearings only
+    (:mod:`mtvsim.sensing.passive`)."""
+
+    enabled: bool = False
+    """Whether the vehicle listens at all, default false."""
+    range_m: Positive = 6000.0
+    """Maximum passive detection range [m], default 6000; at least ``sonar.range_m``."""
+    rate_hz: Positive = 0.5
+    """Bearing rate [Hz], default 0.5; at most the base rate."""
+    bearing_sigma_deg: Annotated[float, Field(gt=0.0, le=30.0)] = 1.0
+    """Standard deviation of the bearing noise [deg], in (0, 30], default 1."""
+    p50_range_m: Positive = 4000.0
+    """Range [m] at which a contact is heard with probability 0.5 per listen, default 4000."""
+    p_spread_m: Positive = 500.0
+    """Spread [m] of the logistic detection probability around ``p50_range_m``, default 500."""
+
+    @property
+    def bearing_sigma_rad(self) -> float:
+        """Bearing noise standard deviation [rad]."""
+        return float(deg_to_rad(self.bearing_sigma_deg))
+
+    @property
+    def period_s(self) -> float:
+        """Time between listens [s]."""
+        return _period(self.rate_hz)
+
+
 class PlannerSettings(_Model):
     """``planner``: the path planner on the heading lattice."""
 
@@ -688,6 +717,8 @@ class Mission(_Model):
     """Moving obstacles, default none. See :class:`Contact`."""
     sonar: SonarSettings = Field(default_factory=SonarSettings)
     """Defaults as documented in :class:`SonarSettings`."""
+    passive_sonar: PassiveSonarSettings = Field(default_factory=PassiveSonarSettings)
+    """Off by default; see :class:`PassiveSonarSettings`."""
     planner: PlannerSettings = Field(default_factory=PlannerSettings)
     """Defaults as documented in :class:`PlannerSettings`."""
     guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
@@ -733,6 +764,17 @@ class Mission(_Model):
             problem = _rate_problem(rate, self.base_step_s)
             if problem:
                 found.append((path, problem))
+        ps = self.passive_sonar
+        if ps.enabled and ps.range_m < self.sonar.range_m:
+            found.append(
+                (
+                    "passive_sonar.range_m",
+                    f"{ps.range_m:g} m is shorter than the active sonar's range_m"
+                    f" ({self.sonar.range_m:g} m), so the passive array would hear nothing the"
+                    f" sonar does not see; use passive_sonar.range_m: {self.sonar.range_m:g}"
+                    " or more",
+                )
+            )
         need = self.vehicle.depth_m + self.vehicle.keel_clearance_m
         if self.planner.min_depth_m < need - 1e-9:
             found.append(

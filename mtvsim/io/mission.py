@@ -62,6 +62,7 @@ __all__ = [
     "PlannerSettings",
     "SonarSettings",
     "Start",
+    "TMASettings",
     "UnchartedShoal",
     "VehicleSettings",
     "check_against_map",
@@ -462,6 +463,34 @@ class PassiveSonarSettings(_Model):
         return _period(self.rate_hz)
 
 
+class TMASettings(_Model):
+    """``tma``: the target-motion-analysis policy. When a contact is held on passive bearings
+    only and its range is uncertain, fly one TMA leg: a course change of ``turn_deg`` towards
+    the contact's side of the bow (the classic leg change, after which the bearing rate
+    changes and the range becomes observable), for ``leg_duration_s``, then return to the
+    route. The TMA leg is planned through the planner, so it avoids land and shoals."""
+
+    enabled: bool = False
+    """Whether the policy runs, default false; needs ``passive_sonar.enabled: true``."""
+    range_sigma_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.2
+    """Fly a TMA leg while the range's standard deviation exceeds this fraction of the
+    estimated range, in (0, 1], default 0.2."""
+    min_hold_s: NonNegative = 120.0
+    """Hold a contact on bearings this long [s] before its TMA leg (the first leg of the
+    manoeuvre), default 120."""
+    turn_deg: Annotated[float, Field(ge=20.0, le=120.0)] = 60.0
+    """Course change of the TMA leg [deg], in [20, 120], default 60."""
+    leg_duration_s: Positive = 300.0
+    """Duration of the TMA leg [s], default 300; less than ``time_limit_s``."""
+    max_legs_per_contact: Annotated[int, Field(ge=1)] = 1
+    """TMA legs flown at most per contact, default 1."""
+
+    @property
+    def turn_rad(self) -> float:
+        """Course change [rad]."""
+        return float(deg_to_rad(self.turn_deg))
+
+
 class PlannerSettings(_Model):
     """``planner``: the path planner on the heading lattice."""
 
@@ -719,6 +748,8 @@ class Mission(_Model):
     """Defaults as documented in :class:`SonarSettings`."""
     passive_sonar: PassiveSonarSettings = Field(default_factory=PassiveSonarSettings)
     """Off by default; see :class:`PassiveSonarSettings`."""
+    tma: TMASettings = Field(default_factory=TMASettings)
+    """Off by default; see :class:`TMASettings`."""
     planner: PlannerSettings = Field(default_factory=PlannerSettings)
     """Defaults as documented in :class:`PlannerSettings`."""
     guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
@@ -773,6 +804,23 @@ class Mission(_Model):
                     f" ({self.sonar.range_m:g} m), so the passive array would hear nothing the"
                     f" sonar does not see; use passive_sonar.range_m: {self.sonar.range_m:g}"
                     " or more",
+                )
+            )
+        tma = self.tma
+        if tma.enabled and not ps.enabled:
+            found.append(
+                (
+                    "tma.enabled",
+                    "the TMA policy needs passive bearings; set passive_sonar.enabled: true"
+                    " or tma.enabled: false",
+                )
+            )
+        if tma.leg_duration_s >= self.time_limit_s:
+            found.append(
+                (
+                    "tma.leg_duration_s",
+                    f"{tma.leg_duration_s:g} s is not shorter than time_limit_s"
+                    f" ({self.time_limit_s:g} s); use a shorter TMA leg or a longer time limit",
                 )
             )
         need = self.vehicle.depth_m + self.vehicle.keel_clearance_m

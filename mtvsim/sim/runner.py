@@ -32,6 +32,7 @@ from mtvsim.sim.perception import scan_and_update
 from mtvsim.sim.recorder import Recorder
 from mtvsim.sim.setup import Stack, build_stack
 from mtvsim.sim.summary import LegResult, RunSummary
+from mtvsim.sim.tma import TMALog
 from mtvsim.vehicle import IX, Vehicle
 
 __all__ = ["PLAN_KINDS", "Progress", "run_mission"]
@@ -146,6 +147,9 @@ class _MissionRun:
         self.stats = _TrackStats(stack)
         self.no_path_since: float | None = None
         self.approaching = False  # inside the current leg's arrival circle, still closing in
+        self.tma_log = TMALog(log) if stack.tma is not None else None
+        if stack.tma is not None and stack.tma.policy is not None:
+            self.counts["tma"] = 0
         stack.navigator.start(0.0, self.x, stack.current_ned)
 
     @property
@@ -180,6 +184,8 @@ class _MissionRun:
         due = self.s.schedule.due(self.step)
         if "sonar" in due:
             self._sonar()
+        if "passive" in due:
+            self._passive()
         decision = self.s.strategy.on_position(self.t, self._pose_est()[:2])
         if decision is not None:
             self._decide(decision)
@@ -398,6 +404,50 @@ class _MissionRun:
         )
         if d is not None:
             self._decide(d)
+
+    def _passive(self) -> None:
+        """Listen on the passive array, update the bearings-only estimates, and run the TMA
+        policy: end a TMA leg whose time is up, or start one (planned through the planner to
+        the TMA point, like an alternate) while on the route in normal mode."""
+        tma = self.s.tma
+        x = self.x
+        true_en = np.array([x[IX.east], x[IX.north]])
+        own = np.array(self._pose_est()[:2])
+        self.tma_log.bearings(tma.listen(self.t, true_en, own, self.s.sonar_truth))
+        est = tma.estimates(self.t, own)
+        true_r = {
+            c.name: float(np.hypot(*(c.position_en(self.t) - true_en))) for c in self.s.contacts
+        }
+        self.tma_log.estimates(self.t, est, true_r)
+        g = self.s.grid
+        if tma.finished(self.t, own, g.cell_m):
+            self.rec.event(self.t, "tma:end", "TMA leg over; back to the route")
+            if self.active_planner is not self.leg_planner and self.s.strategy.mode == "normal":
+                self.active_planner = self.leg_planner
+                self._replan("final")
+            return
+        if self.s.strategy.mode != "normal" or self.active_planner is not self.leg_planner:
+            return
+        course = Vehicle.course_over_ground(self._sensed(), yaw_below_mps=0.1)
+        leg = tma.decide(
+            self.t, own, course, float(self.command[1]), self.leg.point_en, g.cell_m,
+            self.s.belief.is_traversable, (g.nx, g.ny), est,
+        )  # fmt: skip
+        if leg is None:
+            return
+        self.active_planner = make_planner(self.s.algorithm, self.s.lattice(), leg.goal_state)
+        tma.start(leg)
+        detail = (
+            f"contact {leg.contact}: {leg.side} to {np.degrees(leg.course_rad):.0f} deg for "
+            f"{leg.duration_s:g} s, +{leg.added_m:.0f} m"
+        )
+        if self._make_plan("tma"):
+            self.tma_log.leg(leg)
+            self.rec.event(self.t, "tma:leg", detail)
+        else:  # no path to the TMA point: stay on the route (the contact is not retried)
+            tma.active = None
+            self.active_planner = self.leg_planner
+            self.rec.event(self.t, "tma:no-path", detail)
 
     # -- guidance and control -----------------------------------------------------------------
     def _guidance_and_mpc(self) -> None:

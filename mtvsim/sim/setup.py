@@ -23,6 +23,7 @@ from mtvsim.sensing.sonar import Sonar, SonarSettings, SonarTruth
 from mtvsim.sensing.tracking import Tracker
 from mtvsim.sim.legs import Leg
 from mtvsim.sim.scheduler import Schedule
+from mtvsim.sim.tma import TMA, build_tma
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
@@ -70,6 +71,8 @@ class Stack:
         ``ideal`` pass-through or the EKF.
     rng_sonar : numpy.random.Generator
         Random stream of the sonar (detections, false alarms).
+    tma : mtvsim.sim.tma.TMA or None
+        Passive bearings, bearings-only estimates and the TMA policy (None: passive sonar off).
     start_en_heading : tuple
         Start (east [m], north [m], heading [rad]).
     no_path_patience_s : float
@@ -100,6 +103,7 @@ class Stack:
     navigator: Navigator
     rng_sonar: np.random.Generator
     start_en_heading: tuple[float, float, float]
+    tma: TMA | None = None
     no_path_patience_s: float = 300.0
 
     def lattice(self) -> HeadingLattice:
@@ -181,8 +185,13 @@ def build_stack(mission, seed: int) -> Stack:
     start = mission.start
     x0 = vehicle.initial_state(start.north_m, start.east_m, v.depth_m, start.heading_rad, speed0)
     p = mission.planner
+    passive = {"passive": mission.passive_sonar.rate_hz} if mission.passive_sonar.enabled else {}
     schedule = Schedule.from_rates(
-        mission.base_step_s, sonar=mission.sonar.rate_hz, planner=p.rate_hz, mpc=mission.mpc.rate_hz
+        mission.base_step_s,
+        sonar=mission.sonar.rate_hz,
+        planner=p.rate_hz,
+        mpc=mission.mpc.rate_hz,
+        **passive,
     )
     prior = grid.traversable(p.min_depth_m)
     children = np.random.SeedSequence(seed).spawn(2)
@@ -243,6 +252,7 @@ def build_stack(mission, seed: int) -> Stack:
         ),
         rng_sonar=np.random.default_rng(children[0]),
         start_en_heading=(start.east_m, start.north_m, start.heading_rad),
+        tma=build_tma(mission, seed),
     )
 
 

@@ -1,0 +1,365 @@
+"""Target motion analysis in the mission: passive listening, the bearings-only picture, and the
+policy that inserts a TMA leg (the runner's helper; the runner owns time).
+
+Frame: the map frame (east, north) [m]; courses and bearings are compass angles [rad].
+
+The policy (mission section ``tma``): a contact is *held on bearings only* while its
+estimated range is beyond the active sonar's range. When such a contact has been held for
+``min_hold_s`` (the first leg of the manoeuvre, which fixes the bearing rate) and its range
+standard deviation exceeds ``range_sigma_fraction`` of its estimated range, the policy orders
+one TMA leg: a course change of ``turn_deg`` from the present course, held for
+``leg_duration_s`` — the classic leg change, after which the bearing rate changes and the
+range becomes observable. Of the two sides, the policy takes the one whose TMA point (own
+position plus the leg's run at the commanded speed) adds the least distance to the route,
+i.e. ``|own → point| + |point → leg goal| − |own → leg goal|``; on a tie the side towards the
+contact. A side whose point is off the map or not traversable in the belief map is not a
+candidate. The runner plans to the point through the planner (so the TMA leg avoids land and
+shoals) and returns to the route when the leg's time is up or the point is reached.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mtvsim.core.angles import heading_to_index, wrap_2pi, wrap_pi
+from mtvsim.sensing.bearings_only import (
+    BearingsOnlyEstimate,
+    BearingsOnlySettings,
+    BearingsOnlyTracker,
+)
+from mtvsim.sensing.passive import PassiveSonar, PassiveSonarSettings
+
+__all__ = ["TMA", "TMALeg", "TMALog", "TMAPolicySettings", "build_tma", "choose_tma_leg"]
+
+
+@dataclass(frozen=True)
+class TMAPolicySettings:
+    """The ``tma`` section in SI (see :mod:`mtvsim.io.mission`'s ``TMASettings``)."""
+
+    range_sigma_fraction: float = 0.2
+    min_hold_s: float = 120.0
+    turn_rad: float = float(np.deg2rad(60.0))
+    leg_duration_s: float = 300.0
+    max_legs_per_contact: int = 1
+
+    @classmethod
+    def from_spec(cls, spec) -> TMAPolicySettings:
+        """From the mission file's ``tma`` section."""
+        return cls(
+            range_sigma_fraction=float(spec.range_sigma_fraction),
+            min_hold_s=float(spec.min_hold_s),
+            turn_rad=float(spec.turn_rad),
+            leg_duration_s=float(spec.leg_duration_s),
+            max_legs_per_contact=int(spec.max_legs_per_contact),
+        )
+
+
+@dataclass(frozen=True)
+class TMALeg:
+    """One TMA leg ordered by the policy.
+
+    Attributes
+    ----------
+    contact : str
+        The contact it ranges.
+    t_start_s, duration_s : float
+        When it starts and how long it lasts [s].
+    course_rad : float
+        Course of the leg [rad].
+    side : str
+        ``"port"`` or ``"starboard"``: the side the vehicle turns to.
+    point_en : ndarray[2]
+        The TMA point [m]: own position plus the leg's run along ``course_rad``.
+    goal_state : tuple[int, int, int]
+        The point's lattice state ``(ix, iy, k)`` for the planner.
+    added_m : float
+        Distance the point adds to the route [m].
+    """
+
+    contact: str
+    t_start_s: float
+    duration_s: float
+    course_rad: float
+    side: str
+    point_en: np.ndarray
+    goal_state: tuple[int, int, int]
+    added_m: float
+
+
+def choose_tma_leg(
+    contact: str,
+    t_s: float,
+    own_en: np.ndarray,
+    course_rad: float,
+    speed_mps: float,
+    bearing_rad: float,
+    leg_goal_en: np.ndarray,
+    settings: TMAPolicySettings,
+    cell_m: float,
+    traversable: Callable[[tuple[int, int]], bool],
+    shape_nxy: tuple[int, int],
+) -> TMALeg | None:
+    """The TMA leg for one contact (see the module docstring for the rule), or None when
+    neither side's point is on the map and traversable."""
+    own = np.asarray(own_en, dtype=float)
+    goal = np.asarray(leg_goal_en, dtype=float)
+    toward = 1.0 if float(wrap_pi(bearing_rad - course_rad)) >= 0.0 else -1.0
+    run = speed_mps * settings.leg_duration_s
+    base = float(np.hypot(*(goal - own)))
+    best: TMALeg | None = None
+    for sign in (toward, -toward):  # toward first: it wins ties
+        course = float(wrap_2pi(course_rad + sign * settings.turn_rad))
+        point = own + run * np.array([np.sin(course), np.cos(course)])
+        ix, iy = int(np.floor(point[0] / cell_m)), int(np.floor(point[1] / cell_m))
+        if not (0 <= ix < shape_nxy[0] and 0 <= iy < shape_nxy[1]) or not traversable((ix, iy)):
+            continue
+        added = run + float(np.hypot(*(goal - point))) - base
+        if best is None or added < best.added_m - 1e-6:
+            best = TMALeg(
+                contact=contact,
+                t_start_s=float(t_s),
+                duration_s=settings.leg_duration_s,
+                course_rad=course,
+                side="starboard" if sign > 0 else "port",
+                point_en=point,
+                goal_state=(ix, iy, heading_to_index(course)),
+                added_m=added,
+            )
+    return best
+
+
+@dataclass
+class TMA:
+    """Passive listening, the per-contact bearings-only estimates, and the TMA policy.
+
+    Parameters
+    ----------
+    passive : PassiveSonarSettings
+    policy : TMAPolicySettings or None
+        None: listen and estimate, never manoeuvre.
+    active_range_m : float
+        The active sonar's range [m]: a contact estimated beyond it is held on bearings only.
+    rng : numpy.random.Generator
+        The passive sonar's own random stream.
+    """
+
+    passive: PassiveSonarSettings
+    policy: TMAPolicySettings | None
+    active_range_m: float
+    rng: np.random.Generator
+    tracker: BearingsOnlyTracker = field(init=False)
+    sonar: PassiveSonar = field(init=False)
+    first_heard_s: dict[str, float] = field(default_factory=dict)
+    legs_flown: dict[str, int] = field(default_factory=dict)
+    active: TMALeg | None = None
+    legs: list[TMALeg] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.sonar = PassiveSonar(self.passive)
+        # The wide range prior: centred on the 50 % detection range, as wide as half the
+        # passive range (a contact first heard is most likely near where p_d rises).
+        self.tracker = BearingsOnlyTracker(
+            BearingsOnlySettings(
+                range_prior_m=self.passive.p50_range_m,
+                range_prior_sigma_m=0.5 * self.passive.range_m,
+            )
+        )
+
+    def listen(self, t_s: float, true_en: np.ndarray, est_en: np.ndarray, truth) -> list:
+        """Listen once from the true position; bearings are stamped with the navigator's
+        position ``est_en`` [m] and fed to the estimators. Returns the bearings."""
+        heard = self.sonar.listen(true_en, t_s, truth, self.rng, own_estimate_en=est_en)
+        for b in heard:
+            self.first_heard_s.setdefault(b.contact, b.t_s)
+            self.tracker.add(b)
+        return heard
+
+    def estimates(self, t_s: float, own_en: np.ndarray) -> dict[str, BearingsOnlyEstimate]:
+        """Every heard contact's estimate at ``t_s`` [s]."""
+        return self.tracker.estimates(t_s, own_en)
+
+    def decide(
+        self,
+        t_s: float,
+        own_en: np.ndarray,
+        course_rad: float,
+        speed_mps: float,
+        leg_goal_en: np.ndarray,
+        cell_m: float,
+        traversable: Callable[[tuple[int, int]], bool],
+        shape_nxy: tuple[int, int],
+        estimates: dict[str, BearingsOnlyEstimate],
+    ) -> TMALeg | None:
+        """A TMA leg to fly now, or None (policy off, a leg under way, nothing to range)."""
+        p = self.policy
+        if p is None or self.active is not None:
+            return None
+        for name in sorted(estimates):
+            e = estimates[name]
+            if self.legs_flown.get(name, 0) >= p.max_legs_per_contact:
+                continue
+            if t_s - self.first_heard_s[name] < p.min_hold_s:
+                continue
+            if e.range_m <= self.active_range_m:
+                continue  # the active sonar will see it: not held on bearings only
+            if e.range_sigma_m <= p.range_sigma_fraction * e.range_m:
+                continue
+            d = e.position_en - np.asarray(own_en, float)
+            leg = choose_tma_leg(
+                name,
+                t_s,
+                own_en,
+                course_rad,
+                speed_mps,
+                float(np.arctan2(d[0], d[1])),
+                leg_goal_en,
+                p,
+                cell_m,
+                traversable,
+                shape_nxy,
+            )
+            if leg is not None:
+                return leg
+        return None
+
+    def start(self, leg: TMALeg) -> None:
+        """The runner flies ``leg`` (its plan was found)."""
+        self.active = leg
+        self.legs.append(leg)
+        self.legs_flown[leg.contact] = self.legs_flown.get(leg.contact, 0) + 1
+
+    def finished(self, t_s: float, own_en: np.ndarray, cell_m: float) -> bool:
+        """Whether the active TMA leg is over (its time is up or its point is within a
+        cell); clears it when so."""
+        leg = self.active
+        if leg is None:
+            return False
+        near = float(np.hypot(*(leg.point_en - np.asarray(own_en, float)))) <= cell_m
+        if t_s - leg.t_start_s >= leg.duration_s or near:
+            self.active = None
+            return True
+        return False
+
+
+class TMALog:
+    """The log's TMA tables: ``passive/bearings`` (every bearing heard), ``tma/estimates``
+    (each contact's estimate and covariance after each listen) and ``tma/legs`` (each TMA
+    leg ordered). Map frame, SI."""
+
+    def __init__(self, log) -> None:
+        self.log = log
+        log.table(
+            "passive/bearings",
+            {
+                "t": "s",
+                "contact": "",
+                "own_east": "m",
+                "own_north": "m",
+                "bearing": "rad",
+                "true_range": "m",
+            },
+            frame={"own_east": "map", "own_north": "map", "bearing": "compass"},
+            dtypes={"contact": str},
+        )
+        cov = {f"cov_{i}{j}": "SI" for i in range(4) for j in range(i, 4)}
+        log.table(
+            "tma/estimates",
+            {
+                "t": "s",
+                "contact": "",
+                "east": "m",
+                "north": "m",
+                "v_east": "m/s",
+                "v_north": "m/s",
+                "range": "m",
+                "range_sigma": "m",
+                "true_range": "m",
+                "n_bearings": "",
+                **cov,
+            },
+            frame={"east": "map", "north": "map", "v_east": "map", "v_north": "map"},
+            dtypes={"contact": str},
+        )
+        log.table(
+            "tma/legs",
+            {
+                "t": "s",
+                "contact": "",
+                "side": "",
+                "course": "rad",
+                "duration": "s",
+                "point_east": "m",
+                "point_north": "m",
+                "added_distance": "m",
+            },
+            frame={"course": "compass", "point_east": "map", "point_north": "map"},
+            dtypes={"contact": str, "side": str},
+        )
+
+    def bearings(self, heard) -> None:
+        """Append the bearings of one listen."""
+        for b in heard:
+            self.log.append(
+                "passive/bearings",
+                t=b.t_s,
+                contact=b.contact,
+                own_east=b.own_en[0],
+                own_north=b.own_en[1],
+                bearing=b.bearing_rad,
+                true_range=b.true_range_m,
+            )
+
+    def estimates(self, t_s: float, estimates, true_range_m: dict[str, float]) -> None:
+        """Append each contact's estimate at ``t_s`` [s] (with the true range, diagnostic)."""
+        for name in sorted(estimates):
+            e = estimates[name]
+            p = e.covariance
+            cov = {f"cov_{i}{j}": p[i, j] for i in range(4) for j in range(i, 4)}
+            self.log.append(
+                "tma/estimates",
+                t=t_s,
+                contact=name,
+                east=e.state[0],
+                north=e.state[1],
+                v_east=e.state[2],
+                v_north=e.state[3],
+                range=e.range_m,
+                range_sigma=e.range_sigma_m,
+                true_range=true_range_m.get(name, np.nan),
+                n_bearings=e.n_bearings,
+                **cov,
+            )
+
+    def leg(self, leg: TMALeg) -> None:
+        """Append one TMA leg."""
+        self.log.append(
+            "tma/legs",
+            t=leg.t_start_s,
+            contact=leg.contact,
+            side=leg.side,
+            course=leg.course_rad,
+            duration=leg.duration_s,
+            point_east=leg.point_en[0],
+            point_north=leg.point_en[1],
+            added_distance=leg.added_m,
+        )
+
+
+def build_tma(mission, seed: int) -> TMA | None:
+    """The run's TMA helper from the mission's ``passive_sonar`` and ``tma`` sections, or None
+    when the passive sonar is off. Its random stream is the third child of
+    ``SeedSequence(seed)`` (the sonar and the navigator have the first two), so turning it on
+    shifts no other draw."""
+    ps = mission.passive_sonar
+    if not ps.enabled:
+        return None
+    policy = TMAPolicySettings.from_spec(mission.tma) if mission.tma.enabled else None
+    return TMA(
+        passive=PassiveSonarSettings.from_spec(ps),
+        policy=policy,
+        active_range_m=float(mission.sonar.range_m),
+        rng=np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2]),
+    )

@@ -1,0 +1,175 @@
+"""The TMA policy: the side and size of the TMA leg, when it is ordered, the ``tma`` section's
+bad input, and the bundled ``missions/tma_crossing.yaml`` flown end to end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mtvsim.cli.main import cli
+from mtvsim.core.angles import wrap_pi
+from mtvsim.io.mission import load_mission
+from mtvsim.sensing.bearings_only import BearingsOnlyEstimate
+from mtvsim.sensing.passive import PassiveSonarSettings
+from mtvsim.sim.tma import TMA, TMAPolicySettings, choose_tma_leg
+
+CELL = 50.0
+NXY = (100, 100)
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _open(_cell):
+    return True
+
+
+def _added(own, point, goal):
+    """Extra route distance of going via ``point`` [m] (written here from the definition)."""
+    return np.linalg.norm(point - own) + np.linalg.norm(goal - point) - np.linalg.norm(goal - own)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    e=st.floats(1500, 3500),
+    n=st.floats(1500, 3500),
+    course=st.floats(0, 2 * np.pi),
+    bearing=st.floats(-np.pi, np.pi),
+    ge=st.floats(0, 5000),
+    gn=st.floats(0, 5000),
+)
+def test_the_leg_turns_turn_deg_to_the_side_that_costs_the_route_least(
+    e, n, course, bearing, ge, gn
+):
+    p = TMAPolicySettings(turn_rad=np.deg2rad(60), leg_duration_s=300)
+    own, goal = np.array([e, n]), np.array([ge, gn])
+    leg = choose_tma_leg("c", 10.0, own, course, 2.5, bearing, goal, p, CELL, _open, NXY)
+    assert leg is not None
+    assert abs(abs(float(wrap_pi(leg.course_rad - course))) - p.turn_rad) < 1e-9
+    assert np.linalg.norm(leg.point_en - own) == pytest.approx(2.5 * 300)
+    costs = []
+    for sign in (1, -1):
+        c = course + sign * p.turn_rad
+        costs.append(_added(own, own + 750 * np.array([np.sin(c), np.cos(c)]), goal))
+    assert leg.added_m == pytest.approx(min(costs), abs=1e-6)
+    starboard = float(wrap_pi(leg.course_rad - course)) > 0
+    assert leg.side == ("starboard" if starboard else "port")
+    assert leg.goal_state[:2] == (int(leg.point_en[0] // CELL), int(leg.point_en[1] // CELL))
+
+
+def test_a_tie_turns_towards_the_contact_and_land_or_the_map_edge_forbids_a_side():
+    p = TMAPolicySettings()
+    own = np.array([2500.0, 2500.0])
+    ahead = own + np.array([0.0, 3000.0])  # route due north: both sides cost the same
+    for bearing, side in ((0.5, "starboard"), (-0.5, "port")):
+        leg = choose_tma_leg("c", 0.0, own, 0.0, 2.5, bearing, ahead, p, CELL, _open, NXY)
+        assert leg.side == side
+    # the starboard point (to the north-east) on land: port instead
+    stbd = choose_tma_leg("c", 0.0, own, 0.0, 2.5, 0.5, ahead, p, CELL, _open, NXY).goal_state
+
+    def land_there(cell):
+        return cell != stbd[:2]
+
+    assert (
+        choose_tma_leg("c", 0, own, 0.0, 2.5, 0.5, ahead, p, CELL, land_there, NXY).side == "port"
+    )
+    # near the south edge on course east, the starboard point (south-east) is off the map
+    low = np.array([600.0, 400.0])
+    leg = choose_tma_leg(
+        "c", 0, low, np.pi / 2, 2.5, 1.0, low + np.array([3000.0, 0.0]), p, CELL, _open, NXY
+    )
+    assert leg.side == "port"
+    assert (
+        choose_tma_leg("c", 0, low, np.pi / 2, 2.5, 1.0, low, p, CELL, lambda c: False, NXY) is None
+    )
+
+
+def _estimate(range_m, sigma_m, own):
+    state = np.array([own[0], own[1] + range_m, 0.0, 0.0])
+    return BearingsOnlyEstimate(0.0, state, np.eye(4), own, range_m, sigma_m, 10)
+
+
+def test_a_leg_is_ordered_only_for_an_uncertain_contact_held_on_bearings_only():
+    policy = TMAPolicySettings(range_sigma_fraction=0.2, min_hold_s=120, max_legs_per_contact=1)
+    tma = TMA(PassiveSonarSettings(), policy, active_range_m=400.0, rng=np.random.default_rng(0))
+    tma.first_heard_s["c"] = 0.0
+    own = np.array([2500.0, 2500.0])
+    goal = np.array([4000.0, 2500.0])
+
+    def decide(t, est):
+        return tma.decide(t, own, np.pi / 2, 2.5, goal, CELL, _open, NXY, {"c": est})
+
+    uncertain = _estimate(3000, 1500, own)
+    assert decide(100.0, uncertain) is None  # held for less than min_hold_s
+    assert decide(200.0, _estimate(3000, 300, own)) is None  # 10 % < 20 %: range known
+    assert decide(200.0, _estimate(350, 300, own)) is None  # inside the active sonar's range
+    leg = decide(200.0, uncertain)
+    assert leg is not None and leg.contact == "c"
+    tma.start(leg)
+    assert decide(210.0, uncertain) is None  # a leg under way
+    assert not tma.finished(400.0, own, CELL) and tma.finished(500.0, own, CELL)
+    assert decide(510.0, uncertain) is None  # max_legs_per_contact flown
+
+
+# ------------------------------------------------------------------------------- bad input
+GOOD = (ROOT / "missions" / "tma_crossing.yaml").read_text()
+
+
+@pytest.mark.parametrize(
+    ("edit", "needles"),
+    [
+        ({"tma": {"leg_duration_s": 3000}}, ["tma.leg_duration_s", "time_limit_s (3000 s)"]),
+        ({"passive_sonar": {"enabled": False}}, ["tma.enabled", "passive_sonar.enabled: true"]),
+        ({"passive_sonar": {"bearing_sigma_deg": 0}}, ["passive_sonar.bearing_sigma_deg"]),
+        ({"passive_sonar": {"range_m": 350}}, ["passive_sonar.range_m", "shorter than"]),
+        ({"tma": {"turn_deg": 200}}, ["tma.turn_deg"]),
+    ],
+    ids=[
+        "leg-longer-than-limit",
+        "tma-without-passive",
+        "sigma-zero",
+        "range-below-active",
+        "turn-too-big",
+    ],
+)
+def test_bad_tma_input_is_one_line_and_exit_2(tmp_path, edit, needles):
+    data = yaml.safe_load(GOOD)
+    for section, keys in edit.items():
+        data[section].update(keys)
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    result = CliRunner().invoke(cli, ["validate", str(path)], catch_exceptions=False)
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+
+
+# ------------------------------------------------------------------------ the bundled mission
+@pytest.mark.slow
+def test_tma_crossing_flies_one_tma_leg_and_ranges_the_contact(tmp_path):
+    from mtvsim.io.log import LogReader
+    from mtvsim.sim import run_mission
+
+    summary = run_mission(load_mission(ROOT / "missions" / "tma_crossing.yaml"), tmp_path / "t.h5")
+    assert summary.status == "complete" and all(leg.reached for leg in summary.legs)
+    assert summary.min_contact_separation_m > 0 and summary.min_water_under_keel_m > 0
+    with LogReader(tmp_path / "t.h5") as log:
+        legs = log.table("tma/legs")
+        est = log.table("tma/estimates")
+        kinds = [e["kind"] for e in log.events()]
+    assert len(legs["t"]) == 1 and kinds.count("tma:leg") == 1 and "tma:end" in kinds
+    t0 = float(legs["t"][0])
+    rel = np.abs(est["range"] - est["true_range"]) / est["true_range"]
+    before = est["t"] <= t0
+    # held on bearings only, the estimator says it does not know the range
+    assert np.all(est["range_sigma"][before] > 0.2 * est["range"][before])
+    # after the TMA leg: within 10 % (and the estimate claims no more than it has)
+    after = est["t"] >= t0 + float(legs["duration"][0])
+    assert np.all(rel[after] < 0.10), rel[after].max()
+    assert np.all(est["range_sigma"][after] < 0.10 * est["range"][after])

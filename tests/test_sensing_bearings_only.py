@@ -174,10 +174,13 @@ def _independent_map(times, own, bearings, sigma, s: BearingsOnlySettings):
     return sol.x, np.linalg.inv(sol.jac.T @ sol.jac)
 
 
+OTHER = np.array([-2500.0, -1500.0, 1.5, 0.5])  # a contact to the south-west, heading east
+
+
 @pytest.mark.parametrize("legs", [LEG_CHANGE, STRAIGHT], ids=["leg-change", "straight"])
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_estimator_agrees_with_an_independent_least_squares(legs, seed):
-    est, own, b, _ = simulate(legs, seed)
+@pytest.mark.parametrize(("seed", "x0"), [(0, X0), (1, X0), (2, OTHER), (3, OTHER)])
+def test_estimator_agrees_with_an_independent_least_squares(legs, seed, x0):
+    est, own, b, _ = simulate(legs, seed, x0=x0)
     mine = est.estimate(t_s=0.0, own_en=own[0])
     x, p = _independent_map(T, own, b, SIGMA, est.settings)
     np.testing.assert_allclose(mine.state[:2], x[:2], atol=0.5)  # [m]

@@ -318,14 +318,14 @@ class BearingsOnlyEstimator:
             g = j.T @ r
             # Levenberg–Marquardt: damping scaled by the diagonal keeps metres and m/s apart.
             step = np.linalg.solve(jtj + lam * np.diag(np.diag(jtj)), -g)
+            if np.max(np.abs(step)) < s.tolerance:
+                break  # converged (a warm start often is already)
             xn = x + step
             rn, jn = self.residuals(xn)
             cn = float(rn @ rn)
             if cn < cost:
                 x, r, j, cost = xn, rn, jn, cn
                 lam = max(lam / 10.0, 1e-9)
-                if np.max(np.abs(step)) < s.tolerance:
-                    break
             else:
                 lam *= 10.0
                 if lam > 1e9:

@@ -436,16 +436,16 @@ class _MissionRun:
         if leg is None:
             return
         self.active_planner = make_planner(self.s.algorithm, self.s.lattice(), leg.goal_state)
-        tma.start(leg)
         detail = (
             f"contact {leg.contact}: {leg.side} to {np.degrees(leg.course_rad):.0f} deg for "
             f"{leg.duration_s:g} s, +{leg.added_m:.0f} m"
         )
         if self._make_plan("tma"):
+            tma.start(leg)
             self.tma_log.leg(leg)
             self.rec.event(self.t, "tma:leg", detail)
         else:  # no path to the TMA point: stay on the route (the contact is not retried)
-            tma.active = None
+            tma.give_up(leg)
             self.active_planner = self.leg_planner
             self.rec.event(self.t, "tma:no-path", detail)
 

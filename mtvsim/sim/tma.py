@@ -231,6 +231,11 @@ class TMA:
         self.legs.append(leg)
         self.legs_flown[leg.contact] = self.legs_flown.get(leg.contact, 0) + 1
 
+    def give_up(self, leg: TMALeg) -> None:
+        """The planner found no path to ``leg``'s point: count it as flown, so the contact is
+        not retried at every listen."""
+        self.legs_flown[leg.contact] = self.legs_flown.get(leg.contact, 0) + 1
+
     def finished(self, t_s: float, own_en: np.ndarray, cell_m: float) -> bool:
         """Whether the active TMA leg is over (its time is up or its point is within a
         cell); clears it when so."""

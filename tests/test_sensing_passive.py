@@ -183,3 +183,12 @@ def test_bad_passive_section_is_one_line_and_exit_2(tmp_path, passive, needles):
     for needle in needles:
         assert needle in lines[0], (needle, lines[0])
     assert lines[0].startswith(str(path))
+
+
+def test_disabled_sections_are_not_cross_checked():
+    """A mission that keeps the TMA off may leave its numbers at anything valid: the checks
+    that tie them to the rest of the mission (time limit, active range) apply when on."""
+    data = yaml.safe_load(GOOD)
+    data.update(time_limit_s=200, passive_sonar={"range_m": 100}, tma={"leg_duration_s": 300})
+    m = parse_mission(yaml.safe_dump(data))
+    assert not m.tma.enabled and not m.passive_sonar.enabled

@@ -173,3 +173,30 @@ def test_tma_crossing_flies_one_tma_leg_and_ranges_the_contact(tmp_path):
     after = est["t"] >= t0 + float(legs["duration"][0])
     assert np.all(rel[after] < 0.10), rel[after].max()
     assert np.all(est["range_sigma"][after] < 0.10 * est["range"][after])
+
+
+@pytest.mark.slow
+def test_same_seed_same_bearings_estimates_and_tma_leg(tmp_path):
+    """Reproducible by seed (the passive array draws from its own stream); a different seed
+    changes the bearings. Cut at 800 s: the TMA leg has started by then."""
+    from mtvsim.io.log import LogReader
+    from mtvsim.io.mission import parse_mission
+    from mtvsim.sim import run_mission
+
+    text = GOOD.replace("time_limit_s: 3000", "time_limit_s: 800")
+    tables = []
+    for i, seed in enumerate((1, 1, 2)):
+        path = tmp_path / f"{i}.h5"
+        run_mission(parse_mission(text), path, seed=seed)
+        with LogReader(path) as log:
+            tables.append(
+                (
+                    log.table("passive/bearings")["bearing"],
+                    log.table("tma/estimates")["range"],
+                    log.table("tma/legs")["t"],
+                )
+            )
+    for a, b in zip(tables[0], tables[1], strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert len(tables[0][2]) == 1
+    assert not np.array_equal(tables[0][0][:50], tables[2][0][:50])

@@ -815,7 +815,7 @@ class Mission(_Model):
                     " or tma.enabled: false",
                 )
             )
-        if tma.leg_duration_s >= self.time_limit_s:
+        if tma.enabled and tma.leg_duration_s >= self.time_limit_s:
             found.append(
                 (
                     "tma.leg_duration_s",

@@ -2,7 +2,7 @@
 # active sonar can see it; the vehicle flies one TMA leg to range it, then returns to its route.
 #
 # The vehicle crosses the lower bay eastward along y = 600 m. The contact comes down from the
-# middle channel (3000, 3000) on course 200 deg at 3 knots, towards the vehicle's track: first
+# middle channel (3200, 3000) on course 200 deg at 3 knots, towards the vehicle's track: first
 # heard at about 3.4 km, beyond the 400 m active sonar by far. On a straight course its range
 # cannot be found from bearings (bearings-only observability); after `min_hold_s` the TMA
 # policy turns the vehicle `turn_deg` to the side that costs the route least (here port: the
@@ -10,6 +10,16 @@
 # route. The log's /passive/bearings, /tma/estimates and /tma/legs record the bearings, the
 # estimate with its covariance (and the true range beside it) and the TMA leg.
 # Run it with `mtvsim run missions/tma_crossing.yaml`.
+#
+# Measured (seed 1), TMA on vs the same mission with `tma.enabled: false`:
+#   first heard at 540 s (the island hides the contact before); TMA leg 660-960 s, port
+#   range error / range sigma:   t = 800 s   3.3 % / 14 %   vs  4.9 % / 21 %
+#                                t = 1000 s  0.6 % / 3.4 %  vs  5.2 % / 18 %
+#                                t = 1500 s  0.2 % / 0.5 %  vs  5.4 % / 9.6 %
+#   time to the leg 1845 s vs 1612 s (+233 s); path 4749 m vs 4149 m (+600 m);
+#   minimum separation 369 m vs 1047 m (the only feasible side turns towards the contact).
+# The route without TMA is not straight (it jogs round the island's tip), which is why its
+# range is partly observable too; on a straight route it is not (tests/test_sensing_bearings_only.py).
 
 mission: tma-crossing
 bathymetry: narragansett
@@ -25,7 +35,7 @@ legs:
   - {name: east, east_m: 4600, north_m: 600, heading_deg: 90}
 
 contacts:
-  - {name: crosser, east_m: 3000, north_m: 3000, course_deg: 200, speed_knots: 3,
+  - {name: crosser, east_m: 3200, north_m: 3000, course_deg: 200, speed_knots: 3,
      radius_m: 40}
 
 sonar: {range_m: 400, fov_deg: 120, rate_hz: 1, inflate_m: 50}

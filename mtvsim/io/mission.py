@@ -66,9 +66,11 @@ __all__ = [
     "Mission",
     "MissionError",
     "NavigationSettings",
+    "PassiveSonarSettings",
     "PlannerSettings",
     "SonarSettings",
     "Start",
+    "TMASettings",
     "UnchartedShoal",
     "VehicleSettings",
     "check_against_map",
@@ -561,6 +563,62 @@ class SonarSettings(_Model):
         return _period(self.rate_hz)
 
 
+class PassiveSonarSettings(_Model):
+    """``passive_sonar``: the passive array that hears contacts on bearings only
+    (:mod:`mtvsim.sensing.passive`)."""
+
+    enabled: bool = False
+    """Whether the vehicle listens at all, default false."""
+    range_m: Positive = 6000.0
+    """Maximum passive detection range [m], default 6000; at least ``sonar.range_m``."""
+    rate_hz: Positive = 0.5
+    """Bearing rate [Hz], default 0.5; at most the base rate."""
+    bearing_sigma_deg: Annotated[float, Field(gt=0.0, le=30.0)] = 1.0
+    """Standard deviation of the bearing noise [deg], in (0, 30], default 1."""
+    p50_range_m: Positive = 4000.0
+    """Range [m] at which a contact is heard with probability 0.5 per listen, default 4000."""
+    p_spread_m: Positive = 500.0
+    """Spread [m] of the logistic detection probability around ``p50_range_m``, default 500."""
+
+    @property
+    def bearing_sigma_rad(self) -> float:
+        """Bearing noise standard deviation [rad]."""
+        return float(deg_to_rad(self.bearing_sigma_deg))
+
+    @property
+    def period_s(self) -> float:
+        """Time between listens [s]."""
+        return _period(self.rate_hz)
+
+
+class TMASettings(_Model):
+    """``tma``: the target-motion-analysis policy. When a contact is held on passive bearings
+    only and its range is uncertain, fly one TMA leg: a course change of ``turn_deg`` towards
+    the contact's side of the bow (the classic leg change, after which the bearing rate
+    changes and the range becomes observable), for ``leg_duration_s``, then return to the
+    route. The TMA leg is planned through the planner, so it avoids land and shoals."""
+
+    enabled: bool = False
+    """Whether the policy runs, default false; needs ``passive_sonar.enabled: true``."""
+    range_sigma_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.2
+    """Fly a TMA leg while the range's standard deviation exceeds this fraction of the
+    estimated range, in (0, 1], default 0.2."""
+    min_hold_s: NonNegative = 120.0
+    """Hold a contact on bearings this long [s] before its TMA leg (the first leg of the
+    manoeuvre), default 120."""
+    turn_deg: Annotated[float, Field(ge=20.0, le=120.0)] = 60.0
+    """Course change of the TMA leg [deg], in [20, 120], default 60."""
+    leg_duration_s: Positive = 300.0
+    """Duration of the TMA leg [s], default 300; less than ``time_limit_s``."""
+    max_legs_per_contact: Annotated[int, Field(ge=1)] = 1
+    """TMA legs flown at most per contact, default 1."""
+
+    @property
+    def turn_rad(self) -> float:
+        """Course change [rad]."""
+        return float(deg_to_rad(self.turn_deg))
+
+
 class PlannerSettings(_Model):
     """``planner``: the path planner on the heading lattice."""
 
@@ -825,6 +883,10 @@ class Mission(_Model):
     """Moving obstacles, default none. See :class:`Contact`."""
     sonar: SonarSettings = Field(default_factory=SonarSettings)
     """Defaults as documented in :class:`SonarSettings`."""
+    passive_sonar: PassiveSonarSettings = Field(default_factory=PassiveSonarSettings)
+    """Off by default; see :class:`PassiveSonarSettings`."""
+    tma: TMASettings = Field(default_factory=TMASettings)
+    """Off by default; see :class:`TMASettings`."""
     planner: PlannerSettings = Field(default_factory=PlannerSettings)
     """Defaults as documented in :class:`PlannerSettings`."""
     guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
@@ -870,6 +932,34 @@ class Mission(_Model):
             problem = _rate_problem(rate, self.base_step_s)
             if problem:
                 found.append((path, problem))
+        ps = self.passive_sonar
+        if ps.enabled and ps.range_m < self.sonar.range_m:
+            found.append(
+                (
+                    "passive_sonar.range_m",
+                    f"{ps.range_m:g} m is shorter than the active sonar's range_m"
+                    f" ({self.sonar.range_m:g} m), so the passive array would hear nothing the"
+                    f" sonar does not see; use passive_sonar.range_m: {self.sonar.range_m:g}"
+                    " or more",
+                )
+            )
+        tma = self.tma
+        if tma.enabled and not ps.enabled:
+            found.append(
+                (
+                    "tma.enabled",
+                    "the TMA policy needs passive bearings; set passive_sonar.enabled: true"
+                    " or tma.enabled: false",
+                )
+            )
+        if tma.enabled and tma.leg_duration_s >= self.time_limit_s:
+            found.append(
+                (
+                    "tma.leg_duration_s",
+                    f"{tma.leg_duration_s:g} s is not shorter than time_limit_s"
+                    f" ({self.time_limit_s:g} s); use a shorter TMA leg or a longer time limit",
+                )
+            )
         need = self.vehicle.depth_m + self.vehicle.keel_clearance_m
         if self.planner.min_depth_m < need - 1e-9:
             found.append(

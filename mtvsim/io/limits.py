@@ -159,6 +159,17 @@ LIMITS: dict[str, Range] = {
     "SonarSettings.detection_probability": Range(0.0, 1.0, lo_open=True),
     "SonarSettings.false_alarms_per_scan": _nonneg(100.0, ""),  # Poisson mean per scan
     "SonarSettings.inflate_m": _nonneg(1000.0, "m"),
+    # passive sonar (bearings only) and the TMA policy
+    "PassiveSonarSettings.range_m": _pos(100_000.0, "m"),  # a ship's noise is heard at tens of km
+    "PassiveSonarSettings.rate_hz": _RATE,
+    "PassiveSonarSettings.bearing_sigma_deg": _pos(30.0, "deg"),
+    "PassiveSonarSettings.p50_range_m": _pos(100_000.0, "m"),
+    "PassiveSonarSettings.p_spread_m": _pos(100_000.0, "m"),
+    "TMASettings.range_sigma_fraction": Range(0.0, 1.0, lo_open=True),
+    "TMASettings.min_hold_s": _TIME,
+    "TMASettings.turn_deg": Range(20.0, 120.0, unit="deg"),  # the classic leg change: 30-90 deg
+    "TMASettings.leg_duration_s": _pos(1.0e6, "s"),
+    "TMASettings.max_legs_per_contact": Range(1, 100),
     # planner
     "PlannerSettings.rate_hz": _RATE,
     "PlannerSettings.min_depth_m": _pos(11_000.0, "m"),

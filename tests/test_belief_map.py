@@ -142,3 +142,94 @@ def test_forget_cells_drops_detections_out_of_view():
     # Forgetting is applied before the scan: a cell re-detected in the same scan stays.
     b.apply(_scan(2.0, set(), {(10, 11)}), forget_cells=[(10, 11)])
     assert b.detected[11, 10]
+
+
+class _WholeMapBelief:
+    """The oracle: the belief recomputed on the whole map at every update (erase the seen
+    cells, stamp the detections, forget the old ones, then dilate both layers by the disc with
+    scipy.ndimage) — the computation BeliefMap.apply did before it became local."""
+
+    def __init__(self, prior, cell_m, margin_m, memory_s):
+        self.prior = prior.copy()
+        self.memory_s = memory_s
+        self.structure = inflation_offsets(margin_m, cell_m)
+        self.detected_t = np.full(prior.shape, np.nan)
+        self.predicted = np.zeros(prior.shape, dtype=bool)
+        self.traversable = prior.copy()
+
+    @staticmethod
+    def _index(cells, nx, ny):
+        a = np.array(sorted(cells), dtype=np.int64).reshape(-1, 2)
+        ok = (a[:, 0] >= 0) & (a[:, 0] < nx) & (a[:, 1] >= 0) & (a[:, 1] < ny)
+        return a[ok, 0], a[ok, 1]
+
+    def apply(self, scan, predicted_cells, keep_clear, forget_cells):
+        from scipy import ndimage
+
+        ny, nx = self.prior.shape
+        if forget_cells is not None:
+            fx, fy = self._index(forget_cells, nx, ny)
+            self.detected_t[fy, fx] = np.nan
+        if scan is not None:
+            sx, sy = self._index(scan.cells_in_view, nx, ny)
+            dx, dy = self._index(scan.cells_detected, nx, ny)
+            self.detected_t[sy, sx] = np.nan
+            on = self.prior[dy, dx]
+            self.detected_t[dy[on], dx[on]] = scan.t_s
+            if self.memory_s is not None:
+                with np.errstate(invalid="ignore"):
+                    self.detected_t[scan.t_s - self.detected_t > self.memory_s] = np.nan
+        if predicted_cells is not None:
+            self.predicted = np.zeros(self.prior.shape, dtype=bool)
+            px, py = self._index(predicted_cells, nx, ny)
+            self.predicted[py, px] = True
+        layers = ~np.isnan(self.detected_t) | self.predicted
+        layers = ndimage.binary_dilation(layers, structure=self.structure)
+        if keep_clear is not None:
+            kx, ky = self._index(keep_clear, nx, ny)
+            layers[ky, kx] = False
+        new = self.prior & ~layers
+        blocked, freed = self.traversable & ~new, new & ~self.traversable
+        self.traversable = new
+        cells = [list(zip(*np.nonzero(m)[::-1], strict=True)) for m in (blocked, freed)]
+        return [(int(x), int(y)) for x, y in cells[0]], [(int(x), int(y)) for x, y in cells[1]]
+
+
+@st.composite
+def _belief_story(draw):
+    """A random map and a sequence of updates: scans (some cells off the map), predicted
+    layers, keep-clear and forget sets, any of them absent."""
+    nx, ny = draw(st.integers(3, 24)), draw(st.integers(3, 24))
+    prior = np.array(draw(st.lists(st.booleans(), min_size=nx * ny, max_size=nx * ny)))
+    prior = prior.reshape(ny, nx) | (draw(st.floats(0, 1)) > 0.3)  # mostly water
+    margin = draw(st.sampled_from([0.0, 30.0, 50.0, 75.0, 100.0, 120.0, 160.0]))
+    memory = draw(st.sampled_from([None, 1.5, 3.0]))
+    cell = st.tuples(st.integers(-2, nx + 1), st.integers(-2, ny + 1))
+    some = st.one_of(st.none(), st.frozensets(cell, max_size=12))
+    updates = []
+    for t in range(draw(st.integers(1, 8))):
+        if draw(st.booleans()):
+            x0, y0 = draw(st.integers(0, nx - 1)), draw(st.integers(0, ny - 1))
+            w, h = draw(st.integers(1, nx)), draw(st.integers(1, ny))
+            view = _box(x0 - w // 2, x0 + w // 2, y0 - h // 2, y0 + h // 2)
+            det = draw(st.frozensets(st.sampled_from(sorted(view)), max_size=15))
+            scan = _scan(float(t), view, det)
+        else:
+            scan = None
+        updates.append((scan, draw(some), draw(some), draw(some)))
+    return prior, margin, memory, updates
+
+
+@settings(deadline=None, max_examples=300)
+@given(_belief_story())
+def test_local_update_equals_the_whole_map_computation(story):
+    prior, margin, memory, updates = story
+    local = BeliefMap(prior, CELL, margin_m=margin, memory_s=memory)
+    whole = _WholeMapBelief(prior, CELL, margin, memory)
+    for scan, predicted, keep, forget in updates:
+        got = local.apply(scan, predicted_cells=predicted, keep_clear=keep, forget_cells=forget)
+        want = whole.apply(scan, predicted, keep, forget)
+        assert got == want
+        np.testing.assert_array_equal(local.traversable, whole.traversable)
+        np.testing.assert_array_equal(local.detected, ~np.isnan(whole.detected_t))
+        np.testing.assert_array_equal(local.predicted, whole.predicted)

@@ -27,7 +27,6 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
-from scipy import ndimage
 
 from mtvsim.core.errors import InputError
 
@@ -83,9 +82,23 @@ class BeliefMap:
         self._prior = prior.copy()
         self._prior.setflags(write=False)
         self._structure = inflation_offsets(self.margin_m, self.cell_m)
+        r = self._structure.shape[0] // 2
+        dy, dx = np.nonzero(self._structure)
+        self._offsets = (dy - r, dx - r)  # the disc's cells (dy, dx) around its centre
         self._detected_t = np.full(prior.shape, np.nan)  # time of last detection [s]; NaN none
         self._predicted = np.zeros(prior.shape, dtype=bool)
         self._traversable = prior.copy()
+        # Incremental state (everything an update changes stays inside the changed cells'
+        # discs, so an update costs O(changes x disc), not O(map)):
+        # the flat indices of the detected and predicted cells, the union of the two layers
+        # before inflation, how many layer cells lie within the margin of each cell (the
+        # inflated layer is ``cover > 0``: a dilation by the disc kept as counts so that a cell
+        # leaving the layer can be taken out again), and the last update's keep-clear cells.
+        self._det_flat = np.zeros(0, dtype=np.int64)
+        self._pred_flat = np.zeros(0, dtype=np.int64)
+        self._layer = np.zeros(prior.shape, dtype=bool)
+        self._cover = np.zeros(prior.shape, dtype=np.int32)
+        self._kept_flat = np.zeros(0, dtype=np.int64)
 
     # ----------------------------------------------------------------------------- queries
     @property
@@ -153,45 +166,105 @@ class BeliefMap:
             Only the cells whose believed traversability changed, sorted by ``(iy, ix)``.
         """
         ny, nx = self.shape
+        dt = self._detected_t.reshape(-1)  # views: writes go to the 2-D arrays
+        pred = self._predicted.reshape(-1)
+        candidates = []  # flat cells whose layer value may have changed
         if forget_cells is not None:
-            fc = _cells_to_index(forget_cells, nx, ny)
-            self._detected_t[fc[1], fc[0]] = np.nan
+            fc = _cells_to_flat(forget_cells, nx, ny)
+            dt[fc] = np.nan
+            candidates.append(fc)
         if scan is not None:
-            seen = _cells_to_index(scan.cells_in_view, nx, ny)
-            det = _cells_to_index(scan.cells_detected, nx, ny)
-            self._detected_t[seen[1], seen[0]] = np.nan  # seen: clear unless detected below
+            seen = _cells_to_flat(_scan_cells(scan, "in_view"), nx, ny)
+            det = _cells_to_flat(_scan_cells(scan, "detected"), nx, ny)
+            dt[seen] = np.nan  # seen: clear unless detected below
             # Detections on a-priori blocked cells (charted land) add nothing and are not
             # inflated: the margin is for contacts and uncharted shoals.
-            on_prior = self._prior[det[1], det[0]]
-            self._detected_t[det[1][on_prior], det[0][on_prior]] = float(scan.t_s)
+            det = det[self._prior.reshape(-1)[det]]
+            dt[det] = float(scan.t_s)
+            candidates += [seen, det]
             if self.memory_s is not None:
+                held = np.union1d(self._det_flat, det)
                 with np.errstate(invalid="ignore"):
-                    old = float(scan.t_s) - self._detected_t > self.memory_s
-                self._detected_t[old] = np.nan
+                    old = held[float(scan.t_s) - dt[held] > self.memory_s]
+                dt[old] = np.nan
+                candidates.append(old)
+        if forget_cells is not None or scan is not None:
+            held = np.union1d(self._det_flat, det) if scan is not None else self._det_flat
+            self._det_flat = held[~np.isnan(dt[held])]
         if predicted_cells is not None:
-            self._predicted = np.zeros(self.shape, dtype=bool)
-            pc = _cells_to_index(predicted_cells, nx, ny)
-            self._predicted[pc[1], pc[0]] = True
-        layers = ~np.isnan(self._detected_t) | self._predicted
-        if self._structure.size > 1 and layers.any():
-            layers = ndimage.binary_dilation(layers, structure=self._structure)
-        if keep_clear is not None:
-            kc = _cells_to_index(keep_clear, nx, ny)
-            layers[kc[1], kc[0]] = False
-        new = self._prior & ~layers
-        blocked = self._traversable & ~new
-        freed = new & ~self._traversable
-        self._traversable = new
-        return _mask_to_cells(blocked), _mask_to_cells(freed)
+            pc = np.unique(_cells_to_flat(predicted_cells, nx, ny))
+            pred[self._pred_flat] = False
+            pred[pc] = True
+            candidates += [self._pred_flat, pc]
+            self._pred_flat = pc
+        touched = self._fold_layer_changes(candidates)
+        kc = (
+            _cells_to_flat(keep_clear, nx, ny)
+            if keep_clear is not None
+            else np.zeros(0, dtype=np.int64)
+        )
+        # Only cells whose inflated layer changed, or that are (or were) kept clear, can change.
+        cells = np.unique(np.concatenate([touched, self._kept_flat, kc]))
+        self._kept_flat = kc
+        exempt = np.isin(cells, kc, assume_unique=False)
+        new = self._prior.reshape(-1)[cells] & ~((self._cover.reshape(-1)[cells] > 0) & ~exempt)
+        trav = self._traversable.reshape(-1)
+        old = trav[cells]
+        trav[cells] = new
+        return _flat_to_cells(cells[old & ~new], nx), _flat_to_cells(cells[new & ~old], nx)
+
+    def _fold_layer_changes(self, candidates: list[np.ndarray]) -> np.ndarray:
+        """Update the layer and its inflation counts at the candidate cells; return the flat
+        cells whose inflated value (``cover > 0``) may have changed."""
+        if not candidates:
+            return np.zeros(0, dtype=np.int64)
+        ny, nx = self.shape
+        cand = np.unique(np.concatenate(candidates))
+        layer = self._layer.reshape(-1)
+        now = ~np.isnan(self._detected_t.reshape(-1)[cand]) | self._predicted.reshape(-1)[cand]
+        changed = cand[now != layer[cand]]
+        if changed.size == 0:
+            return changed
+        sign = np.where(now[now != layer[cand]], 1, -1).astype(np.int32)
+        layer[changed] = ~layer[changed]
+        cy, cx = np.divmod(changed, nx)
+        ty = cy[:, None] + self._offsets[0][None, :]
+        tx = cx[:, None] + self._offsets[1][None, :]
+        ok = (ty >= 0) & (ty < ny) & (tx >= 0) & (tx < nx)
+        flat = (ty * nx + tx)[ok]
+        weight = np.broadcast_to(sign[:, None], ok.shape)[ok]
+        cells, inverse = np.unique(flat, return_inverse=True)
+        cover = self._cover.reshape(-1)
+        cover[cells] += np.bincount(inverse, weights=weight, minlength=cells.size).astype(np.int32)
+        return cells
+
+
+def _scan_cells(scan, which: str):
+    """A scan's cells in view or detected: its ``[n, 2]`` arrays when it has them (no set of
+    tuples to convert), else its frozensets."""
+    arrays = getattr(scan, f"{which}_array", None)
+    if arrays is not None:
+        return arrays()
+    return getattr(scan, f"cells_{which}")
+
+
+def _cells_to_flat(cells, nx: int, ny: int) -> np.ndarray:
+    """Flat indices ``iy * nx + ix`` of the cells on the map (off-map cells dropped)."""
+    ix, iy = _cells_to_index(cells, nx, ny)
+    return iy * nx + ix
+
+
+def _flat_to_cells(flat: np.ndarray, nx: int) -> list[Cell]:
+    """``(ix, iy)`` of sorted flat indices: sorted by ``(iy, ix)``."""
+    iy, ix = np.divmod(flat, nx)
+    return list(zip(ix.tolist(), iy.tolist(), strict=True))
 
 
 def _cells_to_index(cells: Iterable[Cell], nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
     """``(ix, iy)`` index arrays of the cells on the map (off-map cells dropped)."""
-    a = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
+    if isinstance(cells, np.ndarray):
+        a = cells.astype(np.int64, copy=False).reshape(-1, 2)
+    else:
+        a = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
     ok = (a[:, 0] >= 0) & (a[:, 0] < nx) & (a[:, 1] >= 0) & (a[:, 1] < ny)
     return a[ok, 0], a[ok, 1]
-
-
-def _mask_to_cells(mask: np.ndarray) -> list[Cell]:
-    iy, ix = np.nonzero(mask)  # row-major: sorted by (iy, ix)
-    return list(zip(ix.tolist(), iy.tolist(), strict=True))

@@ -158,6 +158,19 @@ class SonarTruth:
                     f"{(self.grid.ny, self.grid.nx)}; give a grid of the same size"
                 )
             object.__setattr__(self, "true_depth_m", d)
+        object.__setattr__(self, "_blocked_cache", {})
+
+    def blocked_mask(self, min_depth_m: float) -> np.ndarray:
+        """:func:`truth_blocked_mask` of the true depth, made once per ``min_depth_m`` [m] (the
+        truth's depth never changes during a run; a scan would otherwise redo it on the whole
+        map). Read-only."""
+        cache = self._blocked_cache
+        key = float(min_depth_m)
+        if key not in cache:
+            mask = np.ascontiguousarray(truth_blocked_mask(self.depth_m, key), dtype=np.bool_)
+            mask.setflags(write=False)
+            cache[key] = mask
+        return cache[key]
 
     @property
     def depth_m(self) -> np.ndarray:
@@ -221,14 +234,26 @@ class SonarScan:
     cells_detected: frozenset[Cell]
     cells_false_alarm: frozenset[Cell] = frozenset()
     cells_missed: frozenset[Cell] = frozenset()
+    # The same cells as sorted arrays, when the scan was made from arrays (Sonar.scan): kept so
+    # that the belief map need not turn thousands of tuples back into arrays every scan.
+    _in_view: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _detected: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def in_view_array(self) -> np.ndarray:
         """``cells_in_view`` as an ``[n, 2]`` int array ``(ix, iy)``, sorted by ``(iy, ix)``."""
+        if self._in_view is not None:
+            return self._in_view
         return _cells_array(self.cells_in_view)
 
     def detected_array(self) -> np.ndarray:
         """``cells_detected`` as an ``[n, 2]`` int array ``(ix, iy)``, sorted by ``(iy, ix)``."""
+        if self._detected is not None:
+            return self._detected
         return _cells_array(self.cells_detected)
+
+
+def _cell_set(ix: np.ndarray, iy: np.ndarray) -> frozenset[Cell]:
+    return frozenset(zip(ix.tolist(), iy.tolist(), strict=True))
 
 
 def _cells_array(cells: frozenset[Cell]) -> np.ndarray:
@@ -419,7 +444,7 @@ class Sonar:
         grid = truth.grid
         p = np.asarray(position_en, dtype=float).copy()
         ix, iy = self.footprint(p, heading_rad, grid)
-        static_blocked = truth_blocked_mask(truth.depth_m, s.min_depth_m)
+        static_blocked = truth.blocked_mask(s.min_depth_m)
         vis = line_of_sight(static_blocked, p, grid.cell_m, ix, iy)
         ix, iy = ix[vis], iy[vis]
         shallow = static_blocked[iy, ix] if s.report_shoals else np.zeros(ix.size, dtype=bool)
@@ -439,19 +464,22 @@ class Sonar:
                 k = min(int(rng.poisson(s.false_alarms_per_scan)), ic.size)
                 if k:
                     detected[rng.choice(ic, size=k, replace=False)] = True
-        cells = list(zip(ix.tolist(), iy.tolist(), strict=True))
-        det = detected.tolist()
-        blk = blocked.tolist()
+        # Footprint order is row-major, so the arrays are sorted by (iy, ix) as
+        # in_view_array() promises.
+        view = np.column_stack([ix, iy])
+        view.setflags(write=False)
+        det_view = view[detected]
+        det_view.setflags(write=False)
+        false_alarm = detected & ~blocked
+        missed = blocked & ~detected
         return SonarScan(
             t_s=float(t_s),
             position_en=p,
             heading_rad=float(heading_rad),
-            cells_in_view=frozenset(cells),
-            cells_detected=frozenset(c for c, d in zip(cells, det, strict=True) if d),
-            cells_false_alarm=frozenset(
-                c for c, d, b in zip(cells, det, blk, strict=True) if d and not b
-            ),
-            cells_missed=frozenset(
-                c for c, d, b in zip(cells, det, blk, strict=True) if b and not d
-            ),
+            cells_in_view=frozenset(zip(ix.tolist(), iy.tolist(), strict=True)),
+            cells_detected=frozenset(zip(*det_view.T.tolist(), strict=True)),
+            cells_false_alarm=_cell_set(ix[false_alarm], iy[false_alarm]),
+            cells_missed=_cell_set(ix[missed], iy[missed]),
+            _in_view=view,
+            _detected=det_view,
         )

@@ -6,16 +6,18 @@ Problem (dimensionless after scaling)::
 
 ``H`` is scaled by its largest diagonal entry and every row of ``G`` by its 2-norm before the
 call (raw ``H`` ≈ 5e5 made quadprog 1.5 % wrong on this problem); the answer is unscaled.
-DAQP is tried first (fastest here), then quadprog.
+DAQP is tried first (fastest here), then quadprog. DAQP is called directly (the same call
+qpsolvers' DAQP backend makes, without its per-call problem checks and copies: those cost
+several times DAQP's own ≈ 0.1 ms solve here); other solvers go through qpsolvers.
 """
 
 from __future__ import annotations
 
 import time
+from ctypes import c_int
 from dataclasses import dataclass
 
 import numpy as np
-from qpsolvers import solve_qp
 
 __all__ = ["QPResult", "solve_dense_qp"]
 
@@ -42,12 +44,36 @@ class QPResult:
     seconds: float
 
 
+_DAQP_INF = 1e30
+"""DAQP's "no lower bound" (what qpsolvers passes for one-sided rows)."""
+
+
+def _daqp(h_mat, f, g, h, initvals, primal_tol):
+    """``daqp.solve`` on ``Gx <= h`` rows, as qpsolvers' backend calls it; None if not solved."""
+    import daqp
+
+    m = g.shape[0]
+    x, _obj, exitflag, _info = daqp.solve(
+        h_mat,
+        f,
+        g,
+        h,
+        np.full(m, -_DAQP_INF),
+        np.zeros(m, dtype=c_int),
+        primal_start=initvals,
+        primal_tol=primal_tol,
+    )
+    return x if exitflag > 0 else None
+
+
 def _one(solver: str, h_mat, f, g, h, initvals, primal_tol):
-    kwargs = {}
-    if solver == "daqp":
-        kwargs = {"primal_tol": primal_tol}
     try:
-        x = solve_qp(h_mat, f, g, h, solver=solver, initvals=initvals, **kwargs)
+        if solver == "daqp":
+            x = _daqp(h_mat, f, g, h, initvals, primal_tol)
+        else:
+            from qpsolvers import solve_qp
+
+            x = solve_qp(h_mat, f, g, h, solver=solver, initvals=initvals)
     except Exception:  # a solver error is a failed solve here; the caller falls back
         return None
     if x is None or not np.all(np.isfinite(x)):

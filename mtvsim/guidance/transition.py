@@ -150,7 +150,11 @@ class BlendedReference(ArcLengthPath):
         h = np.asarray(self.new.heading_at(s), dtype=float).reshape(s.size)
         inside = self.weight(s) < 1.0
         if np.any(inside):
-            d = self.point_at(s[inside] + _DIFF_M) - self.point_at(s[inside] - _DIFF_M)
+            # Both ends of every difference in one evaluation (each point is computed element
+            # by element, so this is the same as two calls; it halves the recursion's calls).
+            si = s[inside]
+            ends = self.point_at(np.concatenate([si + _DIFF_M, si - _DIFF_M]))
+            d = ends[: si.size] - ends[si.size :]
             h[inside] = np.arctan2(d[:, 0], d[:, 1])
         return h.reshape(np.shape(s_m))
 

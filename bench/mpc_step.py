@@ -32,15 +32,22 @@ from mtvsim.guidance import SplineGuidance
 from mtvsim.sim.track_step import step_waypoints
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
 
+_CPU_MS: dict[int, float] = {}
+
 
 def median_ms(fn, repeats: int) -> tuple[float, float, float]:
+    """Median, p10 and p90 wall ms of ``fn``; its median CPU ms goes to ``_CPU_MS`` (on a
+    machine shared by several agents the wall time is mostly waiting for a core)."""
     fn()  # warm-up (numba compile / caches)
-    t = []
+    t, c = [], []
     for _ in range(repeats):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn()
         t.append(time.perf_counter() - t0)
+        c.append(time.process_time() - c0)
     t = np.array(t) * 1e3
+    _CPU_MS[len(_CPU_MS)] = float(np.median(c) * 1e3)
     return float(np.median(t)), float(np.percentile(t, 10)), float(np.percentile(t, 90))
 
 
@@ -132,9 +139,13 @@ def main() -> None:
     xa = solve_dense_qp(h, f, gg, hh, ("daqp",)).x
     xq = solve_dense_qp(h, f, gg, hh, ("quadprog",)).x
     print("machine shared with other agents: medians over repeats, [p10, p90] spread")
-    print(f"{'what':48s} {'median ms':>10s} {'p10':>8s} {'p90':>8s} {'QP ms':>8s} {'iters':>6s}")
-    for name, med, p10, p90, qp, it, _ in rows:
-        print(f"{name:48s} {med:10.3f} {p10:8.3f} {p90:8.3f} {qp:8.3f} {it:6.1f}")
+    print(
+        f"{'what':48s} {'median ms':>10s} {'p10':>8s} {'p90':>8s} {'CPU ms':>8s} {'QP ms':>8s} "
+        f"{'iters':>6s}"
+    )
+    for i, (name, med, p10, p90, qp, it, _) in enumerate(rows):
+        cpu = _CPU_MS.get(i, float("nan"))
+        print(f"{name:48s} {med:10.3f} {p10:8.3f} {p90:8.3f} {cpu:8.3f} {qp:8.3f} {it:6.1f}")
     print(f"DAQP vs quadprog max |dx| = {np.max(np.abs(xa - xq)):.2e}")
     if args.closed_loop:
         from mtvsim.sim.track_step import track_step

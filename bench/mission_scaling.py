@@ -1,0 +1,126 @@
+"""How a mission's cost grows with the map: the same missions on the bundled map at 100², 300²
+and 1000² cells, side by side in one run.
+
+For each mission and grid (the bundled map resampled with ``mtvsim bathymetry import
+--cell-m``), ``mtvsim run`` runs as a fresh process and the bench reports, per simulated second:
+the in-loop wall time without the planner's own CPU (the figure issue 21 bounds: at 1000² it
+should be at most 2x the 100² one), the process CPU time without the planner's, the planner's
+CPU separately, and the process's peak RSS. The machine is shared: compare the ratios in a
+column, not the absolute figures across runs; the CPU column is the steadier one when the
+cores are oversubscribed.
+
+A run on a fine grid may not arrive within the mission's time limit (the planner's arrival
+rules at fine cells are another issue's work); ``--time-limit S`` bounds every run, and the
+figures are per simulated second either way.
+
+Usage: python bench/mission_scaling.py [--cells 100 300 1000] [--missions four_legs_current
+moving_obstacle] [--time-limit S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+MAP_SIDE_M = 5000.0  # the bundled map: 100 cells of 50 m
+
+
+def resample(cells: int, folder: Path) -> Path:
+    """The bundled map resampled to ``cells``² cells (``mtvsim bathymetry import --cell-m``)."""
+    out = folder / f"narragansett_{cells}.npz"
+    cmd = [sys.executable, "-m", "mtvsim.cli", "bathymetry", "import", "narragansett"]
+    cmd += ["-o", str(out), "--cell-m", repr(MAP_SIDE_M / cells)]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return out
+
+
+def mission_on(mission: Path, grid: Path, folder: Path, time_limit_s: float | None) -> Path:
+    """A copy of ``mission`` flown on ``grid`` (and with ``time_limit_s`` if given)."""
+    doc = yaml.safe_load(mission.read_text())
+    doc["bathymetry"] = str(grid)
+    if time_limit_s is not None:
+        doc["time_limit_s"] = float(time_limit_s)
+    out = folder / f"{mission.stem}_{grid.stem}.yaml"
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def measure(mission: Path, folder: Path) -> dict:
+    """Run ``mtvsim run`` as a child; its figures per simulated second, CPU and peak RSS
+    (the child's own rusage, from ``os.wait4``)."""
+    log = folder / f"{mission.stem}.h5"
+    cmd = [sys.executable, "-m", "mtvsim.cli", "run", str(mission), "-o", str(log)]
+    cmd += ["--quiet", "--summary-json", str(folder / "summary.json")]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _pid, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    err = proc.stderr.read().decode() if proc.stderr else ""
+    if proc.returncode not in (0, 3):
+        sys.exit(f"mtvsim run {mission.name} failed ({proc.returncode}):\n{err}")
+    s = json.loads((folder / "summary.json").read_text())
+    log.unlink(missing_ok=True)
+    sim = max(float(s["sim_time_s"]), 1e-9)
+    planner = float(s.get("planner_cpu_s") or 0.0)
+    cpu = usage.ru_utime + usage.ru_stime
+    return {
+        "status": s["status"],
+        "sim_s": sim,
+        "loop_ms_per_sim_s": 1e3 * (float(s["wall_time_s"]) - planner) / sim,
+        "cpu_ms_per_sim_s": 1e3 * (cpu - planner) / sim,
+        "planner_cpu_s": planner,
+        "process_wall_s": wall,
+        "peak_rss_mb": usage.ru_maxrss / 1024.0,  # Linux: kilobytes
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cells", type=int, nargs="+", default=[100, 300, 1000])
+    ap.add_argument("--missions", nargs="+", default=["four_legs_current", "moving_obstacle"])
+    ap.add_argument("--time-limit", type=float, default=None, help="bound every run [s]")
+    args = ap.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="mtvsim-scaling-") as tmp:
+        folder = Path(tmp)
+        grids = {n: resample(n, folder) for n in args.cells}
+        for name in args.missions:
+            base = None
+            for n, grid in grids.items():
+                m = mission_on(REPO / "missions" / f"{name}.yaml", grid, folder, args.time_limit)
+                r = measure(m, folder)
+                base = base or r
+                r["ratio_loop"] = r["loop_ms_per_sim_s"] / base["loop_ms_per_sim_s"]
+                r["ratio_cpu"] = r["cpu_ms_per_sim_s"] / base["cpu_ms_per_sim_s"]
+                rows.append((name, n, r))
+                print(f"  done {name} {n}² ({r['process_wall_s']:.0f} s)", file=sys.stderr)
+    print(
+        f"{'mission':20s} {'cells':>6s} {'status':>9s} {'sim s':>7s} "
+        f"{'loop ms/sim-s':>14s} {'x 100²':>7s} {'CPU ms/sim-s':>13s} {'x 100²':>7s} "
+        f"{'planner CPU s':>14s} {'peak RSS MB':>12s}"
+    )
+    for name, n, r in rows:
+        print(
+            f"{name:20s} {n:>5d}² {r['status']:>9s} {r['sim_s']:7.0f} "
+            f"{r['loop_ms_per_sim_s']:14.2f} {r['ratio_loop']:7.2f} "
+            f"{r['cpu_ms_per_sim_s']:13.2f} {r['ratio_cpu']:7.2f} "
+            f"{r['planner_cpu_s']:14.2f} {r['peak_rss_mb']:12.0f}"
+        )
+    print(
+        "loop ms/sim-s: the run's in-loop wall time minus the planner's CPU, per simulated "
+        "second; CPU ms/sim-s: the whole process's CPU (start-up included) minus the planner's."
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -99,6 +99,7 @@ class BeliefMap:
         self._layer = np.zeros(prior.shape, dtype=bool)
         self._cover = np.zeros(prior.shape, dtype=np.int32)
         self._kept_flat = np.zeros(0, dtype=np.int64)
+        self._snapshot: np.ndarray | None = None  # read-only copy of _traversable, if current
 
     # ----------------------------------------------------------------------------- queries
     @property
@@ -113,8 +114,13 @@ class BeliefMap:
 
     @property
     def traversable(self) -> np.ndarray:
-        """Current believed traversable mask ``[ny, nx]`` (a copy)."""
-        return self._traversable.copy()
+        """Current believed traversable mask ``[ny, nx]``: a read-only snapshot, the same
+        array until an update changes the belief (callers ask every MPC step; a copy of a
+        1000² map each time is measurable)."""
+        if self._snapshot is None:
+            self._snapshot = self._traversable.copy()
+            self._snapshot.setflags(write=False)
+        return self._snapshot
 
     @property
     def detected(self) -> np.ndarray:
@@ -211,6 +217,8 @@ class BeliefMap:
         trav = self._traversable.reshape(-1)
         old = trav[cells]
         trav[cells] = new
+        if np.any(old != new):
+            self._snapshot = None
         return _flat_to_cells(cells[old & ~new], nx), _flat_to_cells(cells[new & ~old], nx)
 
     def _fold_layer_changes(self, candidates: list[np.ndarray]) -> np.ndarray:
@@ -219,24 +227,28 @@ class BeliefMap:
         if not candidates:
             return np.zeros(0, dtype=np.int64)
         ny, nx = self.shape
-        cand = np.unique(np.concatenate(candidates))
+        cand = np.concatenate(candidates)  # may repeat cells: only the changed ones are sorted
         layer = self._layer.reshape(-1)
-        now = ~np.isnan(self._detected_t.reshape(-1)[cand]) | self._predicted.reshape(-1)[cand]
-        changed = cand[now != layer[cand]]
+        dt = self._detected_t.reshape(-1)
+        pred = self._predicted.reshape(-1)
+        now = ~np.isnan(dt[cand]) | pred[cand]
+        changed = np.unique(cand[now != layer[cand]])
         if changed.size == 0:
             return changed
-        sign = np.where(now[now != layer[cand]], 1, -1).astype(np.int32)
-        layer[changed] = ~layer[changed]
+        now = ~np.isnan(dt[changed]) | pred[changed]
+        layer[changed] = now
+        sign = np.where(now, 1, -1).astype(np.int32)
         cy, cx = np.divmod(changed, nx)
         ty = cy[:, None] + self._offsets[0][None, :]
         tx = cx[:, None] + self._offsets[1][None, :]
         ok = (ty >= 0) & (ty < ny) & (tx >= 0) & (tx < nx)
         flat = (ty * nx + tx)[ok]
         weight = np.broadcast_to(sign[:, None], ok.shape)[ok]
-        cells, inverse = np.unique(flat, return_inverse=True)
         cover = self._cover.reshape(-1)
-        cover[cells] += np.bincount(inverse, weights=weight, minlength=cells.size).astype(np.int32)
-        return cells
+        before = cover[flat] > 0
+        np.add.at(cover, flat, weight)
+        # Only cells whose count crossed zero changed their inflated value.
+        return np.unique(flat[before != (cover[flat] > 0)])
 
 
 def _scan_cells(scan, which: str):

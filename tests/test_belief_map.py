@@ -233,3 +233,75 @@ def test_local_update_equals_the_whole_map_computation(story):
         np.testing.assert_array_equal(local.traversable, whole.traversable)
         np.testing.assert_array_equal(local.detected, ~np.isnan(whole.detected_t))
         np.testing.assert_array_equal(local.predicted, whole.predicted)
+
+
+def test_confirmation_one_of_one_passes_every_scan_through():
+    from mtvsim.sensing.belief import DetectionConfirmation
+
+    c = DetectionConfirmation((20, 20), 1, 1)
+    scan = _scan(0.0, _box(2, 8, 2, 8), {(3, 3)})
+    assert c.passes_through and c.confirm(scan) is scan
+
+
+@settings(deadline=None, max_examples=150)
+@given(
+    st.integers(1, 4),
+    st.integers(0, 3),
+    st.lists(
+        st.tuples(
+            st.frozensets(st.tuples(st.integers(0, 5), st.integers(0, 5)), max_size=20),
+            st.frozensets(st.tuples(st.integers(0, 5), st.integers(0, 5)), max_size=8),
+        ),
+        min_size=1,
+        max_size=10,
+    ),
+)
+def test_confirmation_counts_reports_over_each_cells_last_looks(m, extra, looks):
+    """Oracle: for every cell, the list of its looks (reported or not), counted by hand."""
+    from mtvsim.sensing.belief import DetectionConfirmation
+
+    n = m + extra
+    c = DetectionConfirmation((6, 6), m, n)
+    history: dict = {}
+    for t, (view, det) in enumerate(looks):
+        got = c.confirm(_scan(float(t), view, det))
+        for cell in view | det:
+            history.setdefault(cell, []).append(cell in det)
+        want = {cell for cell in view | det if sum(history[cell][-n:]) >= m}
+        assert got.cells_detected == want
+        assert got.cells_in_view == view | det
+        np.testing.assert_array_equal(got.detected_array(), _sorted_cells(want))
+
+
+def _sorted_cells(cells):
+    return np.array(sorted(cells, key=lambda c: (c[1], c[0])), dtype=np.int64).reshape(-1, 2)
+
+
+def test_a_false_alarm_does_not_block_but_a_contact_does():
+    from mtvsim.sensing.belief import DetectionConfirmation
+
+    b = BeliefMap(_prior(), CELL, margin_m=50.0)
+    c = DetectionConfirmation(b.shape, 2, 3)
+    view = _box(5, 15, 5, 15)
+    assert b.apply(c.confirm(_scan(0.0, view, {(7, 7), (12, 12)}))) == ([], [])
+    blocked, _ = b.apply(c.confirm(_scan(1.0, view, {(12, 12), (9, 14)})))
+    assert (12, 12) in blocked and len(blocked) == 5  # the contact's cell and its margin
+    assert b.is_traversable((7, 7)) and b.is_traversable((9, 14))
+    # One missed report (2 of the last 3 looks remain) keeps it; a second frees it.
+    assert b.apply(c.confirm(_scan(2.0, view, set()))) == ([], [])
+    _, freed = b.apply(c.confirm(_scan(3.0, view, set())))
+    assert (12, 12) in freed
+
+
+def test_confirmation_settings_and_their_defaults():
+    from mtvsim.io.mission import SonarSettings
+
+    assert SonarSettings().confirmation == (1, 1)
+    assert SonarSettings(false_alarms_per_scan=0.1).confirmation == (2, 3)
+    assert SonarSettings(confirm_scans=3).confirmation == (3, 4)
+    assert SonarSettings(confirm_scans=8).confirmation == (8, 8)
+    assert SonarSettings(confirm_scans=2, confirm_window_scans=2).confirmation == (2, 2)
+    with pytest.raises(ValueError, match="confirm_window_scans"):
+        SonarSettings(confirm_scans=3, confirm_window_scans=2)
+    with pytest.raises(ValueError, match="confirm_scans"):
+        SonarSettings(confirm_scans=9)

@@ -421,6 +421,42 @@ class SonarSettings(_Model):
     report_shoals: bool = True
     """Whether the sonar also reports water shallower than the planner's minimum depth
     (e.g. uncharted shoals), default true."""
+    confirm_scans: Annotated[int, Field(ge=1, le=8)] | None = None
+    """A detection blocks a cell only once the sonar has reported the cell in this many of
+    its last ``confirm_window_scans`` looks (scans with the cell in view), 1..8; a cell the
+    sonar then sees clear is freed when fewer reports remain in that window. Default null:
+    1 when ``false_alarms_per_scan`` is 0 (every report is real: block at once, free at the
+    first clear look), else 2 (a false alarm, a random cell of the footprint, is rarely
+    reported twice; a contact is reported every look)."""
+    confirm_window_scans: Annotated[int, Field(ge=1, le=8)] | None = None
+    """Looks per cell the confirmation counts over, ``confirm_scans``..8. Default null:
+    ``confirm_scans`` + 1 (at most 8) when ``confirm_scans`` > 1 (one missed report is
+    tolerated), else 1."""
+
+    @model_validator(mode="after")
+    def _window_holds_the_reports(self) -> SonarSettings:
+        m, n = self.confirmation
+        if n < m:
+            raise _problems(
+                [
+                    (
+                        "confirm_window_scans",
+                        f"{n} is less than confirm_scans ({m}); use at least {m} scans",
+                    )
+                ]
+            )
+        return self
+
+    @property
+    def confirmation(self) -> tuple[int, int]:
+        """``(confirm_scans, confirm_window_scans)`` with the defaults resolved."""
+        m = self.confirm_scans
+        if m is None:
+            m = 1 if self.false_alarms_per_scan == 0 else 2
+        n = self.confirm_window_scans
+        if n is None:
+            n = min(m + 1, 8) if m > 1 else 1
+        return int(m), int(n)
 
     @property
     def fov_rad(self) -> float:

@@ -30,7 +30,7 @@ import numpy as np
 
 from mtvsim.core.errors import InputError
 
-__all__ = ["BeliefMap", "inflation_offsets"]
+__all__ = ["BeliefMap", "DetectionConfirmation", "inflation_offsets"]
 
 Cell = tuple[int, int]
 
@@ -249,6 +249,97 @@ class BeliefMap:
         np.add.at(cover, flat, weight)
         # Only cells whose count crossed zero changed their inflated value.
         return np.unique(flat[before != (cover[flat] > 0)])
+
+
+class DetectionConfirmation:
+    """M-of-N confirmation of detections before they reach the belief map and the tracker.
+
+    A cell counts as detected once the sonar has reported it in at least ``confirm_scans`` of
+    its last ``window_scans`` *looks* (scans with the cell in view); a confirmed cell the sonar
+    then sees clear stays detected while its window still holds ``confirm_scans`` reports.
+    Looks are counted per cell, so a cell out of view keeps its history. This is the binary
+    form of occupancy-grid mapping's per-cell evidence update: a false alarm (a random cell
+    of the footprint, rarely the same one twice in a row) does not block the path, a real
+    contact (reported every look) does after ``confirm_scans`` looks.
+
+    ``confirm_scans = window_scans = 1`` passes every scan through unchanged (a single
+    detection blocks, a single clear look frees: right when the sonar has no false alarms).
+
+    Parameters
+    ----------
+    shape : (ny, nx)
+        The map's shape [cells].
+    confirm_scans : int
+        Reports needed (M), ``1 <= M <= window_scans``.
+    window_scans : int
+        Looks remembered per cell (N), at most 8.
+    """
+
+    def __init__(self, shape: tuple[int, int], confirm_scans: int = 1, window_scans: int = 1):
+        m, n = int(confirm_scans), int(window_scans)
+        if not 1 <= n <= 8:
+            raise InputError(f"sonar.confirm_window_scans: {window_scans}; use 1..8 scans")
+        if not 1 <= m <= n:
+            raise InputError(
+                f"sonar.confirm_scans: {confirm_scans}; use 1..confirm_window_scans ({n})"
+            )
+        self.confirm_scans = m
+        self.window_scans = n
+        self.shape = (int(shape[0]), int(shape[1]))
+        self._history = np.zeros(self.shape, dtype=np.uint8)  # bit k: reported k looks ago
+        self._keep = np.uint8((1 << n) - 1)
+
+    @property
+    def passes_through(self) -> bool:
+        """True when every scan is passed on unchanged (M = N = 1)."""
+        return self.confirm_scans == 1 and self.window_scans == 1
+
+    def confirm(self, scan):
+        """The scan as the belief should see it: same cells in view, confirmed detections.
+
+        Parameters
+        ----------
+        scan : SonarScan
+            One scan (map-registered).
+
+        Returns
+        -------
+        SonarScan
+            ``scan`` itself when :attr:`passes_through`; else a scan whose ``cells_detected``
+            are the cells in view whose window holds at least ``confirm_scans`` reports.
+        """
+        if self.passes_through:
+            return scan
+        from mtvsim.sensing.sonar import SonarScan
+
+        ny, nx = self.shape
+        view = _cells_to_flat(_scan_cells(scan, "in_view"), nx, ny)
+        det = _cells_to_flat(_scan_cells(scan, "detected"), nx, ny)
+        view = np.union1d(view, det)  # a detected cell has been looked at
+        h = self._history.reshape(-1)
+        h[view] = (h[view] << np.uint8(1)) & self._keep
+        h[det] |= np.uint8(1)
+        confirmed = view[_POPCOUNT[h[view]] >= self.confirm_scans]
+        iy, ix = np.divmod(confirmed, nx)
+        cells = np.column_stack([ix, iy])
+        cells.setflags(write=False)
+        detected = frozenset(zip(ix.tolist(), iy.tolist(), strict=True))
+        # Diagnostic truth carried over: the cells in view that are blocked in truth.
+        truly = (scan.cells_detected - scan.cells_false_alarm) | scan.cells_missed
+        return SonarScan(
+            t_s=scan.t_s,
+            position_en=scan.position_en,
+            heading_rad=scan.heading_rad,
+            cells_in_view=scan.cells_in_view,
+            cells_detected=detected,
+            cells_false_alarm=detected - truly,
+            cells_missed=truly - detected,
+            _in_view=None,
+            _detected=cells,
+        )
+
+
+_POPCOUNT = np.array([bin(i).count("1") for i in range(256)], dtype=np.uint8)
 
 
 def _scan_cells(scan, which: str):

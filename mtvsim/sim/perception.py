@@ -76,6 +76,11 @@ def scan_and_update(stack, t_s: float, pose_true, pose_est, vehicle_cell) -> Sca
             cells_false_alarm=_shift(raw.cells_false_alarm, dx, dy, nx, ny),
             cells_missed=_shift(raw.cells_missed, dx, dy, nx, ny),
         )
+    reported = scan
+    if stack.confirmation is not None:
+        # Tracker and belief see confirmed reports only (sonar.confirm_scans); the log keeps
+        # what the sonar reported.
+        scan = stack.confirmation.confirm(scan)
     tracks = stack.tracker.update(scan)
     predicted = None
     if stack.strategy.settings.predicted_motion:
@@ -88,4 +93,4 @@ def scan_and_update(stack, t_s: float, pose_true, pose_est, vehicle_cell) -> Sca
     blocked, freed = stack.belief.apply(
         scan, predicted_cells=predicted, keep_clear=[tuple(vehicle_cell)]
     )
-    return ScanResult(scan, blocked, freed, tracks)
+    return ScanResult(reported, blocked, freed, tracks)

@@ -17,7 +17,7 @@ from mtvsim.core.units import mps_to_knots
 from mtvsim.io.mission import check_against_map
 from mtvsim.planning import HeadingLattice, shore_cost_factor
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
-from mtvsim.sensing.belief import BeliefMap
+from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.navigator import Navigator
 from mtvsim.sensing.sonar import Sonar, SonarSettings, SonarTruth
 from mtvsim.sensing.tracking import Tracker
@@ -101,6 +101,8 @@ class Stack:
     rng_sonar: np.random.Generator
     start_en_heading: tuple[float, float, float]
     no_path_patience_s: float = 300.0
+    confirmation: DetectionConfirmation | None = None
+    """M-of-N confirmation of sonar reports before the tracker and belief see them."""
 
     def lattice(self) -> HeadingLattice:
         """A lattice over the current belief (for a new leg's or an alternate planner)."""
@@ -222,6 +224,7 @@ def build_stack(mission, seed: int) -> Stack:
         sonar=sonar,
         sonar_truth=sonar_truth,
         belief=BeliefMap(prior, grid.cell_m, margin_m=s.inflate_m),
+        confirmation=DetectionConfirmation(prior.shape, *s.confirmation),
         tracker=Tracker(grid.cell_m, prior),
         strategy=ReplanStrategy(
             StrategySettings(

@@ -18,7 +18,7 @@ from mtvsim.io.mission import VEHICLE_MODELS, check_against_map, resolve_geograp
 from mtvsim.io.yamlfile import YamlError, check_yaml_file
 from mtvsim.planning import HeadingLattice, shore_cost_factor
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
-from mtvsim.sensing.belief import BeliefMap
+from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.navigator import Navigator
 from mtvsim.sensing.sonar import Sonar, SonarSettings, SonarTruth
 from mtvsim.sensing.tracking import Tracker
@@ -113,6 +113,8 @@ class Stack:
     start_en_heading: tuple[float, float, float]
     tma: TMA | None = None
     no_path_patience_s: float = 300.0
+    confirmation: DetectionConfirmation | None = None
+    """M-of-N confirmation of sonar reports before the tracker and belief see them."""
 
     def lattice(self) -> HeadingLattice:
         """A lattice over the current belief (for a new leg's or an alternate planner)."""
@@ -331,6 +333,7 @@ def _build_stack(mission, seed: int) -> Stack:
         sonar=sonar,
         sonar_truth=sonar_truth,
         belief=BeliefMap(prior, grid.cell_m, margin_m=s.inflate_m),
+        confirmation=DetectionConfirmation(prior.shape, *s.confirmation),
         tracker=Tracker(grid.cell_m, prior),
         strategy=ReplanStrategy(
             StrategySettings(

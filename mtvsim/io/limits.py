@@ -159,6 +159,8 @@ LIMITS: dict[str, Range] = {
     "SonarSettings.detection_probability": Range(0.0, 1.0, lo_open=True),
     "SonarSettings.false_alarms_per_scan": _nonneg(100.0, ""),  # Poisson mean per scan
     "SonarSettings.inflate_m": _nonneg(1000.0, "m"),
+    "SonarSettings.confirm_scans": Range(1, 8),  # M of the M-of-N confirmation
+    "SonarSettings.confirm_window_scans": Range(1, 8),  # N (at least M: a model validator)
     # passive sonar (bearings only) and the TMA policy
     "PassiveSonarSettings.range_m": _pos(100_000.0, "m"),  # a ship's noise is heard at tens of km
     "PassiveSonarSettings.rate_hz": _RATE,

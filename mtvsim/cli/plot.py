@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from mtvsim.core.errors import InputError
 from mtvsim.io.log import open_log
 
 __all__ = ["plot"]
@@ -30,8 +31,19 @@ def plot(log_file: Path, out_dir: Path | None, gif: Path | None) -> None:
     """Draw the map, time series and planner table of LOG_FILE as PNGs."""
     from mtvsim.plot.mission_figures import save_animation, save_run_figures
 
-    open_log(log_file).close()  # a clear one-line error for a missing or foreign file
+    with open_log(log_file) as log:  # a clear one-line error for a missing or foreign file
+        kind, what = log.kind, log.describe()
     out_dir = out_dir or log_file.with_name(f"{log_file.stem}_plots")
+    if kind == "maneuver":
+        from mtvsim.plot.maneuver_figures import save_maneuver_figure
+
+        if gif:
+            raise InputError(f"{what}; --animate draws mission logs only; remove --animate")
+        out_dir.mkdir(parents=True, exist_ok=True)
+        click.echo(str(save_maneuver_figure(log_file, out_dir / "maneuver.png")))
+        return
+    if kind != "mission":
+        raise InputError(f"{what}: nothing to plot; `mtvsim info {log_file}` shows why")
     for path in save_run_figures(log_file, out_dir):
         click.echo(str(path))
     if gif:

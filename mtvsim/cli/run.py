@@ -13,7 +13,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED
-from mtvsim.io.log import open_log
+from mtvsim.io.log import check_not_an_input, open_log
 from mtvsim.io.mission import load_mission, parse_mission
 from mtvsim.sim.runner import run_mission
 from mtvsim.sim.summary import RunSummary
@@ -55,6 +55,8 @@ def run(
     Exit code 0 when every leg is reached, 3 when the run fails (grounding, collision, no
     path, time limit), 130 when interrupted; the log's ``status`` says the same.
     """
+    if log_path is not None and mission_file is not None:
+        check_not_an_input(log_path, [mission_file])  # before anything is read or written
     mission = load_mission(mission_file) if mission_file else _default_mission()
     log_path = log_path or Path(f"{mission.name}.h5")
     err = Console(stderr=True)
@@ -151,20 +153,22 @@ def _num(v, fmt: str) -> str:
 @click.option("--json", "as_json", is_flag=True, help="Print the summary and groups as JSON.")
 def info(log_file: Path, as_json: bool) -> None:
     """Summarize a run log: status, the run summary, and its groups and datasets with units."""
-    from mtvsim.plot.mission_figures import planner_rows, summary_from_log
+    from mtvsim.plot.mission_figures import planner_rows
 
     with open_log(log_file) as log:
         attrs = log.attrs
-        summary = summary_from_log(log)
+        summary = log.summary()  # one-line InputError for a summary that is not JSON
         datasets = {}
         for path in log.datasets():
             a = log.dataset_attrs(path)
             datasets[path] = {"units": a.get("units", ""), "frame": a.get("frame")}
         plans = planner_rows(log)
+        kind = log.kind
     doc = {
-        "status": attrs["status"],
+        "status": attrs.get("status", "running"),
         "reason": attrs.get("reason", ""),
-        "seed": attrs["seed"],
+        "kind": kind,
+        "seed": attrs.get("seed", -1),
         "schema_version": attrs["schema_version"],
         "mtvsim_version": attrs["mtvsim_version"],
         "summary": summary,

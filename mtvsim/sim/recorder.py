@@ -1,56 +1,30 @@
-"""What a mission run writes to its HDF5 log, group by group (schema ``mtvsim-log`` v1).
+"""What a mission run writes to its HDF5 log, group by group (schema ``mtvsim-log`` v2).
 
 Groups: ``/vehicle`` and ``/autopilot`` every base step; ``/mpc`` and ``/reference`` every
 guidance update; ``/planner`` one row per plan (its waypoints under
 ``/planner/plan_NNNN``); ``/sonar`` one row per scan and ``/sonar/detections`` one row per
 detected cell; ``/contacts`` at the sonar rate; ``/environment`` the maps and the current;
 ``/mission`` the legs and arrivals; ``/events`` everything discrete. Map quantities are in the
-map frame (east, north from the SW corner); vehicle quantities in NED / body axes.
+map frame (east, north from the SW corner); vehicle quantities in NED / body axes. Names,
+dtypes, units and frames of every table and array are declared in :mod:`mtvsim.io.log_tables`;
+this module only fills them.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from mtvsim.guidance import N_CONTROL_POINTS
 from mtvsim.io.log import LogWriter
+from mtvsim.io.log_tables import array_spec
+from mtvsim.sensing.ekf import N_STATE
 from mtvsim.vehicle import IX
 
 __all__ = ["Recorder"]
 
-_VEHICLE_COLUMNS = {
-    "t": "s",
-    "north": "m",
-    "east": "m",
-    "down": "m",
-    "roll": "rad",
-    "pitch": "rad",
-    "yaw": "rad",
-    "u": "m/s",
-    "v": "m/s",
-    "w": "m/s",
-    "p": "rad/s",
-    "q": "rad/s",
-    "r": "rad/s",
-    "fins": "rad",
-    "prop_rps": "rev/s",
-    "cross_track": "m",
-    "water_under_keel": "m",
-}
-_VEHICLE_FRAMES = {
-    "north": "NED",
-    "east": "NED",
-    "down": "NED",
-    "roll": "NED",
-    "pitch": "NED",
-    "yaw": "NED",
-    "u": "body",
-    "v": "body",
-    "w": "body",
-    "p": "body",
-    "q": "body",
-    "r": "body",
-    "fins": "top,stbd,btm,port",
-}
+_DISK_EVERY = 3
+"""Every table reaches the disk at every 3rd block of 500 base steps (60 s of simulated time
+at 25 Hz, about 0.1 s of wall time): what a killed run can lose, deterministic in sim time."""
 
 
 class Recorder:
@@ -73,118 +47,29 @@ class Recorder:
         self.n_plans = 0
         self._rows: list[tuple] = []  # buffered base-step rows, see flush()
         self._n_rows = 0
+        self._n_flushes = 0
         n_ref = stack.mpc.settings.n_samples
-        log.table("vehicle", _VEHICLE_COLUMNS, frame=_VEHICLE_FRAMES)
-        log.table(
-            "autopilot", {"t": "s", "yaw_rate_cmd": "rad/s", "speed_cmd": "m/s", "depth_cmd": "m"}
-        )
-        log.table(
-            "mpc",
-            {
-                "t": "s",
-                "yaw_rate_cmd": "rad/s",
-                "cost": "",
-                "status": "",
-                "iterations": "",
-                "solver_s": "s",
-                "total_s": "s",
-                "predicted_east": "m",
-                "predicted_north": "m",
-            },
-            frame={"predicted_east": "map", "predicted_north": "map"},
-            nondeterministic=("solver_s", "total_s"),
-            dtypes={"status": str},
-        )
-        log.table(
-            "reference",
-            {
-                "t": "s",
-                "east": "m",
-                "north": "m",
-                "heading": "rad",
-                "degree": "",
-                "control_east": "m",
-                "control_north": "m",
-            },
-            frame={
-                "east": "map",
-                "north": "map",
-                "heading": "compass",
-                "control_east": "map",
-                "control_north": "map",
-            },
-        )
-        log.table(
-            "planner/plans",
-            {
-                "t": "s",
-                "kind": "",
-                "index": "",
-                "expanded": "",
-                "seconds": "s",
-                "cost": "m",
-                "n_states": "",
-                "leg": "",
-                "same_as": "",
-                "offset": "",
-            },
-            nondeterministic=("seconds",),
-            dtypes={
-                "kind": str,
-                "index": np.int64,
-                "same_as": np.int64,
-                "offset": np.int64,
-                "expanded": np.int64,
-                "n_states": np.int64,
-                "leg": np.int64,
-            },
-        )
-        log.table(
-            "sonar",
-            {
-                "t": "s",
-                "east": "m",
-                "north": "m",
-                "heading": "rad",
-                "n_in_view": "",
-                "n_detected": "",
-                "n_blocked": "",
-                "n_freed": "",
-            },
-            frame={"east": "map", "north": "map", "heading": "compass"},
-            dtypes={
-                "n_in_view": np.int64,
-                "n_detected": np.int64,
-                "n_blocked": np.int64,
-                "n_freed": np.int64,
-            },
-        )
-        log.table(
-            "sonar/detections",
-            {"t": "s", "ix": "", "iy": ""},
-            dtypes={"ix": np.int64, "iy": np.int64},
-        )
-        log.table(
-            "mission/arrivals",
-            {"t": "s", "leg": "", "heading_error": "deg", "yaw_error": "deg"},
-            dtypes={"leg": np.int64},
-        )
-        log.table(
-            "environment/current",
-            {"t": "s", "north": "m/s", "east": "m/s"},
-            frame={"north": "NED", "east": "NED"},
-        )
+        log.declare("vehicle", fin=4)
+        log.declare("autopilot")
+        log.declare("mpc", sample=n_ref)
+        log.declare("reference", sample=n_ref, control_point=N_CONTROL_POINTS)
+        for group in ("planner/plans", "sonar", "sonar/detections", "mission/arrivals"):
+            log.declare(group)
+        log.declare("environment/current")
         self._static()
         self._n_ref = n_ref
+
+    def _array(self, path: str, data, attrs=None) -> None:
+        """Write a whole dataset with the units and frame that ``io/log_tables`` declares."""
+        spec = array_spec(path)
+        self.log.array(path, data, units=spec.units, frame=spec.frame, attrs=attrs, dims=spec.dims)
 
     def _static(self) -> None:
         c, log = self.s, self.log
         g = c.grid
-        log.array(
+        self._array(
             "environment/bathymetry",
             g.depth_m,
-            units="m",
-            frame="map",
             attrs={
                 "cell_m": g.cell_m,
                 "name": str(g.name),
@@ -195,75 +80,35 @@ class Recorder:
         if c.truth_depth is not None and not np.array_equal(
             c.truth_depth, g.depth_m, equal_nan=True
         ):
-            log.array(
+            self._array(
                 "environment/true_bathymetry",
                 c.truth_depth,
-                units="m",
-                frame="map",
                 attrs={"cell_m": g.cell_m},
             )
-        log.array("environment/min_depth_m", c.min_depth_m, units="m")
+        self._array("environment/min_depth_m", c.min_depth_m)
         legs = c.legs
-        log.array("mission/leg_names", np.array([leg.name for leg in legs], dtype=object), units="")
-        log.array("mission/leg_speed", np.array([leg.speed_mps for leg in legs]), units="m/s")
-        log.array(
-            "mission/leg_points", np.array([leg.point_en for leg in legs]), units="m", frame="map"
-        )
-        log.array(
+        self._array("mission/leg_names", np.array([leg.name for leg in legs], dtype=object))
+        self._array("mission/leg_speed", np.array([leg.speed_mps for leg in legs]))
+        self._array("mission/leg_points", np.array([leg.point_en for leg in legs]))
+        self._array(
             "mission/leg_headings",
             np.array([leg.heading_rad for leg in legs]),
-            units="rad",
-            frame="compass",
         )
-        log.array(
-            "mission/arrival_radius", np.array([leg.arrival_radius_m for leg in legs]), units="m"
-        )
-        log.array("mission/start", np.asarray(c.start_en_heading), units="m,m,rad", frame="map")
+        self._array("mission/arrival_radius", np.array([leg.arrival_radius_m for leg in legs]))
+        self._array("mission/start", np.asarray(c.start_en_heading))
         if len(c.contacts):
-            log.array("contacts/names", np.array(c.contacts.names, dtype=object), units="")
-            log.array(
+            self._array("contacts/names", np.array(c.contacts.names, dtype=object))
+            self._array(
                 "contacts/radius",
                 np.array([k.bounding_radius_m for k in c.contacts]),
-                units="m",
                 attrs={"meaning": "radius of the footprint's bounding circle"},
             )
-            log.table(
-                "contacts/track",
-                {"t": "s", "east": "m", "north": "m"},
-                frame={"east": "map", "north": "map"},
-            )
+            log.declare("contacts/track", contact=len(c.contacts))
         log.attrs["sonar_range_m"] = c.sonar.settings.range_m
         log.attrs["sonar_fov_rad"] = c.sonar.settings.fov_rad
         log.attrs["vehicle"] = c.vehicle.label
         if not c.navigator.ideal:
-            log.table(
-                "navigation",
-                {
-                    "t": "s",
-                    "north": "m",
-                    "east": "m",
-                    "down": "m",
-                    "yaw": "rad",
-                    "true_north": "m",
-                    "true_east": "m",
-                    "true_down": "m",
-                    "true_yaw": "rad",
-                    "sigma_position": "m",
-                    "current_north": "m/s",
-                    "current_east": "m/s",
-                    "p_diag": "SI (filter state units, squared)",
-                    "filter_state": "SI (see mtvsim.sensing.ekf.STATE_UNITS)",
-                    "true_state": "SI (see mtvsim.sensing.ekf.STATE_UNITS)",
-                    "bottom_lock": "",
-                },
-                frame={
-                    "north": "NED",
-                    "east": "NED",
-                    "down": "NED",
-                    "yaw": "NED",
-                    "sigma_position": "NED (north, east, down)",
-                },
-            )
+            log.declare("navigation", axis=3, filter_state_index=N_STATE)
 
     # -- per event ----------------------------------------------------------------------------
     def event(self, t: float, kind: str, detail: str = "") -> None:
@@ -290,6 +135,7 @@ class Recorder:
         t, X, cmd, cross, keel = (np.concatenate(parts) for parts in zip(*self._rows, strict=True))
         self._rows.clear()
         self._n_rows = 0
+        self._n_flushes += 1
         self.log.append(
             "vehicle",
             t=t,
@@ -313,6 +159,8 @@ class Recorder:
         self.log.append(
             "autopilot", t=t, yaw_rate_cmd=cmd[:, 0], speed_cmd=cmd[:, 1], depth_cmd=cmd[:, 2]
         )
+        if self._n_flushes % _DISK_EVERY == 0:
+            self.log.flush()  # every table to disk: a crash loses at most this much of the run
 
     def mpc(self, t: float, res, y_ref, heading, degree, ctrl, command) -> None:
         pred = np.asarray(res.predicted_en, dtype=float)
@@ -339,8 +187,8 @@ class Recorder:
             north=_fit(samples[:, 1], n)[None, :],
             heading=heading,
             degree=float(degree),
-            control_east=_fit(ctrl[:, 0], 5)[None, :],
-            control_north=_fit(ctrl[:, 1], 5)[None, :],
+            control_east=_fit(ctrl[:, 0], N_CONTROL_POINTS)[None, :],
+            control_north=_fit(ctrl[:, 1], N_CONTROL_POINTS)[None, :],
         )
 
     def plan(self, t: float, kind: str, plan, same_as: tuple[int, int] | None = None) -> int:
@@ -368,17 +216,13 @@ class Recorder:
         )
         if same_as is None:
             base = f"planner/plan_{idx:04d}"
-            self.log.array(
+            self._array(
                 f"{base}/states",
                 np.asarray(plan.states, dtype=np.int64).reshape(-1, 3),
-                units="cell,cell,heading index",
-                frame="lattice",
             )
-            self.log.array(
+            self._array(
                 f"{base}/waypoints",
                 np.asarray(plan.waypoints, dtype=float).reshape(-1, 3),
-                units="m,m,rad",
-                frame="map (east, north, compass heading)",
             )
         reason = "" if plan.reason is None else str(plan.reason)
         self.log.event(

@@ -84,7 +84,7 @@ def run_mission(
     mission : mtvsim.io.mission.Mission
         The validated mission.
     log_path : str or Path
-        HDF5 log to write (overwritten).
+        HDF5 log to write (replaced once locked; never one of the mission's input files).
     seed : int, optional
         Seed for every random draw (sonar detections and false alarms, navigation sensors);
         default: the mission's ``seed``.
@@ -99,12 +99,23 @@ def run_mission(
     Raises
     ------
     InputError
-        Bad input found while building the run (nothing is flown; the log says ``failed``).
+        Bad input found while building the run (nothing is flown; the log says ``failed``);
+        ``log_path`` is an input of the run; ``LogBusy``: another run writes ``log_path``.
+    LogDiskFull
+        The disk filled up (the log says ``failed``, reason ``disk full``).
     KeyboardInterrupt
         Re-raised after the log is closed with ``status = interrupted``.
     """
     seed = mission.seed if seed is None else int(seed)
-    with LogWriter(log_path, kind="mission", mission_text=mission.text, seed=seed) as log:
+    inputs = (mission.source, mission.bathymetry, mission.true_bathymetry or "")
+    with LogWriter(
+        log_path,
+        kind="mission",
+        mission_text=mission.text,
+        seed=seed,
+        inputs=inputs,
+        label=f"mission {mission.name!r}",
+    ) as log:
         stack = build_stack(mission, seed)
         run = _MissionRun(mission, stack, log, progress)
         try:

@@ -22,7 +22,7 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from mtvsim.core.errors import EXIT_INTERRUPTED, InputError
+from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED, InputError
 from mtvsim.sim.campaign import (
     NONDETERMINISTIC_COLUMNS,
     load_campaign,
@@ -78,7 +78,9 @@ def campaign(
     Each run writes its own log in DIR/runs/; DIR/index.csv has one row per run (parameters,
     seed, status, metrics; the wall-clock columns wall_time_s, realtime_factor, planner_cpu_s
     and mpc_cpu_s are not reproducible). A run that fails or raises is recorded and the
-    campaign goes on. Ctrl-C stops cleanly (exit 130); --resume continues.
+    campaign goes on; a run whose process dies fails alone (reason "worker: ..."). Exit 0
+    when any run completes, 3 when every run failed, 2 when another campaign is running in
+    DIR, 130 on Ctrl-C; --resume continues (and runs the failed "worker:" runs again).
     """
     c = load_campaign(campaign_file)
     if jobs is not None and jobs < 1:
@@ -167,6 +169,9 @@ def campaign(
             err=True,
         )
         sys.exit(EXIT_INTERRUPTED)
+    if rows and n_ok == 0:
+        click.echo(f"Failed: all {len(rows)} runs failed; see {out_dir / 'index.csv'}", err=True)
+        sys.exit(EXIT_RUN_FAILED)
 
 
 def stats_table(doc: dict, parameters=()) -> Table:

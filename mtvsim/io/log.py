@@ -40,6 +40,7 @@ import fcntl
 import json
 import os
 import re
+import resource
 import socket
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
@@ -61,6 +62,7 @@ __all__ = [
     "LogDiskFull",
     "LogReader",
     "LogWriter",
+    "WriterLock",
     "check_not_an_input",
     "open_log",
 ]
@@ -77,6 +79,9 @@ _STATUS_DTYPE = h5py.string_dtype(
 _WALL_CLOCK = "wall-clock"
 _DISK_FULL_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}
 _ERRNO_RE = re.compile(r"errno = (\d+)")
+_MARGIN_BYTES = 128 * 1024
+"""Free space kept for the final status, reason and metadata when the disk fills up [bytes]."""
+_ABANDONED: list[h5py.File] = []  # files whose writes failed (see LogWriter.finish)
 # HDF5 2.0 creates groups and datasets safely in SWMR mode; older libraries do not.
 _SWMR = h5py.version.hdf5_version_tuple >= (2, 0, 0)
 
@@ -101,18 +106,42 @@ def _disk_full(exc: BaseException) -> bool:
 # One writer per log
 
 
-class _Lock:
-    """An exclusive ``flock`` on ``.<log name>.lock`` beside the log, naming its holder."""
+class WriterLock:
+    """An exclusive ``flock`` on a lock file, naming its holder; released when it dies.
 
-    def __init__(self, log_path: Path, label: str) -> None:
-        self.path = log_path.with_name(f".{log_path.name}.lock")
+    Parameters
+    ----------
+    path : Path
+        What is guarded (a log, a campaign folder): shown in the messages.
+    label : str
+        Who holds it (shown to the next one who tries).
+    lock_path : Path, optional
+        The lock file; default ``.<name>.lock`` beside ``path``.
+    what : str
+        How the holder is named in the busy message.
+
+    Raises
+    ------
+    LogBusy
+        Another process holds the lock.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        label: str,
+        lock_path: Path | None = None,
+        what: str = "another mtvsim run is writing this log",
+    ) -> None:
+        log_path = Path(path)
+        self.path = lock_path or log_path.with_name(f".{log_path.name}.lock")
         while True:
             try:
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             except OSError as exc:
                 raise InputError(
-                    f"-o {log_path}: cannot create a file in {log_path.parent} ({exc.strerror});"
-                    " choose a folder you can write to"
+                    f"-o {log_path}: cannot create a file in {self.path.parent}"
+                    f" ({exc.strerror}); choose a folder you can write to"
                 ) from None
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -120,8 +149,7 @@ class _Lock:
                 holder = _read_holder(fd)
                 os.close(fd)
                 raise LogBusy(
-                    f"-o {log_path}: another mtvsim run is writing this log ({holder});"
-                    " wait for it to end or choose another -o"
+                    f"-o {log_path}: {what} ({holder}); wait for it to end or choose another -o"
                 ) from None
             # The previous holder unlinks the lock file as it releases it: make sure the file
             # we locked is still the one at the path, else take the new one.
@@ -236,9 +264,10 @@ class _Table:
             [np.asarray(p, dtype=dtype).reshape(-1, *np.shape(p)[1:]) for p in parts]
         )
 
-    def flush(self) -> None:
+    def take(self) -> dict[str, np.ndarray] | None:
+        """The buffered rows as one block per column (None if none); the buffers are emptied."""
         if self.buffered == 0:
-            return
+            return None
         blocks = {name: self._block(name) for name in self.names}
         lengths = {len(b) for b in blocks.values()}
         for name in self.names:
@@ -247,6 +276,10 @@ class _Table:
         self.buffered = 0
         if len(lengths) != 1:
             raise ValueError(f"log table {self.group.name}: columns have different row counts")
+        return blocks
+
+    def write(self, blocks: Mapping[str, np.ndarray]) -> None:
+        """Append blocks (from :meth:`take`) to the datasets, creating them the first time."""
         if self.names[0] not in self.group:
             self.create(blocks)
         for name in self.names:
@@ -359,12 +392,14 @@ class LogWriter:
                 f"-o {self.path}: cannot create the folder {self.path.parent} ({exc.strerror});"
                 " choose a folder you can write to"
             ) from None
-        self._lock = _Lock(self.path, label or f"{kind} log {self.path.name}")
+        self._lock = WriterLock(self.path, label or f"{kind} log {self.path.name}")
         self._tables: dict[str, _Table] = {}
         self._flush_rows = int(flush_rows)
         self._broken: str | None = None
+        self._hard_broken: str | None = None
         self._file: h5py.File | None = None
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.new")
+        self._disk_path = tmp
         try:
             with self._guard():
                 self._file = h5py.File(tmp, "w", libver="latest", locking=False)
@@ -383,6 +418,7 @@ class LogWriter:
                     self._file.swmr_mode = True
                 self._file.flush()
                 os.replace(tmp, self.path)
+                self._disk_path = self.path
         except BaseException:
             if self._file is not None:
                 with contextlib.suppress(Exception):
@@ -394,16 +430,45 @@ class LogWriter:
 
     @contextlib.contextmanager
     def _guard(self) -> Iterator[None]:
-        """Turn a full disk into one :class:`LogDiskFull`; after it, writes are skipped."""
+        """Turn a failed write on a full disk into one :class:`LogDiskFull`.
+
+        Only a race (another process filling the disk between :meth:`_reserve` and the write)
+        gets here: after a failed write the HDF5 library's state is not trusted any more, so
+        nothing else is written and the file is left as the last flush made it.
+        """
         try:
             yield
-        except OSError as exc:
+        except (OSError, RuntimeError) as exc:
             if not _disk_full(exc):
                 raise
+            self._broken = self._hard_broken = "disk full"
+            raise self._disk_full_error() from None
+
+    def _disk_full_error(self) -> LogDiskFull:
+        return LogDiskFull(
+            f"disk full: {self.path} cannot grow; the log keeps what was flushed before"
+        )
+
+    def _reserve(self, nbytes: int) -> None:
+        """Stop with :class:`LogDiskFull` *before* a write that might not fit.
+
+        HDF5 does not survive a failed write (its cache cannot be flushed or even freed
+        afterwards, and the process may crash at exit), so the writer checks the free space
+        of the file system and the file-size limit before every flush and stops while a
+        margin remains: the file then stays consistent and still gets its final status.
+        """
+        need = int(nbytes) + _MARGIN_BYTES  # uncompressed: more than gzip will write
+        try:
+            st = os.statvfs(self._disk_path.parent)
+            free = st.f_bavail * st.f_frsize
+            size = os.path.getsize(self._disk_path)
+        except OSError:
+            return
+        soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+        room = free if soft == resource.RLIM_INFINITY else min(free, soft - size)
+        if room < need:
             self._broken = "disk full"
-            raise LogDiskFull(
-                f"disk full: {self.path} could not grow; the log keeps what was flushed before"
-            ) from None
+            raise self._disk_full_error()
 
     # -- tables -------------------------------------------------------------------------------
     def table(
@@ -476,9 +541,7 @@ class LogWriter:
         t = self._tables[group]
         t.append(columns)
         if t.buffered >= self._flush_rows:
-            with self._guard():
-                t.flush()
-                self._file.flush()
+            self._write({group: t.take()})
 
     def array(
         self,
@@ -500,6 +563,7 @@ class LogWriter:
         kwargs = {"compression": "gzip", "compression_opts": 1} if a.size > 16 else {}
         if a.dtype == object:
             kwargs["dtype"] = _STR
+        self._reserve(_nbytes(a))
         with self._guard():
             # Empty first, attributes and scales, then the data: HDF5 (2.0) in SWMR mode
             # cannot add an attribute to a chunked dataset that already holds data.
@@ -525,9 +589,14 @@ class LogWriter:
         """Write every buffered row to disk and flush the file (a crash keeps all of it)."""
         if self._broken or self.closed:
             return
+        self._write({name: t.take() for name, t in self._tables.items()})
+
+    def _write(self, blocks: Mapping[str, Mapping[str, np.ndarray] | None]) -> None:
+        blocks = {k: b for k, b in blocks.items() if b is not None}
+        self._reserve(sum(_nbytes(a) for b in blocks.values() for a in b.values()))
         with self._guard():
-            for t in self._tables.values():
-                t.flush()
+            for name, b in blocks.items():
+                self._tables[name].write(b)
             self._file.flush()
 
     def finish(self, status: str, reason: str | None = None) -> None:
@@ -535,6 +604,13 @@ class LogWriter:
         if status not in STATUSES[1:]:
             raise ValueError(f"final status must be one of {STATUSES[1:]}, not {status!r}")
         if self.closed:
+            return
+        if self._hard_broken:
+            # After a failed write HDF5 can neither flush nor free this file (it crashes):
+            # keep the handle for the life of the process; the disk has the last flush.
+            _ABANDONED.append(self._file)
+            self._file = None
+            self._lock.release()
             return
         try:
             if self._broken:
@@ -757,6 +833,11 @@ def open_log(path: str | Path) -> LogReader:
 def _is_index_scale(ds: h5py.Dataset, name: str) -> bool:
     """A 2-D column's second-axis index (``fin``, ``sample``...), not a column of the table."""
     return name != "t" and ds.attrs.get("CLASS") == b"DIMENSION_SCALE"
+
+
+def _nbytes(a: np.ndarray) -> int:
+    """Bytes a block takes on disk at most (text: 64 bytes per string)."""
+    return a.size * 64 if a.dtype == object else a.nbytes
 
 
 def _read(ds: h5py.Dataset) -> np.ndarray:

@@ -66,7 +66,7 @@ import time
 import types
 import typing
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, Future, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,6 +78,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from mtvsim import __version__
 from mtvsim.core.errors import InputError
+from mtvsim.io.log import WriterLock
 from mtvsim.io.mission import Mission, MissionError, parse_mission
 from mtvsim.sim.summary import LegResult, RunSummary
 
@@ -92,6 +93,7 @@ __all__ = [
     "RunSpec",
     "RunTask",
     "RunTimeout",
+    "WorkerDied",
     "deterministic_rows",
     "execute_run",
     "load_campaign",
@@ -940,9 +942,172 @@ def _deadline(timeout_s: float | None) -> Iterator[Callable[[Any], None] | None]
             signal.signal(signal.SIGALRM, previous)
 
 
-def _worker_init() -> None:
-    """Process-pool workers leave Ctrl-C to the parent, which stops them."""
+def _worker_init(parent_pid: int | None = None) -> None:
+    """A run's process leaves Ctrl-C to the parent, and dies with it.
+
+    The parent (the campaign) may be killed with SIGKILL, which it cannot pass on: the process
+    asks Linux for SIGKILL when its own parent ends (``PR_SET_PDEATHSIG``; its parent is the
+    forkserver, which ends with the campaign), and a watchdog thread checks twice a second
+    that the campaign is still there, for the systems without ``prctl``.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+    if parent_pid is None:
+        return
+    ppid = os.getppid()
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            try:
+                os.kill(parent_pid, 0)
+                alive = os.getppid() == ppid
+            except OSError:
+                alive = False
+            if not alive:
+                os.kill(os.getpid(), signal.SIGKILL)
+
+    threading.Thread(target=watch, name="die-with-the-campaign", daemon=True).start()
+
+
+class WorkerDied(RuntimeError):
+    """A run's process ended without a result (killed, crashed, out of memory)."""
+
+
+def _child(conn, fn: Callable[..., Any], args: tuple, parent_pid: int) -> None:
+    _worker_init(parent_pid)
+    try:
+        result: Any = ("ok", fn(*args))
+    except BaseException as exc:  # sent to the parent, which re-raises it in the Future
+        result = ("error", exc)
+    try:
+        conn.send(result)
+    except Exception as exc:  # an unpicklable result or exception
+        conn.send(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
+    conn.close()
+
+
+class _RunProcesses(Executor):
+    """At most ``jobs`` runs at a time, each in its own process (forked from a forkserver that
+    has imported the runner, so a run starts in milliseconds).
+
+    A process that dies fails only its own run (:class:`WorkerDied`, with the signal or exit
+    code); the next run gets a fresh process, so there is no pool to break or rebuild.
+    """
+
+    def __init__(self, jobs: int, ctx: Any) -> None:
+        self._jobs = jobs
+        self._ctx = ctx
+        self._queue: list[tuple[Future, Callable[..., Any], tuple]] = []
+        self._running: dict[Any, tuple[Any, Any, Future]] = {}  # conn -> (proc, conn, future)
+        self._cv = threading.Condition()
+        self._shutdown = False
+        self._wake_r, self._wake_w = multiprocessing.Pipe(duplex=False)
+        self._thread = threading.Thread(target=self._loop, name="campaign-runs", daemon=True)
+        self._thread.start()
+
+    def submit(self, fn, /, *args, **kwargs) -> Future:
+        if kwargs:
+            raise TypeError("keyword arguments are not supported")
+        fut: Future = Future()
+        with self._cv:
+            if self._shutdown:
+                raise RuntimeError("cannot submit after shutdown")
+            self._queue.append((fut, fn, args))
+        self._wake()
+        return fut
+
+    def _wake(self) -> None:
+        with contextlib.suppress(OSError):
+            self._wake_w.send_bytes(b"x")
+
+    def _start_some(self) -> None:
+        with self._cv:
+            while self._queue and len(self._running) < self._jobs:
+                fut, fn, args = self._queue.pop(0)
+                if not fut.set_running_or_notify_cancel():
+                    continue
+                r, w = self._ctx.Pipe(duplex=False)
+                proc = self._ctx.Process(
+                    target=_child, args=(w, fn, args, os.getpid()), daemon=False
+                )
+                try:
+                    proc.start()
+                except Exception as exc:
+                    fut.set_exception(exc)
+                    continue
+                finally:
+                    w.close()
+                self._running[r] = (proc, r, fut)
+
+    def _loop(self) -> None:
+        from multiprocessing.connection import wait
+
+        while True:
+            self._start_some()
+            with self._cv:
+                if self._shutdown and not self._running and not self._queue:
+                    return
+                conns = list(self._running)
+                sentinels = {proc.sentinel: r for r, (proc, _, _) in self._running.items()}
+            ready = wait([self._wake_r, *conns, *sentinels], timeout=1.0)
+            for obj in ready:
+                if obj is self._wake_r:
+                    with contextlib.suppress(EOFError, OSError):
+                        while self._wake_r.poll():
+                            self._wake_r.recv_bytes()
+                    continue
+                r = obj if obj in self._running else sentinels.get(obj)
+                if r is None or r not in self._running:
+                    continue
+                proc, conn, fut = self._running[r]
+                try:
+                    kind, value = conn.recv()
+                except (EOFError, OSError):
+                    proc.join(5)
+                    kind, value = "died", proc.exitcode
+                proc.join(5)
+                with self._cv:
+                    self._running.pop(r, None)
+                conn.close()
+                if kind == "ok":
+                    fut.set_result(value)
+                elif kind == "error":
+                    fut.set_exception(value)
+                else:
+                    how = (
+                        f"killed by signal {-value}"
+                        if value is not None and value < 0
+                        else f"exit code {value}"
+                    )
+                    fut.set_exception(WorkerDied(f"the run's process died ({how})"))
+
+    def terminate(self) -> None:
+        """Kill every running run's process and cancel the queued ones."""
+        with self._cv:
+            for fut, _, _ in self._queue:
+                fut.cancel()
+            self._queue.clear()
+            procs = [proc for proc, _, _ in self._running.values()]
+        for proc in procs:
+            with contextlib.suppress(Exception):
+                proc.kill()
+        self._wake()
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        with self._cv:
+            self._shutdown = True
+            if cancel_futures:
+                for fut, _, _ in self._queue:
+                    fut.cancel()
+                self._queue.clear()
+        self._wake()
+        if wait:
+            self._thread.join()
 
 
 # --------------------------------------------------------------------------------------------
@@ -983,21 +1148,12 @@ def open_executor(jobs: int | None = None, dask: str | None = None) -> Iterator[
     if dask is None:
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init)
-
-        def abort() -> None:
-            # concurrent.futures cannot stop a running task; end the workers (3.14 has a
-            # public terminate_workers, older versions keep them in _processes).
-            if hasattr(pool, "terminate_workers"):
-                pool.terminate_workers()
-                return
-            for proc in list((getattr(pool, "_processes", None) or {}).values()):
-                with contextlib.suppress(Exception):
-                    proc.terminate()
-            pool.shutdown(wait=False, cancel_futures=True)
-
+        if "forkserver" in methods:
+            # Imported once in the forkserver, so that each run's process starts warm.
+            ctx.set_forkserver_preload(["mtvsim.sim.runner"])
+        pool = _RunProcesses(jobs, ctx)
         try:
-            yield _Engine(pool, abort, f"process pool, {jobs} workers")
+            yield _Engine(pool, pool.terminate, f"one process per run, {jobs} at a time")
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         return
@@ -1241,16 +1397,42 @@ def run_campaign(
     Raises
     ------
     InputError
-        ``out_dir`` holds another campaign, or results without ``resume``.
+        ``out_dir`` holds another campaign, or results without ``resume``; ``LogBusy``:
+        another process is running a campaign in ``out_dir`` (its lock ``.campaign.lock``).
 
     Notes
     -----
-    Process-pool workers start by ``forkserver`` (``spawn`` where there is none), never by
-    a bare ``fork`` of this possibly threaded process; a script that calls this function must
-    guard its entry point with ``if __name__ == "__main__":``.
+    Each run has its own process, started by ``forkserver`` (``spawn`` where there is none),
+    never by a bare ``fork`` of this possibly threaded process; a script that calls this
+    function must guard its entry point with ``if __name__ == "__main__":``. A run whose
+    process dies is recorded ``failed`` (reason ``worker: ...``, run again by ``--resume``)
+    and the others go on; the processes die with the campaign (see :func:`_worker_init`).
     """
     t0 = time.perf_counter()
     out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(
+            f"-o {out}: cannot create the folder ({exc.strerror}); choose one you can write to"
+        ) from None
+    lock = WriterLock(
+        out,
+        f"campaign {campaign.name!r}",
+        lock_path=out / ".campaign.lock",
+        what="another mtvsim campaign is running in this folder",
+    )
+    try:
+        return _run_campaign_locked(
+            campaign, out, t0, jobs, dask, resume, timeout_s, run_fn, on_start, on_result, only
+        )
+    finally:
+        lock.release()
+
+
+def _run_campaign_locked(
+    campaign, out, t0, jobs, dask, resume, timeout_s, run_fn, on_start, on_result, only
+) -> CampaignResult:
     runs_dir = out / "runs"
     index_path = out / INDEX_NAME
     manifest = _manifest(campaign)
@@ -1343,12 +1525,12 @@ def run_campaign(
 def _result_of(fut: Future, index: int) -> dict[str, Any]:
     try:
         return fut.result()
-    except BrokenProcessPool as exc:
+    except (WorkerDied, BrokenProcessPool) as exc:
         return {
             "run": index,
             "status": "failed",
             "summary": None,
-            "reason": f"worker: the worker process died ({exc})",
+            "reason": f"worker: {exc}",
         }
     except Exception as exc:  # the engine failed to run the task (e.g. a lost Dask worker)
         text = " ".join(str(exc).split())

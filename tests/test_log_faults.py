@@ -1,0 +1,291 @@
+"""Fault injection on the run log: kills at random moments, full disks, two writers, -o onto
+an input. What must hold is in the README's "What mtvsim guarantees"."""
+
+from __future__ import annotations
+
+import errno
+import json
+import multiprocessing as mp
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from mtvsim.cli.main import cli
+from mtvsim.io import log as logmod
+from mtvsim.io.log import STATUSES, LogBusy, LogDiskFull, LogWriter, open_log
+from mtvsim.io.mission import parse_mission
+from mtvsim.sim.runner import run_mission
+
+REPO = Path(__file__).resolve().parents[1]
+
+# One leg of 600 m: about a second of wall time, so that kills land in every phase of a run.
+ONE_LEG = """
+mission: one-leg
+bathymetry: {map}
+vehicle: {{model: mtv, speed_knots: 5, depth_ft: 20}}
+start: {{east_m: 2600, north_m: 1000, heading_deg: 0}}
+legs:
+  - {{name: north, east_m: 2600, north_m: 1600, heading_deg: 0}}
+time_limit_s: 600
+seed: 2
+"""
+
+
+def _mission_file(folder: Path, map_name: str = "narragansett") -> Path:
+    path = folder / "one_leg.yaml"
+    path.write_text(ONE_LEG.format(map=map_name))
+    return path
+
+
+def _info(path: Path) -> dict:
+    res = CliRunner().invoke(cli, ["info", str(path), "--json"])
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout)
+
+
+def _read_every_table(path: Path) -> None:
+    with open_log(path) as log:
+        for ds in log.datasets():
+            log.array(ds)
+        for g in ("vehicle", "autopilot", "mpc", "planner/plans", "events"):
+            if log.has(g):
+                cols = log.table(g)
+                assert len({len(v) for v in cols.values()}) <= 1, g  # whole rows only
+
+
+# -- two writers ------------------------------------------------------------------------------
+
+
+def test_a_second_writer_gets_exit_2_and_the_first_log_is_untouched(tmp_path):
+    mission = _mission_file(tmp_path)
+    path = tmp_path / "same.h5"
+    first = LogWriter(path, mission_text="first", seed=1, label="mission 'first'")
+    first.table("vehicle", {"t": "s"})
+    first.append("vehicle", t=np.arange(10.0))
+    first.flush()
+    before = path.read_bytes()
+    res = CliRunner().invoke(cli, ["run", str(mission), "-o", str(path), "--quiet"])
+    assert res.exit_code == 2, res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "another mtvsim run" in lines[0] and "'first'" in lines[0]
+    assert str(os.getpid()) in lines[0]  # names the other run's process
+    assert path.read_bytes() == before  # nothing truncated, nothing written
+    with pytest.raises(LogBusy):
+        LogWriter(path)
+    first.append("vehicle", t=np.arange(10.0, 20.0))
+    first.finish("complete")
+    with open_log(path) as log:
+        assert log.status == "complete" and log.attrs["mission"] == "first"
+        np.testing.assert_array_equal(log.table("vehicle")["t"], np.arange(20.0))
+    LogWriter(path).finish("complete")  # the lock went with the first writer
+
+
+@pytest.mark.slow
+def test_two_concurrent_mtvsim_runs_exit_2_for_the_second(tmp_path):
+    """The same with two real processes: the second starts while the first is flying (Fig.
+    11's mission: long enough to outlast the second's start-up)."""
+    mission = _mission_file(tmp_path)
+    long_mission = REPO / "missions" / "four_legs_current.yaml"
+    path = tmp_path / "both.h5"
+    cmd = [sys.executable, "-m", "mtvsim.cli", "run", "-o", str(path), "--quiet"]
+    first = subprocess.Popen([*cmd, str(long_mission)], stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_until_flying(path, first)
+        second = subprocess.run([*cmd, str(mission)], capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2, second.stderr
+        assert len(second.stderr.strip().splitlines()) == 1, second.stderr
+        assert f"pid {first.pid}" in second.stderr
+        _, err = first.communicate(timeout=300)
+    finally:
+        first.kill()
+    assert first.returncode == 0, err
+    with open_log(path) as log:
+        assert log.status == "complete" and log.rows("vehicle") > 0
+    _read_every_table(path)
+
+
+def _wait_until_flying(path: Path, proc, timeout_s: float = 180.0) -> None:
+    """Until the log on disk has its first vehicle rows (readable while being written)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, "the run ended before it was seen flying"
+        if path.exists():
+            try:
+                with open_log(path) as log:
+                    if log.rows("vehicle") > 0:
+                        return
+            except Exception:  # between creation and the first flush
+                pass
+        time.sleep(0.05)
+    raise AssertionError("the run was never seen flying")
+
+
+# -- the log never replaces an input ------------------------------------------------------
+
+
+@pytest.mark.parametrize("target", ["mission", "map", "rejected mission"])
+def test_o_onto_an_input_is_exit_2_and_the_inputs_are_byte_identical(tmp_path, target):
+    grid = tmp_path / "bay.npz"
+    shutil.copy(REPO / "bathymetry" / "narragansett.npz", grid)
+    mission = _mission_file(tmp_path, str(grid))
+    if target == "rejected mission":
+        mission.write_text(mission.read_text() + "no_such_key: 1\n")
+    before = {p: p.read_bytes() for p in (mission, grid)}
+    out = grid if target == "map" else mission
+    res = CliRunner().invoke(cli, ["run", str(mission), "-o", str(out), "--quiet"])
+    assert res.exit_code == 2, res.output
+    assert len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.output
+    assert "input" in res.stderr
+    assert {p: p.read_bytes() for p in before} == before
+    assert not list(tmp_path.glob(".*.new"))  # nothing was even started
+
+
+# -- a full disk ----------------------------------------------------------------------------
+
+
+def test_a_simulated_full_disk_ends_the_run_failed_and_the_log_readable(tmp_path, monkeypatch):
+    """The writer sees the file system run out of room in the middle of the run."""
+    real = os.statvfs
+    path = tmp_path / "full.h5"
+
+    class Full:
+        f_bavail, f_frsize = 1, 4096
+
+    def statvfs(p):
+        # The disk fills up once the first vehicle rows are on it (read while being written).
+        if path.exists():
+            with open_log(path) as log:
+                if log.rows("vehicle") > 0:
+                    return Full()
+        return real(p)
+
+    monkeypatch.setattr(logmod.os, "statvfs", statvfs)
+    mission = _mission_file(tmp_path)
+    res = CliRunner().invoke(cli, ["run", str(mission), "-o", str(path), "--quiet"])
+    assert res.exit_code == 3, res.output
+    assert res.stderr.strip().splitlines() == [res.stderr.strip()]
+    assert "disk full" in res.stderr and "Traceback" not in res.output
+    monkeypatch.setattr(logmod.os, "statvfs", real)
+    doc = _info(path)
+    assert doc["status"] == "failed" and doc["reason"] == "disk full"
+    with open_log(path) as log:
+        assert log.rows("vehicle") > 0  # what was flushed before is there
+    _read_every_table(path)
+
+
+def test_enospc_from_hdf5_itself_raises_disk_full_once_and_keeps_the_last_flush(
+    tmp_path, monkeypatch
+):
+    """A write that fails anyway (the disk filled between the check and the write)."""
+    path = tmp_path / "enospc.h5"
+    w = LogWriter(path, flush_rows=10)
+    w.table("vehicle", {"t": "s"})
+    w.append("vehicle", t=np.arange(10.0))  # flushed: 10 rows on disk
+
+    def fail(self, blocks):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(logmod._Table, "write", fail)
+    with pytest.raises(LogDiskFull, match="disk full"):
+        w.append("vehicle", t=np.arange(10.0, 20.0))
+    w.append("vehicle", t=np.arange(3.0))  # later writes are skipped, not raised again
+    w.finish("complete")
+    with open_log(path) as log:
+        assert log.status in ("running", "failed")
+        np.testing.assert_array_equal(log.table("vehicle")["t"], np.arange(10.0))
+
+
+def _can_mount_tmpfs() -> str | None:
+    if not sys.platform.startswith("linux") or shutil.which("unshare") is None:
+        return "needs Linux and unshare(1) to mount a private tmpfs"
+    probe = subprocess.run(
+        ["unshare", "-rm", "sh", "-c", "d=$(mktemp -d) && mount -t tmpfs -o size=64k tmpfs $d"],
+        capture_output=True,
+        text=True,
+    )
+    return None if probe.returncode == 0 else f"cannot mount a tmpfs: {probe.stderr.strip()}"
+
+
+@pytest.mark.slow
+def test_a_real_full_disk_on_a_small_tmpfs(tmp_path):
+    why = _can_mount_tmpfs()
+    if why:
+        pytest.skip(why)
+    mission = _mission_file(tmp_path)
+    mnt = tmp_path / "mnt"
+    mnt.mkdir()
+    py = sys.executable
+    # The tmpfs lives as long as the namespace: run, then read the log, inside it.
+    script = (
+        f"mount -t tmpfs -o size=700k tmpfs {mnt} && "
+        f"{py} -m mtvsim.cli run {mission} -o {mnt}/x.h5 --quiet 2>{tmp_path}/err; "
+        f"echo $? > {tmp_path}/rc; "
+        f"{py} -m mtvsim.cli info {mnt}/x.h5 --json > {tmp_path}/info.json"
+    )
+    subprocess.run(["unshare", "-rm", "sh", "-c", script], check=True, timeout=600)
+    assert (tmp_path / "rc").read_text().strip() == "3"
+    err = (tmp_path / "err").read_text().strip()
+    assert len(err.splitlines()) == 1 and "disk full" in err, err
+    doc = json.loads((tmp_path / "info.json").read_text())
+    assert doc["status"] == "failed" and doc["reason"] == "disk full"
+
+
+# -- kills at random moments ------------------------------------------------------------------
+
+
+def _fly(mission_text: str, path: str) -> None:
+    run_mission(parse_mission(mission_text, source="one_leg.yaml"), path)
+
+
+@pytest.mark.slow
+def test_50_sigkills_at_random_moments_leave_logs_that_info_reads(tmp_path):
+    """Each run is forked from this (warm) process, so a kill costs a fraction of a second
+    instead of the 1–2 s start-up of a new ``mtvsim run``; the writer is the same code."""
+    text = ONE_LEG.format(map="narragansett").replace("north_m: 1600", "north_m: 1300")
+    ctx = mp.get_context("fork")
+    path = tmp_path / "kill.h5"
+    t0 = time.perf_counter()
+    p = ctx.Process(target=_fly, args=(text, str(path)))
+    p.start()
+    p.join(300)
+    wall = time.perf_counter() - t0
+    assert p.exitcode == 0 and open_log(path).status == "complete"
+    rng = random.Random(16)
+    statuses = []
+    for _ in range(50):
+        p = ctx.Process(target=_fly, args=(text, str(path)))
+        p.start()
+        time.sleep(rng.uniform(0.0, 1.1 * wall))
+        os.kill(p.pid, signal.SIGKILL)
+        p.join(30)
+        doc = _info(path)  # the new log, or the previous one if killed before the rename
+        assert doc["status"] in STATUSES
+        statuses.append(doc["status"])
+        _read_every_table(path)
+    assert "running" in statuses  # most kills land mid-flight
+
+
+@pytest.mark.slow
+def test_sigkill_of_mtvsim_run_processes_leaves_readable_logs(tmp_path):
+    """A few kills of the real command too (start-up included)."""
+    mission = _mission_file(tmp_path)
+    rng = random.Random(3)
+    for k in range(3):
+        path = tmp_path / f"k{k}.h5"
+        cmd = [sys.executable, "-m", "mtvsim.cli", "run", str(mission), "-o", str(path)]
+        proc = subprocess.Popen([*cmd, "--quiet"], stderr=subprocess.DEVNULL)
+        _wait_until_flying(path, proc)
+        time.sleep(rng.uniform(0.0, 0.5))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(30)
+        assert _info(path)["status"] in ("running", "complete")
+        _read_every_table(path)

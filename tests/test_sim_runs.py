@@ -167,11 +167,19 @@ def test_sigint_leaves_a_readable_interrupted_log(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 120
-    while not log_path.exists() and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.1)
-    time.sleep(1.5)  # flying by now (the log is created before the first step)
-    assert proc.poll() is None, "the run ended before it could be interrupted"
+    # Flying once the first vehicle rows are on disk (the log is readable while it is being
+    # written): not a fixed time, which an empty numba cache (15 s of compiling) outlasts.
+    deadline = time.monotonic() + 300
+    flying = False
+    while not flying and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        if log_path.exists():
+            try:
+                with open_log(log_path) as log:
+                    flying = log.rows("vehicle") > 0
+            except Exception:  # renamed into place but not yet readable
+                pass
+    assert flying and proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

@@ -180,7 +180,7 @@ def info(log_file: Path, as_json: bool) -> None:
         return
     console = Console()
     console.print(
-        f"[bold]{log_file}[/]: status {doc['status']}"
+        f"[bold]{log_file}[/]: {kind} log, status {doc['status']}"
         + (f" ({doc['reason']})" if doc["reason"] else "")
         + f", seed {doc['seed']}"
     )

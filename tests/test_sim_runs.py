@@ -168,20 +168,24 @@ def test_sigint_leaves_a_readable_interrupted_log(tmp_path):
         text=True,
     )
     # Flying once the first vehicle rows are on disk (the log is readable while it is being
-    # written): not a fixed time, which an empty numba cache (15 s of compiling) outlasts.
-    deadline = time.monotonic() + 300
-    flying = False
-    while not flying and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.05)
-        if log_path.exists():
-            try:
-                with open_log(log_path) as log:
-                    flying = log.rows("vehicle") > 0
-            except Exception:  # renamed into place but not yet readable
-                pass
-    assert flying and proc.poll() is None, "the run ended before it could be interrupted"
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    # written): not a fixed time, which an empty numba cache (15 s of compiling alone, minutes
+    # on a loaded machine) outlasts.
+    try:
+        deadline = time.monotonic() + 900
+        flying = False
+        while not flying and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+            if log_path.exists():
+                try:
+                    with open_log(log_path) as log:
+                        flying = log.rows("vehicle") > 0
+                except Exception:  # renamed into place but not yet readable
+                    pass
+        assert flying and proc.poll() is None, "the run ended before it could be interrupted"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     with open_log(log_path) as log:

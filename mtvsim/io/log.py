@@ -728,7 +728,10 @@ class LogReader:
         what = {
             "mission": "a mission log",
             "maneuver": f"a manoeuvre log ({_plain(self._file.attrs.get('maneuver', '?'))})",
-            "mission-setup": "a mission log without a flown step (it ended during set-up)",
+            "mission-setup": (
+                "a mission log without a flown step on disk (it ended during set-up,"
+                " or was killed before its first flush)"
+            ),
         }.get(kind, f"an mtvsim log of kind {kind!r}")
         reason = str(_plain(self._file.attrs.get("reason", "")) or "")
         return f"{self.path}: {what}, status {self.status}" + (f" ({reason})" if reason else "")

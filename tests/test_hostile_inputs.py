@@ -353,4 +353,4 @@ def test_info_on_a_log_with_a_damaged_summary(place, tmp_path):
     damaged.write_bytes((place / "log.h5").read_bytes())
     with h5py.File(damaged, "r+") as f:
         f.attrs["summary"] = "{not json"
-    one_line(invoke("info", str(damaged)), "damaged.h5", "summary is not readable JSON")
+    one_line(invoke("info", str(damaged)), "damaged.h5", "summary attribute is not JSON")

@@ -14,7 +14,7 @@ from rich.text import Text
 
 from mtvsim.cli.outputs import SEED, check_output_file, safe_file_stem
 from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED, InputError
-from mtvsim.io.log import open_log
+from mtvsim.io.log import check_not_an_input, open_log
 from mtvsim.io.mission import load_mission, parse_mission
 from mtvsim.plot.tables import group_plan_rows, num
 from mtvsim.sim.runner import run_mission
@@ -59,6 +59,8 @@ def run(
     Exit code 0 when every leg is reached, 3 when the run fails (grounding, collision, no
     path, time limit), 130 when interrupted; the log's ``status`` says the same.
     """
+    if log_path is not None and mission_file is not None:
+        check_not_an_input(log_path, [mission_file])  # before anything is read or written
     mission = load_mission(mission_file) if mission_file else _default_mission()
     # The mission name is free text: the default log is a safe file name in this folder.
     log_path = log_path or Path(f"{safe_file_stem(mission.name)}.h5")
@@ -213,22 +215,18 @@ def info(log_file: Path, as_json: bool, show_all: bool) -> None:
 
     with open_log(log_file) as log:
         attrs = log.attrs
-        text = attrs.get("summary")
-        try:
-            summary = json.loads(text) if text else None
-        except ValueError as exc:  # a damaged summary attribute (not JSON)
-            raise InputError(
-                f"{log_file}: the log's summary is not readable JSON ({exc}); the log is damaged"
-            ) from None
+        summary = log.summary()  # one-line InputError for a summary that is not JSON
         datasets = {}
         for path in log.datasets():
             a = log.dataset_attrs(path)
             datasets[path] = {"units": a.get("units", ""), "frame": a.get("frame")}
         plans = planner_rows(log)
+        kind = log.kind
     doc = {
-        "status": attrs["status"],
+        "status": attrs.get("status", "running"),
         "reason": attrs.get("reason") or None,
-        "seed": attrs["seed"],
+        "kind": kind,
+        "seed": attrs.get("seed", -1),
         "schema_version": attrs["schema_version"],
         "mtvsim_version": attrs["mtvsim_version"],
         "summary": summary,
@@ -240,7 +238,7 @@ def info(log_file: Path, as_json: bool, show_all: bool) -> None:
         return
     console = Console()
     console.print(
-        f"[bold]{log_file}[/]: status {doc['status']}"
+        f"[bold]{log_file}[/]: {kind} log, status {doc['status']}"
         + (f" ({doc['reason']})" if doc["reason"] else "")
         + f", seed {doc['seed']}"
     )

@@ -130,14 +130,52 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=15, help="numba repeats (median)")
     ap.add_argument("--python-repeats", type=int, default=3, help="pure-Python repeats")
+    ap.add_argument("--speed-knots", type=float, default=5.0, help="speed for the turn radius")
+    ap.add_argument("--no-mission", action="store_true", help="skip the closed-loop mission")
     args = ap.parse_args(argv)
 
     grid = load_bathymetry("narragansett")
-    lat = HeadingLattice.from_bathymetry(grid, 8.0)
+    radius = mtv_turn_radius_m(args.speed_knots)
+    models = {
+        "paper": HeadingLattice.from_bathymetry(grid, 8.0),
+        "radius": HeadingLattice.from_bathymetry(grid, 8.0, turn_radius_m=radius),
+    }
+    lat = models["paper"]
     print(f"map {grid.name}: {grid.nx} x {grid.ny} cells of {grid.cell_m:g} m, min depth 8 m, ")
     print(f"lattice {lat.n_states} states; CPU seconds, medians; shared 2-core machine (noisy)")
-    names = ["initial", "replan", "alternate", "final", "final (fresh)"]
+    print(
+        f"turn models: paper (one 45° change per cell) and radius (R = {radius:.1f} m, the MTV "
+        f"at {args.speed_knots:g} kn: run {models['radius'].run.tolist()} moves after a turn)"
+    )
+    initial = {}
+    for model, lat in models.items():
+        print(f"\n######## turn model: {model} ########")
+        initial[model] = table(lat, args)
+    print("\ninitial plan, CPU time radius / paper (medians, same run):")
+    for algorithm in ("dstar-lite", "dstar", "astar"):
+        (tp, ep), (tr, er) = initial["paper"][algorithm], initial["radius"][algorithm]
+        print(
+            f"  {algorithm:<11} {tr * 1e3:8.3f} ms / {tp * 1e3:8.3f} ms = {tr / tp:5.2f}x   "
+            f"states {er} / {ep}"
+        )
+    if not args.no_mission:
+        mission_events()
+    return 0
 
+
+def mtv_turn_radius_m(speed_knots: float) -> float:
+    """The MTV's minimum turn radius [m] at a speed: ``V / r_max`` of its autopilot."""
+    from mtvsim.core.units import knots_to_mps
+    from mtvsim.planning.lattice import turn_radius_m
+    from mtvsim.vehicle import Vehicle, load_vehicle
+
+    return turn_radius_m(knots_to_mps(speed_knots), Vehicle(load_vehicle("mtv")).max_yaw_rate_rad_s)
+
+
+def table(lat: HeadingLattice, args) -> dict:
+    """Tab. 1 on one lattice; returns {algorithm: (initial CPU [s], states)}."""
+    names = ["initial", "replan", "alternate", "final", "final (fresh)"]
+    out = {}
     ev = events(lat)
     print(
         f"start {ev['start']}, target {ev['target']}; obstacle {ev['obstacle1']} seen from "
@@ -188,8 +226,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{statistics.median(r['initial'].seconds for r in runs['python']) * 1e3:.0f} ms "
             f"pure Python); re-plan {rep * 1e3:.3f} ms"
         )
-    mission_events()
-    return 0
+        out[algorithm] = (init, e0)
+    return out
 
 
 def mission_events() -> None:

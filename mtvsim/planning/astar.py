@@ -14,13 +14,13 @@ from numba import njit
 
 from mtvsim.planning.base import LatticePlanner
 from mtvsim.planning.heap import heap_new, heap_pop, heap_push
-from mtvsim.planning.lattice import DX, DY, lat_h, lat_move_cost
+from mtvsim.planning.lattice import lat_h, lat_pred_costs
 
 __all__ = ["AStarPlanner"]
 
 
 @njit(cache=True)
-def astar_search(mask, cf, nx, ny, cell, g, closed, start, goal):
+def astar_search(mask, cf, run, nx, ny, cell, g, closed, start, goal):
     """Backward A* from ``goal`` until ``start`` is closed. Returns the states expanded."""
     hk1, hk2, hid = heap_new(1024)
     hn = 0
@@ -36,19 +36,20 @@ def astar_search(mask, cf, nx, ny, cell, g, closed, start, goal):
         expanded += 1
         if u == start:
             break
-        c = u >> 3
         k = u & 7
-        iy = c // nx
-        ix = c - iy * nx
-        px = ix - DX[k]
-        py = iy - DY[k]
-        pcost = lat_move_cost(mask, cf, nx, ny, cell, px, py, k)
-        if pcost == np.inf:
-            continue
-        v = g[u] + pcost
-        pbase = (py * nx + px) * 8
+        b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
         for j in range(3):
-            s = pbase + ((k + 7 + j) & 7)
+            kprev = (k + 7 + j) & 7
+            if kprev == k:
+                if b1 < 0:
+                    continue
+                s = b1 + kprev
+                v = g[u] + c1
+            else:
+                if bn < 0:
+                    continue
+                s = bn + kprev
+                v = g[u] + cn
             if closed[s] == 0 and v < g[s]:
                 g[s] = v
                 hk1, hk2, hid, hn = heap_push(
@@ -63,13 +64,13 @@ class AStarPlanner(LatticePlanner):
     algorithm = "astar"
 
     def _search(self, start_id: int):
-        mask, cf, nx, ny = self._args
+        mask, cf, run, nx, ny = self._args
         self._pending.clear()
         n = self._lat.n_states
         g = np.full(n, np.inf)
         closed = np.zeros(n, dtype=np.uint8)
         expanded = self._k.astar_search(
-            mask, cf, nx, ny, self._lat.cell_m, g, closed, start_id, self._goal_id
+            mask, cf, run, nx, ny, self._lat.cell_m, g, closed, start_id, self._goal_id
         )
         cost = float(g[start_id]) if closed[start_id] else np.inf
         if not np.isfinite(cost):

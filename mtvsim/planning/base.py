@@ -63,6 +63,8 @@ def _warm_up(K: types.SimpleNamespace) -> None:
     mask = np.ones((3, 3), dtype=np.uint8)
     cf = np.ones((3, 3))
     cf.flags.writeable = False
+    run = np.ones(8, dtype=np.int64)
+    run.flags.writeable = False
     n, start, goal, inf = 72, 0, 32, np.inf
     g, rhs, in_open = np.full(n, inf), np.full(n, inf), np.zeros(n, dtype=np.uint8)
     hk1, hk2, hid = K.heap_new(16)
@@ -70,21 +72,25 @@ def _warm_up(K: types.SimpleNamespace) -> None:
     hk1, hk2, hid, hn = K.heap_push(hk1, hk2, hid, 0, K.lat_h(1.0, 3, start, goal), 0.0, goal)
     in_open[goal] = 1
     hk1, hk2, hid, hn, _ = K.dsl_compute_shortest_path(
-        mask, cf, 3, 3, 1.0, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, 0.0
+        mask, cf, run, 3, 3, 1.0, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, 0.0
     )
     affected = np.array([start], dtype=np.int64)
     K.dsl_apply_changes(
-        mask, cf, 3, 3, 1.0, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, 0.0, affected
+        mask, cf, run, 3, 3, 1.0, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, 0.0, affected
     )
-    K.lat_extract_min_succ(mask, cf, 3, 3, 1.0, g, start, goal, n)
+    K.lat_extract_min_succ(mask, cf, run, 3, 3, 1.0, g, start, goal, n)
     h, kk, t = np.full(n, inf), np.full(n, inf), np.zeros(n, dtype=np.uint8)
     b = np.full(n, -1, dtype=np.int32)
     hk1, hk2, hid = K.heap_new(16)
     hk1, hk2, hid, hn = K.dstar_insert(h, kk, t, hk1, hk2, hid, 0, goal, 0.0)
-    hk1, hk2, hid, hn, _ = K.dstar_run(mask, cf, 3, 3, 1.0, h, kk, t, b, hk1, hk2, hid, hn, start)
-    K.dstar_modify(mask, cf, 3, 3, 1.0, h, kk, t, hk1, hk2, hid, hn, affected)
-    K.dstar_follow(mask, cf, 3, 3, 1.0, b, start, goal, n)
-    K.astar_search(mask, cf, 3, 3, 1.0, np.full(n, inf), np.zeros(n, dtype=np.uint8), start, goal)
+    hk1, hk2, hid, hn, _ = K.dstar_run(
+        mask, cf, run, 3, 3, 1.0, h, kk, t, b, hk1, hk2, hid, hn, start
+    )
+    K.dstar_modify(mask, cf, run, 3, 3, 1.0, h, kk, t, hk1, hk2, hid, hn, affected)
+    K.dstar_follow(mask, cf, run, 3, 3, 1.0, b, start, goal, n)
+    K.astar_search(
+        mask, cf, run, 3, 3, 1.0, np.full(n, inf), np.zeros(n, dtype=np.uint8), start, goal
+    )
 
 
 class LatticePlanner:
@@ -113,7 +119,8 @@ class LatticePlanner:
             _warm_up(self._k)
         self.backend = backend
         self._pending: list[tuple[int, int]] = []
-        self._args = (self._lat.raw_mask, self._lat.cost_factor, self._lat.nx, self._lat.ny)
+        lat = self._lat
+        self._args = (lat.raw_mask, lat.cost_factor, lat.run, lat.nx, lat.ny)
 
     # ------------------------------------------------------------------ protocol
     @property
@@ -189,7 +196,7 @@ class LatticePlanner:
                 reason="internal planner error: path extraction failed (please report)",
                 algorithm=self.algorithm,
             )
-        st = self._lat.states_of(ids)
+        st = self._lat.expand(ids)
         return Plan(
             states=st,
             waypoints=self._lat.waypoints(st),
@@ -205,9 +212,9 @@ class LatticePlanner:
         raise NotImplementedError
 
     def _extract_min_succ(self, g: np.ndarray, start_id: int) -> np.ndarray | None:
-        mask, cf, nx, ny = self._args
+        mask, cf, run, nx, ny = self._args
         ids, n = self._k.lat_extract_min_succ(
-            mask, cf, nx, ny, self._lat.cell_m, g, start_id, self._goal_id, self._lat.n_states
+            mask, cf, run, nx, ny, self._lat.cell_m, g, start_id, self._goal_id, self._lat.n_states
         )
         return None if n < 0 else ids[:n].copy()
 

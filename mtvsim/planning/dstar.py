@@ -24,7 +24,7 @@ from numba import njit
 
 from mtvsim.planning.base import LatticePlanner
 from mtvsim.planning.heap import heap_pop, heap_push
-from mtvsim.planning.lattice import DX, DY, lat_move_cost
+from mtvsim.planning.lattice import DX, DY, lat_run_cost, lat_succ
 
 __all__ = ["DStarPlanner"]
 
@@ -59,7 +59,19 @@ def dstar_insert(h, kk, t, hk1, hk2, hid, hn, x, h_new):
 
 
 @njit(cache=True)
-def dstar_process_state(mask, cf, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn):
+def dstar_pred_cell(run, nx, ny, ix, iy, k, kprev):
+    """Cell id of the predecessor ``(·, kprev)`` of a state in cell ``(ix, iy)`` heading
+    ``k``, and the moves of that transition; ``(-1, n)`` if off the map."""
+    n = 1 if kprev == k else run[k]
+    px = ix - n * DX[k]
+    py = iy - n * DY[k]
+    if px < 0 or px >= nx or py < 0 or py >= ny:
+        return -1, n
+    return py * nx + px, n
+
+
+@njit(cache=True)
+def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn):
     """Stentz's PROCESS-STATE. Returns ``(hk1, hk2, hid, hn, processed)``."""
     while hn > 0:
         x = hid[0]
@@ -79,57 +91,52 @@ def dstar_process_state(mask, cf, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn):
     if k_old < h[x]:
         # RAISE: try to lower h(X) through successors already at or below k_old.
         for j in range(3):
-            kp = (kx + 7 + j) & 7
-            cost = lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp)
-            if cost < np.inf:
-                y = ((iy + DY[kp]) * nx + ix + DX[kp]) * 8 + kp
+            y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
+            if y >= 0:
                 if t[y] != 0 and h[y] <= k_old and h[x] > h[y] + cost:
                     b[x] = y
                     h[x] = h[y] + cost
-    px = ix - DX[kx]
-    py = iy - DY[kx]
-    pcost = lat_move_cost(mask, cf, nx, ny, cell, px, py, kx)
-    pbase = (py * nx + px) * 8
-    pvalid = px >= 0 and px < nx and py >= 0 and py < ny
-    if k_old == h[x]:
-        # LOWER: every predecessor Y takes the cost through X if it is better or b(Y) = X.
-        if pvalid:
-            hn_y = h[x] + pcost
-            for j in range(3):
-                y = pbase + ((kx + 7 + j) & 7)
-                if t[y] == 0:
-                    if pcost < np.inf:
-                        b[y] = x
-                        hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-                elif (b[y] == x and h[y] != hn_y) or (b[y] != x and h[y] > hn_y):
+    lower = k_old == h[x]
+    for j in range(3):
+        # Predecessor Y of X (arc Y -> X): straight from c - d(k), turning from c - run·d(k).
+        kprev = (kx + 7 + j) & 7
+        pc, n = dstar_pred_cell(run, nx, ny, ix, iy, kx, kprev)
+        if pc < 0:
+            continue
+        py = pc // nx
+        pcost = lat_run_cost(mask, cf, nx, ny, cell, pc - py * nx, py, kx, n)
+        hn_y = h[x] + pcost
+        y = pc * 8 + kprev
+        if lower:
+            # LOWER: Y takes the cost through X if it is better or b(Y) = X.
+            if t[y] == 0:
+                if pcost < np.inf:
                     b[y] = x
                     hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-    else:
-        if pvalid:
-            hn_y = h[x] + pcost
-            for j in range(3):
-                y = pbase + ((kx + 7 + j) & 7)
-                if t[y] == 0:
-                    if pcost < np.inf:
-                        b[y] = x
-                        hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-                elif b[y] == x and h[y] != hn_y:
+            elif (b[y] == x and h[y] != hn_y) or (b[y] != x and h[y] > hn_y):
+                b[y] = x
+                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
+        else:
+            if t[y] == 0:
+                if pcost < np.inf:
                     b[y] = x
                     hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-                elif b[y] != x and h[y] > hn_y:
-                    hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, x, h[x])
+            elif b[y] == x and h[y] != hn_y:
+                b[y] = x
+                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
+            elif b[y] != x and h[y] > hn_y:
+                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, x, h[x])
+    if not lower:
         for j in range(3):
-            kp = (kx + 7 + j) & 7
-            cost = lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp)
-            if cost < np.inf:
-                y = ((iy + DY[kp]) * nx + ix + DX[kp]) * 8 + kp
+            y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
+            if y >= 0:
                 if b[y] != x and h[x] > h[y] + cost and t[y] == 2 and h[y] > k_old:
                     hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, h[y])
     return hk1, hk2, hid, hn, True
 
 
 @njit(cache=True)
-def dstar_run(mask, cf, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, start):
+def dstar_run(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, start):
     """PROCESS-STATE until the start is CLOSED with ``k_min >= h(start)`` or OPEN is empty."""
     expanded = 0
     while True:
@@ -143,7 +150,7 @@ def dstar_run(mask, cf, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, start):
         if t[start] == 2 and hk1[0] >= h[start]:
             break
         hk1, hk2, hid, hn, ok = dstar_process_state(
-            mask, cf, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn
+            mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn
         )
         if not ok:
             break
@@ -152,7 +159,7 @@ def dstar_run(mask, cf, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, start):
 
 
 @njit(cache=True)
-def dstar_modify(mask, cf, nx, ny, cell, h, kk, t, hk1, hk2, hid, hn, affected):
+def dstar_modify(mask, cf, run, nx, ny, cell, h, kk, t, hk1, hk2, hid, hn, affected):
     """MODIFY-COST for every arc out of the affected states: re-open CLOSED arc heads."""
     for i in range(affected.shape[0]):
         u = affected[i]
@@ -162,8 +169,9 @@ def dstar_modify(mask, cf, nx, ny, cell, h, kk, t, hk1, hk2, hid, hn, affected):
         ix = c - iy * nx
         for j in range(3):
             kp = (k + 7 + j) & 7
-            jx = ix + DX[kp]
-            jy = iy + DY[kp]
+            n = 1 if kp == k else run[kp]
+            jx = ix + n * DX[kp]
+            jy = iy + n * DY[kp]
             if jx < 0 or jx >= nx or jy < 0 or jy >= ny:
                 continue
             v = (jy * nx + jx) * 8 + kp
@@ -173,7 +181,7 @@ def dstar_modify(mask, cf, nx, ny, cell, h, kk, t, hk1, hk2, hid, hn, affected):
 
 
 @njit(cache=True)
-def dstar_follow(mask, cf, nx, ny, cell, b, start, goal, max_len):
+def dstar_follow(mask, cf, run, nx, ny, cell, b, start, goal, max_len):
     """Back-pointer chain from ``start`` to ``goal``; ``(ids, n)``, ``n = -1`` if broken."""
     out = np.empty(64, np.int64)
     out[0] = start
@@ -219,7 +227,7 @@ class DStarPlanner(LatticePlanner):
 
     def _search(self, start_id: int):
         K = self._k
-        mask, cf, nx, ny = self._args
+        mask, cf, run, nx, ny = self._args
         cell = self._lat.cell_m
         if self._h is None:
             self._initialize()
@@ -227,17 +235,17 @@ class DStarPlanner(LatticePlanner):
             affected = self._lat.affected_states_of(self._pending)
             self._pending.clear()
             self._hk1, self._hk2, self._hid, self._hn = K.dstar_modify(
-                mask, cf, nx, ny, cell, self._h, self._kk, self._t,
+                mask, cf, run, nx, ny, cell, self._h, self._kk, self._t,
                 self._hk1, self._hk2, self._hid, self._hn, affected,
             )  # fmt: skip
         self._hk1, self._hk2, self._hid, self._hn, expanded = K.dstar_run(
-            mask, cf, nx, ny, cell, self._h, self._kk, self._t, self._b,
+            mask, cf, run, nx, ny, cell, self._h, self._kk, self._t, self._b,
             self._hk1, self._hk2, self._hid, self._hn, start_id,
         )  # fmt: skip
         cost = float(self._h[start_id]) if self._t[start_id] != NEW else np.inf
         if not np.isfinite(cost):
             return np.inf, None, int(expanded)
         ids, n = K.dstar_follow(
-            mask, cf, nx, ny, cell, self._b, start_id, self._goal_id, self._lat.n_states
+            mask, cf, run, nx, ny, cell, self._b, start_id, self._goal_id, self._lat.n_states
         )
         return cost, (None if n < 0 else ids[:n].copy()), int(expanded)

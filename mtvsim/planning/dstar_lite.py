@@ -23,7 +23,7 @@ from numba import njit
 
 from mtvsim.planning.base import LatticePlanner
 from mtvsim.planning.heap import heap_pop, heap_push
-from mtvsim.planning.lattice import DX, DY, lat_h, lat_move_cost
+from mtvsim.planning.lattice import lat_h, lat_pred_costs, lat_succ
 
 __all__ = ["DStarLitePlanner"]
 
@@ -37,18 +37,12 @@ def dsl_calculate_key(g, rhs, s, start, km, nx, cell):
 
 
 @njit(cache=True)
-def dsl_min_succ(mask, cf, nx, ny, cell, g, s):
+def dsl_min_succ(mask, cf, run, nx, ny, cell, g, s):
     """``min over successors s′ of c(s, s′) + g(s′)`` [m] (inf if none)."""
-    c = s >> 3
-    k = s & 7
-    iy = c // nx
-    ix = c - iy * nx
     best = np.inf
     for j in range(3):
-        kp = (k + 7 + j) & 7
-        cost = lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp)
-        if cost < np.inf:
-            t = ((iy + DY[kp]) * nx + ix + DX[kp]) * 8 + kp
+        t, cost = lat_succ(mask, cf, run, nx, ny, cell, s, j)
+        if t >= 0:
             v = cost + g[t]
             if v < best:
                 best = v
@@ -69,7 +63,7 @@ def dsl_update_vertex(g, rhs, in_open, hk1, hk2, hid, hn, u, start, km, nx, cell
 
 @njit(cache=True)
 def dsl_compute_shortest_path(
-    mask, cf, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, km
+    mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, km
 ):
     """The paper's ComputeShortestPath (optimized). Returns ``(hk1, hk2, hid, hn, expanded)``."""
     expanded = 0
@@ -93,43 +87,53 @@ def dsl_compute_shortest_path(
             hn = heap_pop(hk1, hk2, hid, hn)
             hk1, hk2, hid, hn = heap_push(hk1, hk2, hid, hn, kn1, kn2, u)
             continue
-        c = u >> 3
         k = u & 7
-        iy = c // nx
-        ix = c - iy * nx
-        # Predecessors of (c, k): the three states (c - d(k), j), j in k-1..k+1, all with
-        # the same move cost c(c - d(k), k).
-        px = ix - DX[k]
-        py = iy - DY[k]
-        pcost = lat_move_cost(mask, cf, nx, ny, cell, px, py, k)
-        pbase = (py * nx + px) * 8
+        # Predecessors of (c, k): (c - d(k), k) at cost c1 and the two turning ones
+        # (c - run[k]·d(k), k ± 1) at cost cn (see lat_pred_costs).
+        b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
         expanded += 1
         if g[u] > rhs[u]:
             g[u] = rhs[u]
             hn = heap_pop(hk1, hk2, hid, hn)
             in_open[u] = 0
-            if pcost < np.inf:
-                v = pcost + g[u]
-                for j in range(3):
-                    s = pbase + ((k + 7 + j) & 7)
-                    if s != goal and v < rhs[s]:
-                        rhs[s] = v
-                        hk1, hk2, hid, hn = dsl_update_vertex(
-                            g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
-                        )
+            for j in range(3):
+                kprev = (k + 7 + j) & 7
+                if kprev == k:
+                    if b1 < 0:
+                        continue
+                    s = b1 + kprev
+                    v = c1 + g[u]
+                else:
+                    if bn < 0:
+                        continue
+                    s = bn + kprev
+                    v = cn + g[u]
+                if s != goal and v < rhs[s]:
+                    rhs[s] = v
+                    hk1, hk2, hid, hn = dsl_update_vertex(
+                        g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
+                    )
         else:
             g_old = g[u]
             g[u] = np.inf
             hn = heap_pop(hk1, hk2, hid, hn)  # u's entry; update_vertex(u) below re-inserts
-            if pcost < np.inf:
-                v = pcost + g_old
-                for j in range(3):
-                    s = pbase + ((k + 7 + j) & 7)
-                    if s != goal and rhs[s] == v:
-                        rhs[s] = dsl_min_succ(mask, cf, nx, ny, cell, g, s)
-                        hk1, hk2, hid, hn = dsl_update_vertex(
-                            g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
-                        )
+            for j in range(3):
+                kprev = (k + 7 + j) & 7
+                if kprev == k:
+                    if b1 < 0:
+                        continue
+                    s = b1 + kprev
+                    v = c1 + g_old
+                else:
+                    if bn < 0:
+                        continue
+                    s = bn + kprev
+                    v = cn + g_old
+                if s != goal and rhs[s] == v:
+                    rhs[s] = dsl_min_succ(mask, cf, run, nx, ny, cell, g, s)
+                    hk1, hk2, hid, hn = dsl_update_vertex(
+                        g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
+                    )
             # u itself (no self-loops on the lattice, so its rhs stands)
             hk1, hk2, hid, hn = dsl_update_vertex(
                 g, rhs, in_open, hk1, hk2, hid, hn, u, start, km, nx, cell
@@ -139,14 +143,14 @@ def dsl_compute_shortest_path(
 
 @njit(cache=True)
 def dsl_apply_changes(
-    mask, cf, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, km, affected
+    mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, km, affected
 ):
     """Edge-cost changes: recompute ``rhs`` of every affected source state, UpdateVertex."""
     for i in range(affected.shape[0]):
         u = affected[i]
         if u == goal:
             continue
-        r = dsl_min_succ(mask, cf, nx, ny, cell, g, u)
+        r = dsl_min_succ(mask, cf, run, nx, ny, cell, g, u)
         if r != rhs[u]:
             rhs[u] = r
             hk1, hk2, hid, hn = dsl_update_vertex(
@@ -191,7 +195,7 @@ class DStarLitePlanner(LatticePlanner):
 
     def _search(self, start_id: int):
         K = self._k
-        mask, cf, nx, ny = self._args
+        mask, cf, run, nx, ny = self._args
         cell = self._lat.cell_m
         if self._g is None:
             self._initialize(start_id)
@@ -203,12 +207,12 @@ class DStarLitePlanner(LatticePlanner):
                 affected = self._lat.affected_states_of(self._pending)
                 self._pending.clear()
                 self._hk1, self._hk2, self._hid, self._hn = K.dsl_apply_changes(
-                    mask, cf, nx, ny, cell, self._g, self._rhs, self._in_open,
+                    mask, cf, run, nx, ny, cell, self._g, self._rhs, self._in_open,
                     self._hk1, self._hk2, self._hid, self._hn,
                     start_id, self._goal_id, self.km, affected,
                 )  # fmt: skip
         self._hk1, self._hk2, self._hid, self._hn, expanded = K.dsl_compute_shortest_path(
-            mask, cf, nx, ny, cell, self._g, self._rhs, self._in_open,
+            mask, cf, run, nx, ny, cell, self._g, self._rhs, self._in_open,
             self._hk1, self._hk2, self._hid, self._hn, start_id, self._goal_id, self.km,
         )  # fmt: skip
         cost = float(self._rhs[start_id])

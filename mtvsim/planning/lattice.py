@@ -29,6 +29,7 @@ It is admissible and consistent because every move costs at least ``cell·|d|``.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Iterable
@@ -43,8 +44,11 @@ __all__ = [
     "DY",
     "HEADINGS",
     "STEP",
+    "TURN_MODELS",
     "HeadingLattice",
+    "hold_moves",
     "shore_cost_factor",
+    "turn_radius_m",
 ]
 
 HEADINGS = 8
@@ -84,6 +88,65 @@ def lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp):
 
 
 @njit(cache=True)
+def lat_run_cost(mask, cf, nx, ny, cell, ix, iy, kp, n):
+    """Cost [m] of ``n`` successive moves in direction ``kp`` from ``(ix, iy)``; inf if any
+    is illegal. For ``n = 1`` this is exactly :func:`lat_move_cost`."""
+    total = 0.0
+    for i in range(n):
+        c = lat_move_cost(mask, cf, nx, ny, cell, ix + i * DX[kp], iy + i * DY[kp], kp)
+        if c == np.inf:
+            return np.inf
+        total += c
+    return total
+
+
+@njit(cache=True)
+def lat_succ(mask, cf, run, nx, ny, cell, s, j):
+    """Successor ``j`` (new heading ``k − 1 + j``) of state ``s``: ``(id, cost [m])``.
+
+    A heading change to ``k′`` is a run of ``run[k′]`` moves in direction ``k′``; keeping
+    the heading is one move. ``(-1, inf)`` if the move is illegal.
+    """
+    c = s >> 3
+    k = s & 7
+    iy = c // nx
+    ix = c - iy * nx
+    kp = (k + 7 + j) & 7
+    n = 1 if kp == k else run[kp]
+    cost = lat_run_cost(mask, cf, nx, ny, cell, ix, iy, kp, n)
+    if cost == np.inf:
+        return -1, np.inf
+    return ((iy + n * DY[kp]) * nx + ix + n * DX[kp]) * 8 + kp, cost
+
+
+@njit(cache=True)
+def lat_pred_costs(mask, cf, run, nx, ny, cell, s):
+    """The predecessors of state ``s = (c, k)``: ``(base1, cost1, basen, costn)``.
+
+    The straight predecessor is ``(c − d(k), k)`` at ``cost1``; the two turning ones are
+    ``(c − run[k]·d(k), k ± 1)`` at ``costn``. ``base`` is the predecessor cell's first
+    state id (``cell·8``), -1 with an infinite cost when the move is illegal. With
+    ``run[k] = 1`` the three share one cell and one cost (the paper's lattice).
+    """
+    c = s >> 3
+    k = s & 7
+    iy = c // nx
+    ix = c - iy * nx
+    px = ix - DX[k]
+    py = iy - DY[k]
+    c1 = lat_move_cost(mask, cf, nx, ny, cell, px, py, k)
+    b1 = (py * nx + px) * 8 if c1 < np.inf else -1
+    n = run[k]
+    if n == 1:
+        return b1, c1, b1, c1
+    px = ix - n * DX[k]
+    py = iy - n * DY[k]
+    cn = lat_run_cost(mask, cf, nx, ny, cell, px, py, k, n)
+    bn = (py * nx + px) * 8 if cn < np.inf else -1
+    return b1, c1, bn, cn
+
+
+@njit(cache=True)
 def lat_h(cell, nx, a, b):
     """Octile distance [m] between the cells of states ``a`` and ``b`` (heading ignored)."""
     ca = a >> 3
@@ -102,7 +165,7 @@ def lat_h(cell, nx, a, b):
 
 
 @njit(cache=True)
-def lat_extract_min_succ(mask, cf, nx, ny, cell, g, start, goal, max_len):
+def lat_extract_min_succ(mask, cf, run, nx, ny, cell, g, start, goal, max_len):
     """Walk from ``start`` to ``goal`` always taking the successor minimising ``c + g``.
 
     ``g`` is the cost-to-goal [m]. Returns ``(ids, n)``; ``n = -1`` if the walk gets stuck
@@ -115,17 +178,11 @@ def lat_extract_min_succ(mask, cf, nx, ny, cell, g, start, goal, max_len):
     while s != goal:
         if n >= max_len:
             return out, -1
-        c = s >> 3
-        k = s & 7
-        iy = c // nx
-        ix = c - iy * nx
         best = np.inf
         best_t = -1
         for j in range(3):
-            kp = (k + 7 + j) & 7
-            cost = lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp)
-            if cost < np.inf:
-                t = ((iy + DY[kp]) * nx + ix + DX[kp]) * 8 + kp
+            t, cost = lat_succ(mask, cf, run, nx, ny, cell, s, j)
+            if t >= 0:
                 v = cost + g[t]
                 if v < best:
                     best = v
@@ -143,22 +200,77 @@ def lat_extract_min_succ(mask, cf, nx, ny, cell, g, start, goal, max_len):
 
 
 # ---------------------------------------------------------------------------- helpers
-def _affected_offsets() -> np.ndarray:
+TURN_MODELS = ("radius", "paper")
+"""``planner.turn_model`` values; the first is the default."""
+
+_FILLET = 2.0 * math.tan(math.radians(22.5))
+
+
+def hold_moves(turn_radius_m: float, cell_m: float) -> np.ndarray:
+    """Moves ``run[k′]`` a new heading ``k′`` is held for after a 45° heading change.
+
+    Two 45° corners of the path can each be flown on an arc of radius ``R`` tangent to both
+    legs when the straight leg between them is at least ``2·R·tan(22.5°) ≈ 0.83·R`` long, so
+    ``run[k′] = max(1, ⌈2·R·tan(22.5°) / (cell·|d(k′)|)⌉)``. ``R = 0`` gives all ones: the
+    paper's lattice.
+
+    Parameters
+    ----------
+    turn_radius_m : float
+        Minimum turn radius of the vehicle [m], ``>= 0``.
+    cell_m : float
+        Cell side [m], ``> 0``.
+
+    Returns
+    -------
+    ndarray[8] int64, read-only, all ``>= 1``.
+    """
+    r = float(turn_radius_m)
+    if not math.isfinite(r) or r < 0.0:
+        raise InputError(
+            f"planner.min_turn_radius_m: {turn_radius_m!r} must be a finite length >= 0 [m]"
+        )
+    need = _FILLET * r / (float(cell_m) * STEP)
+    run = np.maximum(1, np.ceil(need - 1e-9)).astype(np.int64)
+    run.flags.writeable = False
+    return run
+
+
+def turn_radius_m(speed_mps: float, yaw_rate_max_rad_s: float) -> float:
+    """Minimum turn radius ``R = V / r_max`` [m] of a vehicle at speed ``V`` [m/s] whose
+    autopilot limits the yaw rate to ``r_max`` [rad/s] (a steady turn at the limit)."""
+    v, r = float(speed_mps), float(yaw_rate_max_rad_s)
+    if not (math.isfinite(v) and v > 0.0 and math.isfinite(r) and r > 0.0):
+        raise InputError(
+            f"turn radius: speed {speed_mps!r} m/s and yaw-rate limit {yaw_rate_max_rad_s!r}"
+            " rad/s must be positive and finite"
+        )
+    return v / r
+
+
+@functools.lru_cache(maxsize=32)
+def _affected_offsets(run: tuple[int, ...] = (1,) * HEADINGS) -> np.ndarray:
     """Offsets ``(ox, oy, k)`` of every state whose outgoing moves touch the cell (0, 0).
 
-    A move from ``(c, k)`` with new heading ``k′`` touches its source, its target and, when
-    diagonal, the two cells it squeezes past. Found by enumeration, so it is exact.
+    A move from ``(c, k)`` with new heading ``k′`` and ``n`` steps touches the cells
+    ``c + i·d(k′)``, ``i = 0..n``, and, when diagonal, the two cells each step squeezes past.
+    Found by enumeration, so it is exact.
     """
+    reach = max(run) + 1
     found = set()
-    for ox in range(-2, 3):
-        for oy in range(-2, 3):
-            for k in range(HEADINGS):
-                for j in (-1, 0, 1):
-                    kp = (k + j) % HEADINGS
-                    dx, dy = int(DX[kp]), int(DY[kp])
-                    cells = {(ox, oy), (ox + dx, oy + dy)}
-                    if dx and dy:
-                        cells |= {(ox + dx, oy), (ox, oy + dy)}
+    for k in range(HEADINGS):
+        for j in (-1, 0, 1):
+            kp = (k + j) % HEADINGS
+            n = 1 if kp == k else run[kp]
+            dx, dy = int(DX[kp]), int(DY[kp])
+            for ox in range(-reach, reach + 1):
+                for oy in range(-reach, reach + 1):
+                    cells = set()
+                    for i in range(n):
+                        cx, cy = ox + i * dx, oy + i * dy
+                        cells |= {(cx, cy), (cx + dx, cy + dy)}
+                        if dx and dy:
+                            cells |= {(cx + dx, cy), (cx, cy + dy)}
                     if (0, 0) in cells:
                         found.add((ox, oy, k))
     arr = np.array(sorted(found), dtype=np.int64)
@@ -167,7 +279,8 @@ def _affected_offsets() -> np.ndarray:
 
 
 AFFECTED_OFFSETS = _affected_offsets()
-"""``(ox, oy, k)`` rows: the states around a changed cell whose move costs may change."""
+"""``(ox, oy, k)`` rows for the paper's lattice: the states around a changed cell whose move
+costs may change (:meth:`HeadingLattice.affected_states` uses the lattice's own set)."""
 
 
 def shore_cost_factor(
@@ -227,6 +340,10 @@ def _cell_list(cells: Iterable, what: str, nx: int, ny: int) -> list[tuple[int, 
 class HeadingLattice:
     """The 8-heading lattice over a traversability mask; successors computed on the fly.
 
+    With a turn radius ``R > 0`` a heading change is followed by ``run[k′]`` moves on the
+    new heading (:func:`hold_moves`), so every path can be flown on arcs of radius ``R``
+    (see the module docstring); ``R = 0`` is the paper's lattice.
+
     Parameters
     ----------
     mask : array_like of bool, shape (ny, nx)
@@ -235,6 +352,8 @@ class HeadingLattice:
         Cell side [m], > 0.
     cost_factor : array_like, shape (ny, nx), optional
         Per-cell cost factor ``>= 1`` (dimensionless); ``None`` = 1 everywhere. Copied.
+    turn_radius_m : float
+        Minimum turn radius the paths must allow [m]; 0 (default) = the paper's lattice.
 
     Notes
     -----
@@ -245,7 +364,9 @@ class HeadingLattice:
 
     headings = HEADINGS
 
-    def __init__(self, mask, cell_m: float, cost_factor=None) -> None:
+    def __init__(
+        self, mask, cell_m: float, cost_factor=None, *, turn_radius_m: float = 0.0
+    ) -> None:
         try:
             m = np.asarray(mask)
         except (TypeError, ValueError):
@@ -276,6 +397,8 @@ class HeadingLattice:
         cf.flags.writeable = False
         self._cf = cf
         self._cell = cell
+        self._radius = float(turn_radius_m)
+        self._run = hold_moves(self._radius, cell)
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -287,6 +410,7 @@ class HeadingLattice:
         shore_penalty: float = 0.0,
         ramp_m: float = 10.0,
         blocked: Iterable = (),
+        turn_radius_m: float = 0.0,
     ) -> HeadingLattice:
         """Lattice of a :class:`~mtvsim.world.bathymetry.BathymetryGrid`.
 
@@ -301,6 +425,8 @@ class HeadingLattice:
             Depth band of the shore penalty [m].
         blocked : iterable of (ix, iy)
             Cells the belief map marks as occupied.
+        turn_radius_m : float
+            Minimum turn radius [m] (0 = the paper's lattice).
         """
         mask = grid.traversable(min_depth_m)
         cf = None
@@ -308,7 +434,7 @@ class HeadingLattice:
             cf = shore_cost_factor(grid.depth_m, min_depth_m, shore_penalty, ramp_m)
         else:
             shore_cost_factor(grid.depth_m, min_depth_m, shore_penalty, ramp_m)  # validates
-        lat = cls(mask, grid.cell_m, cf)
+        lat = cls(mask, grid.cell_m, cf, turn_radius_m=turn_radius_m)
         lat.set_cells(cells_blocked=blocked)
         return lat
 
@@ -318,6 +444,8 @@ class HeadingLattice:
         new._mask = self._mask.copy()
         new._cf = self._cf
         new._cell = self._cell
+        new._radius = self._radius
+        new._run = self._run
         return new
 
     # ------------------------------------------------------------------ properties
@@ -350,6 +478,21 @@ class HeadingLattice:
     def cost_factor(self) -> np.ndarray:
         """Per-cell cost factor ``[ny, nx]`` (read-only, ``>= 1``)."""
         return self._cf
+
+    @property
+    def turn_radius_m(self) -> float:
+        """Minimum turn radius the lattice was built for [m] (0 = the paper's lattice)."""
+        return self._radius
+
+    @property
+    def run(self) -> np.ndarray:
+        """``run[k′]``: moves held on a new heading ``k′`` after a turn (read-only int64[8])."""
+        return self._run
+
+    @property
+    def turn_model(self) -> str:
+        """``"paper"`` when every ``run`` is 1 (the paper's graph), else ``"radius"``."""
+        return "paper" if int(self._run.max()) == 1 else "radius"
 
     @property
     def raw_mask(self) -> np.ndarray:
@@ -401,25 +544,40 @@ class HeadingLattice:
             )
         )
 
+    def run_cost(self, ix: int, iy: int, k_new: int, n: int) -> float:
+        """Cost [m] of ``n`` moves from cell ``(ix, iy)`` in direction ``k_new``; inf if any
+        is illegal."""
+        args = (self._mask, self._cf, self.nx, self.ny, self._cell)
+        return float(lat_run_cost.py_func(*args, int(ix), int(iy), int(k_new), int(n)))
+
+    def steps(self, k: int, k_new: int) -> int:
+        """Moves of the transition from heading ``k`` to ``k_new`` (1, or ``run[k_new]``)."""
+        return 1 if int(k) == int(k_new) else int(self._run[int(k_new)])
+
     def successors(self, state) -> list[tuple[tuple[int, int, int], float]]:
-        """Legal moves out of ``state``: ``[((ix, iy, k′), cost [m]), ...]``."""
+        """Legal transitions out of ``state``: ``[((ix, iy, k′), cost [m]), ...]``."""
         ix, iy, k = self.check_state(state)
         out = []
         for j in (-1, 0, 1):
             kp = (k + j) % HEADINGS
-            c = self.move_cost(ix, iy, kp)
+            n = self.steps(k, kp)
+            c = self.run_cost(ix, iy, kp, n)
             if c < math.inf:
-                out.append(((ix + int(DX[kp]), iy + int(DY[kp]), kp), c))
+                out.append(((ix + n * int(DX[kp]), iy + n * int(DY[kp]), kp), c))
         return out
 
     def predecessors(self, state) -> list[tuple[tuple[int, int, int], float]]:
-        """Legal moves into ``state``: ``[((ix, iy, k_prev), cost [m]), ...]``."""
+        """Legal transitions into ``state``: ``[((ix, iy, k_prev), cost [m]), ...]``."""
         ix, iy, k = self.check_state(state)
-        px, py = ix - int(DX[k]), iy - int(DY[k])
-        c = self.move_cost(px, py, k)
-        if c == math.inf:
-            return []
-        return [((px, py, (k + j) % HEADINGS), c) for j in (-1, 0, 1)]
+        out = []
+        for j in (-1, 0, 1):
+            kprev = (k + j) % HEADINGS
+            n = self.steps(kprev, k)
+            px, py = ix - n * int(DX[k]), iy - n * int(DY[k])
+            c = self.run_cost(px, py, k, n)
+            if c < math.inf:
+                out.append(((px, py, kprev), c))
+        return out
 
     def heuristic(self, a, b) -> float:
         """Octile distance × cell [m] between the cells of states ``a`` and ``b``."""
@@ -429,9 +587,9 @@ class HeadingLattice:
         """Flat ids of the states whose outgoing move costs change when cell ``(ix, iy)`` does.
 
         Its own 8 states and every state whose move enters it or squeezes past it (from the
-        precomputed :data:`AFFECTED_OFFSETS`), clipped to the map.
+        offsets precomputed for this lattice's ``run``), clipped to the map.
         """
-        off = AFFECTED_OFFSETS
+        off = _affected_offsets(tuple(int(v) for v in self._run))
         x = ix + off[:, 0]
         y = iy + off[:, 1]
         ok = (x >= 0) & (x < self.nx) & (y >= 0) & (y < self.ny)
@@ -475,8 +633,12 @@ class HeadingLattice:
         return out
 
     def path_cost(self, states) -> float:
-        """Sum of move costs [m] along a state sequence; inf if any step is not a legal move."""
+        """Sum of move costs [m] along a per-cell state sequence (as :class:`Plan` holds it);
+        inf if a step is not a legal move or the path breaks the turn rule
+        (:meth:`turn_violations`)."""
         st = np.asarray(states, dtype=np.int64).reshape(-1, 3)
+        if self.turn_violations(st):
+            return math.inf
         total = 0.0
         for (ax, ay, ak), (bx, by, bk) in itertools.pairwise(st):
             if (bk - ak) % HEADINGS not in (0, 1, HEADINGS - 1):
@@ -486,8 +648,50 @@ class HeadingLattice:
             total += self.move_cost(int(ax), int(ay), int(bk))
         return total
 
+    def turn_violations(self, states) -> list[int]:
+        """Indices of per-cell states where a heading change comes too soon.
+
+        The rule: after the state sequence changes heading to ``k′`` (at index ``i``), the
+        next change is allowed no earlier than index ``i + run[k′]``, and the sequence may
+        not end before ``i + run[k′]``. The first heading of the sequence is free (the
+        vehicle's own). Empty list = the path obeys the turn constraint.
+        """
+        st = np.asarray(states, dtype=np.int64).reshape(-1, 3)
+        bad = []
+        last_turn = -1
+        for i in range(1, st.shape[0]):
+            if st[i, 2] != st[i - 1, 2]:
+                if last_turn >= 0 and i - last_turn < self._run[st[last_turn, 2]]:
+                    bad.append(i)
+                last_turn = i
+        n = st.shape[0]
+        if last_turn >= 0 and n - last_turn < self._run[st[last_turn, 2]]:
+            bad.append(n - 1)
+        return bad
+
+    def expand(self, ids) -> np.ndarray:
+        """Per-cell ``[n, 3]`` states ``(ix, iy, k)`` of a sequence of transition end states.
+
+        A turning transition of ``run[k′]`` moves becomes its ``run[k′]`` cells, each with the
+        new heading ``k′``; the paper's lattice is returned as is.
+        """
+        st = self.states_of(ids)
+        if st.shape[0] < 2 or int(self._run.max()) == 1:
+            return st
+        rows = [st[:1]]
+        for a, b in itertools.pairwise(st):
+            k = int(b[2])
+            n = self.steps(int(a[2]), k)
+            i = np.arange(1, n + 1, dtype=np.int64)
+            part = np.empty((n, 3), dtype=np.int64)
+            part[:, 0] = a[0] + i * int(DX[k])
+            part[:, 1] = a[1] + i * int(DY[k])
+            part[:, 2] = k
+            rows.append(part)
+        return np.concatenate(rows, axis=0)
+
     def __repr__(self) -> str:
         return (
             f"HeadingLattice({self.nx} x {self.ny} cells of {self._cell:g} m, "
-            f"{int(self._mask.sum())} traversable)"
+            f"{int(self._mask.sum())} traversable, turn radius {self._radius:g} m)"
         )

@@ -14,7 +14,13 @@ from scipy.sparse.csgraph import dijkstra
 
 from mtvsim.planning.lattice import DX, DY, HEADINGS, STEP, HeadingLattice
 
-__all__ = ["dijkstra_cost", "dijkstra_to_goal", "lattice_csr", "move_cost_table"]
+__all__ = [
+    "dijkstra_cost",
+    "dijkstra_to_goal",
+    "lattice_csr",
+    "move_cost_table",
+    "run_cost_table",
+]
 
 
 def move_cost_table(lat: HeadingLattice) -> np.ndarray:
@@ -41,13 +47,65 @@ def move_cost_table(lat: HeadingLattice) -> np.ndarray:
     return w
 
 
+def run_cost_table(lat: HeadingLattice, w: np.ndarray | None = None) -> np.ndarray:
+    """``R[iy, ix, k′]``: cost [m] of the ``run[k′]`` moves of a turn onto ``k′`` from cell
+    (ix, iy) (inf: illegal) — the single-move costs of :func:`move_cost_table` summed along
+    the run, in order from the source, as the kernels sum them."""
+    w = move_cost_table(lat) if w is None else w
+    ny, nx = lat.ny, lat.nx
+    out = np.full((ny, nx, HEADINGS), np.inf)
+    for kp in range(HEADINGS):
+        dx, dy = int(DX[kp]), int(DY[kp])
+        total = np.zeros((ny, nx))
+        for i in range(int(lat.run[kp])):
+            # cost of the i-th move, which starts at c + i·d(k′) (inf off the map)
+            shifted = np.full((ny, nx), np.inf)
+            ox, oy = i * dx, i * dy
+            ys = slice(max(0, -oy), ny - max(0, oy))
+            xs = slice(max(0, -ox), nx - max(0, ox))
+            ys2 = slice(max(0, oy), ny + min(0, oy))
+            xs2 = slice(max(0, ox), nx + min(0, ox))
+            if ys.start < ys.stop and xs.start < xs.stop:
+                shifted[ys, xs] = w[ys2, xs2, kp]
+            total = total + shifted
+        out[:, :, kp] = total
+    return out
+
+
+def _general_csr(lat: HeadingLattice, reverse: bool) -> csr_matrix:
+    """Any ``run``: every state's three transitions enumerated (see the lattice docstring)."""
+    ny, nx = lat.ny, lat.nx
+    n = lat.n_states
+    w = move_cost_table(lat)
+    wr = run_cost_table(lat, w)
+    cells = np.arange(nx * ny, dtype=np.int64).reshape(ny, nx)
+    data = np.empty((ny, nx, HEADINGS, 3))
+    indices = np.empty((ny, nx, HEADINGS, 3), dtype=np.int64)
+    for k in range(HEADINGS):
+        for j in (-1, 0, 1):
+            kp = (k + j) % HEADINGS
+            steps = 1 if kp == k else int(lat.run[kp])
+            data[:, :, k, j + 1] = (w if kp == k else wr)[:, :, kp]
+            off = steps * (int(DY[kp]) * nx + int(DX[kp]))
+            # targets off the map have an infinite cost and are dropped below
+            indices[:, :, k, j + 1] = np.clip(cells + off, 0, nx * ny - 1) * HEADINGS + kp
+    data = data.reshape(n, 3)
+    ok = np.isfinite(data)
+    rows = np.repeat(np.arange(n), 3).reshape(n, 3)[ok]
+    g = csr_matrix((data[ok], (rows, indices.reshape(n, 3)[ok])), shape=(n, n))
+    return g.T.tocsr() if reverse else g
+
+
 def lattice_csr(lat: HeadingLattice, *, reverse: bool = False) -> csr_matrix:
     """The directed lattice graph, ``G[s, s′]`` = move cost [m], state id ``(iy·nx+ix)·8+k``.
 
-    With ``reverse=True`` the transposed graph (``G[s′, s]``: row = a state, columns = its
-    three predecessors), built directly in CSR order — what a backward (goal-rooted)
-    Dijkstra needs, without a transposed copy.
+    Turning transitions span ``run[k′]`` moves (:attr:`HeadingLattice.run`). With
+    ``reverse=True`` the transposed graph (``G[s′, s]``: row = a state, columns = its three
+    predecessors) — what a backward (goal-rooted) Dijkstra needs; for the paper's lattice it
+    is built directly in CSR order, without a transposed copy.
     """
+    if lat.turn_model != "paper":
+        return _general_csr(lat, reverse)
     ny, nx = lat.ny, lat.nx
     n = lat.n_states
     idx_type = np.int32 if 3 * n < 2**31 else np.int64

@@ -127,6 +127,7 @@ def summary_table(s: dict, log_path: str) -> Table:
         ("real-time factor", _num(s["realtime_factor"], "{:.0f}")),
         ("path length [m]", _num(s["path_length_m"], "{:.0f}")),
         ("cross-track RMS [m]", _num(s["cross_track_rms_m"], "{:.2f}")),
+        ("max plan deviation [m]", _num(s.get("max_plan_deviation_m"), "{:.1f}")),
         ("min water under keel [m]", _num(s["min_water_under_keel_m"], "{:.2f}")),
         ("min contact separation [m]", _num(s["min_contact_separation_m"], "{:.1f}")),
         (

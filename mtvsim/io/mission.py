@@ -449,6 +449,13 @@ class PlannerSettings(_Model):
     alternate_behind_m: NonNegative = 150.0
     """Goal of an alternate plan: this far behind a contact that blocks the path again,
     against its estimated motion [m], default 150 (paper Fig. 6)."""
+    turn_model: Literal["radius", "paper"] = "radius"
+    """``radius`` (default): after a 45° heading change the lattice holds the new heading
+    long enough for the vehicle's minimum turn radius (:mod:`mtvsim.planning.lattice`);
+    ``paper``: one 45° change per cell, as in the paper."""
+    min_turn_radius_m: Positive | None = None
+    """Minimum turn radius the plans allow [m]; default null = each leg's speed over the
+    autopilot's yaw-rate limit (``V / r_max``)."""
 
     @property
     def period_s(self) -> float:
@@ -678,8 +685,9 @@ class Mission(_Model):
     legs: Annotated[list[Leg], BeforeValidator(_fill_names("L")), Field(min_length=1)]
     """Required, at least one. Visited in order."""
     arrival_radius_m: Positive | None = None
-    """A leg counts as reached within this distance of its point [m]; default null = one
-    map cell."""
+    """A leg counts as reached within this distance of its point [m]; default null = the
+    vehicle's minimum turn radius at the leg's speed (so it does not depend on the cell size;
+    see :mod:`mtvsim.sim.legs`)."""
     current: CurrentSettings = Field(default_factory=CurrentSettings)
     """Uniform current, default none. See :class:`CurrentSettings`."""
     contacts: Annotated[list[Contact], BeforeValidator(_fill_names("C"))] = Field(
@@ -781,12 +789,13 @@ class Mission(_Model):
         degree = self.legs[index].spline_degree
         return self.guidance.spline_degree if degree is None else degree
 
-    def leg_arrival_radius_m(self, index: int, cell_m: float) -> float:
-        """Arrival radius of leg ``index`` [m]: the leg's, else the mission's, else ``cell_m``."""
+    def leg_arrival_radius_m(self, index: int, default_m: float) -> float:
+        """Arrival radius of leg ``index`` [m]: the leg's, else the mission's, else
+        ``default_m`` (the runner passes the vehicle's turn radius at the leg's speed)."""
         for radius in (self.legs[index].arrival_radius_m, self.arrival_radius_m):
             if radius is not None:
                 return radius
-        return float(cell_m)
+        return float(default_m)
 
     def period_steps(self, rate_hz: float) -> float:
         """Period of a task at ``rate_hz`` in base steps [-] (>= 1; need not be whole)."""

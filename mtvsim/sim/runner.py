@@ -27,7 +27,7 @@ from mtvsim.core.angles import heading_to_index
 from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
-from mtvsim.sim.legs import arrival_heading_error_deg
+from mtvsim.sim.legs import Arrival, ArrivalJudge
 from mtvsim.sim.perception import scan_and_update
 from mtvsim.sim.recorder import Recorder
 from mtvsim.sim.setup import Stack, build_stack
@@ -68,6 +68,18 @@ class Progress:
 
 class _Failure(Exception):
     """A run that ended early for a reason (grounding, collision, no path, time limit)."""
+
+
+def _end_of_run(states: np.ndarray, j: int, run: np.ndarray) -> int:
+    """The first row ``>= j`` of a per-cell plan at which the straight run after the plan's
+    last heading change up to ``j`` is complete (the next move may turn), capped at the end.
+    A plan with no heading change before ``j`` needs none: ``j``."""
+    k = states[:, 2]
+    turns = np.flatnonzero(k[1 : j + 1] != k[:j]) + 1
+    if turns.size == 0:
+        return j
+    t = int(turns[-1])
+    return min(max(j, t + int(run[int(k[t])]) - 1), len(states) - 1)
 
 
 def run_mission(
@@ -145,7 +157,7 @@ class _MissionRun:
         self.counts = dict.fromkeys(PLAN_KINDS, 0)
         self.stats = _TrackStats(stack)
         self.no_path_since: float | None = None
-        self.approaching = False  # inside the current leg's arrival circle, still closing in
+        self.judge: ArrivalJudge | None = None  # the current leg's arrival rule
         stack.navigator.start(0.0, self.x, stack.current_ned)
 
     @property
@@ -211,7 +223,8 @@ class _MissionRun:
     # -- legs and plans -----------------------------------------------------------------------
     def _start_leg(self) -> None:
         leg = self.leg
-        self.leg_planner = make_planner(self.s.algorithm, self.s.lattice(), leg.goal_state)
+        self.leg_planner = make_planner(self.s.algorithm, self.s.lattice(leg), leg.goal_state)
+        self.judge = ArrivalJudge(leg)
         self.active_planner = self.leg_planner
         self.s.strategy.reset()
         self.guidance.set_degree(leg.spline_degree)
@@ -224,20 +237,21 @@ class _MissionRun:
 
         While the vehicle follows its plan, a re-plan starts from the plan's state just ahead
         of it and keeps the waypoint behind, so the reference curve stays continuous; planning
-        from the vehicle's own cell would shift the path by up to half a cell every 10 s. A new
-        leg, a vehicle more than a cell off its plan, or a blocked state ahead start from the
-        vehicle's own lattice state.
+        from the vehicle's own cell would shift the path by up to half a cell every 10 s. If the
+        state ahead is inside the straight run that follows a turn (``HeadingLattice.run``),
+        the start moves on to the end of that run and the run is kept, so the re-plan cannot
+        turn again sooner than the vehicle can. A new leg, a vehicle more than a cell off its
+        plan, or a blocked state ahead start from the vehicle's own lattice state.
+
+        Returns ``(start, (i, j))`` with the plan rows ``i..j-1`` to keep before the new plan.
         """
         here = self._lattice_state()
         plan = self.plan
         i = self.guidance.i_behind
         if kind == "initial" or plan is None or plan.cost is None or i + 1 >= len(plan.states):
             return here, None
-        behind, ahead = plan.states[i], plan.states[i + 1]
-        if not (
-            self.s.belief.is_traversable(tuple(behind[:2]))
-            and self.s.belief.is_traversable(tuple(ahead[:2]))
-        ):
+        j = _end_of_run(plan.states, i + 1, self.active_planner.lattice.run)
+        if not all(self.s.belief.is_traversable(tuple(c[:2])) for c in plan.states[i : j + 1]):
             return here, None
         e, n, _ = self._pose_est()
         a, b = plan.waypoints[i, :2], plan.waypoints[i + 1, :2]
@@ -245,7 +259,8 @@ class _MissionRun:
         w = float(np.clip(np.dot([e - a[0], n - a[1]], ab) / max(float(ab @ ab), 1e-9), 0, 1))
         if np.hypot(*(a + w * ab - [e, n])) > self.s.grid.cell_m:
             return here, None
-        return (int(ahead[0]), int(ahead[1]), int(ahead[2])), i
+        ahead = plan.states[j]
+        return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)
 
     def _make_plan(self, kind: str) -> bool:
         """Plan with the active planner (see :meth:`_plan_start`); True on success."""
@@ -254,14 +269,15 @@ class _MissionRun:
         plan = self.active_planner.plan(start)
         self.planner_cpu += time.process_time() - t0
         if keep is not None and plan.cost is not None:
+            i, j = keep
             plan = replace(
                 plan,
-                states=np.vstack([self.plan.states[keep], plan.states]),
-                waypoints=np.vstack([self.plan.waypoints[keep], plan.waypoints]),
+                states=np.vstack([self.plan.states[i:j], plan.states]),
+                waypoints=np.vstack([self.plan.waypoints[i:j], plan.waypoints]),
             )
-            if np.array_equal(plan.states, self.plan.states[keep:]):
+            if np.array_equal(plan.states, self.plan.states[i:]):
                 # The same path as the one being followed: record it, keep the reference.
-                self.rec.plan(self.t, kind, plan, same_as=(self.plan_index, keep))
+                self.rec.plan(self.t, kind, plan, same_as=(self.plan_index, i))
                 self.counts[kind] += 1
                 self.no_path_since = None
                 return True
@@ -331,7 +347,9 @@ class _MissionRun:
         self.rec.event(self.t, f"strategy:{d.kind}", d.reason)
         before = None if self.plan is None else self.plan.cost
         if d.kind == "alternate":
-            self.active_planner = make_planner(self.s.algorithm, self.s.lattice(), d.goal_state)
+            self.active_planner = make_planner(
+                self.s.algorithm, self.s.lattice(self.leg), d.goal_state
+            )
         elif d.kind == "final":
             self.active_planner = self.leg_planner
         self._replan(d.kind)
@@ -359,14 +377,12 @@ class _MissionRun:
             return False
         return self.plan.cost > 2.0 * goal_cost_m + 10.0 * self.s.grid.cell_m
 
-    def _arrived(self, i: int, X: np.ndarray) -> bool:
-        """Leg reached at row ``i`` of the chunk; True when it was the last leg."""
+    def _arrived(self, arr: Arrival) -> bool:
+        """Register the current leg's arrival; True when it was the last leg."""
         leg = self.leg
         # The required heading is a direction of travel (a lattice heading), so it is judged
         # on the course over ground; in a cross current the yaw differs by the crab angle.
-        err = arrival_heading_error_deg(Vehicle.course_over_ground(X[i]), leg.heading_rad)
-        yaw_err = arrival_heading_error_deg(float(X[i, IX.yaw]), leg.heading_rad)
-        t = self.t - (len(X) - 1 - i) * self.dt
+        err, yaw_err, t = arr.course_error_deg, arr.yaw_error_deg, arr.t_s
         self.legs[self.leg_index] = LegResult(
             leg.name, True, round(t, 6), round(err, 6), round(yaw_err, 6)
         )
@@ -498,37 +514,31 @@ class _MissionRun:
     def _arrival(self, X: np.ndarray) -> bool:
         """Register leg arrivals in the chunk just simulated; True when the last is reached.
 
-        A leg is reached when the vehicle *passes* its point within ``arrival_radius_m``: at the
-        closest approach inside the radius (the first sample after which the distance grows),
-        not where it first enters the circle, since a vehicle entering a one-cell circle may
-        still be turning onto the required heading. The vehicle judges this from its own
-        (estimated) position.
+        The rule is :class:`~mtvsim.sim.legs.ArrivalJudge`'s (closest approach inside the
+        arrival circle on the required heading, else at the end of the pass), applied only
+        on the final approach. The vehicle judges its position from its own estimate; the
+        course and yaw errors are the truth's.
         """
-        if not self._on_final_approach():
-            self.approaching = False
-            return False
         est = X if self.est is None else X + self.est.offset
+        t = self.t - (len(X) - 1 - np.arange(len(X))) * self.dt
         start = 0
-        while True:
-            leg = self.leg
-            d = np.hypot(
-                est[start:, IX.east] - leg.point_en[0], est[start:, IX.north] - leg.point_en[1]
-            )
-            if self.approaching:
-                i0 = 0
-            else:
-                inside = np.flatnonzero(d <= leg.arrival_radius_m)
-                if inside.size == 0:
-                    return False
-                i0 = int(inside[0])
-                self.approaching = True
-            growing = np.flatnonzero(np.diff(d[i0:]) > 0.0)
-            if growing.size == 0:
-                return False  # still closing in: the closest approach is in a later chunk
-            start += i0 + int(growing[0])
-            self.approaching = False
-            if self._arrived(start, X):
+        while start < len(X):
+            if not self._on_final_approach():
+                self.judge.reset()
+                return False
+            rows = slice(start, None)
+
+            def course_yaw(i: int, s0: int = start) -> tuple[float, float]:
+                x = X[s0 + i]
+                return Vehicle.course_over_ground(x), float(x[IX.yaw])
+
+            arr, i = self.judge.feed(t[rows], est[rows, IX.east], est[rows, IX.north], course_yaw)
+            if arr is None:
+                return False
+            start += i
+            if self._arrived(arr):
                 return True
+        return False
 
     def _on_final_approach(self) -> bool:
         """Whether the vehicle is flying the last stretch of a plan to the leg's goal: the
@@ -568,6 +578,7 @@ class _MissionRun:
             realtime_factor=self.t / wall if wall > 0 else 0.0,
             path_length_m=self.stats.path_length,
             cross_track_rms_m=self.stats.cross_track_rms,
+            max_plan_deviation_m=self.stats.max_cross,
             min_water_under_keel_m=self.stats.min_keel,
             min_contact_separation_m=self.stats.min_sep,
             replans=dict(self.counts),
@@ -584,6 +595,7 @@ class _TrackStats:
         self.path_length = 0.0
         self._sq = 0.0
         self._n = 0
+        self.max_cross = 0.0  # largest distance from the reference [m]
         self.min_keel = float("inf")
         self.min_sep: float | None = None
         self._last: tuple[float, float] | None = None
@@ -650,6 +662,8 @@ class _TrackStats:
         ok = np.isfinite(cross)
         self._sq += float(np.sum(cross[ok] ** 2))
         self._n += int(np.count_nonzero(ok))
+        if ok.any():
+            self.max_cross = max(self.max_cross, float(np.max(cross[ok])))
         self.min_keel = min(self.min_keel, float(np.min(keel)))
         if sep is not None:
             s = float(np.min(sep))

@@ -16,6 +16,7 @@ from mtvsim.core.errors import InputError
 from mtvsim.core.units import mps_to_knots
 from mtvsim.io.mission import check_against_map
 from mtvsim.planning import HeadingLattice, shore_cost_factor
+from mtvsim.planning.lattice import turn_radius_m
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap
 from mtvsim.sensing.navigator import Navigator
@@ -102,9 +103,13 @@ class Stack:
     start_en_heading: tuple[float, float, float]
     no_path_patience_s: float = 300.0
 
-    def lattice(self) -> HeadingLattice:
-        """A lattice over the current belief (for a new leg's or an alternate planner)."""
-        return HeadingLattice(self.belief.traversable, self.grid.cell_m, self.cost_factor)
+    def lattice(self, leg: Leg | None = None) -> HeadingLattice:
+        """A lattice over the current belief (for a new leg's or an alternate planner), built
+        for the leg's turn radius (``Leg.turn_radius_m``; none given = the paper's lattice)."""
+        radius = 0.0 if leg is None else leg.turn_radius_m
+        return HeadingLattice(
+            self.belief.traversable, self.grid.cell_m, self.cost_factor, turn_radius_m=radius
+        )
 
 
 def mpc_settings(mission, vehicle: Vehicle) -> MPCSettings:
@@ -133,9 +138,20 @@ def mpc_settings(mission, vehicle: Vehicle) -> MPCSettings:
     )
 
 
-def _legs(mission, grid: BathymetryGrid) -> list[Leg]:
+def leg_turn_radius_m(mission, index: int, yaw_rate_max_rad_s: float) -> float:
+    """The vehicle's minimum turn radius on leg ``index`` [m]: ``planner.min_turn_radius_m``
+    if given, else the leg's speed over the autopilot's yaw-rate limit (``V / r_max``)."""
+    given = mission.planner.min_turn_radius_m
+    if given is not None:
+        return float(given)
+    return turn_radius_m(mission.leg_speed_mps(index), yaw_rate_max_rad_s)
+
+
+def _legs(mission, grid: BathymetryGrid, yaw_rate_max_rad_s: float) -> list[Leg]:
     legs = []
+    paper = mission.planner.turn_model == "paper"
     for i, leg in enumerate(mission.legs):
+        radius = leg_turn_radius_m(mission, i, yaw_rate_max_rad_s)
         legs.append(
             Leg(
                 name=leg.name,
@@ -143,8 +159,9 @@ def _legs(mission, grid: BathymetryGrid) -> list[Leg]:
                 heading_rad=leg.heading_rad,
                 speed_mps=mission.leg_speed_mps(i),
                 spline_degree=mission.leg_spline_degree(i),
-                arrival_radius_m=mission.leg_arrival_radius_m(i, grid.cell_m),
+                arrival_radius_m=mission.leg_arrival_radius_m(i, radius),
                 goal_cell=grid.cell_of(leg.east_m, leg.north_m),
+                turn_radius_m=0.0 if paper else radius,
             )
         )
     return legs
@@ -212,7 +229,7 @@ def build_stack(mission, seed: int) -> Stack:
         current_ned=np.asarray(current, dtype=float),
         vehicle=vehicle,
         initial_state=x0,
-        legs=_legs(mission, grid),
+        legs=_legs(mission, grid, mpc_cfg.yaw_rate_max_rad_s),
         schedule=schedule,
         depth_m=v.depth_m,
         keel_clearance_m=v.keel_clearance_m,

@@ -62,6 +62,9 @@ class RunSummary:
         Length of the driven ground track [m].
     cross_track_rms_m : float
         RMS distance from the vehicle to the B-spline reference, sampled every base step [m].
+    max_plan_deviation_m : float
+        Largest distance of the true track from the active plan's B-spline reference,
+        over the base steps [m].
     min_water_under_keel_m : float
         Smallest true water depth minus (vehicle depth + keel clearance) [m]; < 0 is grounding.
     min_contact_separation_m : float or None
@@ -83,6 +86,7 @@ class RunSummary:
     realtime_factor: float = 0.0
     path_length_m: float = 0.0
     cross_track_rms_m: float = 0.0
+    max_plan_deviation_m: float = 0.0
     min_water_under_keel_m: float = math.inf
     min_contact_separation_m: float | None = None
     replans: dict[str, int] = field(

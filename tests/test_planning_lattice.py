@@ -12,7 +12,7 @@ from hypothesis.extra.numpy import arrays
 
 from mtvsim.core.errors import InputError
 from mtvsim.planning import HeadingLattice, shore_cost_factor
-from mtvsim.planning.lattice import AFFECTED_OFFSETS, DX, DY
+from mtvsim.planning.lattice import AFFECTED_OFFSETS, DX, DY, hold_moves
 from mtvsim.planning.oracle import lattice_csr, move_cost_table
 
 SQ2 = math.sqrt(2.0)
@@ -178,3 +178,99 @@ def test_from_bathymetry_uses_min_depth_blocked_and_shore():
     lat2 = HeadingLattice.from_bathymetry(grid, 8.0, shore_penalty=1.0, ramp_m=10.0)
     assert lat2.cost_factor[0, 0] == pytest.approx(1.8)
     assert lat2.cost_factor[1, 1] == 1.0
+
+
+# ---------------------------------------------------------------- the turn-radius lattice
+def _transition_costs(lat: HeadingLattice) -> dict:
+    """Every legal transition of a lattice from its Python successors: {(s, s'): cost}."""
+    out = {}
+    for sid in range(lat.n_states):
+        s = lat.state_of(sid)
+        for t, c in lat.successors(s):
+            out[(sid, lat.state_id(*t))] = c
+    return out
+
+
+@pytest.mark.parametrize("radius_m", [98.2, 137.5, 260.0])
+def test_csr_oracle_matches_successors_with_a_turn_radius(radius_m):
+    rng = np.random.default_rng(4)
+    lat = HeadingLattice(
+        rng.random((9, 10)) > 0.2, 50.0, 1.0 + rng.random((9, 10)), turn_radius_m=radius_m
+    )
+    g = lattice_csr(lat).tocoo()
+    got = {(int(a), int(b)): float(v) for a, b, v in zip(g.row, g.col, g.data, strict=True)}
+    assert got == _transition_costs(lat)
+    gr = lattice_csr(lat, reverse=True).tocoo()
+    assert {(int(b), int(a)) for a, b in zip(gr.row, gr.col, strict=True)} == set(got)
+    # predecessors are the reversed successors
+    for (a, b), c in list(got.items())[::7]:
+        assert (lat.state_of(a), c) in lat.predecessors(lat.state_of(b))
+
+
+def test_hold_moves_fit_an_arc_of_the_radius_at_every_corner():
+    """Two 45° corners ``run[k′]`` moves apart can both be flown on arcs of radius R: each
+    arc needs R·tan(22.5°) of straight on either side of its corner."""
+    cell = 50.0
+    for radius in (0.0, 40.0, 49.1, 98.2, 137.5, 300.0):
+        run = hold_moves(radius, cell)
+        for k in range(8):
+            leg = run[k] * cell * (math.sqrt(2.0) if k % 2 else 1.0)
+            assert leg >= 2.0 * radius * math.tan(math.radians(22.5)) - 1e-9
+            assert run[k] == 1 or (run[k] - 1) * leg / run[k] < 2.0 * radius * 0.4142136
+    assert hold_moves(0.0, cell).tolist() == [1] * 8
+    # the MTV at 5 kn (R = 98 m) on 50 m cells: 2 moves after a turn; on 5 m cells 17 / 12
+    assert hold_moves(98.2, 50.0).tolist() == [2] * 8
+    assert hold_moves(98.2, 5.0).tolist() == [17, 12] * 4
+    with pytest.raises(InputError, match="min_turn_radius_m"):
+        hold_moves(-1.0, cell)
+
+
+def test_turn_rule_expand_and_path_cost():
+    lat = HeadingLattice(np.ones((8, 8), bool), 50.0, turn_radius_m=137.5)  # run 3 / 2
+    assert lat.run.tolist() == [3, 2] * 4 and lat.turn_model == "radius"
+    s0 = (1, 1, 0)
+    succ = dict(lat.successors(s0))
+    assert set(succ) == {(1, 2, 0), (3, 3, 1)}  # the NW run would leave the map
+    assert succ[(3, 3, 1)] == pytest.approx(2 * 50.0 * math.sqrt(2))
+    ids = [lat.state_id(*s0), lat.state_id(3, 3, 1), lat.state_id(6, 3, 2)]
+    st_ = lat.expand(ids)
+    assert st_.tolist() == [[1, 1, 0], [2, 2, 1], [3, 3, 1], [4, 3, 2], [5, 3, 2], [6, 3, 2]]
+    assert lat.turn_violations(st_) == []
+    assert lat.path_cost(st_) == pytest.approx(2 * 50 * math.sqrt(2) + 3 * 50)
+    short = [[1, 1, 0], [2, 2, 1], [3, 2, 2], [4, 2, 2], [5, 2, 2]]  # NE held one cell only
+    assert lat.turn_violations(short) == [2]
+    assert math.isinf(lat.path_cost(short))
+    assert lat.turn_violations([[1, 1, 0], [2, 2, 1]]) == [1]  # run cut by the end
+    paper = HeadingLattice(np.ones((8, 8), bool), 50.0)
+    assert paper.turn_violations(short) == [] and paper.path_cost(short) < math.inf
+
+
+@settings(deadline=None, max_examples=25)
+@given(
+    arrays(bool, st.tuples(st.integers(2, 7), st.integers(2, 7))),
+    st.sampled_from([98.2, 137.5]),
+    st.data(),
+)
+def test_affected_states_cover_changed_transitions_with_a_turn_radius(mask, radius, data):
+    """Flip one cell: every state with a transition whose cost (or legality) changes is in
+    ``affected_states``; on an open map the set is exactly those states."""
+    ny, nx = mask.shape
+    ix = data.draw(st.integers(0, nx - 1))
+    iy = data.draw(st.integers(0, ny - 1))
+    lat = HeadingLattice(mask, 50.0, turn_radius_m=radius)
+    before = _transition_costs(lat)
+    if mask[iy, ix]:
+        lat.set_cells(cells_blocked=[(ix, iy)])
+    else:
+        lat.set_cells(cells_freed=[(ix, iy)])
+    after = _transition_costs(lat)
+    changed = {key[0] for key, _ in set(before.items()) ^ set(after.items())}
+    assert changed <= set(lat.affected_states(ix, iy).tolist())
+    pad = 5
+    open_mask = np.ones((ny + 2 * pad, nx + 2 * pad), bool)
+    open_lat = HeadingLattice(open_mask, 50.0, turn_radius_m=radius)
+    b0 = _transition_costs(open_lat)
+    open_lat.set_cells(cells_blocked=[(ix + pad, iy + pad)])
+    b1 = _transition_costs(open_lat)
+    changed = {key[0] for key, _ in set(b0.items()) ^ set(b1.items())}
+    assert changed == set(open_lat.affected_states(ix + pad, iy + pad).tolist())

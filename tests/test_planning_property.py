@@ -6,6 +6,11 @@ After every update every planner's cost must equal ``csgraph.dijkstra`` (to 1e-9
 returned path must be a chain of legal moves through traversable cells whose summed move
 costs equal the reported cost. Unreachable goals and start == goal are drawn too, and the
 shore penalty (cost factor > 1) is on in half of the examples.
+
+Both turn models: the paper's lattice (``turn_radius_m = 0``) and the turn-radius lattice
+(a heading change holds the new heading ``run[k′]`` moves); on the latter every returned path
+must also obey the turn rule (``HeadingLattice.turn_violations`` empty, checked here again
+independently from the headings of the per-cell path).
 """
 
 from __future__ import annotations
@@ -50,11 +55,23 @@ def check_plan(lat: HeadingLattice, plan, start, goal, ref: float) -> None:
         assert math.isfinite(c)
         total += c
     assert abs(total - plan.cost) <= TOL * max(1.0, total)
+    assert not lat.turn_violations(s), f"{plan.algorithm}: turns too close {lat.run}"
+    check_turn_rule(s, lat.run)
     w = plan.waypoints
     assert w.shape == s.shape
     np.testing.assert_allclose(w[:, 0], (s[:, 0] + 0.5) * lat.cell_m)
     np.testing.assert_allclose(w[:, 1], (s[:, 1] + 0.5) * lat.cell_m)
     np.testing.assert_allclose(w[:, 2], s[:, 2] * math.pi / 4)
+
+
+def check_turn_rule(states: np.ndarray, run: np.ndarray) -> None:
+    """After a heading change to k′, the path keeps k′ for at least run[k′] cells (to the end
+    of the path too); the path's first heading is free."""
+    k = [int(v) for v in states[:, 2]]
+    runs = [len(list(g)) for _, g in itertools.groupby(k)]
+    heads = [key for key, _ in itertools.groupby(k)]
+    for key, length in zip(heads[1:], runs[1:], strict=True):
+        assert length >= run[key], f"heading {key} held {length} < {run[key]} cells: {k}"
 
 
 def check_dstar_lite_keys(p) -> None:
@@ -81,8 +98,12 @@ def check_dstar_lite_keys(p) -> None:
     assert ((p._g != p._rhs) <= (p._in_open == 1)).all()
 
 
+RADII_CELLS = (1.5, 2.5, 4.0)
+"""Turn radii [cells] of the radius model's examples: runs (orth/diag) 2/1, 3/2, 4/3."""
+
+
 @st.composite
-def scenarios(draw):
+def scenarios(draw, radius: bool = False):
     nx = draw(st.integers(2, 14))
     ny = draw(st.integers(2, 14))
     density = draw(st.sampled_from([0.0, 0.1, 0.25, 0.4]))
@@ -93,6 +114,7 @@ def scenarios(draw):
     if shore:
         cf = 1.0 + 3.0 * draw(arrays(np.float64, (ny, nx), elements=st.floats(0, 1)))
     cell = draw(st.sampled_from([1.0, 50.0, 7.3]))
+    r_m = draw(st.sampled_from(RADII_CELLS)) * cell if radius else 0.0
     state = st.tuples(st.integers(0, nx - 1), st.integers(0, ny - 1), st.integers(0, 7))
     start = draw(state)
     goal = draw(st.one_of(state, st.just(start)))
@@ -100,7 +122,7 @@ def scenarios(draw):
     events = draw(
         st.lists(st.tuples(kinds, st.integers(0, 10**6), st.integers(1, 3)), min_size=1, max_size=8)
     )
-    return mask, cf, cell, start, goal, events
+    return mask, cf, cell, start, goal, events, r_m
 
 
 def event_cells(kind, seed, mask, start, goal):
@@ -146,8 +168,25 @@ def event_cells(kind, seed, mask, start, goal):
 )
 @given(scenarios())
 def test_incremental_planners_match_dijkstra(scenario):
-    mask, cf, cell, start, goal, events = scenario
-    lat = HeadingLattice(mask, cell, cf)
+    check_scenario(scenario)
+
+
+@settings(
+    deadline=None,
+    max_examples=150,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(scenarios(radius=True))
+def test_turn_radius_planners_match_dijkstra(scenario):
+    """The same on the turn-radius lattice: costs equal Dijkstra on its state graph after
+    every block/free event, paths obey the turn rule."""
+    check_scenario(scenario)
+
+
+def check_scenario(scenario) -> None:
+    mask, cf, cell, start, goal, events, r_m = scenario
+    lat = HeadingLattice(mask, cell, cf, turn_radius_m=r_m)
+    assert (lat.turn_model == "paper") == (r_m == 0.0)
     truth = lat.copy()
     planners = [make_planner(a, lat, goal) for a in ALGORITHMS]
     for i in range(len(events) + 1):
@@ -186,7 +225,7 @@ def test_every_state_cost_matches_dijkstra_after_changes(nx, ny, seed):
     """Stronger: after changes, D* Lite's rhs at every start the oracle reaches is optimal."""
     rng = np.random.default_rng(seed)
     mask = rng.random((ny, nx)) > 0.2
-    lat = HeadingLattice(mask, 50.0)
+    lat = HeadingLattice(mask, 50.0, turn_radius_m=float(rng.choice([0.0, 98.0, 160.0])))
     goal = (int(rng.integers(nx)), int(rng.integers(ny)), int(rng.integers(8)))
     p = make_planner("dstar-lite", lat, goal)
     q = make_planner("dstar", lat, goal)
@@ -213,13 +252,14 @@ def test_every_state_cost_matches_dijkstra_after_changes(nx, ny, seed):
             q.update(cells_freed=cells)
 
 
+@pytest.mark.parametrize("radius_m", [0.0, 140.0])
 @pytest.mark.parametrize("algorithm", list(ALGORITHMS))
-def test_python_backend_agrees_with_numba(algorithm):
+def test_python_backend_agrees_with_numba(algorithm, radius_m):
     """The un-jitted kernels give the same plans (states, cost, expansions) as numba."""
     rng = np.random.default_rng(7)
     mask = rng.random((14, 17)) > 0.2
     cf = 1.0 + rng.random((14, 17))
-    lat = HeadingLattice(mask, 50.0, cf)
+    lat = HeadingLattice(mask, 50.0, cf, turn_radius_m=radius_m)
     free = np.argwhere(mask)
     s = free[3]
     g = free[-5]
@@ -253,8 +293,9 @@ def test_python_backend_is_really_python():
             assert not hasattr(f.__globals__[dep], "py_func")
 
 
+@pytest.mark.parametrize("radius_m", [0.0, 125.0])
 @pytest.mark.parametrize("algorithm", ["dstar-lite", "dstar"])
-def test_seeded_stress_larger_maps(algorithm):
+def test_seeded_stress_larger_maps(algorithm, radius_m):
     """Larger maps and longer change sequences than hypothesis tends to draw (seeded).
 
     With this seed, dropping the last clause of Stentz's RAISE propagation (re-opening a
@@ -264,7 +305,7 @@ def test_seeded_stress_larger_maps(algorithm):
     for _ in range(200):
         ny, nx = rng.integers(4, 20, 2)
         mask = rng.random((ny, nx)) > rng.choice([0.1, 0.25, 0.35])
-        lat = HeadingLattice(mask, 50.0)
+        lat = HeadingLattice(mask, 50.0, turn_radius_m=radius_m)
         free = np.argwhere(mask)
         if len(free) < 2:
             continue

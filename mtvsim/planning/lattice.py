@@ -490,6 +490,17 @@ class HeadingLattice:
         return self._run
 
     @property
+    def lead(self) -> np.ndarray:
+        """``lead[k]``: moves on heading ``k`` a vehicle needs before its first turn,
+        ``⌈R·tan(22.5°) / (cell·|d(k)|)⌉`` (half a turn's straight; 0 when ``R = 0``).
+
+        The planners start wherever they are asked to; a caller planning from a vehicle
+        whose recent track is unknown starts them this many cells ahead (see the runner).
+        """
+        need = 0.5 * _FILLET * self._radius / (self._cell * STEP)
+        return np.maximum(0, np.ceil(need - 1e-9)).astype(np.int64)
+
+    @property
     def turn_model(self) -> str:
         """``"paper"`` when every ``run`` is 1 (the paper's graph), else ``"radius"``."""
         return "paper" if int(self._run.max()) == 1 else "radius"

@@ -27,6 +27,7 @@ from mtvsim.core.angles import heading_to_index
 from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
+from mtvsim.planning.lattice import DX, DY
 from mtvsim.sim.legs import Arrival, ArrivalJudge
 from mtvsim.sim.perception import scan_and_update
 from mtvsim.sim.recorder import Recorder
@@ -70,16 +71,18 @@ class _Failure(Exception):
     """A run that ended early for a reason (grounding, collision, no path, time limit)."""
 
 
-def _end_of_run(states: np.ndarray, j: int, run: np.ndarray) -> int:
+def _end_of_run(states: np.ndarray, j: int, run: np.ndarray, lead: np.ndarray) -> int:
     """The first row ``>= j`` of a per-cell plan at which the straight run after the plan's
     last heading change up to ``j`` is complete (the next move may turn), capped at the end.
-    A plan with no heading change before ``j`` needs none: ``j``."""
+    With no heading change before ``j`` the plan's first ``lead[k]`` moves are the run."""
     k = states[:, 2]
     turns = np.flatnonzero(k[1 : j + 1] != k[:j]) + 1
     if turns.size == 0:
-        return j
-    t = int(turns[-1])
-    return min(max(j, t + int(run[int(k[t])]) - 1), len(states) - 1)
+        need = int(lead[int(k[0])])
+    else:
+        t = int(turns[-1])
+        need = t + int(run[int(k[t])]) - 1
+    return min(max(j, need), len(states) - 1)
 
 
 def run_mission(
@@ -243,24 +246,44 @@ class _MissionRun:
         turn again sooner than the vehicle can. A new leg, a vehicle more than a cell off its
         plan, or a blocked state ahead start from the vehicle's own lattice state.
 
-        Returns ``(start, (i, j))`` with the plan rows ``i..j-1`` to keep before the new plan.
+        From the vehicle's own state the plan starts ``HeadingLattice.lead`` cells straight
+        ahead (when they are traversable): the vehicle needs that much straight before the
+        first turn's arc.
+
+        Returns ``(start, prefix)``: the prefix is the plan rows ``(i, j)`` to keep before
+        the new plan, or an array of the lead-in states, or None.
         """
-        here = self._lattice_state()
+        here = self._lead_in(self._lattice_state())
         plan = self.plan
         i = self.guidance.i_behind
         if kind == "initial" or plan is None or plan.cost is None or i + 1 >= len(plan.states):
-            return here, None
-        j = _end_of_run(plan.states, i + 1, self.active_planner.lattice.run)
+            return here
+        lat = self.active_planner.lattice
+        j = _end_of_run(plan.states, i + 1, lat.run, lat.lead)
         if not all(self.s.belief.is_traversable(tuple(c[:2])) for c in plan.states[i : j + 1]):
-            return here, None
+            return here
         e, n, _ = self._pose_est()
         a, b = plan.waypoints[i, :2], plan.waypoints[i + 1, :2]
         ab = b - a
         w = float(np.clip(np.dot([e - a[0], n - a[1]], ab) / max(float(ab @ ab), 1e-9), 0, 1))
         if np.hypot(*(a + w * ab - [e, n])) > self.s.grid.cell_m:
-            return here, None
+            return here
         ahead = plan.states[j]
         return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)
+
+    def _lead_in(self, here: tuple[int, int, int]):
+        """``(start, lead-in states or None)``: the state ``lead[k]`` cells straight ahead of
+        the vehicle's, if every cell up to it is traversable (else the vehicle's own)."""
+        ix, iy, k = here
+        n = int(self.active_planner.lattice.lead[k])
+        if n == 0:
+            return here, None
+        dx, dy = int(DX[k]), int(DY[k])
+        cells = [(ix + m * dx, iy + m * dy) for m in range(n + 1)]
+        if not all(self.s.belief.is_traversable(c) for c in cells):
+            return here, None
+        states = np.array([(x, y, k) for x, y in cells[:-1]], dtype=np.int64)
+        return (*cells[-1], k), states
 
     def _make_plan(self, kind: str) -> bool:
         """Plan with the active planner (see :meth:`_plan_start`); True on success."""
@@ -268,7 +291,14 @@ class _MissionRun:
         t0 = time.process_time()
         plan = self.active_planner.plan(start)
         self.planner_cpu += time.process_time() - t0
-        if keep is not None and plan.cost is not None:
+        if isinstance(keep, np.ndarray) and plan.cost is not None:
+            lat = self.active_planner.lattice
+            plan = replace(
+                plan,
+                states=np.vstack([keep, plan.states]),
+                waypoints=np.vstack([lat.waypoints(keep), plan.waypoints]),
+            )
+        elif keep is not None and plan.cost is not None:
             i, j = keep
             plan = replace(
                 plan,

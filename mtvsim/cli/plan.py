@@ -109,6 +109,16 @@ def _text_report(result, start_cell, goal_cell) -> str:
     metavar="P",
     help="Weight of the shallow-water cost factor (0 = shortest path).",
 )
+@click.option(
+    "--turn-radius",
+    "turn_radius",
+    type=float,
+    default=0.0,
+    show_default=True,
+    metavar="M",
+    help="Minimum turn radius [m] the path must allow (0 = the paper's lattice, one 45° "
+    "change per cell).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as one JSON object.")
 @click.option(
     "--plot",
@@ -118,7 +128,9 @@ def _text_report(result, start_cell, goal_cell) -> str:
     metavar="OUT.png",
     help="Draw the plan on the bathymetry map into this file.",
 )
-def plan(bathy, min_depth, from_, to, algorithm, blocks, shore_penalty, as_json, plot_path):
+def plan(
+    bathy, min_depth, from_, to, algorithm, blocks, shore_penalty, turn_radius, as_json, plot_path
+):
     """Plan a path on the 8-heading lattice (D* Lite by default) and print it.
 
     Exit 0 with a path, 3 when there is none (the reason is printed), 2 for bad input.
@@ -146,8 +158,10 @@ def plan(bathy, min_depth, from_, to, algorithm, blocks, shore_penalty, as_json,
     for b in blocks:
         be, bn = _numbers(b, "--block", "E,N", "1850,3525")
         blocked.append(_cell(grid, be, bn, "--block"))
+    if not math.isfinite(turn_radius) or turn_radius < 0:
+        raise InputError(f"--turn-radius: {turn_radius!r} must be a finite length >= 0 [m]")
     lat = HeadingLattice.from_bathymetry(
-        grid, min_depth, shore_penalty=shore_penalty, blocked=blocked
+        grid, min_depth, shore_penalty=shore_penalty, blocked=blocked, turn_radius_m=turn_radius
     )
     start = (sx, sy, heading_to_index(math.radians(shdg)))
     goal = (gx, gy, kg % 8)

@@ -4,27 +4,54 @@ Frame: the map frame — east ``x`` and north ``y`` in metres from the map's sou
 Masks are ``mask[iy, ix]`` (row = north index, column = east index); cell centres are at
 ``((ix + 0.5)·cell, (iy + 0.5)·cell)`` [m].
 
-State ``(ix, iy, k)``, ``k = 0..7``, heading ``45°·k`` clockwise from north, with direction
-vectors ``d(k)`` (dx east, dy north): 0 N (0,1), 1 NE (1,1), 2 E (1,0), 3 SE (1,−1),
-4 S (0,−1), 5 SW (−1,−1), 6 W (−1,0), 7 NW (−1,1). From ``(c, k)`` the moves go to
-``c + d(k′)`` with heading ``k′`` for ``k′ ∈ {k−1, k, k+1} mod 8``. A move is legal iff the
-source and target cells are traversable and, for a diagonal move, both ``c + (dx, 0)`` and
-``c + (0, dy)`` are traversable too. Flat state id: ``s = (iy·nx + ix)·8 + k``.
+States
+    ``(ix, iy, k)``, ``k = 0..7``, heading ``45°·k`` clockwise from north, with direction
+    vectors ``d(k)`` (dx east, dy north): 0 N (0,1), 1 NE (1,1), 2 E (1,0), 3 SE (1,−1),
+    4 S (0,−1), 5 SW (−1,−1), 6 W (−1,0), 7 NW (−1,1). Flat id ``s = (iy·nx + ix)·8 + k``.
+    Both turn models use these states (8 per cell, no more memory for the radius model).
 
-Cost of a legal move from cell ``a`` to cell ``b`` [m]::
+Moves
+    A *move* from cell ``c`` in direction ``k′`` goes to ``c + d(k′)``. It is legal iff its
+    source and target cells are traversable and, for a diagonal move, both ``c + (dx, 0)``
+    and ``c + (0, dy)`` are traversable too. Its cost [m] is
+    ``cell_m · |d(k′)| · (cost_factor[a] + cost_factor[b]) / 2`` for source ``a`` and target
+    ``b``, with ``cost_factor >= 1`` per cell (for the shore penalty,
+    :func:`shore_cost_factor`, ``1 + shore_penalty · f(depth)``; exactly 1 when the penalty
+    is 0, so that the cost is the step length, 50 m or 70.71 m on a 50 m grid).
 
-    cost = cell_m · |d(k′)| · (cost_factor[a] + cost_factor[b]) / 2
+Transitions (the edges the planners search)
+    From ``(c, k)`` there are three, one per new heading ``k′ ∈ {k−1, k, k+1} mod 8``:
 
-with ``cost_factor >= 1`` per cell. For the shore penalty (:func:`shore_cost_factor`)
-``cost_factor = 1 + shore_penalty · f(depth)``, so the move cost is
-``cell·|d|·(1 + shore_penalty · mean(f(a), f(b)))`` — ``f`` averaged over the move's source
-and target cells — and with ``shore_penalty = 0`` the cost is exactly the step length
-(50 m or 70.71 m on a 50 m grid). The move cost depends only on the source cell and the new
-heading ``k′`` (not on the old heading), which the kernels exploit.
+    * keep the heading (``k′ = k``): one move, to ``(c + d(k), k)``;
+    * change it by 45° (``k′ = k ± 1``): ``run[k′]`` successive moves in direction ``k′``,
+      to ``(c + run[k′]·d(k′), k′)``.
+
+    A transition is legal iff each of its moves is; its cost is the sum of its moves' costs,
+    added in order from the source. The *turn model* sets ``run``:
+
+    * ``paper`` (``turn_radius_m = 0``): ``run = 1`` for every heading — one 45° change per
+      cell, the seed paper's lattice, whose tightest U-turn is a ≈ 64 m radius on 50 m cells;
+    * ``radius`` (``turn_radius_m = R > 0``): ``run[k′] = max(1, ⌈2·R·tan(22.5°) /
+      (cell·|d(k′)|)⌉)`` (:func:`hold_moves`). Successive 45° corners of a path are then at
+      least ``2·R·tan(22.5°) ≈ 0.83·R`` apart, so each can be flown on an arc of radius
+      ``R`` tangent to both legs, and a path that ends on a turn still has the run after it.
+      On 50 m cells the MTV (R = V / 1.5 °/s) has run 1 up to ≈ 3 kn (the paper's
+      lattice), 2 at 5 kn (R ≈ 98 m) and 3 / 2 (orthogonal / diagonal) at 7 kn.
+
+    Per-cell paths (:meth:`HeadingLattice.expand`, what :class:`~mtvsim.planning.plan.Plan`
+    holds) list each move's target with its heading; the turn rule they obey is
+    :meth:`HeadingLattice.turn_violations`. The planners start from the state they are given
+    (its past is unknown to them); the runner starts a plan from the vehicle ``lead[k]``
+    cells straight ahead (half a run) and never re-plans from inside a run.
+
+The move cost depends only on the source cell, the new heading and the number of moves, so
+the two turning predecessors of ``(c, k)`` — ``(c − run[k]·d(k), k ± 1)`` — share one cost,
+and the straight one ``(c − d(k), k)`` has its own; the kernels exploit this.
 
 The heuristic is the octile distance between the two cells × cell size (heading ignored),
 scaled by ``1 − 1e-12`` so that floating-point rounding can never make it exceed a true cost.
-It is admissible and consistent because every move costs at least ``cell·|d|``.
+It is admissible and consistent because every transition costs at least ``cell·|d|`` per
+move and spans at least the octile distance between its end cells.
 """
 
 from __future__ import annotations

@@ -311,6 +311,12 @@ class _MissionRun:
                 self.counts[kind] += 1
                 self.no_path_since = None
                 return True
+        if (keep is None or isinstance(keep, np.ndarray)) and plan.cost is not None:
+            # A plan from the vehicle's own state begins where the vehicle is, not at its
+            # cell's centre (up to half a cell diagonal away), so the reference starts on it.
+            wp = plan.waypoints.copy()
+            wp[0, :2] = self._pose_est()[:2]
+            plan = replace(plan, waypoints=wp)
         index = self.rec.plan(self.t, kind, plan)
         if plan.cost is None:
             self.plan_reason = plan.reason

@@ -454,8 +454,8 @@ class PlannerSettings(_Model):
     long enough for the vehicle's minimum turn radius (:mod:`mtvsim.planning.lattice`);
     ``paper``: one 45° change per cell, as in the paper."""
     min_turn_radius_m: Positive | None = None
-    """Minimum turn radius over ground the plans allow [m]; default null = each leg's speed
-    plus the current the autopilot assumes, over its yaw-rate limit (``(V + c) / r_max``)."""
+    """Minimum turn radius the plans allow [m]; default null = each leg's speed over the
+    autopilot's yaw-rate limit (``V / r_max``)."""
 
     @property
     def period_s(self) -> float:

@@ -138,29 +138,26 @@ def mpc_settings(mission, vehicle: Vehicle) -> MPCSettings:
     )
 
 
-def leg_turn_radius_m(
-    mission, index: int, yaw_rate_max_rad_s: float, current_mps: float = 0.0
-) -> float:
-    """The vehicle's minimum turn radius over ground on leg ``index`` [m].
+def leg_turn_radius_m(mission, index: int, yaw_rate_max_rad_s: float) -> float:
+    """The vehicle's minimum turn radius on leg ``index`` [m].
 
-    ``planner.min_turn_radius_m`` if given, else ``(V + c) / r_max``: the leg's speed
-    through the water plus the horizontal speed of the current the autopilot assumes,
-    over the autopilot's yaw-rate limit. A turn at ``r_max`` in a current is a trochoid over
-    ground whose widest part, with the current behind, has that radius.
+    ``planner.min_turn_radius_m`` if given, else ``V / r_max``: the leg's speed through the
+    water over the autopilot's yaw-rate limit. (Over ground a turn in a current is wider
+    down-current, up to ``(V + c) / r_max``; measured on ``four_legs_current``, planning for
+    that radius made the loop before C longer — C at 3865 s against 3191 s — so the still-
+    water radius is the default and a mission can give a larger one.)
     """
     given = mission.planner.min_turn_radius_m
     if given is not None:
         return float(given)
-    return turn_radius_m(mission.leg_speed_mps(index) + float(current_mps), yaw_rate_max_rad_s)
+    return turn_radius_m(mission.leg_speed_mps(index), yaw_rate_max_rad_s)
 
 
-def _legs(
-    mission, grid: BathymetryGrid, yaw_rate_max_rad_s: float, current_mps: float = 0.0
-) -> list[Leg]:
+def _legs(mission, grid: BathymetryGrid, yaw_rate_max_rad_s: float) -> list[Leg]:
     legs = []
     paper = mission.planner.turn_model == "paper"
     for i, leg in enumerate(mission.legs):
-        radius = leg_turn_radius_m(mission, i, yaw_rate_max_rad_s, current_mps)
+        radius = leg_turn_radius_m(mission, i, yaw_rate_max_rad_s)
         legs.append(
             Leg(
                 name=leg.name,
@@ -238,12 +235,7 @@ def build_stack(mission, seed: int) -> Stack:
         current_ned=np.asarray(current, dtype=float),
         vehicle=vehicle,
         initial_state=x0,
-        legs=_legs(
-            mission,
-            grid,
-            mpc_cfg.yaw_rate_max_rad_s,
-            float(np.hypot(*np.asarray(mpc_current, dtype=float)[:2])),
-        ),
+        legs=_legs(mission, grid, mpc_cfg.yaw_rate_max_rad_s),
         schedule=schedule,
         depth_m=v.depth_m,
         keel_clearance_m=v.keel_clearance_m,

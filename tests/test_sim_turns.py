@@ -70,3 +70,22 @@ def test_paper_lattice_uturn_overshoots_at_7_knots(tmp_path):
     mission, _ = uturn(7.0, "paper")
     s = run_mission(mission, tmp_path / "uturn_paper.h5")
     assert s.max_plan_deviation_m > 40.0
+
+
+def test_replans_start_after_the_run_of_the_last_turn():
+    """The runner re-plans from the first plan row at which the last turn's run is over."""
+    import numpy as np
+
+    from mtvsim.sim.runner import _end_of_run
+
+    run = np.array([3, 2] * 4)
+    lead = np.array([2, 1] * 4)
+    # N, N, N, turn NE (run 2), NE, turn E (run 3), E, E, E
+    k = [0, 0, 0, 1, 1, 2, 2, 2, 2, 2]
+    states = np.array([[0, i, kk] for i, kk in enumerate(k)])
+    assert _end_of_run(states, 1, run, lead) == 2  # no turn yet: the plan's lead-in (2)
+    assert _end_of_run(states, 3, run, lead) == 4  # inside the NE run (rows 3-4)
+    assert _end_of_run(states, 4, run, lead) == 4
+    assert _end_of_run(states, 5, run, lead) == 7  # inside the E run (rows 5-7)
+    assert _end_of_run(states, 8, run, lead) == 8
+    assert _end_of_run(states[:6], 5, run, lead) == 5  # capped at the plan's end

@@ -243,8 +243,9 @@ class _MissionRun:
         from the vehicle's own cell would shift the path by up to half a cell every 10 s. If the
         state ahead is inside the straight run that follows a turn (``HeadingLattice.run``),
         the start moves on to the end of that run and the run is kept, so the re-plan cannot
-        turn again sooner than the vehicle can. A new leg, a vehicle more than a cell off its
-        plan, or a blocked state ahead start from the vehicle's own lattice state.
+        turn again sooner than the vehicle can. A new leg, a vehicle off its plan (by more
+        than a cell or half its turn radius), or a blocked state ahead start from the
+        vehicle's own lattice state.
 
         From the vehicle's own state the plan starts ``HeadingLattice.lead`` cells straight
         ahead (when they are traversable): the vehicle needs that much straight before the
@@ -266,7 +267,12 @@ class _MissionRun:
         a, b = plan.waypoints[i, :2], plan.waypoints[i + 1, :2]
         ab = b - a
         w = float(np.clip(np.dot([e - a[0], n - a[1]], ab) / max(float(ab @ ab), 1e-9), 0, 1))
-        if np.hypot(*(a + w * ab - [e, n])) > self.s.grid.cell_m:
+        # "Off the plan" is judged against the vehicle, not only the cell: on a fine grid a
+        # one-cell threshold re-plans from the vehicle's own state at every gust of current
+        # and drops the run the plan is in (measured: four_legs_current on 12.5 m cells
+        # looped at End until the time limit).
+        off_m = max(self.s.grid.cell_m, 0.5 * self.leg.turn_radius_m)
+        if np.hypot(*(a + w * ab - [e, n])) > off_m:
             return here
         ahead = plan.states[j]
         return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)

@@ -139,6 +139,7 @@ def summary_table(s: dict, log_path: str) -> Group:
         ("real-time factor", num(s["realtime_factor"], 0), "sim s / wall s"),
         ("path length", num(s["path_length_m"], 0), "m"),
         ("cross-track RMS", num(s["cross_track_rms_m"], 2), "m"),
+        ("max plan deviation", num(s.get("max_plan_deviation_m"), 1), "m"),
         ("min water under keel", num(s["min_water_under_keel_m"], 2), "m"),
         ("min contact separation", num(s["min_contact_separation_m"], 1), "m"),
         (

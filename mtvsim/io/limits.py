@@ -177,6 +177,7 @@ LIMITS: dict[str, Range] = {
     "PlannerSettings.min_depth_m": _pos(11_000.0, "m"),
     "PlannerSettings.shore_penalty": _nonneg(1000.0, ""),
     "PlannerSettings.alternate_behind_m": _nonneg(10_000.0, "m"),
+    "PlannerSettings.min_turn_radius_m": _pos(100_000.0, "m"),  # beyond it no lattice turns
     # guidance
     "GuidanceSettings.spline_degree": Range(1, 4),
     # MPC (the paper: 60 s at 2 Hz, N = 12)

@@ -27,7 +27,8 @@ from mtvsim.core.angles import heading_to_index
 from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
-from mtvsim.sim.legs import arrival_heading_error_deg
+from mtvsim.planning.lattice import DX, DY
+from mtvsim.sim.legs import Arrival, ArrivalJudge
 from mtvsim.sim.perception import scan_and_update
 from mtvsim.sim.recorder import Recorder
 from mtvsim.sim.setup import Stack, build_stack
@@ -73,6 +74,20 @@ class Progress:
 
 class _Failure(Exception):
     """A run that ended early for a reason (grounding, collision, no path, time limit)."""
+
+
+def _end_of_run(states: np.ndarray, j: int, run: np.ndarray, lead: np.ndarray) -> int:
+    """The first row ``>= j`` of a per-cell plan at which the straight run after the plan's
+    last heading change up to ``j`` is complete (the next move may turn), capped at the end.
+    With no heading change before ``j`` the plan's first ``lead[k]`` moves are the run."""
+    k = states[:, 2]
+    turns = np.flatnonzero(k[1 : j + 1] != k[:j]) + 1
+    if turns.size == 0:
+        need = int(lead[int(k[0])])
+    else:
+        t = int(turns[-1])
+        need = t + int(run[int(k[t])]) - 1
+    return min(max(j, need), len(states) - 1)
 
 
 def run_mission(
@@ -161,10 +176,10 @@ class _MissionRun:
         self.counts = dict.fromkeys(PLAN_KINDS, 0)
         self.stats = _TrackStats(stack)
         self.no_path_since: float | None = None
-        self.approaching = False  # inside the current leg's arrival circle, still closing in
         self.tma_log = TMALog(log) if stack.tma is not None else None
         if stack.tma is not None and stack.tma.policy is not None:
             self.counts["tma"] = 0
+        self.judge: ArrivalJudge | None = None  # the current leg's arrival rule
         stack.navigator.start(0.0, self.x, stack.current_ned)
 
     @property
@@ -232,7 +247,8 @@ class _MissionRun:
     # -- legs and plans -----------------------------------------------------------------------
     def _start_leg(self) -> None:
         leg = self.leg
-        self.leg_planner = make_planner(self.s.algorithm, self.s.lattice(), leg.goal_state)
+        self.leg_planner = make_planner(self.s.algorithm, self.s.lattice(leg), leg.goal_state)
+        self.judge = ArrivalJudge(leg)
         self.active_planner = self.leg_planner
         self.s.strategy.reset()
         self.guidance.set_degree(leg.spline_degree)
@@ -245,28 +261,56 @@ class _MissionRun:
 
         While the vehicle follows its plan, a re-plan starts from the plan's state just ahead
         of it and keeps the waypoint behind, so the reference curve stays continuous; planning
-        from the vehicle's own cell would shift the path by up to half a cell every 10 s. A new
-        leg, a vehicle more than a cell off its plan, or a blocked state ahead start from the
+        from the vehicle's own cell would shift the path by up to half a cell every 10 s. If the
+        state ahead is inside the straight run that follows a turn (``HeadingLattice.run``),
+        the start moves on to the end of that run and the run is kept, so the re-plan cannot
+        turn again sooner than the vehicle can. A new leg, a vehicle off its plan (by more
+        than a cell or half its turn radius), or a blocked state ahead start from the
         vehicle's own lattice state.
+
+        From the vehicle's own state the plan starts ``HeadingLattice.lead`` cells straight
+        ahead (when they are traversable): the vehicle needs that much straight before the
+        first turn's arc.
+
+        Returns ``(start, prefix)``: the prefix is the plan rows ``(i, j)`` to keep before
+        the new plan, or an array of the lead-in states, or None.
         """
-        here = self._lattice_state()
+        here = self._lead_in(self._lattice_state())
         plan = self.plan
         i = self.guidance.i_behind
         if kind == "initial" or plan is None or plan.cost is None or i + 1 >= len(plan.states):
-            return here, None
-        behind, ahead = plan.states[i], plan.states[i + 1]
-        if not (
-            self.s.belief.is_traversable(tuple(behind[:2]))
-            and self.s.belief.is_traversable(tuple(ahead[:2]))
-        ):
-            return here, None
+            return here
+        lat = self.active_planner.lattice
+        j = _end_of_run(plan.states, i + 1, lat.run, lat.lead)
+        if not all(self.s.belief.is_traversable(tuple(c[:2])) for c in plan.states[i : j + 1]):
+            return here
         e, n, _ = self._pose_est()
         a, b = plan.waypoints[i, :2], plan.waypoints[i + 1, :2]
         ab = b - a
         w = float(np.clip(np.dot([e - a[0], n - a[1]], ab) / max(float(ab @ ab), 1e-9), 0, 1))
-        if np.hypot(*(a + w * ab - [e, n])) > self.s.grid.cell_m:
+        # "Off the plan" is judged against the vehicle, not only the cell: on a fine grid a
+        # one-cell threshold re-plans from the vehicle's own state at every gust of current
+        # and drops the run the plan is in (measured: four_legs_current on 12.5 m cells
+        # looped at End until the time limit).
+        off_m = max(self.s.grid.cell_m, 0.5 * self.leg.turn_radius_m)
+        if np.hypot(*(a + w * ab - [e, n])) > off_m:
+            return here
+        ahead = plan.states[j]
+        return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)
+
+    def _lead_in(self, here: tuple[int, int, int]):
+        """``(start, lead-in states or None)``: the state ``lead[k]`` cells straight ahead of
+        the vehicle's, if every cell up to it is traversable (else the vehicle's own)."""
+        ix, iy, k = here
+        n = int(self.active_planner.lattice.lead[k])
+        if n == 0:
             return here, None
-        return (int(ahead[0]), int(ahead[1]), int(ahead[2])), i
+        dx, dy = int(DX[k]), int(DY[k])
+        cells = [(ix + m * dx, iy + m * dy) for m in range(n + 1)]
+        if not all(self.s.belief.is_traversable(c) for c in cells):
+            return here, None
+        states = np.array([(x, y, k) for x, y in cells[:-1]], dtype=np.int64)
+        return (*cells[-1], k), states
 
     def _make_plan(self, kind: str) -> bool:
         """Plan with the active planner (see :meth:`_plan_start`); True on success."""
@@ -274,18 +318,32 @@ class _MissionRun:
         t0 = time.process_time()
         plan = self.active_planner.plan(start)
         self.planner_cpu += time.process_time() - t0
-        if keep is not None and plan.cost is not None:
+        if isinstance(keep, np.ndarray) and plan.cost is not None:
+            lat = self.active_planner.lattice
             plan = replace(
                 plan,
-                states=np.vstack([self.plan.states[keep], plan.states]),
-                waypoints=np.vstack([self.plan.waypoints[keep], plan.waypoints]),
+                states=np.vstack([keep, plan.states]),
+                waypoints=np.vstack([lat.waypoints(keep), plan.waypoints]),
             )
-            if np.array_equal(plan.states, self.plan.states[keep:]):
+        elif keep is not None and plan.cost is not None:
+            i, j = keep
+            plan = replace(
+                plan,
+                states=np.vstack([self.plan.states[i:j], plan.states]),
+                waypoints=np.vstack([self.plan.waypoints[i:j], plan.waypoints]),
+            )
+            if np.array_equal(plan.states, self.plan.states[i:]):
                 # The same path as the one being followed: record it, keep the reference.
-                self.rec.plan(self.t, kind, plan, same_as=(self.plan_index, keep))
+                self.rec.plan(self.t, kind, plan, same_as=(self.plan_index, i))
                 self.counts[kind] += 1
                 self.no_path_since = None
                 return True
+        if (keep is None or isinstance(keep, np.ndarray)) and plan.cost is not None:
+            # A plan from the vehicle's own state begins where the vehicle is, not at its
+            # cell's centre (up to half a cell diagonal away), so the reference starts on it.
+            wp = plan.waypoints.copy()
+            wp[0, :2] = self._pose_est()[:2]
+            plan = replace(plan, waypoints=wp)
         index = self.rec.plan(self.t, kind, plan)
         if plan.cost is None:
             self.plan_reason = plan.reason
@@ -352,7 +410,9 @@ class _MissionRun:
         self.rec.event(self.t, f"strategy:{d.kind}", d.reason)
         before = None if self.plan is None else self.plan.cost
         if d.kind == "alternate":
-            self.active_planner = make_planner(self.s.algorithm, self.s.lattice(), d.goal_state)
+            self.active_planner = make_planner(
+                self.s.algorithm, self.s.lattice(self.leg), d.goal_state
+            )
         elif d.kind == "final":
             self.active_planner = self.leg_planner
         self._replan(d.kind)
@@ -380,14 +440,12 @@ class _MissionRun:
             return False
         return self.plan.cost > 2.0 * goal_cost_m + 10.0 * self.s.grid.cell_m
 
-    def _arrived(self, i: int, X: np.ndarray) -> bool:
-        """Leg reached at row ``i`` of the chunk; True when it was the last leg."""
+    def _arrived(self, arr: Arrival) -> bool:
+        """Register the current leg's arrival; True when it was the last leg."""
         leg = self.leg
         # The required heading is a direction of travel (a lattice heading), so it is judged
         # on the course over ground; in a cross current the yaw differs by the crab angle.
-        err = arrival_heading_error_deg(Vehicle.course_over_ground(X[i]), leg.heading_rad)
-        yaw_err = arrival_heading_error_deg(float(X[i, IX.yaw]), leg.heading_rad)
-        t = self.t - (len(X) - 1 - i) * self.dt
+        err, yaw_err, t = arr.course_error_deg, arr.yaw_error_deg, arr.t_s
         self.legs[self.leg_index] = LegResult(
             leg.name, True, round(t, 6), round(err, 6), round(yaw_err, 6)
         )
@@ -576,37 +634,31 @@ class _MissionRun:
     def _arrival(self, X: np.ndarray) -> bool:
         """Register leg arrivals in the chunk just simulated; True when the last is reached.
 
-        A leg is reached when the vehicle *passes* its point within ``arrival_radius_m``: at the
-        closest approach inside the radius (the first sample after which the distance grows),
-        not where it first enters the circle, since a vehicle entering a one-cell circle may
-        still be turning onto the required heading. The vehicle judges this from its own
-        (estimated) position.
+        The rule is :class:`~mtvsim.sim.legs.ArrivalJudge`'s (closest approach inside the
+        arrival circle on the required heading, else at the end of the pass), applied only
+        on the final approach. The vehicle judges its position from its own estimate; the
+        course and yaw errors are the truth's.
         """
-        if not self._on_final_approach():
-            self.approaching = False
-            return False
         est = X if self.est is None else X + self.est.offset
+        t = self.t - (len(X) - 1 - np.arange(len(X))) * self.dt
         start = 0
-        while True:
-            leg = self.leg
-            d = np.hypot(
-                est[start:, IX.east] - leg.point_en[0], est[start:, IX.north] - leg.point_en[1]
-            )
-            if self.approaching:
-                i0 = 0
-            else:
-                inside = np.flatnonzero(d <= leg.arrival_radius_m)
-                if inside.size == 0:
-                    return False
-                i0 = int(inside[0])
-                self.approaching = True
-            growing = np.flatnonzero(np.diff(d[i0:]) > 0.0)
-            if growing.size == 0:
-                return False  # still closing in: the closest approach is in a later chunk
-            start += i0 + int(growing[0])
-            self.approaching = False
-            if self._arrived(start, X):
+        while start < len(X):
+            if not self._on_final_approach():
+                self.judge.reset()
+                return False
+            rows = slice(start, None)
+
+            def course_yaw(i: int, s0: int = start) -> tuple[float, float]:
+                x = X[s0 + i]
+                return Vehicle.course_over_ground(x), float(x[IX.yaw])
+
+            arr, i = self.judge.feed(t[rows], est[rows, IX.east], est[rows, IX.north], course_yaw)
+            if arr is None:
+                return False
+            start += i
+            if self._arrived(arr):
                 return True
+        return False
 
     def _on_final_approach(self) -> bool:
         """Whether the vehicle is flying the last stretch of a plan to the leg's goal: the
@@ -661,6 +713,7 @@ class _MissionRun:
             realtime_factor=self.t / wall if wall > 0 else 0.0,
             path_length_m=self.stats.path_length,
             cross_track_rms_m=self.stats.cross_track_rms,
+            max_plan_deviation_m=self.stats.max_cross,
             min_water_under_keel_m=self.stats.min_keel,
             min_contact_separation_m=self.stats.min_sep,
             replans=dict(self.counts),
@@ -677,6 +730,7 @@ class _TrackStats:
         self.path_length = 0.0
         self._sq = 0.0
         self._n = 0
+        self.max_cross = 0.0  # largest distance from the reference [m]
         self.min_keel = float("inf")
         self.min_sep: float | None = None
         self._last: tuple[float, float] | None = None
@@ -743,6 +797,8 @@ class _TrackStats:
         ok = np.isfinite(cross)
         self._sq += float(np.sum(cross[ok] ** 2))
         self._n += int(np.count_nonzero(ok))
+        if ok.any():
+            self.max_cross = max(self.max_cross, float(np.max(cross[ok])))
         self.min_keel = min(self.min_keel, float(np.min(keel)))
         if sep is not None:
             s = float(np.min(sep))

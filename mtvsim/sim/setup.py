@@ -17,6 +17,7 @@ from mtvsim.core.units import mps_to_knots
 from mtvsim.io.mission import VEHICLE_MODELS, check_against_map, resolve_geographic
 from mtvsim.io.yamlfile import YamlError, check_yaml_file
 from mtvsim.planning import HeadingLattice, shore_cost_factor
+from mtvsim.planning.lattice import turn_radius_m
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.navigator import Navigator
@@ -116,9 +117,13 @@ class Stack:
     confirmation: DetectionConfirmation | None = None
     """M-of-N confirmation of sonar reports before the tracker and belief see them."""
 
-    def lattice(self) -> HeadingLattice:
-        """A lattice over the current belief (for a new leg's or an alternate planner)."""
-        return HeadingLattice(self.belief.traversable, self.grid.cell_m, self.cost_factor)
+    def lattice(self, leg: Leg | None = None) -> HeadingLattice:
+        """A lattice over the current belief (for a new leg's or an alternate planner), built
+        for the leg's turn radius (``Leg.turn_radius_m``; none given = the paper's lattice)."""
+        radius = 0.0 if leg is None else leg.turn_radius_m
+        return HeadingLattice(
+            self.belief.traversable, self.grid.cell_m, self.cost_factor, turn_radius_m=radius
+        )
 
 
 # The components' names for the mission's keys, so that their messages name the file's.
@@ -219,9 +224,26 @@ def _mpc_settings(m, vehicle: Vehicle, max_rate, tuning: dict) -> MPCSettings:
     )
 
 
-def _legs(mission, grid: BathymetryGrid) -> list[Leg]:
+def leg_turn_radius_m(mission, index: int, yaw_rate_max_rad_s: float) -> float:
+    """The vehicle's minimum turn radius on leg ``index`` [m].
+
+    ``planner.min_turn_radius_m`` if given, else ``V / r_max``: the leg's speed through the
+    water over the autopilot's yaw-rate limit. (Over ground a turn in a current is wider
+    down-current, up to ``(V + c) / r_max``; measured on ``four_legs_current``, planning for
+    that radius made the loop before C longer — C at 3865 s against 3191 s — so the still-
+    water radius is the default and a mission can give a larger one.)
+    """
+    given = mission.planner.min_turn_radius_m
+    if given is not None:
+        return float(given)
+    return turn_radius_m(mission.leg_speed_mps(index), yaw_rate_max_rad_s)
+
+
+def _legs(mission, grid: BathymetryGrid, yaw_rate_max_rad_s: float) -> list[Leg]:
     legs = []
+    paper = mission.planner.turn_model == "paper"
     for i, leg in enumerate(mission.legs):
+        radius = leg_turn_radius_m(mission, i, yaw_rate_max_rad_s)
         legs.append(
             Leg(
                 name=leg.name,
@@ -229,8 +251,9 @@ def _legs(mission, grid: BathymetryGrid) -> list[Leg]:
                 heading_rad=leg.heading_rad,
                 speed_mps=mission.leg_speed_mps(i),
                 spline_degree=mission.leg_spline_degree(i),
-                arrival_radius_m=mission.leg_arrival_radius_m(i, grid.cell_m),
+                arrival_radius_m=mission.leg_arrival_radius_m(i, radius),
                 goal_cell=grid.cell_of(leg.east_m, leg.north_m),
+                turn_radius_m=0.0 if paper else radius,
             )
         )
     return legs
@@ -323,7 +346,7 @@ def _build_stack(mission, seed: int) -> Stack:
         current_ned=np.asarray(current, dtype=float),
         vehicle=vehicle,
         initial_state=x0,
-        legs=_legs(mission, grid),
+        legs=_legs(mission, grid, mpc_cfg.yaw_rate_max_rad_s),
         schedule=schedule,
         depth_m=v.depth_m,
         keel_clearance_m=v.keel_clearance_m,

@@ -161,6 +161,53 @@ def test_bounded_answer_equals_quadprog_called_directly():
     np.testing.assert_allclose(xa, xq, atol=1e-9 * max(1.0, np.max(np.abs(xq))))
 
 
+@pytest.mark.parametrize("change_weight", [0.0, 3.0e4])
+def test_second_answer_is_linearised_about_the_first_moved_on_by_a_period(change_weight):
+    """A second call linearises about the first answer moved on by one period (tail held)
+    and weighs the change from it: on the linear plant its answer equals least squares with
+    that nominal and a ``√w·B`` row block, computed here independently."""
+    rng = np.random.default_rng(11)
+    s = MPCSettings(yaw_rate_max_rad_s=10.0, max_iterations=1, solution_change_weight=change_weight)
+    pred = LinearPredictor(s.n_samples, rng)
+    mpc = LaguerreMPC(s, pred)
+    mpc.reset(0.001)
+    y_ref = step_reference(s.n_samples)
+    first = mpc.step(np.zeros(NX), y_ref).predicted_input
+    h = s.block_samples
+    shifted = np.concatenate([first[h:], np.full(h, first[-1])])
+    y_ref2 = step_reference(s.n_samples, 45.0)
+    res = mpc.step(np.zeros(NX), y_ref2)
+    n, b = s.n_samples, mpc.basis
+    g = pred.dense()
+    d = np.eye(n) - np.eye(n, k=-1)
+    e0 = np.zeros(n)
+    e0[0] = first[0]
+    rows = [
+        np.sqrt(s.position_weight) * g @ b,
+        np.sqrt(s.input_weight) * b,
+        np.sqrt(s.input_rate_weight) * d @ b,
+        np.sqrt(change_weight) * b,
+    ]
+    rhs = [
+        np.sqrt(s.position_weight) * (y_ref2.reshape(2 * n) - pred.y0.reshape(2 * n) - g @ shifted),
+        -np.sqrt(s.input_weight) * shifted,
+        -np.sqrt(s.input_rate_weight) * (d @ shifted - e0),
+        np.zeros(n),
+    ]
+    a, *_ = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)
+    want = shifted + b @ a
+    np.testing.assert_allclose(res.predicted_input, want, atol=1e-6 * np.max(np.abs(want)))
+    # "held" keeps the paper's nominal: the command held over the horizon.
+    held = LaguerreMPC(MPCSettings(yaw_rate_max_rad_s=10.0, max_iterations=1, nominal="held"), pred)
+    held.reset(0.001)
+    held.step(np.zeros(NX), y_ref)
+    u0 = held.u_prev
+    got = held.step(np.zeros(NX), y_ref2).predicted_input
+    np.testing.assert_allclose(
+        got, dense_reference(held.settings, pred, y_ref2, u0, held.basis), atol=1e-6 * 0.05
+    )
+
+
 def test_solver_failure_holds_previous_command():
     rng = np.random.default_rng(6)
     s = MPCSettings(solvers=("no-such-solver",), yaw_rate_max_rad_s=0.05)

@@ -171,6 +171,7 @@ class LaguerreMPC:
         self.u_max = u_max
         self.u_prev: float | None = None
         self._alpha_prev: np.ndarray | None = None
+        self._u_plan: np.ndarray | None = None  # the last answer's input over the horizon
         self._mask_cache: tuple[np.ndarray, np.ndarray] | None = None
         self._manoeuvres = manoeuvre_inputs(u_max, n, settings.dt_s)
 
@@ -179,6 +180,16 @@ class LaguerreMPC:
         """Forget the previous command (or set it) [rad/s]."""
         self.u_prev = None if u_prev is None else float(u_prev)
         self._alpha_prev = None
+        self._u_plan = None
+
+    def _shifted_plan(self, u_prev: float) -> np.ndarray | None:
+        """The last answer's input moved on by one call period (its tail held), or None when
+        there is none or it does not start from the command in force (``u_prev`` [rad/s])."""
+        plan = self._u_plan
+        if plan is None or abs(float(plan[0]) - u_prev) > 1e-12:
+            return None
+        h = max(1, round(self.settings.period_s / self.settings.dt_s))
+        return np.concatenate([plan[h:], np.full(min(h, plan.size), plan[-1])])[: plan.size]
 
     # ------------------------------------------------------------------ step
     def step(
@@ -212,7 +223,13 @@ class LaguerreMPC:
         u_prev = float(np.clip(u_prev, -u_max, u_max))
         bmat = self.basis
         delta = s.perturbation_rad_s
-        u_nom = np.full(n, u_prev)
+        # The linearisation point: the last answer moved on by one period (consistent with
+        # what the vehicle was told to do), or the command held when there is none. Holding
+        # the command while the last answer planned a turn puts the point tens of metres from
+        # the answer; the linearised step then overshoots and successive answers flip from
+        # one yaw-rate bound to the other (measured: 61 flips in four_legs_current).
+        u_ref = self._shifted_plan(u_prev) if s.nominal == "shifted" else None
+        u_nom = np.full(n, u_prev) if u_ref is None else np.clip(u_ref, -u_max, u_max)
         solver_seconds = 0.0
         status = "ok"
         alpha = np.zeros(nb)
@@ -256,7 +273,9 @@ class LaguerreMPC:
                     e_head = wrap_pi(pred.heading[1 : 1 + nb] - pred.heading[base][None]) / delta
             # e_mat: [nb, n, 2] → E: [2n, nb] (rows: east_1, north_1, east_2, ...)
             e_big = e_mat.reshape(nb, 2 * n).T
-            h_mat, f_vec, c0 = self._cost(u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head)
+            h_mat, f_vec, c0 = self._cost(
+                u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head, u_ref=u_ref
+            )
             g_rows, h_rows = self._input_rows(u_nom, u_prev)
             obs_g, obs_h, group = self._obstacle_rows(y_nom, e_mat, env)
             n_var = nb
@@ -306,6 +325,7 @@ class LaguerreMPC:
             u_nom = np.full(n, u_prev)
             y_pred = y_nom
             alpha = np.zeros(nb)
+            self._u_plan = None
         else:
             command = float(u_nom[0])
             self._alpha_prev = alpha
@@ -327,6 +347,8 @@ class LaguerreMPC:
                     command, u_nom, y_pred = float(u_j[0]), u_j, y_j
                     self._alpha_prev = None
         self.u_prev = command
+        if not failed:
+            self._u_plan = u_nom.copy()
         return MPCResult(
             yaw_rate_cmd=command,
             predicted_en=y_pred,
@@ -387,8 +409,9 @@ class LaguerreMPC:
         return soft_k.min(axis=1), free_k.min(axis=1), first
 
     # ------------------------------------------------------------------ QP pieces
-    def _cost(self, u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head):
-        """``J(α) = ½αᵀHα + fᵀα + c`` for the input ``u = u_nom + Bα``."""
+    def _cost(self, u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head, u_ref=None):
+        """``J(α) = ½αᵀHα + fᵀα + c`` for the input ``u = u_nom + Bα``; ``u_ref`` [rad/s] is
+        the last answer moved on by one period (None: no solution-change term)."""
         s = self.settings
         n = s.n_samples
         q = np.full(n, s.position_weight)
@@ -411,6 +434,12 @@ class LaguerreMPC:
             h_mat += 2.0 * s.input_rate_weight * self._dbtdb
             f_vec += 2.0 * s.input_rate_weight * (self._db.T @ r_rate)
             c0 += s.input_rate_weight * float(r_rate @ r_rate)
+        # change from the last answer (moved on by one period): successive answers agree
+        if s.solution_change_weight > 0 and u_ref is not None:
+            r_sol = u_nom - u_ref
+            h_mat += 2.0 * s.solution_change_weight * self._btb
+            f_vec += 2.0 * s.solution_change_weight * (b.T @ r_sol)
+            c0 += s.solution_change_weight * float(r_sol @ r_sol)
         # terminal heading
         if s.terminal_heading_weight > 0:
             d_ref = y_ref[-1] - y_ref[-2]

@@ -7,6 +7,8 @@ task")::
                                                   (× terminal_position_factor on the last k)
       + input_weight      Σ_k u_k²               yaw-rate command
       + input_rate_weight Σ_k (u_k − u_{k−1})²   command change per sample (u_{−1} = previous)
+      + solution_change_weight Σ_k (u_k − ũ_k)²  change from the last answer ũ moved on
+                                                  by one period (tail held)
       + terminal_heading_weight (ψ_n − ψ_ref,n)²
       + Σ_j slack_weight s_j² + slack_linear_weight s_j   soft obstacle rows, one slack
                                                   per contact and one for the cells
@@ -75,7 +77,18 @@ class MPCSettings:
         Weight on the squared yaw-rate command [s²/rad²]; keep it positive (the cross-track
         output is a double integral of the input: without it ``cond(H)`` explodes).
     input_rate_weight : float
-        Weight on the squared change of command between samples [s²/rad²].
+        Weight on the squared change of command between samples [s²/rad²]. At the paper-era
+        1e3 a 3°/s swing of the first command cost less than a metre of tracking error, and
+        the plans snaked from bound to bound along the horizon near shores and contacts
+        (17 bound-to-bound flips in obstacle_replan); 1e5 keeps them smooth with the
+        cross-track error of the bundled missions within 0.3 m of before.
+    solution_change_weight : float
+        Weight on the squared change of the input plan from the last answer moved on by one
+        period [s²/rad²] (0 = none; no term on a first call).
+    nominal : str
+        Linearisation point: ``"shifted"`` (the last answer moved on by one period, the
+        command held when there is none; default) or ``"held"`` (the command held over the
+        horizon, the paper's eq. (10)).
     terminal_heading_weight : float
         Weight on the squared heading error at the end of the horizon [1/rad²].
     yaw_rate_max_rad_s : float | None
@@ -125,7 +138,9 @@ class MPCSettings:
     position_weight: float = 1.0e-2
     terminal_position_factor: float = 1.0
     input_weight: float = 30.0
-    input_rate_weight: float = 1.0e3
+    input_rate_weight: float = 1.0e5
+    solution_change_weight: float = 0.0
+    nominal: str = "shifted"
     terminal_heading_weight: float = 0.0
     yaw_rate_max_rad_s: float | None = None
     yaw_rate_step_max_rad_s: float | None = None
@@ -150,6 +165,7 @@ class MPCSettings:
             "position_weight",
             "terminal_position_factor",
             "input_rate_weight",
+            "solution_change_weight",
             "terminal_heading_weight",
             "obstacle_margin_m",
             "cell_margin_m",
@@ -187,6 +203,8 @@ class MPCSettings:
             )
         if self.differences not in ("forward", "central", "auto"):
             raise InputError(f"mpc.differences: {self.differences!r}; use forward/central/auto")
+        if self.nominal not in ("shifted", "held"):
+            raise InputError(f"mpc.nominal: {self.nominal!r}; use shifted or held")
         if self.relinearize not in ("full", "nominal"):
             raise InputError(f"mpc.relinearize: {self.relinearize!r}; use full or nominal")
         if self.max_iterations not in (1, 2, 3):

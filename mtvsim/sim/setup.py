@@ -24,6 +24,7 @@ from mtvsim.sensing.tracking import Tracker
 from mtvsim.sim.legs import Leg
 from mtvsim.sim.scheduler import Schedule
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
+from mtvsim.vehicle.dynamics import rotation_body_to_ned
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
 
@@ -201,6 +202,13 @@ def build_stack(mission, seed: int) -> Stack:
     mpc_cfg = mpc_settings(mission, vehicle)
     predictor = make_predictor(mission.mpc.prediction, vehicle, mpc_cfg.dt_s, mpc_cfg.n_samples)
     current = mission.current.velocity_ned
+    # The vehicle starts drifting with the water it is in (body velocity over ground = its
+    # trimmed water velocity + the current): started at rest relative to the ground in a
+    # 3-kn cross current it meets a 1 m/s sideslip at t = 0 and its rudders sit on their
+    # stops for the first 7 s (measured in four_legs_current).
+    x0[IX.u : IX.u + 3] += rotation_body_to_ned(
+        x0[IX.roll], x0[IX.pitch], x0[IX.yaw]
+    ).T @ np.asarray(current, dtype=float)
     cm = mission.mpc.current_model
     mpc_current = {"measured": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned

@@ -40,6 +40,9 @@ def test_example_mission_completes(path, tmp_path):
     for leg in s.legs:
         assert abs(leg.heading_error_deg) <= 15.0, (leg.name, leg.heading_error_deg)
     assert s.min_water_under_keel_m > 0.0
+    # A smooth MPC (issue 15): no bound-to-bound command flips, fins off their stops.
+    assert s.mpc_command_flips == 0
+    assert s.fin_saturation_fraction <= 0.001
     if mission.contacts:
         assert s.min_contact_separation_m is not None and s.min_contact_separation_m > 0.0
     with open_log(log_path) as log:

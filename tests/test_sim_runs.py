@@ -92,6 +92,32 @@ def test_short_mission_completes_with_every_leg(short_runs):
         assert np.allclose(arrivals["t"], [leg.time_s for leg in s.legs])
 
 
+def flips_and_fin_saturation(path: Path, yaw_rate_limit: float, fin_limit: float):
+    """The summary's chatter figures recomputed from the log's own datasets."""
+    with h5py.File(path, "r") as f:
+        u = f["mpc/yaw_rate_cmd"][()]
+        fins = f["vehicle/fins"][()]
+    flips = int(np.sum((u[1:] * u[:-1] < 0) & (np.abs(np.diff(u)) > 1.2 * yaw_rate_limit)))
+    saturated = np.any(np.abs(fins) >= fin_limit - np.radians(0.05), axis=1)
+    return flips, float(np.mean(saturated))
+
+
+def test_summary_chatter_keys_equal_the_logs_own_commands_and_fins(short_runs):
+    from mtvsim.vehicle import Vehicle
+
+    _, (s, path), _, _ = short_runs
+    v = Vehicle("mtv")
+    flips, sat = flips_and_fin_saturation(path, v.max_yaw_rate_rad_s, v.params.fins.max_angle_rad)
+    assert s.mpc_command_flips == flips
+    assert s.fin_saturation_fraction == pytest.approx(sat, abs=1e-12)
+    with open_log(path) as log:
+        stored = json.loads(log.attrs["summary"])
+    assert stored["mpc_command_flips"] == flips
+    assert stored["fin_saturation_fraction"] == pytest.approx(sat, abs=1e-12)
+    # The smooth MPC in open water: no bound-to-bound flip, fins off their stops.
+    assert flips == 0 and sat <= 0.001
+
+
 def test_log_has_every_group_and_every_dataset_has_units(short_runs):
     _, (_, path), _, _ = short_runs
     with open_log(path) as log:

@@ -428,6 +428,7 @@ class _MissionRun:
         )
         res = self.s.mpc.step(x, y_ref, env)
         self.mpc_cpu += time.process_time() - t0
+        self.stats.command(res.yaw_rate_cmd, self.s.mpc.u_max)
         self.command[0] = res.yaw_rate_cmd
         self.stats.set_reference(traj)
         self.rec.mpc(
@@ -460,6 +461,7 @@ class _MissionRun:
         cross = self.stats.cross_track(east, north)
         self.rec.vehicle(t, X, self.command, cross, keel)
         self.stats.add(east, north, cross, keel, sep)
+        self.stats.fins(X[:, IX.fins], s.vehicle.params.fins.max_angle_rad)
         self.x = X[-1].copy()
         self._navigate(t0, X)
         self._safety(t, X, keel, on_map, sep)
@@ -573,7 +575,17 @@ class _MissionRun:
             replans=dict(self.counts),
             planner_cpu_s=self.planner_cpu,
             mpc_cpu_s=self.mpc_cpu,
+            mpc_command_flips=self.stats.flips,
+            fin_saturation_fraction=self.stats.fin_saturation_fraction,
         )
+
+
+FLIP_FRACTION = 1.2
+"""A change of MPC command by more than this × the yaw-rate limit, with a change of sign, is a
+bound-to-bound flip (summary ``mpc_command_flips``)."""
+
+FIN_STOP_TOLERANCE_RAD = float(np.radians(0.05))
+"""A fin within this of its mechanical stop [rad] counts as saturated."""
 
 
 class _TrackStats:
@@ -589,6 +601,27 @@ class _TrackStats:
         self._last: tuple[float, float] | None = None
         self._ref_pts: np.ndarray | None = None
         self._ref = None
+        self.flips = 0
+        self._last_cmd: float | None = None
+        self._fin_steps = 0
+        self._fin_saturated = 0
+
+    def command(self, yaw_rate_cmd: float, limit_rad_s: float) -> None:
+        """Count a bound-to-bound flip: this MPC command and the last one [rad/s] of opposite
+        sign, differing by more than 1.2 × the yaw-rate limit [rad/s]."""
+        last, self._last_cmd = self._last_cmd, float(yaw_rate_cmd)
+        if last is not None and last * yaw_rate_cmd < 0:
+            self.flips += int(abs(yaw_rate_cmd - last) > FLIP_FRACTION * limit_rad_s)
+
+    def fins(self, fins_rad: np.ndarray, max_angle_rad: float) -> None:
+        """Count the base steps (rows of ``fins_rad`` [rad]) with any fin at its stop."""
+        at_stop = np.abs(fins_rad) >= max_angle_rad - FIN_STOP_TOLERANCE_RAD
+        self._fin_steps += fins_rad.shape[0]
+        self._fin_saturated += int(np.count_nonzero(at_stop.any(axis=1)))
+
+    @property
+    def fin_saturation_fraction(self) -> float:
+        return self._fin_saturated / self._fin_steps if self._fin_steps else 0.0
 
     def water_depth(self, east, north) -> np.ndarray:
         """True water depth under each position [m] (NaN on land, -inf off the map)."""

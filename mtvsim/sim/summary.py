@@ -73,6 +73,11 @@ class RunSummary:
         ``periodic`` (the 0.1 Hz re-plans from the vehicle's state).
     planner_cpu_s, mpc_cpu_s : float
         CPU time spent in the planner and in the MPC [s].
+    mpc_command_flips : int
+        Successive MPC yaw-rate commands of opposite sign that differ by more than 1.2 × the
+        yaw-rate limit (bound-to-bound chatter).
+    fin_saturation_fraction : float
+        Share of base steps with any fin within 0.05° of its mechanical stop (0 to 1).
     """
 
     status: str
@@ -96,6 +101,8 @@ class RunSummary:
     )
     planner_cpu_s: float = 0.0
     mpc_cpu_s: float = 0.0
+    mpc_command_flips: int = 0
+    fin_saturation_fraction: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """The summary as plain JSON-ready values (non-finite floats become None)."""

@@ -4,6 +4,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mtvsim.core.errors import InputError
 from mtvsim.planning.strategy import (
@@ -322,3 +324,61 @@ def test_no_alternate_when_the_point_behind_is_far_inside_land():
         s.on_scan(0.0, (10, 20, 2), plan, ([(30, 20)], []), [tr], free)
         d = s.on_scan(1.0, (10, 20, 2), plan, ([(30, 20)], []), [tr], free)
         assert d.kind == expect, land_from
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    k=st.integers(0, 7),
+    bearing=st.floats(-80.0, 80.0),
+    dist=st.floats(250.0, 600.0),
+    course=st.floats(0.0, 360.0),
+    speed=st.floats(0.5, 3.0),
+)
+def test_alternate_point_is_ahead_outside_the_turn_circles_and_reached_without_a_loop(
+    k, bearing, dist, course, speed
+):
+    """Wherever a moving contact blocks the path ahead, the alternate point lies ahead of the
+    vehicle (in its direction of travel), outside its turning circles, on its side of the
+    contact's predicted track, and a plan there on open water (the A* planner, an independent
+    search of the lattice) turns through less than a full circle: no loop."""
+    from mtvsim.planning import HeadingLattice, make_planner
+
+    v_cell = (30, 30)
+    p_v = (np.array(v_cell, dtype=float) + 0.5) * CELL
+    h = np.radians(45.0 * k + bearing)
+    c = p_v + dist * np.array([np.sin(h), np.cos(h)])
+    cell = (int(c[0] // CELL), int(c[1] // CELL))
+    vel = speed * np.array([np.sin(np.radians(course)), np.cos(np.radians(course))])
+    tr = FakeTrack(1, (np.array(cell) + 0.5) * CELL, vel, cells=frozenset({cell}))
+    radius = 100.0
+    s = ReplanStrategy(
+        StrategySettings(
+            cell_m=CELL, vehicle_speed_mps=2.5, alternate_behind_m=150.0, turn_radius_m=radius
+        )
+    )
+    dxy = np.array([[0, 1], [1, 1], [1, 0], [1, -1], [0, -1], [-1, -1], [-1, 0], [-1, 1]])
+    plan = np.array([(v_cell[0] + i * dxy[k][0], v_cell[1] + i * dxy[k][1], k) for i in range(20)])
+    plan = plan[(plan[:, 0] >= 0) & (plan[:, 0] < 60) & (plan[:, 1] >= 0) & (plan[:, 1] < 60)]
+    free = _free()
+    s.on_scan(0.0, (*v_cell, k), plan, ([cell], []), [tr], free, vehicle_en=p_v)
+    d = s.on_scan(1.0, (*v_cell, k), plan, ([cell], []), [tr], free, vehicle_en=p_v)
+    if d is None or d.kind != "alternate":
+        return  # the block was off the path ahead, or no usable point: a simple re-plan
+    gx, gy, gk = d.goal_state
+    g = (np.array([gx, gy], dtype=float) + 0.5) * CELL - p_v
+    u = dxy[k] / np.hypot(*dxy[k])
+    fwd, lat = float(g @ u), float(g[0] * u[1] - g[1] * u[0])
+    assert fwd > 0.0
+    assert np.hypot(fwd, abs(lat) - radius) >= radius - 1e-9
+    assert min((gk - k) % 8, (k - gk) % 8) <= 2  # entered within 90° of the vehicle's heading
+    pc = tr.position_en  # the track's line of motion passes through it, along vel
+
+    def side(q):  # signed distance [m] of q to the left of the contact's line of motion
+        return float(vel[0] * (q[1] - pc[1]) - vel[1] * (q[0] - pc[0])) / speed
+
+    assert side(g + p_v) * np.sign(side(p_v)) >= -0.5 * CELL
+    path = make_planner("astar", HeadingLattice(free, CELL), d.goal_state).plan((*v_cell, k))
+    assert path.cost is not None
+    turns = np.diff(np.asarray(path.states)[:, 2])
+    total = np.sum(np.abs((turns + 4) % 8 - 4)) * 45.0
+    assert total < 360.0

@@ -175,6 +175,16 @@ class LaguerreMPC:
         self._mask_cache: tuple[np.ndarray, np.ndarray] | None = None
         self._manoeuvres = manoeuvre_inputs(u_max, n, settings.dt_s)
 
+    @property
+    def step_max(self) -> float | None:
+        """Bound on the command's change per sample [rad/s] (None: none)."""
+        s = self.settings
+        if s.yaw_rate_step_max_rad_s is not None:
+            return s.yaw_rate_step_max_rad_s
+        if s.yaw_rate_step_fraction is not None:
+            return s.yaw_rate_step_fraction * self.u_max
+        return None
+
     # ------------------------------------------------------------------ state
     def reset(self, u_prev: float | None = None) -> None:
         """Forget the previous command (or set it) [rad/s]."""
@@ -381,7 +391,9 @@ class LaguerreMPC:
         through the prediction model; returns the chosen index (0 = the answer), every
         rollout's smallest clearance [m], and the chosen input and positions."""
         s = self.settings
-        inputs = np.vstack([u_nom[None, :], self._manoeuvres])
+        inputs = np.vstack(
+            [u_nom[None, :], _slewed(self._manoeuvres, u_prev, self.step_max, s.block_samples)]
+        )
         en = self._rollout(x_vehicle, inputs, u_prev, current, env).en
         clear, free, first = self._clearance(en, env)
         cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
@@ -454,15 +466,14 @@ class LaguerreMPC:
 
     def _input_rows(self, u_nom, u_prev):
         """Rows ``G α ≤ h`` for the yaw-rate bounds (and optional per-sample rate bounds)."""
-        s = self.settings
         b = self.basis
         u_max = self.u_max
         g = [b, -b]
         h = [u_max - u_nom, u_max + u_nom]
-        if s.yaw_rate_step_max_rad_s is not None:
+        if self.step_max is not None:
             r_rate = self._d @ u_nom
             r_rate[0] -= u_prev
-            dm = s.yaw_rate_step_max_rad_s
+            dm = self.step_max
             g += [self._db, -self._db]
             h += [dm - r_rate, dm + r_rate]
         return np.vstack(g), np.concatenate(h)
@@ -523,3 +534,18 @@ class LaguerreMPC:
         need = s.cell_margin_m
         sel = gap < need + s.obstacle_lookout_m
         return nrm[sel], gap[sel] - need, k[sel]
+
+
+def _slewed(inputs: np.ndarray, u_prev: float, step_max: float | None, block: int) -> np.ndarray:
+    """Input sequences ``[m, n]`` [rad/s], held over blocks of ``block`` samples, whose
+    changes from block to block, from ``u_prev`` [rad/s] on, are limited to ``step_max``
+    [rad/s] (None: unchanged): each manoeuvre ramps from the command in force to its turn
+    rate as the QP's own answers must."""
+    if step_max is None:
+        return inputs
+    out = np.empty_like(inputs)
+    last = np.full(inputs.shape[0], float(u_prev))
+    for k in range(0, inputs.shape[1], block):
+        last = last + np.clip(inputs[:, k] - last, -step_max, step_max)
+        out[:, k : k + block] = last[:, None]
+    return out

@@ -95,7 +95,14 @@ class MPCSettings:
         Bound ``|u| ≤ u_max`` on every horizon sample [rad/s]; ``None`` = the vehicle's
         autopilot limit (from the predictor).
     yaw_rate_step_max_rad_s : float | None
-        Bound on ``|u_k − u_{k−1}|`` per sample [rad/s]; ``None`` = no rate rows.
+        Bound on ``|u_k − u_{k−1}|`` per sample [rad/s] (with input blocking: per period);
+        ``None`` = ``yaw_rate_step_fraction`` × the yaw-rate limit.
+    yaw_rate_step_fraction : float | None
+        The step bound as a fraction of the yaw-rate limit when ``yaw_rate_step_max_rad_s``
+        is None (default 1: a reversal from one bound to the other takes two periods, which
+        the vehicle's yaw-rate response needs anyway); ``None`` = no rate rows. The
+        evasive manoeuvres start from the command in force under the same bound. Without it a
+        new plan or an evasive turn could swing the command from bound to bound in one step.
     obstacle_margin_m : float
         Clearance [m] kept between predicted positions and contact discs / blocked cells.
     cell_margin_m : float
@@ -144,6 +151,7 @@ class MPCSettings:
     terminal_heading_weight: float = 0.0
     yaw_rate_max_rad_s: float | None = None
     yaw_rate_step_max_rad_s: float | None = None
+    yaw_rate_step_fraction: float | None = 1.0
     obstacle_margin_m: float = 25.0
     cell_margin_m: float = 5.0
     obstacle_lookout_m: float = 100.0
@@ -213,6 +221,8 @@ class MPCSettings:
             raise InputError("mpc.yaw_rate_max_rad_s: must be > 0 or None (vehicle limit)")
         if self.yaw_rate_step_max_rad_s is not None and not self.yaw_rate_step_max_rad_s > 0:
             raise InputError("mpc.yaw_rate_step_max_rad_s: must be > 0 or None")
+        if self.yaw_rate_step_fraction is not None and not self.yaw_rate_step_fraction > 0:
+            raise InputError("mpc.yaw_rate_step_fraction: must be > 0 or None")
         if not self.solvers:
             raise InputError("mpc.solvers: name at least one qpsolvers solver")
 

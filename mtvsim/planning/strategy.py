@@ -119,6 +119,9 @@ class StrategySettings:
         that needs more than 50 + 71 m).
     max_alternates : int
         At most this many alternate plans per contact and leg; further blocks by it re-plan.
+    turn_radius_m : float
+        The vehicle's turn radius [m] (speed over its yaw-rate limit): an alternate point
+        must lie outside the turning circles either side of the vehicle.
     """
 
     cell_m: float = 50.0
@@ -132,6 +135,7 @@ class StrategySettings:
     prediction_horizon_s: float = 300.0
     clear_radius_m: float = 125.0
     max_alternates: int = 3
+    turn_radius_m: float = 100.0
 
     def __post_init__(self) -> None:
         positive = ("cell_m", "vehicle_speed_mps", "association_m", "prediction_horizon_s")
@@ -139,7 +143,12 @@ class StrategySettings:
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise InputError(f"planner.{name}: {v} must be > 0")
-        for name in ("alternate_behind_m", "min_track_speed_mps", "clear_radius_m"):
+        for name in (
+            "alternate_behind_m",
+            "min_track_speed_mps",
+            "clear_radius_m",
+            "turn_radius_m",
+        ):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise InputError(f"planner.{name}: {v} must be >= 0")
@@ -595,12 +604,28 @@ class ReplanStrategy:
             j = int(np.argmin(dv))
             region = labels[iy[j], ix[j]]
         sel = labels[iy, ix] == region
-        # The goal must be enterable with heading k: its predecessor cell c - d(k) (and for a
-        # diagonal heading both orthogonal neighbours between them) must be water too.
-        dx, dy = _DX[k % 8], _DY[k % 8]
+        # Ahead of the vehicle in its direction of travel, outside the turning circles either
+        # side of it and beyond the arrival circle, entered on the lattice heading nearest the
+        # bearing from the vehicle (at most 90° off its own): the plan there is one turn and
+        # a straight run. The same cell entered on the vehicle's own heading, or a cell
+        # beside or behind it, is reached only round a loop (measured in moving_obstacle: a
+        # point 150 m to the right of a vehicle heading east entered heading east, a full
+        # 360° and 266 s to the final plan).
+        ux, uy = _DX[k % 8], _DY[k % 8]
+        norm = float(np.hypot(ux, uy))
+        de, dn = (ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1]
+        fwd = (de * ux + dn * uy) / norm
+        lat = (de * uy - dn * ux) / norm  # positive to starboard
+        r = s.turn_radius_m
+        outside = np.hypot(fwd, np.abs(lat) - r) >= r
+        sel &= (fwd > 0.0) & outside & (np.hypot(de, dn) > s.arrival_m + s.cell_m)
+        # The goal's predecessor c - d(k_cell) (and, for a diagonal heading, both orthogonal
+        # neighbours between them) must be water.
+        kc = (k + np.clip(np.rint(np.arctan2(lat, fwd) / (np.pi / 4)), -2, 2).astype(int)) % 8
+        dx, dy = np.asarray(_DX)[kc], np.asarray(_DY)[kc]
         sel &= _water(mask, ix - dx, iy - dy)
-        if dx != 0 and dy != 0:
-            sel &= _water(mask, ix - dx, iy) & _water(mask, ix, iy - dy)
+        diag = (dx != 0) & (dy != 0)
+        sel &= ~diag | (_water(mask, ix - dx, iy) & _water(mask, ix, iy - dy))
         # Prefer cells on the vehicle's side of the contact's line of motion (going behind it
         # must not mean crossing its track first), then cells with open water all round
         # (away from the shore and from the contact's detected cells).
@@ -616,7 +641,7 @@ class ReplanStrategy:
         roomy = ndimage.binary_erosion(mask, structure=np.ones((3, 3), dtype=bool))[iy, ix]
         if np.any(sel & roomy):
             sel &= roomy
-        ix, iy = ix[sel], iy[sel]
+        ix, iy, kc = ix[sel], iy[sel], kc[sel]
         if ix.size == 0:
             return None
         d = np.hypot((ix + 0.5) * s.cell_m - target[0], (iy + 0.5) * s.cell_m - target[1])
@@ -626,7 +651,7 @@ class ReplanStrategy:
             # behind the contact (measured: a cell 2.7 km away, round an island), and a plan
             # to it is a detour that never ends the leg. Re-plan simply instead.
             return None
-        goal = (int(ix[j]), int(iy[j]), int(k) % 8)
+        goal = (int(ix[j]), int(iy[j]), int(kc[j]))
         # Already about there (or the point is behind the vehicle's turn circle): no
         # alternate; the caller falls back to a simple re-plan.
         centre = (np.array(goal[:2]) + 0.5) * s.cell_m

@@ -238,6 +238,7 @@ def build_stack(mission, seed: int) -> Stack:
                 alternate_behind_m=p.alternate_behind_m,
                 predicted_motion=p.predicted_motion,
                 association_m=s.inflate_m + 2 * grid.cell_m,
+                turn_radius_m=speed0 / vehicle.max_yaw_rate_rad_s,
             )
         ),
         mpc=LaguerreMPC(mpc_cfg, predictor),

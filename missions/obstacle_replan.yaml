@@ -23,7 +23,10 @@ legs:
   - {name: east, east_m: 2600, north_m: 3600, heading_deg: 90}
 
 contacts:                         # truth; the planner learns of it only through the sonar
-  - {name: crosser, east_m: 1875, north_m: 3200, course_deg: 0, speed_knots: 2, radius_m: 50}
+  # It waits in the water off the shore until 145.8 s, then is where a contact that left
+  # (1875, 3200) at t = 0 would be (that point is land: a contact keeps to its draft's water).
+  - {name: crosser, east_m: 1875, north_m: 3350, course_deg: 0, speed_knots: 2, radius_m: 50,
+     start_time_s: 145.8}
 
 sonar:
   range_m: 400                    # forward-looking, 400 m, 120 degrees, 1 Hz

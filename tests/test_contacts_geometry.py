@@ -211,3 +211,91 @@ contacts:
     t_end = 1000.0 / knots_to_mps(4.0)
     np.testing.assert_allclose(c2.position_en(t_end + 50.0), [1000.0, 2000.0])
     assert c2.course_rad(10.0) == pytest.approx(0.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    course=st.floats(0.0, 360.0),
+    speed=st.floats(0.2, 4.0),
+    draft=st.floats(0.5, 6.0),
+)
+def test_a_contact_at_course_and_speed_stops_at_the_shore_and_never_enters_shallow_water(
+    seed, course, speed, draft
+):
+    """On random depth grids with land, a constant-velocity contact follows its straight
+    track exactly until the first quarter-cell sample shallower than its draft (found here
+    by an independent march), holds the last deep-enough point from then on, and no sampled
+    position of its whole run lies in water shallower than its draft."""
+    from mtvsim.world.contacts import stop_at_shore
+
+    rng = np.random.default_rng(seed)
+    cell = 50.0
+    depth = rng.uniform(0.0, 12.0, size=(30, 30))
+    depth[rng.random((30, 30)) < 0.1] = np.nan  # land
+    iy, ix = np.argwhere(depth >= draft)[0] if np.any(depth >= draft) else (0, 0)
+    depth[iy, ix] = max(draft, 1.0) + 1.0  # the start is in deep enough water
+    p0 = (np.array([ix, iy]) + 0.5) * cell
+    c = Contact.constant_velocity("c", p0[0], p0[1], np.radians(course), speed, radius_m=20.0)
+    stopped = stop_at_shore(c, depth, cell, draft)
+    v = speed * np.array([np.sin(np.radians(course)), np.cos(np.radians(course))])
+    # The oracle: march the straight track a quarter cell at a time.
+    last_good = 0.0
+    for k in range(1, 10_000):
+        q = p0 + (0.25 * cell * k / speed) * v
+        jx, jy = int(np.floor(q[0] / cell)), int(np.floor(q[1] / cell))
+        if not (0 <= jx < 30 and 0 <= jy < 30):
+            last_good = None  # it leaves the map: no stop
+            break
+        if not depth[jy, jx] >= draft:
+            break
+        last_good = 0.25 * cell * k / speed
+    if last_good is None:
+        t_check = np.linspace(0.0, 3000.0, 301)
+        np.testing.assert_allclose(
+            [stopped.position_en(t) for t in t_check], [c.position_en(t) for t in t_check]
+        )
+        return
+    for t in np.linspace(0.0, last_good, 50):
+        np.testing.assert_allclose(stopped.position_en(t), c.position_en(t), atol=1e-6)
+    end = c.position_en(last_good)
+    for t in (last_good + 1.0, last_good + 1e4):
+        np.testing.assert_allclose(stopped.position_en(t), end, atol=1e-6)
+        np.testing.assert_array_equal(stopped.velocity_en(t), [0.0, 0.0])
+    for t in np.linspace(0.0, last_good + 100.0, 400):
+        q = stopped.position_en(t)
+        assert depth[int(q[1] // cell), int(q[0] // cell)] >= draft
+    assert stopped.course_rad(last_good + 5.0) == pytest.approx(np.radians(course))
+
+
+def test_a_scripted_track_over_shallow_water_is_one_line_naming_the_contact_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    mission = tmp_path / "m.yaml"
+    mission.write_text(
+        "mission: shallow-contact\nbathymetry: narragansett\n"
+        "vehicle: {model: mtv}\nstart: {east_m: 1300, north_m: 4000, heading_deg: 90}\n"
+        "legs:\n  - {name: east, east_m: 3300, north_m: 4000, heading_deg: 90}\n"
+        "contacts:\n  - {name: ferry, east_m: 2500, north_m: 3550, radius_m: 50, draft_m: 3,\n"
+        "     waypoints: [{east_m: 2500, north_m: 4800, speed_knots: 2}]}\n"
+    )
+    for cmd in (["validate", str(mission)], ["run", str(mission), "-o", str(tmp_path / "x.h5")]):
+        r = subprocess.run(
+            [sys.executable, "-m", "mtvsim.cli", *cmd], capture_output=True, text=True, check=False
+        )
+        assert r.returncode == 2, r.stderr
+        lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+        assert len(lines) == 1 and "Traceback" not in r.stderr
+        assert "contacts[0] (ferry)" in lines[0] and "draft_m = 3" in lines[0]
+        assert "waypoints[0]" in lines[0]
+    # Deep enough for a shallower draft up to the shore? Still land at the north end.
+    text = mission.read_text().replace("north_m: 4800", "north_m: 4300")
+    mission.write_text(text)
+    r = subprocess.run(
+        [sys.executable, "-m", "mtvsim.cli", "validate", str(mission)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr

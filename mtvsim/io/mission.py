@@ -351,6 +351,11 @@ class Contact(_Model):
     start_time_s: NonNegative = 0.0
     """Mission time at which the contact is at its start position and begins to move [s],
     default 0."""
+    draft_m: NonNegative = 2.0
+    """Draft of the contact [m], default 2: it keeps to water at least this deep. A scripted
+    track (``waypoints``) through shallower water or land is a mission error; a contact
+    moving at a course and speed stops where its track first meets such water (the shore)
+    and stays there."""
 
     @model_validator(mode="after")
     def _box_needs_size(self) -> Contact:
@@ -1152,6 +1157,43 @@ def default_mission_path() -> Path:
     return Path(str(resources.files("mtvsim") / "missions" / "default.yaml"))
 
 
+def _contact_track_problem(contact: Contact, grid: Any) -> str | None:
+    """Where a contact's start or scripted track (sampled every quarter cell) first lies in
+    water shallower than its draft, as the rest of a problem line; None when it keeps to
+    deep enough water. Points off the map are left to the off-map check."""
+    if not hasattr(grid, "depth_at") or not hasattr(grid, "contains"):
+        return None
+    pts = [(contact.east_m, contact.north_m)]
+    pts += [(w.east_m, w.north_m) for w in contact.waypoints or []]
+    step = 0.25 * float(grid.cell_m)
+    for j in range(len(pts)):
+        a = np.asarray(pts[max(j - 1, 0)], dtype=float)
+        b = np.asarray(pts[j], dtype=float)
+        n = max(1, int(np.ceil(np.hypot(*(b - a)) / step)))
+        for f in np.linspace(0.0, 1.0, n + 1)[(1 if j else 0) :]:
+            e, nn = (a + f * (b - a)).tolist()
+            if not grid.contains(e, nn):
+                continue
+            depth = float(grid.depth_at(e, nn))
+            if math.isfinite(depth) and depth >= contact.draft_m:
+                continue
+            water = "land" if not math.isfinite(depth) else f"water {depth:.1f} m deep"
+            if j == 0 and water == "land":
+                water = "on land"
+            where = f"({e:.0f}, {nn:.0f})"
+            if j == 0:
+                return (
+                    f"its start {where} is in {water}, shallower than its draft_m ="
+                    f" {contact.draft_m:g}; move it into deeper water or lower draft_m"
+                )
+            return (
+                f"its track to waypoints[{j - 1}] crosses {water} at {where}, shallower than"
+                f" its draft_m = {contact.draft_m:g}; move waypoints[{j - 1}] so the track"
+                " keeps to deep water, or lower draft_m"
+            )
+    return None
+
+
 def check_against_map(mission: Mission, grid: Any, headings: int = 8) -> list[str]:
     """Problems of a valid mission on a particular map, one line each (empty when fine).
 
@@ -1227,6 +1269,9 @@ def check_against_map(mission: Mission, grid: Any, headings: int = 8) -> list[st
         inside(f"contacts[{i}]", contact.east_m, contact.north_m)
         for j, wp in enumerate(contact.waypoints or []):
             inside(f"contacts[{i}].waypoints[{j}]", wp.east_m, wp.north_m)
+        shallow = _contact_track_problem(contact, grid)
+        if shallow:
+            out.append(f"{source}: contacts[{i}] ({contact.name}): {shallow}")
     for i, shoal in enumerate(mission.uncharted_shoals):
         inside(f"uncharted_shoals[{i}]", shoal.east_m, shoal.north_m)
     return out

@@ -169,7 +169,9 @@ def build_stack(mission, seed: int) -> Stack:
         raise InputError(
             problems[0] + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else "")
         )
-    contacts = ContactSet.from_specs(mission.contacts)
+    # Contacts move in the world's water: one at a course and speed stops at the shore.
+    world = truth_grid if truth_grid is not None else grid
+    contacts = ContactSet.from_specs(mission.contacts, world.depth_m, world.cell_m)
     # One truth for the sonar and for grounding: the truth grid made shallower by the
     # uncharted shoals (every cell a shoal's disc overlaps).
     sonar_truth = SonarTruth.from_world(grid, contacts, truth_grid, mission.uncharted_shoals)

@@ -30,6 +30,8 @@ __all__ = [
     "GridGeometry",
     "contact_from_spec",
     "disc_mask",
+    "first_shallow_point",
+    "stop_at_shore",
 ]
 
 _EPS_M = 1e-9
@@ -313,6 +315,65 @@ def contact_from_spec(spec) -> Contact:
     )
 
 
+def first_shallow_point(
+    depth_m: np.ndarray, cell_m: float, points_en: np.ndarray, draft_m: float
+) -> int | None:
+    """Index of the first of ``points_en[k, 2]`` [m] (map frame) that lies on the map in a
+    cell shallower than ``draft_m`` [m] (land, NaN, counts as shallower); None if none does.
+    Points off the map are not shallow (a contact may leave the map)."""
+    p = np.asarray(points_en, dtype=float).reshape(-1, 2)
+    ny, nx = depth_m.shape
+    ix = np.floor(p[:, 0] / cell_m).astype(int)
+    iy = np.floor(p[:, 1] / cell_m).astype(int)
+    on = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    d = np.full(len(p), np.inf)
+    d[on] = depth_m[iy[on], ix[on]]
+    bad = np.flatnonzero(~(d >= draft_m))  # NaN (land) fails the comparison
+    return int(bad[0]) if bad.size else None
+
+
+def stop_at_shore(contact: Contact, depth_m: np.ndarray, cell_m: float, draft_m: float) -> Contact:
+    """A constant-velocity contact that stops where its straight track would first enter
+    water shallower than ``draft_m`` [m] (or land) on the grid ``depth_m[iy, ix]`` [m] of
+    ``cell_m`` [m] cells: it holds the last point of its track [m] sampled every quarter cell
+    that is still deep enough, keeping its course (a box stays aligned). Its velocity is zero
+    from then on. Other contacts (scripted tracks, still contacts) are returned unchanged;
+    a scripted track through shallow water is a mission error instead
+    (:func:`mtvsim.io.mission.check_against_map`)."""
+    if not contact.extrapolate or contact.times_s.size != 2:
+        return contact
+    t0, t1 = contact.times_s
+    p0 = contact.points_en[0]
+    v = (contact.points_en[1] - p0) / (t1 - t0)
+    speed = float(np.hypot(*v))
+    if speed <= 0:
+        return contact
+    ny, nx = depth_m.shape
+    reach = float(np.hypot(nx, ny)) * cell_m + 2 * cell_m  # past any point of the map
+    step = 0.25 * cell_m
+    s = np.arange(0.0, reach + step, step)
+    pts = p0[None, :] + (s / speed)[:, None] * v[None, :]
+    k = first_shallow_point(depth_m, cell_m, pts, draft_m)
+    if k is None:
+        return contact
+    stop = max(k - 1, 0)
+    if stop == 0:  # no room to move: it stays where it starts
+        times, points = np.array([t0]), p0[None, :]
+    else:
+        times = np.array([t0, t0 + s[stop] / speed])
+        points = np.stack([p0, pts[stop]])
+    return Contact(
+        name=contact.name,
+        times_s=times,
+        points_en=points,
+        radius_m=contact.radius_m,
+        length_m=contact.length_m,
+        width_m=contact.width_m,
+        extrapolate=False,
+        _fixed_course_rad=contact._fixed_course_rad,
+    )
+
+
 def _square_circle_overlap(
     x0: np.ndarray, y0: np.ndarray, c: float, centre: np.ndarray, radius: float
 ) -> np.ndarray:
@@ -376,9 +437,22 @@ class ContactSet:
         return self.contacts[i]
 
     @classmethod
-    def from_specs(cls, specs: Iterable) -> ContactSet:
-        """All contacts of a mission file (``mission.contacts``), see :func:`contact_from_spec`."""
-        return cls(contact_from_spec(s) for s in specs)
+    def from_specs(
+        cls, specs: Iterable, depth_m: np.ndarray | None = None, cell_m: float = 50.0
+    ) -> ContactSet:
+        """All contacts of a mission file (``mission.contacts``), see :func:`contact_from_spec`.
+
+        With a depth grid ``depth_m[iy, ix]`` [m] of ``cell_m`` [m] cells (the world's
+        truth), a contact moving at a course and speed stops at the shore: where its track
+        first meets water shallower than its ``draft_m`` (:func:`stop_at_shore`)."""
+        out = []
+        for spec in specs:
+            c = contact_from_spec(spec)
+            if depth_m is not None:
+                draft = float(getattr(spec, "draft_m", 0.0) or 0.0)
+                c = stop_at_shore(c, np.asarray(depth_m, dtype=float), float(cell_m), draft)
+            out.append(c)
+        return cls(out)
 
     @property
     def names(self) -> list[str]:

@@ -5,9 +5,10 @@ open water (at least 150 m from charted land), and one contact that crosses it a
 degrees, 1-3 knots, radius 20-80 m, timed to reach the crossing point within +-40 s of the
 vehicle (a collision course without avoidance), starting beyond sonar range, its track in open
 water. Every run flies the full closed loop (``mtvsim.sim.run_mission``) and must end with no
-collision and no grounding. Prints the outcome counts, the distribution of the minimum
-separation from the contact (footprint edge, and centre minus radius minus margin) and of the
-strategy's plans.
+collision, no grounding and no contact on land (no logged contact position in water shallower
+than its 2 m draft). Prints the outcome counts, the distribution of the minimum separation
+from the contact (footprint edge, and centre minus radius minus margin) and of the strategy's
+plans.
 
 Usage:
     python bench/contact_campaign.py [--runs 200] [--jobs 2] [--seed 7]
@@ -153,6 +154,7 @@ def fly(args: tuple[dict, str | None]) -> dict:
         ce = np.interp(sonar["t"], track["t"], track["east"][:, 0])
         cn = np.interp(sonar["t"], track["t"], track["north"][:, 0])
         centre = float(np.min(np.hypot(sonar["east"] - ce, sonar["north"] - cn)))
+        on_land = _on_land(track["east"][:, 0], track["north"][:, 0])
     c = spec["contacts"][0]
     reason = s.reason or ""
     return {
@@ -161,6 +163,7 @@ def fly(args: tuple[dict, str | None]) -> dict:
         "reason": reason,
         "collision": "collision" in reason,
         "grounding": "grounding" in reason,
+        "contact_on_land": on_land,
         "min_sep_m": s.min_contact_separation_m,
         "centre_minus_r_margin_m": centre - c["radius_m"] - MARGIN_M,
         "keel_m": s.min_water_under_keel_m,
@@ -168,6 +171,20 @@ def fly(args: tuple[dict, str | None]) -> dict:
         "wall_s": wall,
         "sim_s": s.sim_time_s,
     }
+
+
+def _on_land(east: np.ndarray, north: np.ndarray, draft_m: float = 2.0) -> bool:
+    """Whether any logged contact position [m] on the map lies on land or in water shallower
+    than the contact's draft (the mission default, 2 m)."""
+    from mtvsim.world.bathymetry import load_bathymetry
+
+    depth = load_bathymetry("narragansett").depth_m
+    ny, nx = depth.shape
+    ix = np.floor(east / CELL).astype(int)
+    iy = np.floor(north / CELL).astype(int)
+    on = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    d = depth[iy[on], ix[on]]
+    return bool(np.any(~(d >= draft_m)))
 
 
 def sonar_timing(n: int = 200) -> str:
@@ -256,7 +273,7 @@ def main(argv: list[str] | None = None) -> int:
     if a.json:
         a.json.write_text(json.dumps(out, indent=1))
     status = Counter(o["status"] for o in out)
-    bad = [o for o in out if o["collision"] or o["grounding"]]
+    bad = [o for o in out if o["collision"] or o["grounding"] or o["contact_on_land"]]
     print(
         f"contact campaign: {a.runs} runs, seed {a.seed}, predicted_motion {pred}, "
         f"{a.jobs} jobs, {wall:.0f} s wall ({wall / max(a.runs, 1):.1f} s per run; "
@@ -265,7 +282,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  status: {dict(status)}")
     print(
         f"  collisions: {sum(o['collision'] for o in out)}   groundings: "
-        f"{sum(o['grounding'] for o in out)}"
+        f"{sum(o['grounding'] for o in out)}   contacts on land: "
+        f"{sum(o['contact_on_land'] for o in out)}"
     )
     for o in out:
         if o["status"] != "complete":

@@ -299,3 +299,53 @@ def test_a_scripted_track_over_shallow_water_is_one_line_naming_the_contact_exit
         check=False,
     )
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def _random_contact(rng, j):
+    kind = rng.integers(3)
+    shape = (
+        {"radius_m": float(rng.uniform(5, 80))}
+        if rng.random() < 0.5
+        else {"length_m": float(rng.uniform(10, 120)), "width_m": float(rng.uniform(5, 40))}
+    )
+    t0 = float(rng.uniform(0, 50))
+    if kind == 0:
+        return Contact.constant_velocity(
+            f"c{j}",
+            *rng.uniform(0, 1000, 2),
+            rng.uniform(0, 2 * np.pi),
+            rng.uniform(0, 3),
+            t0_s=t0,
+            **shape,
+        )
+    if kind == 1:
+        pts = rng.uniform(0, 1000, size=(int(rng.integers(2, 5)), 2))
+        return Contact.from_waypoints(f"c{j}", pts, rng.uniform(0.5, 3), t0_s=t0, **shape)
+    return Contact.constant_velocity(f"c{j}", *rng.uniform(0, 1000, 2), 0.3, 0.0, **shape)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 6))
+def test_vectorised_positions_and_separations_equal_the_scalar_ones_exactly(seed, n):
+    """The per-chunk vectorised positions, footprint distances and separations are the
+    scalar methods' numbers bit for bit (the logs must not change), and the footprint cells
+    seen by a sonar are those of the whole-map mask."""
+    rng = np.random.default_rng(seed)
+    cs = ContactSet(_random_contact(rng, j) for j in range(n))
+    t = np.sort(rng.uniform(-10, 900, 60))
+    if n:
+        t[:2] = cs[0].times_s[-1], cs[0].times_s[0]  # on a vertex: the held/moving edge
+    pts = rng.uniform(-100, 1100, size=(60, 2))
+    for c in cs:
+        np.testing.assert_array_equal(c.positions_en(t), np.stack([c.position_en(x) for x in t]))
+        np.testing.assert_array_equal(
+            c.distances_m(pts, t), [c.distance_m(p, x) for p, x in zip(pts, t, strict=True)]
+        )
+    want = [cs.separation_m(p, x)[0] for p, x in zip(pts, t, strict=True)]
+    np.testing.assert_array_equal(cs.separations_m(pts, t), want)
+    grid = _grid(24, 24)
+    for x in t[::10]:
+        iy, ix = np.nonzero(rng.random((24, 24)) < 0.3)
+        np.testing.assert_array_equal(
+            cs.occupied_at(grid, float(x), ix, iy), cs.occupied_mask(grid, float(x))[iy, ix]
+        )

@@ -64,6 +64,7 @@ __all__ = [
     "UnchartedShoal",
     "VehicleSettings",
     "check_against_map",
+    "contact_track_problem",
     "default_mission_path",
     "load_mission",
     "parse_mission",
@@ -1157,7 +1158,7 @@ def default_mission_path() -> Path:
     return Path(str(resources.files("mtvsim") / "missions" / "default.yaml"))
 
 
-def _contact_track_problem(contact: Contact, grid: Any) -> str | None:
+def contact_track_problem(contact: Contact, grid: Any) -> str | None:
     """Where a contact's start or scripted track (sampled every quarter cell) first lies in
     water shallower than its draft, as the rest of a problem line; None when it keeps to
     deep enough water. Points off the map are left to the off-map check."""
@@ -1269,7 +1270,7 @@ def check_against_map(mission: Mission, grid: Any, headings: int = 8) -> list[st
         inside(f"contacts[{i}]", contact.east_m, contact.north_m)
         for j, wp in enumerate(contact.waypoints or []):
             inside(f"contacts[{i}].waypoints[{j}]", wp.east_m, wp.north_m)
-        shallow = _contact_track_problem(contact, grid)
+        shallow = contact_track_problem(contact, grid)
         if shallow:
             out.append(f"{source}: contacts[{i}] ({contact.name}): {shallow}")
     for i, shoal in enumerate(mission.uncharted_shoals):

@@ -423,7 +423,7 @@ class Sonar:
         vis = line_of_sight(static_blocked, p, grid.cell_m, ix, iy)
         ix, iy = ix[vis], iy[vis]
         shallow = static_blocked[iy, ix] if s.report_shoals else np.zeros(ix.size, dtype=bool)
-        blocked = shallow | truth.contacts.occupied_mask(grid, t_s)[iy, ix]
+        blocked = shallow | truth.contacts.occupied_at(grid, t_s, ix, iy)
         detected = blocked.copy()
         if ix.size and (s.detection_probability < 1.0 or s.false_alarms_per_scan > 0.0):
             if rng is None:

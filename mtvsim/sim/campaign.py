@@ -581,14 +581,20 @@ class Campaign:
         rng = np.random.default_rng(draws_ss)
         run_seed = int(seed_ss.generate_state(1, np.uint32)[0])
         combos = self.grid_combinations
-        combo = iter(combos[index % len(combos)])
-        data = copy.deepcopy(self.base)
-        values: dict[str, Any] = {}
-        for name, p in self.parameters.items():
-            value = p.draw(rng) if p.random else copy.deepcopy(next(combo))
-            value = _finish_value(value, p)
-            values[name] = value
-            _set_path(data, self._paths[name], value)
+        # A draw that puts a contact's start or scripted track in water shallower than its
+        # draft (or on land) is drawn again from the same generator (the first draw of a run
+        # that keeps to the water is unchanged): campaigns draw only tracks in water.
+        for _attempt in range(_WATER_REDRAWS):
+            combo = iter(combos[index % len(combos)])
+            data = copy.deepcopy(self.base)
+            values: dict[str, Any] = {}
+            for name, p in self.parameters.items():
+                value = p.draw(rng) if p.random else copy.deepcopy(next(combo))
+                value = _finish_value(value, p)
+                values[name] = value
+                _set_path(data, self._paths[name], value)
+            if _contacts_in_water(data, self.base_dir):
+                break
         data["mission"] = f"{self.base.get('mission', self.name)}-run{index:04d}"
         data["seed"] = run_seed
         text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100)
@@ -615,6 +621,28 @@ class Campaign:
         }
         blob = json.dumps(doc, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
+
+
+_WATER_REDRAWS = 100
+"""Draws of a run's parameters tried before its contacts' tracks are left as drawn (the run
+then fails validation with the contact named)."""
+
+
+def _contacts_in_water(data: dict[str, Any], base_dir: Any) -> bool:
+    """Whether every contact of a drawn mission starts, and keeps its scripted track, in water
+    at least its draft deep on the mission's map (True when that cannot be told here: the
+    mission's own validation reports it)."""
+    if not data.get("contacts"):
+        return True
+    try:
+        from mtvsim.io.mission import contact_track_problem
+        from mtvsim.world.bathymetry import load_bathymetry
+
+        mission = parse_mission(yaml.safe_dump(data, sort_keys=False), base_dir=base_dir)
+        grid = load_bathymetry(mission.bathymetry)
+    except Exception:  # a malformed draw is reported by the run itself
+        return True
+    return not any(contact_track_problem(c, grid) for c in mission.contacts)
 
 
 def _finish_value(value: Any, p: Any) -> Any:

@@ -645,10 +645,7 @@ class _TrackStats:
         contacts = self.s.contacts
         if len(contacts) == 0:
             return None
-        out = np.empty(len(t))
-        for i in range(len(t)):
-            out[i] = contacts.separation_m(np.array([east[i], north[i]]), float(t[i]))[0]
-        return out
+        return contacts.separations_m(np.stack([east, north], axis=1), t)
 
     def nearest_contact(self, t, x) -> str:
         return str(self.s.contacts.separation_m(np.array([x[IX.east], x[IX.north]]), float(t))[1])

@@ -202,6 +202,47 @@ class Contact:
         f = (t_s - t0) / (t1 - t0)
         return self.points_en[i] + f * (self.points_en[i + 1] - self.points_en[i])
 
+    def positions_en(self, t_s: np.ndarray) -> np.ndarray:
+        """Truth positions ``[k, 2]`` [m] at the times ``t_s[k]`` [s]; element for element the
+        same arithmetic as :meth:`position_en` (so the same numbers)."""
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        n = self.times_s.size
+        if n == 1:
+            return np.broadcast_to(self.points_en[0], (t.size, 2)).copy()
+        i = np.searchsorted(self.times_s, t, side="right") - 1
+        before = i < 0
+        after = i >= n - 1
+        seg = np.clip(i, 0, n - 2)
+        t0, t1 = self.times_s[seg], self.times_s[seg + 1]
+        f = (t - t0) / (t1 - t0)
+        a, b = self.points_en[seg], self.points_en[seg + 1]
+        out = a + f[:, None] * (b - a)
+        out[before] = self.points_en[0]
+        if not self.extrapolate:
+            out[after] = self.points_en[-1]
+        return out
+
+    def distances_m(self, points_en: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+        """:meth:`distance_m` of each point ``points_en[k]`` [m] at ``t_s[k]`` [s], in one
+        vectorised pass with the same arithmetic."""
+        q = np.asarray(points_en, dtype=float).reshape(-1, 2) - self.positions_en(t_s)
+        if self.radius_m is not None:
+            return np.hypot(q[:, 0], q[:, 1]) - self.radius_m
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        c = (
+            np.array([self.course_rad(float(x)) for x in t])
+            if self._fixed_course_rad is None
+            else np.full(t.size, self._fixed_course_rad)
+        )
+        along = q[:, 0] * np.sin(c) + q[:, 1] * np.cos(c)
+        across = q[:, 0] * np.cos(c) - q[:, 1] * np.sin(c)
+        da = np.abs(along) - 0.5 * self.length_m
+        dc = np.abs(across) - 0.5 * self.width_m
+        inside = (da <= 0) & (dc <= 0)
+        return np.where(
+            inside, np.maximum(da, dc), np.hypot(np.maximum(da, 0.0), np.maximum(dc, 0.0))
+        )
+
     def velocity_en(self, t_s: float) -> np.ndarray:
         """Truth velocity ``(east, north)`` [m/s] at time ``t_s`` [s]."""
         if self.times_s.size == 1:
@@ -495,6 +536,41 @@ class ContactSet:
             if d < best:
                 best, name = d, c.name
         return best, name
+
+    def separations_m(self, points_en: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+        """:meth:`separation_m` of each point ``points_en[k]`` [m] at ``t_s[k]`` [s] (the
+        smallest signed distance to any footprint's edge), vectorised over the points: one
+        pass per contact, not one per point and contact; ``inf`` without contacts."""
+        p = np.asarray(points_en, dtype=float).reshape(-1, 2)
+        out = np.full(p.shape[0], np.inf)
+        for c in self.contacts:
+            np.minimum(out, c.distances_m(p, t_s), out=out)
+        return out
+
+    def occupied_at(self, grid: GridGeometry, t_s: float, ix: np.ndarray, iy: np.ndarray):
+        """Whether each cell ``(ix[k], iy[k])`` is overlapped by any footprint at ``t_s``
+        [s]: ``occupied_mask(grid, t_s)[iy, ix]`` without rasterising the contacts whose
+        bounding square misses the cells' bounding box (a sonar footprint sees a few)."""
+        ix = np.asarray(ix, dtype=np.int64)
+        iy = np.asarray(iy, dtype=np.int64)
+        out = np.zeros(ix.shape, dtype=bool)
+        if ix.size == 0 or not self.contacts:
+            return out
+        c = float(grid.cell_m)
+        x_lo, x_hi = ix.min() * c, (ix.max() + 1) * c
+        y_lo, y_hi = iy.min() * c, (iy.max() + 1) * c
+        for contact in self.contacts:
+            p = contact.position_en(t_s)
+            r = contact.bounding_radius_m
+            if p[0] + r < x_lo or p[0] - r > x_hi or p[1] + r < y_lo or p[1] - r > y_hi:
+                continue
+            cx, cy, hit = contact._candidates(grid, t_s)
+            if not np.any(hit):
+                continue
+            cx, cy = cx[hit], cy[hit]
+            w = int(grid.nx)
+            out |= np.isin(iy * w + ix, cy.astype(np.int64) * w + cx)
+        return out
 
     def centre_distance_m(self, point_en: np.ndarray, t_s: float) -> tuple[float, str | None]:
         """Smallest distance [m] from a point to any contact's position (its centre)."""

@@ -167,6 +167,8 @@ def fly(args: tuple[dict, str | None]) -> dict:
         "min_sep_m": s.min_contact_separation_m,
         "centre_minus_r_margin_m": centre - c["radius_m"] - MARGIN_M,
         "keel_m": s.min_water_under_keel_m,
+        "flips": s.mpc_command_flips,
+        "fin_saturation": s.fin_saturation_fraction,
         "replans": {k: s.replans.get(k, 0) for k in ("replan", "alternate", "final")},
         "wall_s": wall,
         "sim_s": s.sim_time_s,
@@ -295,6 +297,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"  below radius + margin: {sum(o['centre_minus_r_margin_m'] <= 0 for o in out)} runs")
     print(f"  min water under keel [m]:                {_pct([o['keel_m'] for o in out])}")
+    print(
+        f"  MPC bound-to-bound flips: {sum(o['flips'] for o in out)} in all "
+        f"({sum(o['flips'] > 0 for o in out)} runs with any); fin saturation fraction: max "
+        f"{max(o['fin_saturation'] for o in out):.5f}, "
+        f"{sum(o['fin_saturation'] > 0.001 for o in out)} runs above 0.001"
+    )
     for k in ("replan", "alternate", "final"):
         h = Counter(o["replans"][k] for o in out)
         print(f"  {k:9s} plans per run: " + ", ".join(f"{n}: {h[n]}" for n in sorted(h)))

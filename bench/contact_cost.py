@@ -58,15 +58,15 @@ def mission_text(n: int) -> str:
     return yaml.safe_dump(base, sort_keys=False)
 
 
-def fly(text: str, log: Path) -> tuple[float, float]:
-    """Wall seconds of one run and its simulated seconds."""
+def fly(text: str, log: Path) -> tuple[float, float, float]:
+    """Wall and CPU seconds of one run, and its simulated seconds."""
     from mtvsim.io.mission import parse_mission
     from mtvsim.sim.runner import run_mission
 
     m = parse_mission(text, source=log.stem + ".yaml")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     s = run_mission(m, log)
-    return time.perf_counter() - t0, s.sim_time_s
+    return time.perf_counter() - t0, time.process_time() - c0, s.sim_time_s
 
 
 def main() -> None:
@@ -81,16 +81,22 @@ def main() -> None:
     texts = {n: mission_text(n) for n in counts}
     fly(texts[counts[0]], out / "warmup.h5")  # numba kernels, imports, caches
     ms: dict[int, list[float]] = {n: [] for n in counts}
+    cpu: dict[int, list[float]] = {n: [] for n in counts}
     for _ in range(a.repeats):
         for n in counts:  # interleaved, so drifts of the shared machine hit every count
-            wall, sim = fly(texts[n], out / f"moving_obstacle_{n}.h5")
+            wall, c, sim = fly(texts[n], out / f"moving_obstacle_{n}.h5")
             ms[n].append(1e3 * wall / sim)
+            cpu[n].append(1e3 * c / sim)
     ref = statistics.median(ms[counts[0]])
-    print(f"{'far contacts':>12} {'ms per sim-s (median)':>22} {'runs':>24} {'ratio':>6}")
+    cref = statistics.median(cpu[counts[0]])
+    print(
+        f"{'far contacts':>12} {'wall ms/sim-s':>14} {'ratio':>6} {'CPU ms/sim-s':>13} "
+        f"{'ratio':>6}   wall runs | CPU runs (a loaded machine: trust CPU and the ratios)"
+    )
     for n in counts:
-        med = statistics.median(ms[n])
-        runs = " ".join(f"{x:.2f}" for x in ms[n])
-        print(f"{n:>12} {med:>22.2f} {runs:>24} {med / ref:>6.2f}")
+        med, cmed = statistics.median(ms[n]), statistics.median(cpu[n])
+        runs = " ".join(f"{x:.2f}" for x in ms[n]) + " | " + " ".join(f"{x:.2f}" for x in cpu[n])
+        print(f"{n:>12} {med:>14.2f} {med / ref:>6.2f} {cmed:>13.2f} {cmed / cref:>6.2f}   {runs}")
     print(f"logs in {out}")
 
 

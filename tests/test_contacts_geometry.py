@@ -224,8 +224,8 @@ def test_a_contact_at_course_and_speed_stops_at_the_shore_and_never_enters_shall
     seed, course, speed, draft
 ):
     """On random depth grids with land, a constant-velocity contact follows its straight
-    track exactly until the first quarter-cell sample shallower than its draft (found here
-    by an independent march), holds the last deep-enough point from then on, and no sampled
+    track exactly until it would enter the first cell shallower than its draft (found here
+    by an independent fine march), stops within a hundredth of a cell before it, and no
     position of its whole run lies in water shallower than its draft."""
     from mtvsim.world.contacts import stop_at_shore
 
@@ -239,23 +239,27 @@ def test_a_contact_at_course_and_speed_stops_at_the_shore_and_never_enters_shall
     c = Contact.constant_velocity("c", p0[0], p0[1], np.radians(course), speed, radius_m=20.0)
     stopped = stop_at_shore(c, depth, cell, draft)
     v = speed * np.array([np.sin(np.radians(course)), np.cos(np.radians(course))])
-    # The oracle: march the straight track a quarter cell at a time.
+    # The oracle: march the straight track a hundredth of a cell at a time.
+    h = 0.01 * cell
     last_good = 0.0
-    for k in range(1, 10_000):
-        q = p0 + (0.25 * cell * k / speed) * v
+    for k in range(1, 200_000):
+        q = p0 + (h * k / speed) * v
         jx, jy = int(np.floor(q[0] / cell)), int(np.floor(q[1] / cell))
         if not (0 <= jx < 30 and 0 <= jy < 30):
             last_good = None  # it leaves the map: no stop
             break
         if not depth[jy, jx] >= draft:
             break
-        last_good = 0.25 * cell * k / speed
+        last_good = h * k / speed
     if last_good is None:
         t_check = np.linspace(0.0, 3000.0, 301)
         np.testing.assert_allclose(
             [stopped.position_en(t) for t in t_check], [c.position_en(t) for t in t_check]
         )
         return
+    t_stop = stopped.times_s[-1] - stopped.times_s[0] if stopped.times_s.size > 1 else 0.0
+    assert last_good - 1e-9 <= t_stop <= last_good + h / speed + 1e-9
+    last_good = t_stop
     for t in np.linspace(0.0, last_good, 50):
         np.testing.assert_allclose(stopped.position_en(t), c.position_en(t), atol=1e-6)
     end = c.position_en(last_good)

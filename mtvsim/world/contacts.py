@@ -376,8 +376,8 @@ def first_shallow_point(
 def stop_at_shore(contact: Contact, depth_m: np.ndarray, cell_m: float, draft_m: float) -> Contact:
     """A constant-velocity contact that stops where its straight track would first enter
     water shallower than ``draft_m`` [m] (or land) on the grid ``depth_m[iy, ix]`` [m] of
-    ``cell_m`` [m] cells: it holds the last point of its track [m] sampled every quarter cell
-    that is still deep enough, keeping its course (a box stays aligned). Its velocity is zero
+    ``cell_m`` [m] cells: it stops just short of that cell's edge (exact cell traversal) and
+    keeps its course (a box stays aligned). Its velocity is zero
     from then on. Other contacts (scripted tracks, still contacts) are returned unchanged;
     a scripted track through shallow water is a mission error instead
     (:func:`mtvsim.io.mission.check_against_map`)."""
@@ -391,18 +391,28 @@ def stop_at_shore(contact: Contact, depth_m: np.ndarray, cell_m: float, draft_m:
         return contact
     ny, nx = depth_m.shape
     reach = float(np.hypot(nx, ny)) * cell_m + 2 * cell_m  # past any point of the map
-    step = 0.25 * cell_m
-    s = np.arange(0.0, reach + step, step)
-    pts = p0[None, :] + (s / speed)[:, None] * v[None, :]
-    k = first_shallow_point(depth_m, cell_m, pts, draft_m)
+    u = v / speed
+    # Exact cell traversal: the distances [m] along the track at which it crosses a cell
+    # edge; each stretch between two crossings lies in one cell (sampling could cut a corner
+    # of a land cell between two samples).
+    cuts = [np.zeros(1)]
+    for axis, n_cells in ((0, nx), (1, ny)):
+        if abs(u[axis]) > 1e-15:
+            edges = np.arange(0, n_cells + 1) * cell_m
+            d = (edges - p0[axis]) / u[axis]
+            cuts.append(d[(d > 0) & (d < reach)])
+    d = np.unique(np.concatenate([*cuts, np.array([reach])]))
+    mid = p0[None, :] + (0.5 * (d[:-1] + d[1:]))[:, None] * u[None, :]
+    k = first_shallow_point(depth_m, cell_m, mid, draft_m)
     if k is None:
         return contact
-    stop = max(k - 1, 0)
-    if stop == 0:  # no room to move: it stays where it starts
+    # Stop just before the edge of the first shallow cell (its start d[k]).
+    stop_m = max(float(d[k]) - 1e-6 * cell_m, 0.0)
+    if stop_m <= 0.0:  # no room to move: it stays where it starts
         times, points = np.array([t0]), p0[None, :]
     else:
-        times = np.array([t0, t0 + s[stop] / speed])
-        points = np.stack([p0, pts[stop]])
+        times = np.array([t0, t0 + stop_m / speed])
+        points = np.stack([p0, p0 + stop_m * u])
     return Contact(
         name=contact.name,
         times_s=times,

@@ -80,8 +80,9 @@ class MPCSettings:
         Weight on the squared change of command between samples [s²/rad²]. At the paper-era
         1e3 a 3°/s swing of the first command cost less than a metre of tracking error, and
         the plans snaked from bound to bound along the horizon near shores and contacts
-        (17 bound-to-bound flips in obstacle_replan); 1e5 keeps them smooth with the
-        cross-track error of the bundled missions within 0.3 m of before.
+        (17 bound-to-bound flips in obstacle_replan); 1e4 (with the step bound below) keeps
+        them smooth. 1e5 was smoother still but turned too slowly near a shore: 2 of 50
+        crossing-contact bench runs (seed 7) grounded at the west shore, none at 1e4.
     solution_change_weight : float
         Weight on the squared change of the input plan from the last answer moved on by one
         period [s²/rad²] (0 = none; no term on a first call).
@@ -145,7 +146,7 @@ class MPCSettings:
     position_weight: float = 1.0e-2
     terminal_position_factor: float = 1.0
     input_weight: float = 30.0
-    input_rate_weight: float = 1.0e5
+    input_rate_weight: float = 1.0e4
     solution_change_weight: float = 0.0
     nominal: str = "shifted"
     terminal_heading_weight: float = 0.0

@@ -211,3 +211,145 @@ contacts:
     t_end = 1000.0 / knots_to_mps(4.0)
     np.testing.assert_allclose(c2.position_en(t_end + 50.0), [1000.0, 2000.0])
     assert c2.course_rad(10.0) == pytest.approx(0.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    course=st.floats(0.0, 360.0),
+    speed=st.floats(0.2, 4.0),
+    draft=st.floats(0.5, 6.0),
+)
+def test_a_contact_at_course_and_speed_stops_at_the_shore_and_never_enters_shallow_water(
+    seed, course, speed, draft
+):
+    """On random depth grids with land, a constant-velocity contact follows its straight
+    track exactly until it would enter the first cell shallower than its draft (found here
+    by an independent fine march), stops within a hundredth of a cell before it, and no
+    position of its whole run lies in water shallower than its draft."""
+    from mtvsim.world.contacts import stop_at_shore
+
+    rng = np.random.default_rng(seed)
+    cell = 50.0
+    depth = rng.uniform(0.0, 12.0, size=(30, 30))
+    depth[rng.random((30, 30)) < 0.1] = np.nan  # land
+    iy, ix = np.argwhere(depth >= draft)[0] if np.any(depth >= draft) else (0, 0)
+    depth[iy, ix] = max(draft, 1.0) + 1.0  # the start is in deep enough water
+    p0 = (np.array([ix, iy]) + 0.5) * cell
+    c = Contact.constant_velocity("c", p0[0], p0[1], np.radians(course), speed, radius_m=20.0)
+    stopped = stop_at_shore(c, depth, cell, draft)
+    v = speed * np.array([np.sin(np.radians(course)), np.cos(np.radians(course))])
+    # The oracle: march the straight track a hundredth of a cell at a time.
+    h = 0.01 * cell
+    last_good = 0.0
+    for k in range(1, 200_000):
+        q = p0 + (h * k / speed) * v
+        jx, jy = int(np.floor(q[0] / cell)), int(np.floor(q[1] / cell))
+        if not (0 <= jx < 30 and 0 <= jy < 30):
+            last_good = None  # it leaves the map: no stop
+            break
+        if not depth[jy, jx] >= draft:
+            break
+        last_good = h * k / speed
+    if last_good is None:
+        t_check = np.linspace(0.0, 3000.0, 301)
+        np.testing.assert_allclose(
+            [stopped.position_en(t) for t in t_check], [c.position_en(t) for t in t_check]
+        )
+        return
+    t_stop = stopped.times_s[-1] - stopped.times_s[0] if stopped.times_s.size > 1 else 0.0
+    assert last_good - 1e-9 <= t_stop <= last_good + h / speed + 1e-9
+    last_good = t_stop
+    for t in np.linspace(0.0, last_good, 50):
+        np.testing.assert_allclose(stopped.position_en(t), c.position_en(t), atol=1e-6)
+    end = c.position_en(last_good)
+    for t in (last_good + 1.0, last_good + 1e4):
+        np.testing.assert_allclose(stopped.position_en(t), end, atol=1e-6)
+        np.testing.assert_array_equal(stopped.velocity_en(t), [0.0, 0.0])
+    for t in np.linspace(0.0, last_good + 100.0, 400):
+        q = stopped.position_en(t)
+        assert depth[int(q[1] // cell), int(q[0] // cell)] >= draft
+    assert stopped.course_rad(last_good + 5.0) == pytest.approx(np.radians(course))
+
+
+def test_a_scripted_track_over_shallow_water_is_one_line_naming_the_contact_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    mission = tmp_path / "m.yaml"
+    mission.write_text(
+        "mission: shallow-contact\nbathymetry: narragansett\n"
+        "vehicle: {model: mtv}\nstart: {east_m: 1300, north_m: 4000, heading_deg: 90}\n"
+        "legs:\n  - {name: east, east_m: 3300, north_m: 4000, heading_deg: 90}\n"
+        "contacts:\n  - {name: ferry, east_m: 2500, north_m: 3550, radius_m: 50, draft_m: 3,\n"
+        "     waypoints: [{east_m: 2500, north_m: 4800, speed_knots: 2}]}\n"
+    )
+    for cmd in (["validate", str(mission)], ["run", str(mission), "-o", str(tmp_path / "x.h5")]):
+        r = subprocess.run(
+            [sys.executable, "-m", "mtvsim.cli", *cmd], capture_output=True, text=True, check=False
+        )
+        assert r.returncode == 2, r.stderr
+        lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+        assert len(lines) == 1 and "Traceback" not in r.stderr
+        assert "contacts[0] (ferry)" in lines[0] and "draft_m = 3" in lines[0]
+        assert "waypoints[0]" in lines[0]
+    # Deep enough for a shallower draft up to the shore? Still land at the north end.
+    text = mission.read_text().replace("north_m: 4800", "north_m: 4300")
+    mission.write_text(text)
+    r = subprocess.run(
+        [sys.executable, "-m", "mtvsim.cli", "validate", str(mission)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def _random_contact(rng, j):
+    kind = rng.integers(3)
+    shape = (
+        {"radius_m": float(rng.uniform(5, 80))}
+        if rng.random() < 0.5
+        else {"length_m": float(rng.uniform(10, 120)), "width_m": float(rng.uniform(5, 40))}
+    )
+    t0 = float(rng.uniform(0, 50))
+    if kind == 0:
+        return Contact.constant_velocity(
+            f"c{j}",
+            *rng.uniform(0, 1000, 2),
+            rng.uniform(0, 2 * np.pi),
+            rng.uniform(0, 3),
+            t0_s=t0,
+            **shape,
+        )
+    if kind == 1:
+        pts = rng.uniform(0, 1000, size=(int(rng.integers(2, 5)), 2))
+        return Contact.from_waypoints(f"c{j}", pts, rng.uniform(0.5, 3), t0_s=t0, **shape)
+    return Contact.constant_velocity(f"c{j}", *rng.uniform(0, 1000, 2), 0.3, 0.0, **shape)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 6))
+def test_vectorised_positions_and_separations_equal_the_scalar_ones_exactly(seed, n):
+    """The per-chunk vectorised positions, footprint distances and separations are the
+    scalar methods' numbers bit for bit (the logs must not change), and the footprint cells
+    seen by a sonar are those of the whole-map mask."""
+    rng = np.random.default_rng(seed)
+    cs = ContactSet(_random_contact(rng, j) for j in range(n))
+    t = np.sort(rng.uniform(-10, 900, 60))
+    if n:
+        t[:2] = cs[0].times_s[-1], cs[0].times_s[0]  # on a vertex: the held/moving edge
+    pts = rng.uniform(-100, 1100, size=(60, 2))
+    for c in cs:
+        np.testing.assert_array_equal(c.positions_en(t), np.stack([c.position_en(x) for x in t]))
+        np.testing.assert_array_equal(
+            c.distances_m(pts, t), [c.distance_m(p, x) for p, x in zip(pts, t, strict=True)]
+        )
+    want = [cs.separation_m(p, x)[0] for p, x in zip(pts, t, strict=True)]
+    np.testing.assert_array_equal(cs.separations_m(pts, t), want)
+    grid = _grid(24, 24)
+    for x in t[::10]:
+        iy, ix = np.nonzero(rng.random((24, 24)) < 0.3)
+        np.testing.assert_array_equal(
+            cs.occupied_at(grid, float(x), ix, iy), cs.occupied_mask(grid, float(x))[iy, ix]
+        )

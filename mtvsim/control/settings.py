@@ -7,6 +7,8 @@ task")::
                                                   (× terminal_position_factor on the last k)
       + input_weight      Σ_k u_k²               yaw-rate command
       + input_rate_weight Σ_k (u_k − u_{k−1})²   command change per sample (u_{−1} = previous)
+      + solution_change_weight Σ_k (u_k − ũ_k)²  change from the last answer ũ moved on
+                                                  by one period (tail held)
       + terminal_heading_weight (ψ_n − ψ_ref,n)²
       + Σ_j slack_weight s_j² + slack_linear_weight s_j   soft obstacle rows, one slack
                                                   per contact and one for the cells
@@ -75,14 +77,33 @@ class MPCSettings:
         Weight on the squared yaw-rate command [s²/rad²]; keep it positive (the cross-track
         output is a double integral of the input: without it ``cond(H)`` explodes).
     input_rate_weight : float
-        Weight on the squared change of command between samples [s²/rad²].
+        Weight on the squared change of command between samples [s²/rad²]. At the paper-era
+        1e3 a 3°/s swing of the first command cost less than a metre of tracking error, and
+        the plans snaked from bound to bound along the horizon near shores and contacts
+        (17 bound-to-bound flips in obstacle_replan); 1e4 (with the step bound below) keeps
+        them smooth. 1e5 was smoother still but turned too slowly near a shore: 2 of 50
+        crossing-contact bench runs (seed 7) grounded at the west shore, none at 1e4.
+    solution_change_weight : float
+        Weight on the squared change of the input plan from the last answer moved on by one
+        period [s²/rad²] (0 = none; no term on a first call).
+    nominal : str
+        Linearisation point: ``"shifted"`` (the last answer moved on by one period, the
+        command held when there is none; default) or ``"held"`` (the command held over the
+        horizon, the paper's eq. (10)).
     terminal_heading_weight : float
         Weight on the squared heading error at the end of the horizon [1/rad²].
     yaw_rate_max_rad_s : float | None
         Bound ``|u| ≤ u_max`` on every horizon sample [rad/s]; ``None`` = the vehicle's
         autopilot limit (from the predictor).
     yaw_rate_step_max_rad_s : float | None
-        Bound on ``|u_k − u_{k−1}|`` per sample [rad/s]; ``None`` = no rate rows.
+        Bound on ``|u_k − u_{k−1}|`` per sample [rad/s] (with input blocking: per period);
+        ``None`` = ``yaw_rate_step_fraction`` × the yaw-rate limit.
+    yaw_rate_step_fraction : float | None
+        The step bound as a fraction of the yaw-rate limit when ``yaw_rate_step_max_rad_s``
+        is None (default 1: a reversal from one bound to the other takes two periods, which
+        the vehicle's yaw-rate response needs anyway); ``None`` = no rate rows. The
+        evasive manoeuvres start from the command in force under the same bound. Without it a
+        new plan or an evasive turn could swing the command from bound to bound in one step.
     obstacle_margin_m : float
         Clearance [m] kept between predicted positions and contact discs / blocked cells.
     cell_margin_m : float
@@ -125,10 +146,13 @@ class MPCSettings:
     position_weight: float = 1.0e-2
     terminal_position_factor: float = 1.0
     input_weight: float = 30.0
-    input_rate_weight: float = 1.0e3
+    input_rate_weight: float = 1.0e4
+    solution_change_weight: float = 0.0
+    nominal: str = "shifted"
     terminal_heading_weight: float = 0.0
     yaw_rate_max_rad_s: float | None = None
     yaw_rate_step_max_rad_s: float | None = None
+    yaw_rate_step_fraction: float | None = 1.0
     obstacle_margin_m: float = 25.0
     cell_margin_m: float = 5.0
     obstacle_lookout_m: float = 100.0
@@ -150,6 +174,7 @@ class MPCSettings:
             "position_weight",
             "terminal_position_factor",
             "input_rate_weight",
+            "solution_change_weight",
             "terminal_heading_weight",
             "obstacle_margin_m",
             "cell_margin_m",
@@ -187,6 +212,8 @@ class MPCSettings:
             )
         if self.differences not in ("forward", "central", "auto"):
             raise InputError(f"mpc.differences: {self.differences!r}; use forward/central/auto")
+        if self.nominal not in ("shifted", "held"):
+            raise InputError(f"mpc.nominal: {self.nominal!r}; use shifted or held")
         if self.relinearize not in ("full", "nominal"):
             raise InputError(f"mpc.relinearize: {self.relinearize!r}; use full or nominal")
         if self.max_iterations not in (1, 2, 3):
@@ -195,6 +222,8 @@ class MPCSettings:
             raise InputError("mpc.yaw_rate_max_rad_s: must be > 0 or None (vehicle limit)")
         if self.yaw_rate_step_max_rad_s is not None and not self.yaw_rate_step_max_rad_s > 0:
             raise InputError("mpc.yaw_rate_step_max_rad_s: must be > 0 or None")
+        if self.yaw_rate_step_fraction is not None and not self.yaw_rate_step_fraction > 0:
+            raise InputError("mpc.yaw_rate_step_fraction: must be > 0 or None")
         if not self.solvers:
             raise InputError("mpc.solvers: name at least one qpsolvers solver")
 

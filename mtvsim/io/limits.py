@@ -140,6 +140,7 @@ LIMITS: dict[str, Range] = {
     "Contact.length_m": _pos(5000.0, "m"),  # the longest ship is ~460 m
     "Contact.width_m": _pos(5000.0, "m"),
     "Contact.start_time_s": _TIME,
+    "Contact.draft_m": _nonneg(30.0, "m"),  # the deepest-draught ships are ~25 m
     "ContactWaypoint.east_m": _EAST_NORTH,
     "ContactWaypoint.north_m": _EAST_NORTH,
     "ContactWaypoint.lat": _LAT,

@@ -27,6 +27,7 @@ from mtvsim.sim.legs import Leg
 from mtvsim.sim.scheduler import Schedule
 from mtvsim.sim.tma import TMA, build_tma
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
+from mtvsim.vehicle.dynamics import rotation_body_to_ned
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
 
@@ -286,7 +287,9 @@ def _build_stack(mission, seed: int) -> Stack:
         raise InputError(
             problems[0] + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else "")
         )
-    contacts = ContactSet.from_specs(mission.contacts)
+    # Contacts move in the world's water: one at a course and speed stops at the shore.
+    world = truth_grid if truth_grid is not None else grid
+    contacts = ContactSet.from_specs(mission.contacts, world.depth_m, world.cell_m)
     problem = _contact_on_start(mission, contacts)
     if problem:
         raise InputError(problem)
@@ -335,6 +338,13 @@ def _build_stack(mission, seed: int) -> Stack:
     mpc_cfg = mpc_settings(mission, vehicle)
     predictor = make_predictor(mission.mpc.prediction, vehicle, mpc_cfg.dt_s, mpc_cfg.n_samples)
     current = mission.current.velocity_ned
+    # The vehicle starts drifting with the water it is in (body velocity over ground = its
+    # trimmed water velocity + the current): started at rest relative to the ground in a
+    # 3-kn cross current it meets a 1 m/s sideslip at t = 0 and its rudders sit on their
+    # stops for the first 7 s (measured in four_legs_current).
+    x0[IX.u : IX.u + 3] += rotation_body_to_ned(
+        x0[IX.roll], x0[IX.pitch], x0[IX.yaw]
+    ).T @ np.asarray(current, dtype=float)
     cm = mission.mpc.current_model
     mpc_current = {"measured": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned
@@ -365,6 +375,7 @@ def _build_stack(mission, seed: int) -> Stack:
                 alternate_behind_m=p.alternate_behind_m,
                 predicted_motion=p.predicted_motion,
                 association_m=s.inflate_m + 2 * grid.cell_m,
+                turn_radius_m=speed0 / vehicle.max_yaw_rate_rad_s,
             )
         ),
         mpc=LaguerreMPC(mpc_cfg, predictor),

@@ -30,6 +30,8 @@ __all__ = [
     "GridGeometry",
     "contact_from_spec",
     "disc_mask",
+    "first_shallow_point",
+    "stop_at_shore",
 ]
 
 _EPS_M = 1e-9
@@ -200,6 +202,47 @@ class Contact:
         f = (t_s - t0) / (t1 - t0)
         return self.points_en[i] + f * (self.points_en[i + 1] - self.points_en[i])
 
+    def positions_en(self, t_s: np.ndarray) -> np.ndarray:
+        """Truth positions ``[k, 2]`` [m] at the times ``t_s[k]`` [s]; element for element the
+        same arithmetic as :meth:`position_en` (so the same numbers)."""
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        n = self.times_s.size
+        if n == 1:
+            return np.broadcast_to(self.points_en[0], (t.size, 2)).copy()
+        i = np.searchsorted(self.times_s, t, side="right") - 1
+        before = i < 0
+        after = i >= n - 1
+        seg = np.clip(i, 0, n - 2)
+        t0, t1 = self.times_s[seg], self.times_s[seg + 1]
+        f = (t - t0) / (t1 - t0)
+        a, b = self.points_en[seg], self.points_en[seg + 1]
+        out = a + f[:, None] * (b - a)
+        out[before] = self.points_en[0]
+        if not self.extrapolate:
+            out[after] = self.points_en[-1]
+        return out
+
+    def distances_m(self, points_en: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+        """:meth:`distance_m` of each point ``points_en[k]`` [m] at ``t_s[k]`` [s], in one
+        vectorised pass with the same arithmetic."""
+        q = np.asarray(points_en, dtype=float).reshape(-1, 2) - self.positions_en(t_s)
+        if self.radius_m is not None:
+            return np.hypot(q[:, 0], q[:, 1]) - self.radius_m
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        c = (
+            np.array([self.course_rad(float(x)) for x in t])
+            if self._fixed_course_rad is None
+            else np.full(t.size, self._fixed_course_rad)
+        )
+        along = q[:, 0] * np.sin(c) + q[:, 1] * np.cos(c)
+        across = q[:, 0] * np.cos(c) - q[:, 1] * np.sin(c)
+        da = np.abs(along) - 0.5 * self.length_m
+        dc = np.abs(across) - 0.5 * self.width_m
+        inside = (da <= 0) & (dc <= 0)
+        return np.where(
+            inside, np.maximum(da, dc), np.hypot(np.maximum(da, 0.0), np.maximum(dc, 0.0))
+        )
+
     def velocity_en(self, t_s: float) -> np.ndarray:
         """Truth velocity ``(east, north)`` [m/s] at time ``t_s`` [s]."""
         if self.times_s.size == 1:
@@ -313,6 +356,75 @@ def contact_from_spec(spec) -> Contact:
     )
 
 
+def first_shallow_point(
+    depth_m: np.ndarray, cell_m: float, points_en: np.ndarray, draft_m: float
+) -> int | None:
+    """Index of the first of ``points_en[k, 2]`` [m] (map frame) that lies on the map in a
+    cell shallower than ``draft_m`` [m] (land, NaN, counts as shallower); None if none does.
+    Points off the map are not shallow (a contact may leave the map)."""
+    p = np.asarray(points_en, dtype=float).reshape(-1, 2)
+    ny, nx = depth_m.shape
+    ix = np.floor(p[:, 0] / cell_m).astype(int)
+    iy = np.floor(p[:, 1] / cell_m).astype(int)
+    on = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    d = np.full(len(p), np.inf)
+    d[on] = depth_m[iy[on], ix[on]]
+    bad = np.flatnonzero(~(d >= draft_m))  # NaN (land) fails the comparison
+    return int(bad[0]) if bad.size else None
+
+
+def stop_at_shore(contact: Contact, depth_m: np.ndarray, cell_m: float, draft_m: float) -> Contact:
+    """A constant-velocity contact that stops where its straight track would first enter
+    water shallower than ``draft_m`` [m] (or land) on the grid ``depth_m[iy, ix]`` [m] of
+    ``cell_m`` [m] cells: it stops just short of that cell's edge (exact cell traversal) and
+    keeps its course (a box stays aligned). Its velocity is zero
+    from then on. Other contacts (scripted tracks, still contacts) are returned unchanged;
+    a scripted track through shallow water is a mission error instead
+    (:func:`mtvsim.io.mission.check_against_map`)."""
+    if not contact.extrapolate or contact.times_s.size != 2:
+        return contact
+    t0, t1 = contact.times_s
+    p0 = contact.points_en[0]
+    v = (contact.points_en[1] - p0) / (t1 - t0)
+    speed = float(np.hypot(*v))
+    if speed <= 0:
+        return contact
+    ny, nx = depth_m.shape
+    reach = float(np.hypot(nx, ny)) * cell_m + 2 * cell_m  # past any point of the map
+    u = v / speed
+    # Exact cell traversal: the distances [m] along the track at which it crosses a cell
+    # edge; each stretch between two crossings lies in one cell (sampling could cut a corner
+    # of a land cell between two samples).
+    cuts = [np.zeros(1)]
+    for axis, n_cells in ((0, nx), (1, ny)):
+        if abs(u[axis]) > 1e-15:
+            edges = np.arange(0, n_cells + 1) * cell_m
+            d = (edges - p0[axis]) / u[axis]
+            cuts.append(d[(d > 0) & (d < reach)])
+    d = np.unique(np.concatenate([*cuts, np.array([reach])]))
+    mid = p0[None, :] + (0.5 * (d[:-1] + d[1:]))[:, None] * u[None, :]
+    k = first_shallow_point(depth_m, cell_m, mid, draft_m)
+    if k is None:
+        return contact
+    # Stop just before the edge of the first shallow cell (its start d[k]).
+    stop_m = max(float(d[k]) - 1e-6 * cell_m, 0.0)
+    if stop_m <= 0.0:  # no room to move: it stays where it starts
+        times, points = np.array([t0]), p0[None, :]
+    else:
+        times = np.array([t0, t0 + stop_m / speed])
+        points = np.stack([p0, p0 + stop_m * u])
+    return Contact(
+        name=contact.name,
+        times_s=times,
+        points_en=points,
+        radius_m=contact.radius_m,
+        length_m=contact.length_m,
+        width_m=contact.width_m,
+        extrapolate=False,
+        _fixed_course_rad=contact._fixed_course_rad,
+    )
+
+
 def _square_circle_overlap(
     x0: np.ndarray, y0: np.ndarray, c: float, centre: np.ndarray, radius: float
 ) -> np.ndarray:
@@ -376,9 +488,22 @@ class ContactSet:
         return self.contacts[i]
 
     @classmethod
-    def from_specs(cls, specs: Iterable) -> ContactSet:
-        """All contacts of a mission file (``mission.contacts``), see :func:`contact_from_spec`."""
-        return cls(contact_from_spec(s) for s in specs)
+    def from_specs(
+        cls, specs: Iterable, depth_m: np.ndarray | None = None, cell_m: float = 50.0
+    ) -> ContactSet:
+        """All contacts of a mission file (``mission.contacts``), see :func:`contact_from_spec`.
+
+        With a depth grid ``depth_m[iy, ix]`` [m] of ``cell_m`` [m] cells (the world's
+        truth), a contact moving at a course and speed stops at the shore: where its track
+        first meets water shallower than its ``draft_m`` (:func:`stop_at_shore`)."""
+        out = []
+        for spec in specs:
+            c = contact_from_spec(spec)
+            if depth_m is not None:
+                draft = float(getattr(spec, "draft_m", 0.0) or 0.0)
+                c = stop_at_shore(c, np.asarray(depth_m, dtype=float), float(cell_m), draft)
+            out.append(c)
+        return cls(out)
 
     @property
     def names(self) -> list[str]:
@@ -421,6 +546,41 @@ class ContactSet:
             if d < best:
                 best, name = d, c.name
         return best, name
+
+    def separations_m(self, points_en: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+        """:meth:`separation_m` of each point ``points_en[k]`` [m] at ``t_s[k]`` [s] (the
+        smallest signed distance to any footprint's edge), vectorised over the points: one
+        pass per contact, not one per point and contact; ``inf`` without contacts."""
+        p = np.asarray(points_en, dtype=float).reshape(-1, 2)
+        out = np.full(p.shape[0], np.inf)
+        for c in self.contacts:
+            np.minimum(out, c.distances_m(p, t_s), out=out)
+        return out
+
+    def occupied_at(self, grid: GridGeometry, t_s: float, ix: np.ndarray, iy: np.ndarray):
+        """Whether each cell ``(ix[k], iy[k])`` is overlapped by any footprint at ``t_s``
+        [s]: ``occupied_mask(grid, t_s)[iy, ix]`` without rasterising the contacts whose
+        bounding square misses the cells' bounding box (a sonar footprint sees a few)."""
+        ix = np.asarray(ix, dtype=np.int64)
+        iy = np.asarray(iy, dtype=np.int64)
+        out = np.zeros(ix.shape, dtype=bool)
+        if ix.size == 0 or not self.contacts:
+            return out
+        c = float(grid.cell_m)
+        x_lo, x_hi = ix.min() * c, (ix.max() + 1) * c
+        y_lo, y_hi = iy.min() * c, (iy.max() + 1) * c
+        for contact in self.contacts:
+            p = contact.position_en(t_s)
+            r = contact.bounding_radius_m
+            if p[0] + r < x_lo or p[0] - r > x_hi or p[1] + r < y_lo or p[1] - r > y_hi:
+                continue
+            cx, cy, hit = contact._candidates(grid, t_s)
+            if not np.any(hit):
+                continue
+            cx, cy = cx[hit], cy[hit]
+            w = int(grid.nx)
+            out |= np.isin(iy * w + ix, cy.astype(np.int64) * w + cx)
+        return out
 
     def centre_distance_m(self, point_en: np.ndarray, t_s: float) -> tuple[float, str | None]:
         """Smallest distance [m] from a point to any contact's position (its centre)."""

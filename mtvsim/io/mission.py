@@ -48,6 +48,7 @@ from mtvsim.core.errors import InputError
 from mtvsim.core.frames import velocity_from_course
 from mtvsim.core.latlon import format_latlon, parse_lat, parse_lon
 from mtvsim.core.units import deg_to_rad, ft_to_m, knots_to_mps
+from mtvsim.core.utc import parse_utc
 
 __all__ = [
     "BATHYMETRY_SUFFIXES",
@@ -55,6 +56,7 @@ __all__ = [
     "VEHICLE_MODELS",
     "Contact",
     "ContactWaypoint",
+    "CurrentFieldSettings",
     "CurrentSettings",
     "GuidanceSettings",
     "Leg",
@@ -362,6 +364,66 @@ class CurrentSettings(_Model):
     def velocity_ned(self) -> np.ndarray:
         """Water velocity ``(north, east, down)`` [m/s], NED."""
         return velocity_from_course(self.speed_mps, self.toward_rad)
+
+
+class CurrentFieldSettings(CurrentSettings):
+    """``current``: the water current the vehicle flies in (see :mod:`mtvsim.world.current`).
+
+    ``model``:
+
+    - ``uniform`` (default): steady and uniform, ``speed_knots`` [kn] toward ``toward_deg``
+      [deg, compass].
+    - ``tidal``: NOAA's CATS tidal pattern for Narragansett Bay scaled to the harmonic
+      prediction of the Quonset Point current station; needs a georeferenced map in the bay
+      (``bathymetry: narragansett-noaa``) and ``start_utc``, the mission's start (ISO 8601,
+      e.g. ``2026-06-01T14:30:00Z``; no zone means UTC), which sets the tide's phase.
+    - ``gridded``: a NetCDF ``file`` (``.nc``; relative paths from the mission file's folder)
+      with ``u``, ``v`` [m/s] on ``(time, lat, lon)`` or ``(time, y, x)`` (``x``/``y`` map
+      metres); ``start_utc`` is the file time the mission starts at (default its first
+      time). It must cover the map and ``start_utc`` .. ``start_utc + time_limit_s``.
+    """
+
+    model: Literal["uniform", "tidal", "gridded"] = "uniform"
+    """Which current field, default ``uniform``."""
+    start_utc: str | None = None
+    """Mission start, ISO 8601 UTC; required with ``model: tidal``, optional with
+    ``gridded``, default null."""
+    file: str | None = None
+    """NetCDF file of a ``gridded`` current, default null."""
+
+    @field_validator("file")
+    @classmethod
+    def _current_file(cls, value: str | None, info: ValidationInfo) -> str | None:
+        return None if value is None else _resolve_existing(value, info, "a NetCDF current file")
+
+    @model_validator(mode="after")
+    def _model_keys(self) -> CurrentFieldSettings:
+        if self.model != "uniform":
+            for key in ("speed_knots", "toward_deg"):
+                if key in self.model_fields_set:
+                    raise _problem(
+                        key, f"only used with model: uniform (it is {self.model!r}); remove it"
+                    )
+        if self.model == "tidal" and self.start_utc is None:
+            raise _problem(
+                "start_utc", "required with model: tidal; add e.g. start_utc: 2026-06-01T12:00Z"
+            )
+        if self.model == "uniform" and self.start_utc is not None:
+            raise _problem("start_utc", "only used with model: tidal or gridded; remove it")
+        if self.model == "gridded" and self.file is None:
+            raise _problem("file", "required with model: gridded; add file: <path to .nc>")
+        if self.model != "gridded" and self.file is not None:
+            raise _problem("file", f"only used with model: gridded (it is {self.model!r})")
+        if self.start_utc is not None:
+            try:
+                parse_utc(self.start_utc, "start_utc")
+            except InputError:
+                raise _problem(
+                    "start_utc",
+                    f"{self.start_utc!r} is not an ISO 8601 time; write e.g. "
+                    "2026-06-01T12:00:00Z",
+                ) from None
+        return self
 
 
 class ContactWaypoint(_Positioned):
@@ -753,8 +815,8 @@ class Mission(_Model):
     arrival_radius_m: Positive | None = None
     """A leg counts as reached within this distance of its point [m]; default null = one
     map cell."""
-    current: CurrentSettings = Field(default_factory=CurrentSettings)
-    """Uniform current, default none. See :class:`CurrentSettings`."""
+    current: CurrentFieldSettings = Field(default_factory=CurrentFieldSettings)
+    """Water current, default none (uniform, 0 kn). See :class:`CurrentFieldSettings`."""
     contacts: Annotated[list[Contact], BeforeValidator(_fill_names("C"))] = Field(
         default_factory=list
     )

@@ -410,6 +410,9 @@ class _MissionRun:
             if self.est is None or self.s.current_model != "measured"
             else self.est.current_ned
         )
+        field = self.s.current_field
+        if field is not None and self.est is None and self.s.current_model == "measured":
+            current = self._current_at_vehicle(self.t, self.x)  # the true current, here
         traj = self.guidance.update(pos)
         # The reference moves at the ground speed the vehicle makes along it in the current the
         # MPC assumes; at the water speed it would run away from (or lag) the vehicle.
@@ -448,9 +451,12 @@ class _MissionRun:
     def _advance(self, n: int) -> bool:
         """Simulate ``n`` base steps; True when the last leg was reached."""
         s = self.s
-        X = s.vehicle.simulate(
-            self.x, self.command, s.current_ned, self.dt, n, sensed_offset=self.offset
-        )
+        if s.current_field is None:
+            X = s.vehicle.simulate(
+                self.x, self.command, s.current_ned, self.dt, n, sensed_offset=self.offset
+            )
+        else:
+            X = self._simulate_in_field(n)
         t0 = self.t
         self.step += n
         t = t0 + self.dt * np.arange(1, n + 1)
@@ -465,12 +471,30 @@ class _MissionRun:
         self._safety(t, X, keel, on_map, sep)
         return self._arrival(X)
 
+    def _current_at_vehicle(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The true current (north, east, down) [m/s] at state ``x`` and time ``t``."""
+        if self.s.current_field is None:
+            return self.s.current_ned
+        ue, vn = self.s.current_field(t, x[IX.east], x[IX.north])
+        return np.array([vn, ue, 0.0])
+
+    def _simulate_in_field(self, n: int) -> np.ndarray:
+        """``n`` base steps, the field evaluated at the vehicle before each (held over it)."""
+        s, x = self.s, self.x
+        X = np.empty((n, x.shape[0]))
+        for k in range(n):
+            c = self._current_at_vehicle(self.t + k * self.dt, x)
+            x = s.vehicle.simulate(x, self.command, c, self.dt, 1, sensed_offset=self.offset)[-1]
+            X[k] = x
+        return X
+
     def _navigate(self, t0: float, X: np.ndarray) -> None:
         nav = self.s.navigator
         if nav.ideal:
             return
         depth = self.stats.water_depth(X[:, IX.east], X[:, IX.north])
-        self.est = nav.update(t0, X, self.dt, depth, current_ned=self.s.current_ned)
+        current = self._current_at_vehicle(self.t, X[-1])
+        self.est = nav.update(t0, X, self.dt, depth, current_ned=current)
         self.offset = self.est.offset
         self.rec.navigation(self.t, self.x, self.est, nav.truth_filter_state())
 

@@ -8,6 +8,7 @@ same origin, so ``north = y``, ``east = x``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from mtvsim.vehicle import IX, Vehicle, load_vehicle
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
 
-__all__ = ["Stack", "build_stack", "mpc_settings", "speed_problems"]
+__all__ = ["Stack", "build_stack", "current_field", "mpc_settings", "speed_problems"]
 
 
 @dataclass
@@ -101,6 +102,10 @@ class Stack:
     rng_sonar: np.random.Generator
     start_en_heading: tuple[float, float, float]
     no_path_patience_s: float = 300.0
+    current_field: Any = None
+    """A non-uniform :class:`~mtvsim.world.current.CurrentField` (``current.model: tidal`` or
+    ``gridded``), evaluated at the vehicle every base step; None for a uniform current
+    (``current_ned``)."""
 
     def lattice(self) -> HeadingLattice:
         """A lattice over the current belief (for a new leg's or an alternate planner)."""
@@ -180,6 +185,11 @@ def build_stack(mission, seed: int) -> Stack:
         raise InputError(speeds[0])
     speed0 = mission.leg_speed_mps(0)
     start = mission.start
+    field = current_field(mission, grid)
+    current = mission.current.velocity_ned
+    if field is not None:  # the field's value where and when the run starts
+        ue, vn = field(0.0, mission.start.east_m, mission.start.north_m)
+        current = np.array([vn, ue, 0.0])
     # Trimmed in the mission's current: the run starts in steady flight, moving with the water.
     x0 = vehicle.initial_state(
         start.north_m,
@@ -187,7 +197,7 @@ def build_stack(mission, seed: int) -> Stack:
         v.depth_m,
         start.heading_rad,
         speed0,
-        current_ned=mission.current.velocity_ned,
+        current_ned=current,
     )
     p = mission.planner
     schedule = Schedule.from_rates(
@@ -209,7 +219,6 @@ def build_stack(mission, seed: int) -> Stack:
     )
     mpc_cfg = mpc_settings(mission, vehicle)
     predictor = make_predictor(mission.mpc.prediction, vehicle, mpc_cfg.dt_s, mpc_cfg.n_samples)
-    current = mission.current.velocity_ned
     cm = mission.mpc.current_model
     mpc_current = {"measured": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned
@@ -252,7 +261,29 @@ def build_stack(mission, seed: int) -> Stack:
         ),
         rng_sonar=np.random.default_rng(children[0]),
         start_en_heading=(start.east_m, start.north_m, start.heading_rad),
+        current_field=field,
     )
+
+
+def current_field(mission, grid: BathymetryGrid) -> Any:
+    """The mission's non-uniform current field, or None for ``current.model: uniform``.
+
+    Raises
+    ------
+    InputError
+        A tidal current on a map without a georeference; a gridded file that is unreadable,
+        lacks u/v, holds NaN, or does not cover the map or the mission's time span.
+    """
+    c = mission.current
+    if c.model == "uniform":
+        return None
+    from mtvsim.core.utc import parse_utc
+    from mtvsim.world.current import GriddedCurrent, TidalCurrent
+
+    start = None if c.start_utc is None else parse_utc(c.start_utc)
+    if c.model == "tidal":
+        return TidalCurrent(grid.georef, start, grid=grid)
+    return GriddedCurrent(c.file, grid, start, mission.time_limit_s)
 
 
 def speed_problems(mission, vehicle: Vehicle) -> list[str]:

@@ -35,6 +35,7 @@ import numpy as np
 
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import knots_to_mps
+from mtvsim.core.utc import parse_utc
 
 __all__ = [
     "Constituents",
@@ -54,26 +55,6 @@ _J1900 = datetime(1899, 12, 31, 12, 0, tzinfo=UTC)
 _RATE_T_DEG_H = 15.0
 _OMEGA_DEG = 23.452  # obliquity of the ecliptic (Schureman's ω for 1900; −0.013°/century)
 _I_MOON_DEG = 5.145  # inclination of the moon's orbit to the ecliptic (Schureman's i)
-
-
-def parse_utc(text: str, where: str = "current.start_utc") -> datetime:
-    """An aware UTC datetime from ISO 8601 text (``2026-06-01T12:00:00Z``).
-
-    Text without a zone is taken as UTC; an explicit offset is converted to UTC.
-
-    Raises
-    ------
-    InputError
-        If the text is not ISO 8601.
-    """
-    s = str(text).strip()
-    try:
-        dt = datetime.fromisoformat(s[:-1] + "+00:00" if s.endswith(("Z", "z")) else s)
-    except ValueError:
-        raise InputError(
-            f"{where}: {text!r} is not an ISO 8601 UTC time; write e.g. 2026-06-01T12:00:00Z"
-        ) from None
-    return dt.replace(tzinfo=UTC) if dt.tzinfo is None else dt.astimezone(UTC)
 
 
 @dataclass(frozen=True)

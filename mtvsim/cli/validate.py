@@ -112,6 +112,17 @@ def _check_navigation(mission: Mission) -> list[str]:
     return []
 
 
+def _check_current(mission: Mission, grid: Any) -> list[str]:
+    """A tidal or gridded current field is built (georeference, file coverage, NaN)."""
+    from mtvsim.sim.setup import current_field
+
+    try:
+        current_field(mission, grid)
+    except InputError as exc:
+        return [f"{mission.source}: {exc}"]
+    return []
+
+
 def validate_mission(path: str) -> ValidationReport:
     """Load a mission file, its map(s) and vehicle, and check the mission on the map.
 
@@ -157,6 +168,7 @@ def validate_mission(path: str) -> ValidationReport:
             problems += exc.problems
         else:
             problems += check_against_map(mission, grid)
+            problems += _check_current(mission, grid)
     report.problems = problems
     return report
 

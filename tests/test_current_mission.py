@@ -1,0 +1,128 @@
+"""``current: {model: ...}`` in a mission: bad input exits 2 with one line; a tidal run flies
+in the field evaluated at the vehicle."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from mtvsim.cli.main import cli
+from mtvsim.core.units import KNOT_MPS
+from mtvsim.io.mission import parse_mission
+from mtvsim.sim.setup import build_stack
+
+GOOD = """\
+mission: current-test
+bathymetry: narragansett
+vehicle: {model: mtv, speed_knots: 5, depth_ft: 20}
+start: {east_m: 1300, north_m: 3000, heading_deg: 180}
+legs:
+  - {name: A, east_m: 800, north_m: 1500, heading_deg: 180}
+time_limit_s: 1200
+"""
+
+
+def _nc(path: Path, *, t_s=(0, 3600, 7200), cover_m=5200.0, nan=False, drop_v=False) -> Path:
+    import xarray as xr
+
+    x = np.linspace(-100.0, cover_m, 27)
+    y = np.linspace(-100.0, 5200.0, 27)
+    shape = (len(t_s), len(y), len(x))
+    u = np.full(shape, 0.2)
+    if nan:
+        u[0, 10, 10] = np.nan
+    data = {"u": (("time", "y", "x"), u)}
+    if not drop_v:
+        data["v"] = (("time", "y", "x"), np.full(shape, -0.1))
+    time = np.datetime64("2026-06-01T00:00:00") + np.asarray(t_s).astype("timedelta64[s]")
+    xr.Dataset(data, coords={"time": time, "x": x, "y": y}).to_netcdf(path, engine="h5netcdf")
+    return path
+
+
+def _run(tmp_path: Path, current: dict, command: str = "run") -> object:
+    data = yaml.safe_load(GOOD)
+    data["current"] = current
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    args = [command, str(path)] + (["-o", str(tmp_path / "m.h5"), "--quiet"] * (command == "run"))
+    return CliRunner().invoke(cli, args, catch_exceptions=False)
+
+
+def _one_line(result, *needles: str) -> str:
+    assert result.exit_code == 2, (result.exit_code, result.output)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.output, result.output
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+    return lines[0]
+
+
+@pytest.mark.parametrize("command", ["run", "validate"])
+@pytest.mark.parametrize(
+    ("nc", "extra", "needles"),
+    [
+        ({"drop_v": True}, {}, ("current.file", "no v current variable")),
+        ({"nan": True}, {}, ("current.file", "NaN")),
+        ({"cover_m": 3000.0}, {}, ("current.file", "not the whole map")),
+        ({"t_s": (0, 600)}, {}, ("current.file", "not the mission's")),
+        ({}, {"start_utc": "2026-06-01T01:45:00Z"}, ("current.file", "not the mission's")),
+        ({}, {"start_utc": "yesterday noon"}, ("current.start_utc", "ISO 8601")),
+    ],
+)
+def test_bad_gridded_input_one_line_exit_2(tmp_path, command, nc, extra, needles) -> None:
+    path = _nc(tmp_path / "c.nc", **nc)
+    result = _run(tmp_path, {"model": "gridded", "file": str(path), **extra}, command)
+    _one_line(result, *needles)
+
+
+@pytest.mark.parametrize(
+    ("current", "needles"),
+    [
+        ({"model": "tidal", "start_utc": "2026-13-01T00:00Z"}, ("current.start_utc", "ISO")),
+        ({"model": "tidal"}, ("current.start_utc", "required with model: tidal")),
+        ({"model": "tidal", "start_utc": "2026-06-01T00:00Z"}, ("georeferenced map",)),
+        ({"model": "tidal", "start_utc": "2026-06-01", "speed_knots": 1}, ("speed_knots",)),
+        ({"model": "gridded"}, ("current.file", "required with model: gridded")),
+        ({"model": "gridded", "file": "nope.nc"}, ("current.file", "file not found")),
+        ({"model": "tides"}, ("current.model",)),
+        ({"speed_knots": 1, "start_utc": "2026-06-01"}, ("current.start_utc", "only used")),
+    ],
+)
+def test_bad_current_keys_one_line_exit_2(tmp_path, current, needles) -> None:
+    _one_line(_run(tmp_path, current), *needles)
+
+
+def test_uniform_keys_unchanged() -> None:
+    m = parse_mission(GOOD + "current: {speed_knots: 2, toward_deg: 90}\n")
+    assert m.current.model == "uniform"
+    np.testing.assert_allclose(m.current.velocity_ned, [0.0, 2 * KNOT_MPS, 0.0], atol=1e-12)
+    assert build_stack(m, 1).current_field is None  # the uniform path of the dynamics
+
+
+def test_gridded_field_drives_the_dynamics(tmp_path) -> None:
+    """A steady uniform 0.2 E / −0.1 N m/s gridded file flies exactly as the same uniform
+    current (the per-step field path reproduces the one-call uniform path)."""
+    path = _nc(tmp_path / "c.nc")
+    data = yaml.safe_load(GOOD)
+    data["time_limit_s"] = 60
+    a, b = dict(data), dict(data)
+    a["current"] = {"model": "gridded", "file": str(path)}
+    kn, toward = np.hypot(0.2, -0.1) / KNOT_MPS, np.degrees(np.arctan2(0.2, -0.1)) % 360
+    b["current"] = {"speed_knots": float(kn), "toward_deg": float(toward)}
+    logs = []
+    for name, d in (("a", a), ("b", b)):
+        (tmp_path / f"{name}.yaml").write_text(yaml.safe_dump(d, sort_keys=False))
+        out = tmp_path / f"{name}.h5"
+        r = CliRunner().invoke(cli, ["run", str(tmp_path / f"{name}.yaml"), "-o", str(out),
+                                     "--quiet"], catch_exceptions=False)  # fmt: skip
+        assert r.exit_code in (0, 3), r.output
+        import h5py
+
+        with h5py.File(out) as f:
+            logs.append(np.stack([f[f"vehicle/{k}"][...] for k in ("east", "north", "yaw", "u")]))
+    assert logs[0].shape == logs[1].shape
+    np.testing.assert_allclose(logs[0], logs[1], rtol=0, atol=1e-9)

@@ -420,8 +420,7 @@ class CurrentFieldSettings(CurrentSettings):
             except InputError:
                 raise _problem(
                     "start_utc",
-                    f"{self.start_utc!r} is not an ISO 8601 time; write e.g. "
-                    "2026-06-01T12:00:00Z",
+                    f"{self.start_utc!r} is not an ISO 8601 time; write e.g. 2026-06-01T12:00:00Z",
                 ) from None
         return self
 

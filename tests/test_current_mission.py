@@ -126,3 +126,35 @@ def test_gridded_field_drives_the_dynamics(tmp_path) -> None:
             logs.append(np.stack([f[f"vehicle/{k}"][...] for k in ("east", "north", "yaw", "u")]))
     assert logs[0].shape == logs[1].shape
     np.testing.assert_allclose(logs[0], logs[1], rtol=0, atol=1e-9)
+
+
+def test_tidal_run_logs_the_field_at_the_vehicle(tmp_path) -> None:
+    """A short run in the bay's tidal field: /environment/current is the field evaluated at
+    the true vehicle position at that time (the dynamics see the field, not a constant)."""
+    import h5py
+
+    from mtvsim.world.bathymetry import load_bathymetry
+    from mtvsim.world.current import TidalCurrent
+    from mtvsim.world.tide import parse_utc
+
+    src = Path(__file__).parents[1] / "missions" / "bay_east_passage_ebb.yaml"
+    data = yaml.safe_load(src.read_text())
+    data["time_limit_s"] = 40
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "m.h5"
+    r = CliRunner().invoke(cli, ["run", str(path), "-o", str(out), "--quiet"])
+    assert r.exit_code in (0, 3), r.output
+    grid = load_bathymetry("narragansett-noaa")
+    field = TidalCurrent(grid.georef, parse_utc(data["current"]["start_utc"]), grid=grid)
+    with h5py.File(out) as f:
+        t, e, n = (f[f"vehicle/{k}"][...] for k in ("t", "east", "north"))
+        tc, cn, ce = (f[f"environment/current/{k}"][...] for k in ("t", "north", "east"))
+    assert len(tc) > 10
+    k = np.searchsorted(t, tc - 1e-9)
+    ok = np.abs(t[np.minimum(k, len(t) - 1)] - tc) < 1e-6
+    assert ok.sum() > 10
+    ue, vn = field(tc[ok], e[k[ok]], n[k[ok]])
+    np.testing.assert_allclose(ce[ok], ue, atol=1e-12)
+    np.testing.assert_allclose(cn[ok], vn, atol=1e-12)
+    assert np.ptp(np.hypot(ce[ok], cn[ok])) > 0  # it varies along the track

@@ -467,6 +467,8 @@ class _MissionRun:
         self.rec.vehicle(t, X, self.command, cross, keel)
         self.stats.add(east, north, cross, keel, sep)
         self.x = X[-1].copy()
+        if s.current_field is not None:  # /environment/current logs the current at the vehicle
+            s.current_ned = self._current_at_vehicle(self.t, self.x)
         self._navigate(t0, X)
         self._safety(t, X, keel, on_map, sep)
         return self._arrival(X)

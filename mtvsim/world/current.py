@@ -186,6 +186,13 @@ class TidalCurrent:
         east, north = georef.to_map(pat.lat_deg, pat.lon_deg)
         self._tri = Triangulation(east, north, pat.triangles)
         self._finder = self._tri.get_trifinder()
+        # Barycentric rows per triangle, for the scalar fast path (the vehicle stays in one
+        # triangle for hundreds of base steps; matplotlib's trifinder costs ~50 µs a call).
+        v = np.stack([east[pat.triangles], north[pat.triangles]], axis=-1)  # (nt, 3, 2)
+        a = np.stack([v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]], axis=-1)  # (nt, 2, 2)
+        self._bary = np.linalg.inv(a)
+        self._v0 = v[:, 0]
+        self._last = -1
         cen_lat = pat.lat_deg[pat.triangles].mean(axis=1)
         cen_lon = pat.lon_deg[pat.triangles].mean(axis=1)
         ue, vn = _rotate(pat.u, pat.v, _convergence_rad(georef, cen_lat, cen_lon))
@@ -211,6 +218,8 @@ class TidalCurrent:
 
     def pattern(self, east: Any, north: Any) -> tuple[Any, Any]:
         """The unit-scaled pattern at map points (speed 1 at the reference point)."""
+        if np.ndim(east) == 0 and np.ndim(north) == 0:
+            return self._pattern_at(float(east), float(north))
         e = np.asarray(east, dtype=float)
         n = np.asarray(north, dtype=float)
         k = self._finder(e, n)
@@ -225,6 +234,26 @@ class TidalCurrent:
         if e.ndim == 0 and n.ndim == 0:
             return float(uv[0]), float(uv[1])
         return uv[..., 0], uv[..., 1]
+
+    def _pattern_at(self, e: float, n: float) -> tuple[float, float]:
+        if self._land is not None:
+            ny, nx = self._land.shape
+            i, j = math.floor(e / self._cell), math.floor(n / self._cell)
+            if 0 <= i < nx and 0 <= j < ny and self._land[j, i]:
+                return 0.0, 0.0
+        k = self._last
+        if k >= 0:
+            m, o = self._bary[k], self._v0[k]
+            de, dn = e - o[0], n - o[1]
+            b1 = m[0, 0] * de + m[0, 1] * dn
+            b2 = m[1, 0] * de + m[1, 1] * dn
+            if not (b1 >= 0.0 and b2 >= 0.0 and b1 + b2 <= 1.0):
+                k = -1
+        if k < 0:
+            k = int(self._finder(e, n))
+            self._last = k
+        uv = self._uv[k]
+        return float(uv[0]), float(uv[1])
 
     def __call__(self, t: float, east: Any, north: Any) -> tuple[Any, Any]:
         a = self.prediction.along_flood_mps(t)

@@ -294,8 +294,17 @@ class TidePrediction:
     f: np.ndarray
     vu_deg: np.ndarray
 
+    def __post_init__(self) -> None:
+        st = self.station
+        # per-call constants: amplitude f·H [kn], speed [rad/s], phase (V0 + u − κ') [rad]
+        object.__setattr__(self, "_fh", self.f * st.amplitude_kn)
+        object.__setattr__(self, "_w", np.radians(self.speed_deg_h) / 3600.0)
+        object.__setattr__(self, "_ph", np.radians(self.vu_deg - st.epoch_deg))
+
     def along_flood_knots(self, t_s: float | np.ndarray) -> np.ndarray | float:
         """Signed current along the flood axis [kn] at ``t_s`` [s] after ``start`` (flood +)."""
+        if np.ndim(t_s) == 0:  # the dynamics' per-step call
+            return float(self.station.datum_kn + self._fh @ np.cos(self._w * t_s + self._ph))
         st = self.station
         t_h = np.asarray(t_s, dtype=float)[..., None] / 3600.0
         phase = np.radians(self.speed_deg_h * t_h + self.vu_deg - st.epoch_deg)

@@ -158,3 +158,23 @@ def test_tidal_run_logs_the_field_at_the_vehicle(tmp_path) -> None:
     np.testing.assert_allclose(ce[ok], ue, atol=1e-12)
     np.testing.assert_allclose(cn[ok], vn, atol=1e-12)
     assert np.ptp(np.hypot(ce[ok], cn[ok])) > 0  # it varies along the track
+
+
+@pytest.mark.parametrize(
+    ("written", "hour_utc"),
+    [
+        ("2026-06-01T12:00:00Z", 12),  # YAML reads these unquoted as timestamps
+        ("2026-06-01T12:00:00+02:00", 10),
+        ("2026-06-01T12:00:00", 12),  # no zone: UTC
+        ("2026-06-01", 0),
+        ('"2026-06-01T12:00:00Z"', 12),
+    ],
+)
+def test_start_utc_written_plain_or_quoted(written: str, hour_utc: int) -> None:
+    import datetime as dt
+
+    from mtvsim.core.utc import parse_utc
+
+    text = GOOD.replace("narragansett", "narragansett-noaa")
+    m = parse_mission(text + f"current: {{model: tidal, start_utc: {written}}}\n")
+    assert parse_utc(m.current.start_utc) == dt.datetime(2026, 6, 1, hour_utc, tzinfo=dt.UTC)

@@ -391,6 +391,18 @@ class CurrentFieldSettings(CurrentSettings):
     file: str | None = None
     """NetCDF file of a ``gridded`` current, default null."""
 
+    @field_validator("start_utc", mode="before")
+    @classmethod
+    def _yaml_timestamp(cls, value: Any) -> Any:
+        # YAML reads an unquoted 2026-06-01T12:00:00Z as a timestamp (a date alone as a date)
+        import datetime as _dt
+
+        if isinstance(value, _dt.datetime):
+            return value.isoformat()
+        if isinstance(value, _dt.date):
+            return f"{value.isoformat()}T00:00:00Z"
+        return value
+
     @field_validator("file")
     @classmethod
     def _current_file(cls, value: str | None, info: ValidationInfo) -> str | None:

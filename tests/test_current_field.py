@@ -209,3 +209,24 @@ def test_gridded_unreadable(tmp_path) -> None:
     (tmp_path / "x.nc").write_text("not netcdf")
     with pytest.raises(InputError, match=r"cannot read x.nc as NetCDF"):
         GriddedCurrent(tmp_path / "x.nc", _small_grid(), START, 10.0)
+
+
+def test_triangle_finder_matches_matplotlib(bay: BathymetryGrid) -> None:
+    """Point location in the CATS mesh against matplotlib's trapezoid-map trifinder."""
+    from matplotlib.tri import Triangulation
+
+    from mtvsim.world.current import TriangleFinder, read_cats_pattern
+
+    pat = read_cats_pattern()
+    x, y = bay.georef.to_map(pat.lat_deg, pat.lon_deg)
+    mine = TriangleFinder(x, y, pat.triangles)
+    theirs = Triangulation(x, y, pat.triangles).get_trifinder()
+    rng = np.random.default_rng(3)
+    px = rng.uniform(x.min() - 2000, x.max() + 2000, 40000)
+    py = rng.uniform(y.min() - 2000, y.max() + 2000, 40000)
+    a, b = mine(px, py), theirs(px, py)
+    assert (a >= 0).sum() > 5000 and (a < 0).sum() > 5000
+    np.testing.assert_array_equal(a, b)
+    assert [mine(float(p), float(q)) for p, q in zip(px[:500], py[:500], strict=True)] == list(
+        b[:500]
+    )

@@ -38,6 +38,7 @@ __all__ = [
     "CurrentField",
     "GriddedCurrent",
     "TidalCurrent",
+    "TriangleFinder",
     "UniformCurrent",
     "read_cats_pattern",
 ]
@@ -134,6 +135,65 @@ def _rotate(u: np.ndarray, v: np.ndarray, angle: np.ndarray) -> tuple[np.ndarray
     return c * u - s * v, s * u + c * v
 
 
+class TriangleFinder:
+    """Which triangle of a mesh holds a point (−1 outside), through a bucket grid.
+
+    Each square bucket lists the triangles whose bounding boxes overlap it; a query tests the
+    candidates of its bucket with barycentric coordinates (edges and vertices count as inside;
+    on a shared edge the lower-numbered triangle wins).
+    """
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, triangles: np.ndarray) -> None:
+        v = np.stack([x[triangles], y[triangles]], axis=-1)  # (nt, 3, 2)
+        a = np.stack([v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]], axis=-1)  # columns: edges
+        self._inv = np.linalg.inv(a)  # (nt, 2, 2): point − v0 → barycentric (b1, b2)
+        self._v0 = v[:, 0]
+        lo, hi = v.min(axis=1), v.max(axis=1)
+        self._origin = lo.min(axis=0)
+        self._size = max(float(np.median(hi - lo)), 1e-9)  # ~ one triangle per bucket side
+        nb = np.floor((hi.max(axis=0) - self._origin) / self._size).astype(int) + 1
+        self._nb = nb
+        i0 = np.floor((lo - self._origin) / self._size).astype(int)
+        i1 = np.floor((hi - self._origin) / self._size).astype(int)
+        lists: list[list[int]] = [[] for _ in range(int(nb[0] * nb[1]))]
+        for k in range(len(triangles)):
+            for bx in range(i0[k, 0], i1[k, 0] + 1):
+                for by in range(i0[k, 1], i1[k, 1] + 1):
+                    lists[by * nb[0] + bx].append(k)
+        width = max(len(c) for c in lists)
+        self._table = np.full((len(lists), width + 1), -1, dtype=np.int64)  # −1 column: none
+        for b, c in enumerate(lists):
+            self._table[b, : len(c)] = c
+
+    def inside(self, k: int, x: float, y: float) -> bool:
+        """Whether triangle ``k`` holds the point ``(x, y)``."""
+        m, o = self._inv[k], self._v0[k]
+        dx, dy = x - o[0], y - o[1]
+        b1 = m[0, 0] * dx + m[0, 1] * dy
+        b2 = m[1, 0] * dx + m[1, 1] * dy
+        eps = 1e-12
+        return b1 >= -eps and b2 >= -eps and b1 + b2 <= 1.0 + eps
+
+    def __call__(self, x: Any, y: Any) -> Any:
+        """Triangle index of each point (−1 outside the mesh); arrays broadcast."""
+        xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        bi = np.floor((xa - self._origin[0]) / self._size).astype(np.int64)
+        bj = np.floor((ya - self._origin[1]) / self._size).astype(np.int64)
+        on = (bi >= 0) & (bi < self._nb[0]) & (bj >= 0) & (bj < self._nb[1])
+        bucket = np.where(on, bj * self._nb[0] + bi, 0)
+        cand = np.where(on[..., None], self._table[bucket], -1)  # (..., width + 1)
+        safe = np.maximum(cand, 0)
+        m, o = self._inv[safe], self._v0[safe]
+        dx, dy = xa[..., None] - o[..., 0], ya[..., None] - o[..., 1]
+        b1 = m[..., 0, 0] * dx + m[..., 0, 1] * dy
+        b2 = m[..., 1, 0] * dx + m[..., 1, 1] * dy
+        eps = 1e-12
+        hit = (cand >= 0) & (b1 >= -eps) & (b2 >= -eps) & (b1 + b2 <= 1.0 + eps)
+        first = np.argmax(hit, axis=-1)
+        k = np.where(hit.any(axis=-1), np.take_along_axis(cand, first[..., None], -1)[..., 0], -1)
+        return int(k) if k.ndim == 0 else k
+
+
 class TidalCurrent:
     """The bay's CATS tidal pattern scaled by the harmonic prediction at its reference point.
 
@@ -173,8 +233,6 @@ class TidalCurrent:
         reference_lonlat: tuple[float, float] = CATS_REFERENCE_LONLAT,
         grid: Any = None,
     ) -> None:
-        from matplotlib.tri import Triangulation
-
         from mtvsim.world.tide import quonset_point
 
         if georef is None:
@@ -184,14 +242,7 @@ class TidalCurrent:
             )
         pat = pattern or read_cats_pattern()
         east, north = georef.to_map(pat.lat_deg, pat.lon_deg)
-        self._tri = Triangulation(east, north, pat.triangles)
-        self._finder = self._tri.get_trifinder()
-        # Barycentric rows per triangle, for the scalar fast path (the vehicle stays in one
-        # triangle for hundreds of base steps; matplotlib's trifinder costs ~50 µs a call).
-        v = np.stack([east[pat.triangles], north[pat.triangles]], axis=-1)  # (nt, 3, 2)
-        a = np.stack([v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]], axis=-1)  # (nt, 2, 2)
-        self._bary = np.linalg.inv(a)
-        self._v0 = v[:, 0]
+        self._finder = TriangleFinder(np.asarray(east), np.asarray(north), pat.triangles)
         self._last = -1
         cen_lat = pat.lat_deg[pat.triangles].mean(axis=1)
         cen_lon = pat.lon_deg[pat.triangles].mean(axis=1)
@@ -200,7 +251,7 @@ class TidalCurrent:
         self._uv = np.vstack([np.column_stack([ue, vn]), [0.0, 0.0]])
         lon_r, lat_r = reference_lonlat
         self.reference_en = georef.to_map(lat_r, lon_r)
-        k = int(self._finder(*self.reference_en))
+        k = int(self._finder(*self.reference_en))  # scalar → int
         if k < 0:
             raise InputError("current: the tidal reference point is outside the CATS mesh")
         ref_speed = float(np.hypot(*self._uv[k]))
@@ -242,16 +293,8 @@ class TidalCurrent:
             if 0 <= i < nx and 0 <= j < ny and self._land[j, i]:
                 return 0.0, 0.0
         k = self._last
-        if k >= 0:
-            m, o = self._bary[k], self._v0[k]
-            de, dn = e - o[0], n - o[1]
-            b1 = m[0, 0] * de + m[0, 1] * dn
-            b2 = m[1, 0] * de + m[1, 1] * dn
-            if not (b1 >= 0.0 and b2 >= 0.0 and b1 + b2 <= 1.0):
-                k = -1
-        if k < 0:
-            k = int(self._finder(e, n))
-            self._last = k
+        if k < 0 or not self._finder.inside(k, e, n):
+            k = self._last = int(self._finder(e, n))
         uv = self._uv[k]
         return float(uv[0]), float(uv[1])
 

@@ -8,6 +8,7 @@ same origin, so ``north = y``, ``east = x``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -27,13 +28,13 @@ from mtvsim.sim.legs import Leg
 from mtvsim.sim.scheduler import Schedule
 from mtvsim.sim.tma import TMA, build_tma
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
-from mtvsim.vehicle.dynamics import rotation_body_to_ned
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
 
 __all__ = [
     "Stack",
     "build_stack",
+    "current_field",
     "load_checked_vehicle",
     "mpc_problems",
     "mpc_settings",
@@ -117,6 +118,10 @@ class Stack:
     no_path_patience_s: float = 300.0
     confirmation: DetectionConfirmation | None = None
     """M-of-N confirmation of sonar reports before the tracker and belief see them."""
+    current_field: Any = None
+    """A non-uniform :class:`~mtvsim.world.current.CurrentField` (``current.model: tidal`` or
+    ``gridded``), evaluated at the vehicle every base step; None for a uniform current
+    (``current_ned``)."""
 
     def lattice(self, leg: Leg | None = None) -> HeadingLattice:
         """A lattice over the current belief (for a new leg's or an alternate planner), built
@@ -303,6 +308,11 @@ def _build_stack(mission, seed: int) -> Stack:
         raise InputError(speeds[0])
     speed0 = mission.leg_speed_mps(0)
     start = mission.start
+    field = current_field(mission, grid)
+    current = mission.current.velocity_ned
+    if field is not None:  # the field's value where and when the run starts
+        ue, vn = field(0.0, mission.start.east_m, mission.start.north_m)
+        current = np.array([vn, ue, 0.0])
     # Trimmed in the mission's current: the run starts in steady flight, moving with the water.
     x0 = vehicle.initial_state(
         start.north_m,
@@ -310,7 +320,7 @@ def _build_stack(mission, seed: int) -> Stack:
         v.depth_m,
         start.heading_rad,
         speed0,
-        current_ned=mission.current.velocity_ned,
+        current_ned=current,
     )
     p = mission.planner
     passive = {"passive": mission.passive_sonar.rate_hz} if mission.passive_sonar.enabled else {}
@@ -337,14 +347,6 @@ def _build_stack(mission, seed: int) -> Stack:
     )
     mpc_cfg = mpc_settings(mission, vehicle)
     predictor = make_predictor(mission.mpc.prediction, vehicle, mpc_cfg.dt_s, mpc_cfg.n_samples)
-    current = mission.current.velocity_ned
-    # The vehicle starts drifting with the water it is in (body velocity over ground = its
-    # trimmed water velocity + the current): started at rest relative to the ground in a
-    # 3-kn cross current it meets a 1 m/s sideslip at t = 0 and its rudders sit on their
-    # stops for the first 7 s (measured in four_legs_current).
-    x0[IX.u : IX.u + 3] += rotation_body_to_ned(
-        x0[IX.roll], x0[IX.pitch], x0[IX.yaw]
-    ).T @ np.asarray(current, dtype=float)
     cm = mission.mpc.current_model
     mpc_current = {"measured": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned
@@ -390,6 +392,7 @@ def _build_stack(mission, seed: int) -> Stack:
         rng_sonar=np.random.default_rng(children[0]),
         start_en_heading=(start.east_m, start.north_m, start.heading_rad),
         tma=build_tma(mission, seed),
+        current_field=field,
     )
 
 
@@ -418,6 +421,27 @@ def _contact_on_start(mission, contacts: ContactSet) -> str | None:
                 " or the start apart"
             )
     return None
+
+
+def current_field(mission, grid: BathymetryGrid) -> Any:
+    """The mission's non-uniform current field, or None for ``current.model: uniform``.
+
+    Raises
+    ------
+    InputError
+        A tidal current on a map without a georeference; a gridded file that is unreadable,
+        lacks u/v, holds NaN, or does not cover the map or the mission's time span.
+    """
+    c = mission.current
+    if c.model == "uniform":
+        return None
+    from mtvsim.core.utc import parse_utc
+    from mtvsim.world.current import GriddedCurrent, TidalCurrent
+
+    start = None if c.start_utc is None else parse_utc(c.start_utc)
+    if c.model == "tidal":
+        return TidalCurrent(grid.georef, start, grid=grid)
+    return GriddedCurrent(c.file, grid, start, mission.time_limit_s)
 
 
 def speed_problems(mission, vehicle: Vehicle) -> list[str]:

@@ -54,6 +54,10 @@ def _summary_without_clock(text: str) -> str:
     return json.dumps(data, sort_keys=True)
 
 
+_REFERENCE_ATTRS = ("DIMENSION_LIST", "REFERENCE_LIST")
+"""HDF5 dimension-scale bookkeeping attributes: object references, hashed by name instead."""
+
+
 def _hash_value(value) -> str:
     """SHA-256 of an array or attribute value: dtype, shape and exact bytes."""
     h = hashlib.sha256()
@@ -92,7 +96,14 @@ def hash_log(path: str | Path) -> dict[str, str]:
                 return
             if isinstance(obj, h5py.Dataset):
                 out[f"/{name}"] = _hash_value(obj[()])
+                # Dimension scales are object references, whose bytes differ from file to
+                # file: compare what they point to (each dimension's scale names) instead.
+                scales = [[scale.name for scale in dim.values()] for dim in obj.dims]
+                if any(scales):
+                    out[f"/{name}@dims"] = _hash_value(json.dumps(scales))
             for key, value in obj.attrs.items():
+                if key in _REFERENCE_ATTRS:
+                    continue
                 out[f"/{name}@{key}"] = _hash_value(value)
 
         f.visititems(visit)

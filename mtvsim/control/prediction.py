@@ -334,7 +334,7 @@ class FullPredictor:
         """Roll out yaw-rate inputs ``u[m, n]`` [rad/s] through the 6-DOF closed loop."""
         ix = self.ix
         u = np.atleast_2d(np.asarray(u, dtype=float))
-        m, n = u.shape
+        n = u.shape[1]
         cur = np.zeros(3) if current_ned is None else np.asarray(current_ned, dtype=float)
         horizon = n * self.dt_s
         n_steps = int(np.ceil(horizon / self.base_dt_s - 1e-9))
@@ -342,21 +342,26 @@ class FullPredictor:
         k_of_step = np.minimum((t_steps / self.dt_s + 1e-9).astype(int), n - 1)
         speed = float(x0[ix.u]) if speed_cmd_mps is None else float(speed_cmd_mps)
         depth = float(x0[ix.down]) if depth_cmd_m is None else float(depth_cmd_m)
-        cmds = np.empty((m, n_steps, 3))
-        cmds[:, :, 0] = u[:, k_of_step]
-        cmds[:, :, 1] = speed
-        cmds[:, :, 2] = depth
-        x_batch = np.repeat(np.asarray(x0, dtype=float)[None, :], m, axis=0)
-        xb = self.vehicle.simulate_batch(x_batch, cmds, cur, self.base_dt_s, n_steps)
-        # xb[:, j] is the state after j + 1 base steps, at time (j + 1)·base_dt.
+        keys = ("east", "north", "yaw")
+        # xb[:, j] holds (east, north, yaw) after j + 1 base steps, at time (j + 1)·base_dt.
+        xb = self.vehicle.simulate_outputs(
+            np.asarray(x0, dtype=float),
+            u,
+            k_of_step,
+            speed,
+            depth,
+            cur,
+            self.base_dt_s,
+            tuple(getattr(ix, key) for key in keys),
+        )
         t_out = self.dt_s * np.arange(1, n + 1)
         pos = t_out / self.base_dt_s - 1.0  # fractional index into xb
         j0 = np.clip(np.floor(pos).astype(int), 0, n_steps - 1)
         j1 = np.clip(j0 + 1, 0, n_steps - 1)
         w = (pos - j0)[None, :]
         out = {}
-        for key in ("east", "north", "yaw"):
-            col = xb[:, :, getattr(ix, key)]
+        for c, key in enumerate(keys):
+            col = xb[:, :, c]
             out[key] = (1.0 - w) * col[:, j0] + w * col[:, j1]
         return Prediction(en=np.stack([out["east"], out["north"]], axis=-1), heading=out["yaw"])
 

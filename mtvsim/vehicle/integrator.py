@@ -16,14 +16,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import autopilot_kernel
 from mtvsim.vehicle.dynamics import derivatives_kernel
 from mtvsim.vehicle.state import NX
 
-__all__ = ["rk4_kernel", "simulate_batch_kernel", "simulate_kernel"]
+__all__ = ["predict_outputs_kernel", "rk4_kernel", "simulate_batch_kernel", "simulate_kernel"]
 
 
 @njit(cache=True)
@@ -140,3 +140,62 @@ def simulate_batch_kernel(X0, cmds, vc, P, dt, n_steps, record_every, out):
     for j in range(m):
         x = X0[j].copy()
         _run(x, cmds[j], vc, P, dt, n_steps, offset, no_override, record_every, out[j], 0)
+
+
+@njit(cache=True)
+def _rollout_outputs(x, u_row, k_of_step, speed, depth, vc, P, dt, cols, out, health):
+    """One closed-loop rollout of the held yaw-rate inputs ``u_row[n]``: base step ``k`` flies
+    ``(u_row[k_of_step[k]], speed, depth)``; ``out[k, c] = x[cols[c]]`` after it.
+
+    ``health`` gets ``[any non-finite state entry 0..20 (1.0/0.0), max |pitch| rad]`` over
+    the rollout, the same checks :meth:`Vehicle.simulate` makes on the states it returns.
+    """
+    nsub = int(P[L.I_NSUB])
+    h = dt / nsub
+    cw = np.empty(L.NSC)
+    k1 = np.empty(NX)
+    k2 = np.empty(NX)
+    k3 = np.empty(NX)
+    k4 = np.empty(NX)
+    xt = np.empty(NX)
+    xs = np.empty(NX)
+    act = np.empty(5)
+    c = np.empty(3)
+    no_override = np.full(2, np.nan)
+    c[1] = speed
+    c[2] = depth
+    bad = 0.0
+    pmax = 0.0
+    for k in range(k_of_step.shape[0]):
+        c[0] = u_row[k_of_step[k]]
+        # As _run with a zero navigation offset (x + 0.0, so even the sign of a zero matches).
+        for i in range(NX):
+            xs[i] = x[i] + 0.0
+        autopilot_kernel(xs, x, c, vc, P, dt, no_override, cw, act)
+        rk4_kernel(x, act, vc, P, h, nsub, True, cw, k1, k2, k3, k4, xt)
+        for i in range(cols.shape[0]):
+            out[k, i] = x[cols[i]]
+        for i in range(21):
+            if not math.isfinite(x[i]):
+                bad = 1.0
+        a = abs(x[10])
+        if a > pmax or math.isnan(a):
+            pmax = a
+    health[0] = bad
+    health[1] = pmax
+
+
+@njit(cache=True, parallel=True)
+def predict_outputs_kernel(x0, u, k_of_step, speed, depth, vc, P, dt, cols, out, health):
+    """All rollouts of a prediction in one compiled call, one rollout per thread.
+
+    ``x0[NX]`` shared start state, ``u[m, n]`` yaw-rate inputs held per sample,
+    ``k_of_step[n_steps]`` the sample each base step flies, ``out[m, n_steps, len(cols)]``
+    the chosen state entries after each base step, ``health[m, 2]`` as in
+    :func:`_rollout_outputs`. Each rollout runs the same autopilot and RK4 kernels as
+    :func:`simulate_batch_kernel`, in the same order, so the numbers are identical.
+    """
+    m = u.shape[0]
+    for j in prange(m):
+        x = x0.copy()
+        _rollout_outputs(x, u[j], k_of_step, speed, depth, vc, P, dt, cols, out[j], health[j])

@@ -18,7 +18,11 @@ from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import feedforward_rps
 from mtvsim.vehicle.coefficients import VehicleParams, load_vehicle, pack
 from mtvsim.vehicle.dynamics import derivatives, rotation_body_to_ned
-from mtvsim.vehicle.integrator import simulate_batch_kernel, simulate_kernel
+from mtvsim.vehicle.integrator import (
+    predict_outputs_kernel,
+    simulate_batch_kernel,
+    simulate_kernel,
+)
 from mtvsim.vehicle.state import IX, NX, STATE_NAMES
 
 __all__ = ["BASE_STEP_S", "Vehicle"]
@@ -376,4 +380,67 @@ class Vehicle:
             X0, cmds, vc, self._P, float(dt), int(n_steps), int(record_every), out
         )
         self._check_result(out)
+        return out
+
+    def simulate_outputs(
+        self,
+        x0: np.ndarray,
+        yaw_rate_inputs: np.ndarray,
+        sample_of_step: np.ndarray,
+        speed_mps: float,
+        depth_m: float,
+        current_ned=None,
+        dt: float = BASE_STEP_S,
+        columns: Sequence[int] = (IX.east, IX.north, IX.yaw),
+    ) -> np.ndarray:
+        """Many closed-loop rollouts from one state, keeping a few state entries only.
+
+        The same numbers as :meth:`simulate_batch` with commands
+        ``(yaw_rate_inputs[j, sample_of_step[k]], speed_mps, depth_m)`` at base step ``k`` of
+        rollout ``j``, without building the command array or the full state history (the
+        MPC's ``full`` prediction; rollouts run on numba's threads).
+
+        Parameters
+        ----------
+        x0 : ndarray[NX]
+            Start state shared by all rollouts.
+        yaw_rate_inputs : ndarray[m, n]
+            Yaw-rate commands [rad/s] per rollout and input sample.
+        sample_of_step : ndarray[n_steps] of int
+            Input sample flown at each base step (each in ``0 … n−1``).
+        speed_mps, depth_m : float
+            Speed [m/s] and depth [m] commands, held.
+        current_ned, dt
+            As in :meth:`simulate`.
+        columns : sequence of int
+            State entries to keep (default east, north, yaw).
+
+        Returns
+        -------
+        ndarray[m, n_steps, len(columns)]
+            The entries after each base step.
+        """
+        x = self._check_x(x0, "x0")
+        if x.ndim != 1:
+            raise InputError(f"x0: must be one state of {NX} entries, got {x.shape}")
+        u = np.ascontiguousarray(yaw_rate_inputs, dtype=float)
+        if u.ndim != 2 or not np.all(np.isfinite(u)):
+            raise InputError("yaw_rate_inputs: must be a finite [m, n] array")
+        ks = np.ascontiguousarray(sample_of_step, dtype=np.int64)
+        if ks.ndim != 1 or ks.size < 1 or ks.min() < 0 or ks.max() >= u.shape[1]:
+            raise InputError("sample_of_step: must be base-step sample indices in [0, n)")
+        cmd = (float(speed_mps), float(depth_m))
+        if not all(math.isfinite(v) for v in cmd):
+            raise InputError("speed_mps, depth_m: must be finite")
+        self._check_dt(dt, ks.size, 1)
+        vc = _vec3(current_ned, "current_ned")
+        cols = np.asarray(columns, dtype=np.int64)
+        m = u.shape[0]
+        out = np.empty((m, ks.size, cols.size))
+        health = np.empty((m, 2))
+        predict_outputs_kernel(x, u, ks, cmd[0], cmd[1], vc, self._P, float(dt), cols, out, health)
+        if np.any(health[:, 0] != 0.0) or not np.all(np.isfinite(health[:, 1])):
+            raise RunFailed("vehicle state became non-finite (diverged); check inputs")
+        if np.max(health[:, 1]) > _MAX_PITCH_RAD:
+            raise RunFailed("vehicle pitch exceeded 80 degrees (Euler-angle singularity near 90)")
         return out

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mtvsim.control import make_predictor
+from mtvsim.control.prediction import FullPredictor
+from mtvsim.core.errors import RunFailed
 from mtvsim.core.frames import velocity_from_course
 from mtvsim.core.units import FOOT_M, KNOT_MPS
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
@@ -56,3 +60,62 @@ def test_full_predictor_samples_match_vehicle_simulate(vehicle):
     # t = 2 s and 4 s fall on base steps 50 and 100 (rows 49 and 99).
     np.testing.assert_allclose(p.en[0, 3], xs[49, [IX.east, IX.north]], atol=1e-9)
     np.testing.assert_allclose(p.en[0, 7], xs[99, [IX.east, IX.north]], atol=1e-9)
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    m=st.integers(1, 6),
+    n=st.integers(1, 16),
+    dt_out=st.sampled_from([0.5, 0.3, 0.04]),
+    vehicle_name=st.sampled_from(["mtv", "remus100"]),
+)
+def test_full_prediction_is_bit_identical_to_simulate_batch(seed, m, n, dt_out, vehicle_name):
+    """The fused rollout kernel flies exactly what simulate_batch flies (oracle: the full
+    state history of simulate_batch with the command array built step by step)."""
+    rng = np.random.default_rng(seed)
+    veh = _vehicle(vehicle_name)
+    speed = float(rng.uniform(veh.min_speed_mps, veh.max_speed_mps))
+    current = np.array([*rng.normal(0.0, 0.3, 2), 0.0])
+    x0 = veh.initial_state(0.0, 0.0, float(rng.uniform(1, 10)), float(rng.uniform(-3, 3)), speed)
+    x0[IX.roll] += rng.normal(0.0, 0.05)
+    x0[IX.v] += rng.normal(0.0, 0.2)
+    u = rng.uniform(-1.5, 1.5, (m, n)) * veh.max_yaw_rate_rad_s  # also beyond the limit
+    full = FullPredictor(veh, dt_out)
+    spd, dep = speed * float(rng.uniform(0.8, 1.2)), float(rng.uniform(0.0, 12.0))
+    p = full.predict(x0, u, 0.0, current, spd, dep)
+    # Oracle: the same construction through simulate_batch (the former implementation).
+    n_steps = int(np.ceil(n * dt_out / 0.04 - 1e-9))
+    k_of_step = np.minimum((0.04 * np.arange(n_steps) / dt_out + 1e-9).astype(int), n - 1)
+    cmds = np.empty((m, n_steps, 3))
+    cmds[:, :, 0] = u[:, k_of_step]
+    cmds[:, :, 1] = spd
+    cmds[:, :, 2] = dep
+    xb = veh.simulate_batch(np.tile(x0, (m, 1)), cmds, current, 0.04, n_steps)
+    ours = veh.simulate_outputs(x0, u, k_of_step, spd, dep, current, 0.04)
+    assert np.array_equal(ours, xb[:, :, [IX.east, IX.north, IX.yaw]])
+    pos = dt_out * np.arange(1, n + 1) / 0.04 - 1.0
+    j0 = np.clip(np.floor(pos).astype(int), 0, n_steps - 1)
+    j1 = np.clip(j0 + 1, 0, n_steps - 1)
+    w = (pos - j0)[None, :]
+    east = (1.0 - w) * xb[:, j0, IX.east] + w * xb[:, j1, IX.east]
+    yaw = (1.0 - w) * xb[:, j0, IX.yaw] + w * xb[:, j1, IX.yaw]
+    assert np.array_equal(p.en[..., 0], east)
+    assert np.array_equal(p.heading, yaw)
+
+
+def test_full_prediction_reports_a_diverged_rollout(vehicle):
+    x0 = vehicle.initial_state(0.0, 0.0, 5.0, 0.0, 2.0)
+    x0[IX.q] = 1e200  # a pitch rate that overflows within a step
+    full = make_predictor("full", vehicle)
+    with pytest.raises(RunFailed):
+        full.predict(x0, np.zeros((2, 3)), 0.0, np.zeros(3))
+
+
+_VEHICLES: dict[str, Vehicle] = {}
+
+
+def _vehicle(name: str) -> Vehicle:
+    if name not in _VEHICLES:
+        _VEHICLES[name] = Vehicle(load_vehicle(name))
+    return _VEHICLES[name]

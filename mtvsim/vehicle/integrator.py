@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import autopilot_kernel
@@ -185,9 +185,13 @@ def _rollout_outputs(x, u_row, k_of_step, speed, depth, vc, P, dt, cols, out, he
     health[1] = pmax
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def predict_outputs_kernel(x0, u, k_of_step, speed, depth, vc, P, dt, cols, out, health):
-    """All rollouts of a prediction in one compiled call, one rollout per thread.
+    """All rollouts of a prediction in one compiled call.
+
+    Serial on purpose: numba threads (``prange`` over the rollouts) measured no faster on the
+    shared 2-core machines (118.7 vs 119.8 ms wall per cold MPC step, 10 % more CPU), and
+    campaigns already run one mission per core.
 
     ``x0[NX]`` shared start state, ``u[m, n]`` yaw-rate inputs held per sample,
     ``k_of_step[n_steps]`` the sample each base step flies, ``out[m, n_steps, len(cols)]``
@@ -196,6 +200,6 @@ def predict_outputs_kernel(x0, u, k_of_step, speed, depth, vc, P, dt, cols, out,
     :func:`simulate_batch_kernel`, in the same order, so the numbers are identical.
     """
     m = u.shape[0]
-    for j in prange(m):
+    for j in range(m):
         x = x0.copy()
         _rollout_outputs(x, u[j], k_of_step, speed, depth, vc, P, dt, cols, out[j], health[j])

@@ -398,7 +398,7 @@ class Vehicle:
         The same numbers as :meth:`simulate_batch` with commands
         ``(yaw_rate_inputs[j, sample_of_step[k]], speed_mps, depth_m)`` at base step ``k`` of
         rollout ``j``, without building the command array or the full state history (the
-        MPC's ``full`` prediction; rollouts run on numba's threads).
+        MPC's ``full`` prediction).
 
         Parameters
         ----------

@@ -13,7 +13,7 @@ Fig. 8 run, which is the figure to quote.
 Setup: MTV-class vehicle at 5 kn heading north, a B-spline reference over a one-cell
 sideways step 100 m ahead (the Fig. 8 geometry), N = 12 Laguerre terms, 120 samples at 2 Hz,
 yaw-rate bounds on every sample, DAQP. ``planar`` uses numpy only (one matrix product per
-yaw state, trapezoid kinematics); ``full`` is ``Vehicle.simulate_batch`` (numba) over 1500
+yaw state, trapezoid kinematics); ``full`` is ``Vehicle.simulate_outputs`` (numba) over 1500
 base steps × 13 rollouts. Also timed: the QP with a contact's soft rows added
 (~360 rows), DAQP vs quadprog on the same QP, and the planar rollout alone.
 """

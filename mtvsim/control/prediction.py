@@ -16,7 +16,8 @@ is at ``k·dt``.
     starts from the measured state; the water-relative surge is held at its measured value.
 ``full``
     The real 6-DOF vehicle + autopilot closed loop at the base step, through
-    :meth:`mtvsim.vehicle.Vehicle.simulate_batch`, as the paper did.
+    :meth:`mtvsim.vehicle.Vehicle.simulate_outputs` (the same numbers as
+    ``simulate_batch``, one compiled call, east/north/yaw kept only), as the paper did.
 """
 
 from __future__ import annotations
@@ -290,7 +291,7 @@ class PlanarPredictor:
 
 # ---------------------------------------------------------------------------- full model
 class FullPredictor:
-    """The 6-DOF vehicle + autopilot, rolled out with ``Vehicle.simulate_batch``.
+    """The 6-DOF vehicle + autopilot, rolled out with ``Vehicle.simulate_outputs``.
 
     Inputs at the 2 Hz samples are held over the base steps they cover (base step
     ``base_dt_s``, 0.04 s: 12.5 base steps per sample, so a sample's input starts at the first

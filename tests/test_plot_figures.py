@@ -217,3 +217,89 @@ def test_group_plan_rows_keeps_every_plan_once_in_order(rows):
             and a["leg"] == b["leg"]
         )
         assert not mergeable
+
+
+# ------------------------------------------------------------------ target motion analysis
+TMA_GIDS = {"tma-bearing", "tma-estimate", "tma-ellipse", "tma-truth", "tma-leg"}
+
+
+@pytest.mark.slow
+def test_tma_layers_on_the_map_and_the_range_error_figure(fly, tmp_path):
+    from mtvsim.plot.mission_figures import save_run_figures
+    from mtvsim.plot.tma_figures import (
+        MAX_BEARING_LINES,
+        MAX_ELLIPSES,
+        position_covariances,
+        tma_figure,
+    )
+
+    log_path = fly("tma_crossing")
+    with open_log(log_path) as log:
+        tables = log.tma()
+        fig = map_figure(log, insets=False)
+        tfig = tma_figure(log)
+        veh = log.table("vehicle")
+    gids = _gids(fig)
+    assert TMA_GIDS <= set(gids)
+    ax = fig.axes[0]
+    (name,) = tables.contacts()
+    b = tables.rows("bearings", name)
+    est = tables.rows("estimates", name)
+    legs = tables.rows("legs", name)
+    # Bearing lines: thinned, each from a logged own-ship position along its logged bearing.
+    (lc,) = [c for c in ax.collections if c.get_gid() == "tma-bearing"]
+    segs = lc.get_segments()
+    assert 2 <= len(segs) == min(MAX_BEARING_LINES, len(b["t"]))
+    for seg in segs:
+        i = int(np.argmin(np.hypot(b["own_east"] - seg[0, 0], b["own_north"] - seg[0, 1])))
+        assert np.hypot(b["own_east"][i] - seg[0, 0], b["own_north"][i] - seg[0, 1]) < 1e-6
+        d = seg[1] - seg[0]
+        assert abs(np.arctan2(d[0], d[1]) - np.angle(np.exp(1j * b["bearing"][i]))) < 1e-9
+    # Ellipses: 2 sigma of the logged position covariance (area pi * 4 * sqrt(det P)),
+    # centred on a logged estimate, each with the truth at the same time beside it.
+    ellipses = [p for p in ax.patches if p.get_gid() == "tma-ellipse"]
+    assert 2 <= len(ellipses) <= MAX_ELLIPSES
+    assert gids["tma-truth"] == len(ellipses)
+    cov = position_covariances(est)
+    for el in ellipses:
+        i = int(np.argmin(np.hypot(est["east"] - el.center[0], est["north"] - el.center[1])))
+        semi = el.width * el.height / 4.0
+        assert semi == pytest.approx(4.0 * np.sqrt(np.linalg.det(cov[i])), rel=1e-6)
+    # The TMA leg: the driven track over the leg's time.
+    (leg_line,) = [a for a in ax.get_lines() if a.get_gid() == "tma-leg"]
+    on = (veh["t"] >= legs["t"][0]) & (veh["t"] <= legs["t"][0] + legs["duration"][0])
+    np.testing.assert_array_equal(leg_line.get_xdata(), veh["east"][on])
+    labels = [
+        t.get_text() for leg in fig.findobj(matplotlib.legend.Legend) for t in leg.get_texts()
+    ]
+    assert {"TMA leg", "TMA estimate", "estimate's 2σ ellipse"} <= set(labels)
+    assert any(lab.startswith("passive bearings (") for lab in labels)
+    # tma.png: the range error against the truth, its band, the leg shaded in both panels.
+    tg = _gids(tfig)
+    (err,) = [a for a in tfig.findobj() if a.get_gid() == "tma-range-error"]
+    np.testing.assert_allclose(err.get_ydata(), est["range"] - est["true_range"])
+    assert tg["tma-range-band"] == 1 and tg["tma-leg-span"] == 2 * len(legs["t"])
+    plt.close(fig)
+    plt.close(tfig)
+    names = [p.name for p in save_run_figures(log_path, tmp_path / "plots")]
+    assert "tma.png" in names
+
+
+@pytest.mark.slow
+def test_a_log_without_tma_tables_draws_no_tma(fly, tmp_path):
+    from mtvsim.plot.mission_figures import save_run_figures
+    from mtvsim.plot.tma_figures import tma_figure
+
+    log_path = fly("quickstart")
+    with open_log(log_path) as log:
+        assert log.tma() is None
+        fig = map_figure(log)
+        with pytest.raises(ValueError, match="no TMA estimates"):
+            tma_figure(log)
+    assert not TMA_GIDS & set(_gids(fig))
+    labels = [
+        t.get_text() for leg in fig.findobj(matplotlib.legend.Legend) for t in leg.get_texts()
+    ]
+    assert not any("TMA" in lab or "passive" in lab for lab in labels)
+    plt.close(fig)
+    assert "tma.png" not in [p.name for p in save_run_figures(log_path, tmp_path / "plots")]

@@ -43,6 +43,7 @@ import re
 import resource
 import socket
 from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +63,7 @@ __all__ = [
     "LogDiskFull",
     "LogReader",
     "LogWriter",
+    "TMATables",
     "WriterLock",
     "check_not_an_input",
     "open_log",
@@ -811,6 +813,17 @@ class LogReader:
             for t, k, d in zip(ev["t"], ev["kind"], ev["detail"], strict=True)
         ]
 
+    def tma(self) -> TMATables | None:
+        """The passive-sonar and TMA tables of a mission log (``/passive/bearings``,
+        ``/tma/estimates``, ``/tma/legs``), or None when the run had no passive sonar."""
+        if "passive/bearings" not in self._file:
+            return None
+
+        def get(group: str) -> dict[str, np.ndarray]:
+            return self.table(group) if f"{group}/t" in self._file else {}
+
+        return TMATables(get("passive/bearings"), get("tma/estimates"), get("tma/legs"))
+
     def close(self) -> None:
         """Close the file."""
         self._file.close()
@@ -820,6 +833,32 @@ class LogReader:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+@dataclass(frozen=True)
+class TMATables:
+    """A mission log's passive-sonar and TMA tables, column name → array (map frame, SI,
+    compass bearings; see :class:`mtvsim.sim.tma.TMALog` for the columns). A table the run
+    never declared is an empty dict."""
+
+    bearings: dict[str, np.ndarray]
+    estimates: dict[str, np.ndarray]
+    legs: dict[str, np.ndarray]
+
+    def contacts(self) -> list[str]:
+        """Names of the contacts heard or estimated, sorted."""
+        names = set()
+        for tab in (self.bearings, self.estimates):
+            names.update(str(c) for c in tab.get("contact", ()))
+        return sorted(names)
+
+    def rows(self, table: str, contact: str) -> dict[str, np.ndarray]:
+        """The rows of ``table`` (``"bearings"``, ``"estimates"`` or ``"legs"``) of one contact."""
+        tab = getattr(self, table)
+        if not tab:
+            return {}
+        keep = np.asarray(tab["contact"]).astype(str) == contact
+        return {k: np.asarray(v)[keep] for k, v in tab.items()}
 
 
 def open_log(path: str | Path) -> LogReader:

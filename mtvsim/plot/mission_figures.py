@@ -48,6 +48,7 @@ from mtvsim.plot.run_map import (
 )
 from mtvsim.plot.run_timeseries import timeseries_figure
 from mtvsim.plot.tables import planner_rows
+from mtvsim.plot.tma_figures import BEARING_COLOR, draw_tma, tma_figure
 
 __all__ = [
     "FIGURE_DPI",
@@ -131,6 +132,7 @@ def _draw_map(ax, log: LogReader, t_max: float | None, *, norm=None) -> dict[str
     track = draw_track(ax, log, t_max, norm)
     draw_legs(ax, log)
     draw_contacts(ax, log, t_max)
+    draw_tma(ax, log, t_max)  # nothing without the passive sonar's tables
     draw_current(ax, log)
     draw_geo_axes(ax, log.dataset_attrs("environment/bathymetry"))  # lat/lon if georeferenced
     return {"depth": image, "track": track[0] if track else _empty_track(ax, norm)}
@@ -180,6 +182,10 @@ def _legend(ax, legend_ax, log: LogReader) -> None:
     if any(c.get_gid() == "detections" for c in ax.collections):
         handles.append(Patch(facecolor=plt.get_cmap(TRACK_CMAP)(0.6), edgecolor="k", lw=0.5))
         labels.append("sonar detections (colour = time)")
+    for c in ax.collections:
+        if c.get_gid() == "tma-bearing" and c.get_label() and not c.get_label().startswith("_"):
+            handles.append(Line2D([], [], color=BEARING_COLOR, lw=0.8, alpha=0.6))
+            labels.append(c.get_label())
     legend_ax.legend(
         handles,
         labels,
@@ -241,7 +247,8 @@ def _mark_inset(ax, ev: Event, letter: str) -> None:
 
 
 def save_run_figures(log_path: str | Path, out_dir: str | Path) -> list[Path]:
-    """Write ``map.png``, ``timeseries.png`` and ``planner.png`` for a log; return the paths."""
+    """Write ``map.png``, ``timeseries.png`` and ``planner.png`` for a log (and ``tma.png``
+    when it has TMA estimates); return the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -253,6 +260,13 @@ def save_run_figures(log_path: str | Path, out_dir: str | Path) -> list[Path]:
         ):
             fig = make(log)
             path = out / f"{name}.png"
+            fig.savefig(path, dpi=FIGURE_DPI)
+            plt.close(fig)
+            paths.append(path)
+        tma = log.tma()
+        if tma is not None and tma.estimates and len(tma.estimates["t"]):
+            fig = tma_figure(log)
+            path = out / "tma.png"
             fig.savefig(path, dpi=FIGURE_DPI)
             plt.close(fig)
             paths.append(path)

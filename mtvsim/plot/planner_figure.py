@@ -29,6 +29,7 @@ MAX_TABLE_ROWS = 22
 """Table rows drawn at most (the first and last ones)."""
 
 _MARKERS = {"initial": "s", "replan": "o", "alternate": "D", "final": "^", "periodic": "."}
+_MARKERS["tma"] = "v"  # the plan to a TMA leg's point (mtvsim.sim.tma)
 _COLORS = {**{k: s["color"] for k, s in PLAN_STYLES.items()}, "final": "#7b3294"}
 
 

@@ -54,6 +54,7 @@ PLAN_STYLES = {
     "alternate": {"color": "#00e5ff", "ls": (0, (1, 1.2)), "lw": 2.2},
     "final": {"color": "#ffffff", "ls": (0, (6, 1.5, 1, 1.5)), "lw": 1.6},
     "periodic": {"color": "#5d5d5d", "ls": "-", "lw": 0.7},
+    "tma": {"color": "#76ff03", "ls": (0, (4, 1.5)), "lw": 1.6},
 }
 """Line style of each plan kind on the map: hues away from the time colours of the track
 (plasma: purple → yellow) and the blues of the depth shading, told apart by dashes too."""
@@ -64,6 +65,7 @@ PLAN_LABELS = {
     "alternate": "alternate (behind a contact)",
     "final": "final plan (to the leg)",
     "periodic": "periodic re-plan (new path)",
+    "tma": "TMA plan (to the TMA point)",
 }
 """Legend text of each plan kind."""
 

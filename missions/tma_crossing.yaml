@@ -53,8 +53,9 @@ tma:
   range_sigma_fraction: 0.2   # range sigma above 20 % of range: range it
   min_hold_s: 120             # first leg: hold the bearing this long
   turn_deg: 60                # course change of the TMA leg
-  leg_duration_s: 300         # second leg's length
+  leg_duration_s: 200         # second leg's length
   max_legs_per_contact: 1
+  min_contact_clearance_m: 500  # no TMA leg within 500 m of the estimate's track (+2 sigma)
 
 planner: {algorithm: dstar-lite, min_depth_m: 8, predicted_motion: true}
 

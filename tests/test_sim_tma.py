@@ -17,7 +17,7 @@ from mtvsim.core.angles import wrap_pi
 from mtvsim.io.mission import load_mission
 from mtvsim.sensing.bearings_only import BearingsOnlyEstimate
 from mtvsim.sensing.passive import PassiveSonarSettings
-from mtvsim.sim.tma import TMA, TMAPolicySettings, choose_tma_leg
+from mtvsim.sim.tma import TMA, TMAPolicySettings, choose_tma_leg, leg_clearance_m
 
 CELL = 50.0
 NXY = (100, 100)
@@ -113,6 +113,115 @@ def test_a_leg_is_ordered_only_for_an_uncertain_contact_held_on_bearings_only():
     assert decide(210.0, uncertain) is None  # a leg under way
     assert not tma.finished(400.0, own, CELL) and tma.finished(500.0, own, CELL)
     assert decide(510.0, uncertain) is None  # max_legs_per_contact flown
+
+
+# ----------------------------------------------------------- clearance from the contact's estimate
+def _oracle_clearance(own, course, speed, duration, state, cov, n=4001):
+    """The rule written from its definition: own-ship and the constant-velocity estimate at
+    dense times, the covariance propagated as F P Fᵀ, two sigma along the line of sight."""
+    best = np.inf
+    for tau in np.linspace(0.0, duration, n):
+        o = own + speed * tau * np.array([np.sin(course), np.cos(course)])
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = tau
+        x = f @ state
+        pp = (f @ cov @ f.T)[:2, :2]
+        d = x[:2] - o
+        u = d / max(np.linalg.norm(d), 1e-9)
+        best = min(best, np.linalg.norm(d) - 2.0 * np.sqrt(u @ pp @ u))
+    return best
+
+
+def _spd(a, b, c, d, scale):
+    """A symmetric positive-definite 4×4 covariance from four draws."""
+    m = np.array([[a, 0, 0, 0], [b, c, 0, 0], [d, a, c, 0], [b, d, a, c]]) * scale
+    return m @ m.T + 1e-6 * np.eye(4)
+
+
+_COV = st.tuples(*[st.floats(-1, 1)] * 4, st.floats(0.0, 30.0))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    course=st.floats(0, 2 * np.pi),
+    rng_m=st.floats(300, 4000),
+    brg=st.floats(-np.pi, np.pi),
+    vel=st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    cov=_COV,
+)
+def test_leg_clearance_is_the_two_sigma_inflated_least_separation(course, rng_m, brg, vel, cov):
+    own = np.array([2500.0, 2500.0])
+    state = np.array([*(own + rng_m * np.array([np.sin(brg), np.cos(brg)])), *vel])
+    p = _spd(*cov[:4], cov[4])
+    got = leg_clearance_m(own, course, 2.5, 300.0, state, p, samples=4001)
+    assert got == pytest.approx(_oracle_clearance(own, course, 2.5, 300.0, state, p), abs=1e-6)
+    # the default sampling (every 5 s) never reports less than the dense least clearance
+    assert leg_clearance_m(own, course, 2.5, 300.0, state, p) >= got - 1e-9
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    course=st.floats(0, 2 * np.pi),
+    rng_m=st.floats(300, 4000),
+    brg=st.floats(-np.pi, np.pi),
+    vel=st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    cov=_COV,
+    clearance=st.floats(0, 1500),
+    goal=st.tuples(st.floats(0, 5000), st.floats(0, 5000)),
+)
+def test_no_leg_comes_within_the_clearance_of_the_inflated_estimate(
+    course, rng_m, brg, vel, cov, clearance, goal
+):
+    """The rule, against the oracle: a side is flown only if its leg keeps the clearance from
+    the 2-sigma-inflated estimate (or, when own-ship starts inside it, does not close on it);
+    a side rejected breaks that; with no estimate the choice is the least added distance."""
+    own = np.array([2500.0, 2500.0])
+    state = np.array([*(own + rng_m * np.array([np.sin(brg), np.cos(brg)])), *vel])
+    p = _spd(*cov[:4], cov[4])
+    est = BearingsOnlyEstimate(0.0, state, p, own, rng_m, 0.3 * rng_m, 10)
+    pol = TMAPolicySettings(min_contact_clearance_m=clearance)
+    goal = np.array(goal)
+    rejected: list[str] = []
+    leg = choose_tma_leg(
+        "c", 0.0, own, course, 2.5, brg, goal, pol, CELL, _open, NXY, estimate=est,
+        rejected=rejected,
+    )  # fmt: skip
+    now = _oracle_clearance(own, course, 2.5, 0.0, state, p, n=1)
+    sides = {}
+    for sign, side in ((1, "starboard"), (-1, "port")):
+        c = course + sign * pol.turn_rad
+        sides[side] = _oracle_clearance(own, c, 2.5, pol.leg_duration_s, state, p, n=61)
+    ok = {s for s, c in sides.items() if c >= min(clearance, now - 1.0) - 1e-6}
+    if leg is None:
+        assert not ok and len(rejected) == 2
+    else:
+        assert leg.side in ok
+        assert leg.clearance_m == pytest.approx(sides[leg.side], abs=1e-6)
+        free = choose_tma_leg("c", 0.0, own, course, 2.5, brg, goal, pol, CELL, _open, NXY)
+        if ok == {"port", "starboard"}:  # the rule left both: the route's choice stands
+            assert leg.side == free.side
+    assert {r.split()[0] for r in rejected} == {"port", "starboard"} - ok
+
+
+def test_tma_crossing_geometry_rejects_the_side_turning_onto_the_contact():
+    """The case of the bundled mission: heading east, a contact 2 km to the north-east whose
+    range is barely known; the port leg (towards it) closes, the starboard leg opens."""
+    own = np.array([2500.0, 2500.0])
+    state = np.array([own[0] + 1400.0, own[1] + 1400.0, 0.0, -0.5])
+    u = np.array([1.0, 1.0]) / np.sqrt(2.0)
+    p = np.diag([1.0, 1.0, 0.3, 0.3])
+    p[:2, :2] += 800.0**2 * np.outer(u, u)  # range sigma 800 m along the bearing
+    est = BearingsOnlyEstimate(0.0, state, p, own, 1980.0, 800.0, 10)
+    pol = TMAPolicySettings()
+    goal = own + np.array([2000.0, 0.0])
+    free = choose_tma_leg("c", 0.0, own, np.pi / 2, 2.5, np.pi / 4, goal, pol, CELL, _open, NXY)
+    assert free.side == "port"  # towards the contact: the route's choice
+    rejected: list[str] = []
+    leg = choose_tma_leg(
+        "c", 0.0, own, np.pi / 2, 2.5, np.pi / 4, goal, pol, CELL, _open, NXY, estimate=est,
+        rejected=rejected,
+    )  # fmt: skip
+    assert leg.side == "starboard" and rejected[0].startswith("port")
 
 
 # ------------------------------------------------------------------------------- bad input

@@ -172,6 +172,7 @@ LIMITS: dict[str, Range] = {
     "TMASettings.turn_deg": Range(20.0, 120.0, unit="deg"),  # the classic leg change: 30-90 deg
     "TMASettings.leg_duration_s": _pos(1.0e6, "s"),
     "TMASettings.max_legs_per_contact": Range(1, 100),
+    "TMASettings.min_contact_clearance_m": _nonneg(100_000.0, "m"),
     # planner
     "PlannerSettings.rate_hz": _RATE,
     "PlannerSettings.min_depth_m": _pos(11_000.0, "m"),

@@ -648,6 +648,10 @@ class TMASettings(_Model):
     """Duration of the TMA leg [s], default 300; less than ``time_limit_s``."""
     max_legs_per_contact: Annotated[int, Field(ge=1)] = 1
     """TMA legs flown at most per contact, default 1."""
+    min_contact_clearance_m: NonNegative = 500.0
+    """A side whose TMA leg passes within this distance [m] of the contact's estimated track
+    (inflated by two sigma towards own-ship) is not flown; if both sides are, the leg is
+    skipped and the log's events say why. Default 500; 0 turns the rule off."""
 
     @property
     def turn_rad(self) -> float:

@@ -506,6 +506,9 @@ class _MissionRun:
             self.t, own, course, float(self.command[1]), self.leg.point_en, g.cell_m,
             self.s.belief.is_traversable, (g.nx, g.ny), est,
         )  # fmt: skip
+        while tma.skipped:  # both sides too close to the contact's estimate: say why, once
+            t_skip, _, why = tma.skipped.pop(0)
+            self.rec.event(t_skip, "tma:skipped", why)
         if leg is None:
             return
         self.active_planner = make_planner(self.s.algorithm, self.s.lattice(), leg.goal_state)

@@ -3,18 +3,30 @@ policy that inserts a TMA leg (the runner's helper; the runner owns time).
 
 Frame: the map frame (east, north) [m]; courses and bearings are compass angles [rad].
 
-The policy (mission section ``tma``): a contact is *held on bearings only* while its
-estimated range is beyond the active sonar's range. When such a contact has been held for
-``min_hold_s`` (the first leg of the manoeuvre, which fixes the bearing rate) and its range
-standard deviation exceeds ``range_sigma_fraction`` of its estimated range, the policy orders
-one TMA leg: a course change of ``turn_deg`` from the present course, held for
-``leg_duration_s`` — the classic leg change, after which the bearing rate changes and the
-range becomes observable. Of the two sides, the policy takes the one whose TMA point (own
-position plus the leg's run at the commanded speed) adds the least distance to the route,
-i.e. ``|own → point| + |point → leg goal| − |own → leg goal|``; on a tie the side towards the
-contact. A side whose point is off the map or not traversable in the belief map is not a
-candidate. The runner plans to the point through the planner (so the TMA leg avoids land and
-shoals) and returns to the route when the leg's time is up or the point is reached.
+The policy (mission section ``tma``): a contact is *held on bearings only* while its estimated
+range is beyond the active sonar's range. When such a contact has been held for ``min_hold_s``
+(the first leg of the manoeuvre, which fixes the bearing rate) and its range standard deviation
+exceeds ``range_sigma_fraction`` of its estimated range, the policy orders one TMA leg: a
+course change of ``turn_deg`` from the present course, held for ``leg_duration_s`` — the
+classic leg change, after which the bearing rate changes and the range becomes observable. Of
+the two sides, the policy takes the one whose TMA point (own position plus the leg's run at the
+commanded speed) adds the least distance to the route, i.e. ``|own → point| + |point → leg
+goal| − |own → leg goal|``; on a tie the side towards the contact. A side whose point is off
+the map or not traversable in the belief map is not a candidate. Nor is a side whose leg would
+bring own-ship within ``min_contact_clearance_m`` of the contact's *estimated* track inflated
+by two sigma towards own-ship (:func:`leg_clearance_m`): the leg is flown at a time the
+contact's range is, by definition, poorly known, and the side that costs the route least is
+often the one that turns towards the contact. Because the leg is ordered only while the range
+sigma exceeds ``range_sigma_fraction`` of the range, the inflated estimate is often within that
+distance already at the leg's start, for both sides alike; then a side is rejected when its leg
+brings own-ship closer to the inflated estimate than it is at the start (the leg may not make a
+poorly known separation worse), so the side that opens from the contact is flown. The rule is a
+hard rejection, not a penalty, because an added-distance penalty has no natural exchange rate
+against a near miss. When no side is left and one was rejected for clearance the leg is skipped
+(the runner logs a ``tma:skipped`` event naming each side's clearance) and the policy asks
+again at the next listen: the contact moves, and a side may become safe. The runner plans to
+the point through the planner (so the TMA leg avoids land and shoals) and returns to the route
+when the leg's time is up or the point is reached.
 """
 
 from __future__ import annotations
@@ -32,7 +44,15 @@ from mtvsim.sensing.bearings_only import (
 )
 from mtvsim.sensing.passive import PassiveSonar, PassiveSonarSettings
 
-__all__ = ["TMA", "TMALeg", "TMALog", "TMAPolicySettings", "build_tma", "choose_tma_leg"]
+__all__ = [
+    "TMA",
+    "TMALeg",
+    "TMALog",
+    "TMAPolicySettings",
+    "build_tma",
+    "choose_tma_leg",
+    "leg_clearance_m",
+]
 
 
 @dataclass(frozen=True)
@@ -44,6 +64,7 @@ class TMAPolicySettings:
     turn_rad: float = float(np.deg2rad(60.0))
     leg_duration_s: float = 300.0
     max_legs_per_contact: int = 1
+    min_contact_clearance_m: float = 500.0
 
     @classmethod
     def from_spec(cls, spec) -> TMAPolicySettings:
@@ -54,6 +75,7 @@ class TMAPolicySettings:
             turn_rad=float(spec.turn_rad),
             leg_duration_s=float(spec.leg_duration_s),
             max_legs_per_contact=int(spec.max_legs_per_contact),
+            min_contact_clearance_m=float(spec.min_contact_clearance_m),
         )
 
 
@@ -77,6 +99,9 @@ class TMALeg:
         The point's lattice state ``(ix, iy, k)`` for the planner.
     added_m : float
         Distance the point adds to the route [m].
+    clearance_m : float
+        The leg's clearance from the contact's estimated track, less two sigma towards
+        own-ship [m] (:func:`leg_clearance_m`); NaN when no estimate was given.
     """
 
     contact: str
@@ -87,6 +112,60 @@ class TMALeg:
     point_en: np.ndarray
     goal_state: tuple[int, int, int]
     added_m: float
+    clearance_m: float = float("nan")
+
+
+def leg_clearance_m(
+    own_en: np.ndarray,
+    course_rad: float,
+    speed_mps: float,
+    duration_s: float,
+    contact_state: np.ndarray,
+    contact_covariance: np.ndarray,
+    *,
+    n_sigma: float = 2.0,
+    samples: int = 61,
+) -> float:
+    """Least distance [m] between own-ship flying a straight leg and the contact's estimated
+    track, each sample shortened by ``n_sigma`` standard deviations of the contact's position
+    along the line of sight (the uncertainty "towards own-ship").
+
+    Parameters
+    ----------
+    own_en : ndarray[2]
+        Own-ship at the start of the leg (east, north) [m], map frame.
+    course_rad, speed_mps, duration_s : float
+        The leg: compass course [rad], speed [m/s], duration [s].
+    contact_state : ndarray[4]
+        The contact's estimate ``(east, north, v_east, v_north)`` [m, m/s] at the leg's start.
+    contact_covariance : ndarray[4, 4]
+        Its covariance [SI²]; propagated with the constant-velocity model,
+        ``P_pos(τ) = P_pp + τ (P_pv + P_vp) + τ² P_vv``.
+    n_sigma : float
+        Inflation of the estimate towards own-ship, in standard deviations.
+    samples : int
+        Times sampled evenly over ``[0, duration_s]`` (61: one every 5 s of a 300 s leg).
+
+    Returns
+    -------
+    float
+        ``min over τ of |c(τ) − o(τ)| − n_sigma · sqrt(uᵀ P_pos(τ) u)``, ``u`` the unit line of
+        sight; negative when the inflated estimate reaches own-ship.
+    """
+    tau = np.linspace(0.0, float(duration_s), int(samples))
+    own = np.asarray(own_en, float)[None, :] + speed_mps * tau[:, None] * np.array(
+        [np.sin(course_rad), np.cos(course_rad)]
+    )
+    x = np.asarray(contact_state, float)
+    c = x[None, :2] + tau[:, None] * x[None, 2:]
+    d = c - own
+    dist = np.hypot(d[:, 0], d[:, 1])
+    u = d / np.maximum(dist, 1e-9)[:, None]
+    p = np.asarray(contact_covariance, float)
+    ppp, ppv, pvv = p[:2, :2], p[:2, 2:], p[2:, 2:]
+    pos = ppp[None] + tau[:, None, None] * (ppv + ppv.T)[None] + (tau**2)[:, None, None] * pvv
+    var = np.einsum("ki,kij,kj->k", u, pos, u)
+    return float(np.min(dist - n_sigma * np.sqrt(np.maximum(var, 0.0))))
 
 
 def choose_tma_leg(
@@ -101,15 +180,24 @@ def choose_tma_leg(
     cell_m: float,
     traversable: Callable[[tuple[int, int]], bool],
     shape_nxy: tuple[int, int],
+    estimate: BearingsOnlyEstimate | None = None,
+    rejected: list[str] | None = None,
 ) -> TMALeg | None:
     """The TMA leg for one contact (see the module docstring for the rule), or None when
-    neither side's point is on the map and traversable."""
+    neither side's point is on the map and traversable, or (given the contact's
+    ``estimate``) neither side keeps ``settings.min_contact_clearance_m`` from it (or, when
+    own-ship is already closer than that to the inflated estimate, neither side keeps from
+    closing on it). Each side rejected for clearance is described in ``rejected`` (when a
+    list is given), e.g. ``"port 212 m"``."""
     own = np.asarray(own_en, dtype=float)
     goal = np.asarray(leg_goal_en, dtype=float)
     toward = 1.0 if float(wrap_pi(bearing_rad - course_rad)) >= 0.0 else -1.0
     run = speed_mps * settings.leg_duration_s
     base = float(np.hypot(*(goal - own)))
     best: TMALeg | None = None
+    now = np.inf  # the inflated separation at the leg's start, the same for both sides
+    if estimate is not None:
+        now = leg_clearance_m(own, course_rad, speed_mps, 0.0, estimate.state, estimate.covariance)
     for sign in (toward, -toward):  # toward first: it wins ties
         course = float(wrap_2pi(course_rad + sign * settings.turn_rad))
         point = own + run * np.array([np.sin(course), np.cos(course)])
@@ -117,16 +205,28 @@ def choose_tma_leg(
         if not (0 <= ix < shape_nxy[0] and 0 <= iy < shape_nxy[1]) or not traversable((ix, iy)):
             continue
         added = run + float(np.hypot(*(goal - point))) - base
+        side = "starboard" if sign > 0 else "port"
+        clearance = float("nan")
+        if estimate is not None:
+            clearance = leg_clearance_m(
+                own, course, speed_mps, settings.leg_duration_s,
+                estimate.state, estimate.covariance,
+            )  # fmt: skip
+            if clearance < min(settings.min_contact_clearance_m, now - 1.0):
+                if rejected is not None:
+                    rejected.append(f"{side} {clearance:.0f} m")
+                continue
         if best is None or added < best.added_m - 1e-6:
             best = TMALeg(
                 contact=contact,
                 t_start_s=float(t_s),
                 duration_s=settings.leg_duration_s,
                 course_rad=course,
-                side="starboard" if sign > 0 else "port",
+                side=side,
                 point_en=point,
                 goal_state=(ix, iy, heading_to_index(course)),
                 added_m=added,
+                clearance_m=clearance,
             )
     return best
 
@@ -156,6 +256,10 @@ class TMA:
     legs_flown: dict[str, int] = field(default_factory=dict)
     active: TMALeg | None = None
     legs: list[TMALeg] = field(default_factory=list)
+    skipped: list[tuple[float, str, str]] = field(default_factory=list)
+    """``(t [s], contact, why)`` of each leg skipped for clearance, once per contact (the
+    runner logs them and empties the list)."""
+    skip_told: set[str] = field(default_factory=set)
 
     def __post_init__(self) -> None:
         self.sonar = PassiveSonar(self.passive)
@@ -208,6 +312,7 @@ class TMA:
             if e.range_sigma_m <= p.range_sigma_fraction * e.range_m:
                 continue
             d = e.position_en - np.asarray(own_en, float)
+            rejected: list[str] = []
             leg = choose_tma_leg(
                 name,
                 t_s,
@@ -220,9 +325,19 @@ class TMA:
                 cell_m,
                 traversable,
                 shape_nxy,
+                estimate=e,
+                rejected=rejected,
             )
             if leg is not None:
                 return leg
+            if rejected and name not in self.skip_told:
+                self.skip_told.add(name)
+                other = "" if len(rejected) == 2 else "; the other side off the map or on land"
+                why = (
+                    f"contact {name}: TMA leg skipped, within {p.min_contact_clearance_m:g} m "
+                    f"of its estimate (+2 sigma): " + ", ".join(rejected) + other
+                )
+                self.skipped.append((float(t_s), name, why))
         return None
 
     def start(self, leg: TMALeg) -> None:
@@ -299,6 +414,7 @@ class TMALog:
                 "point_east": "m",
                 "point_north": "m",
                 "added_distance": "m",
+                "clearance": "m",
             },
             frame={"course": "compass", "point_east": "map", "point_north": "map"},
             dtypes={"contact": str, "side": str},
@@ -350,6 +466,7 @@ class TMALog:
             point_east=leg.point_en[0],
             point_north=leg.point_en[1],
             added_distance=leg.added_m,
+            clearance=leg.clearance_m,
         )
 
 

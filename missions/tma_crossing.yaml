@@ -5,19 +5,29 @@
 # middle channel (3200, 3000) on course 200 deg at 3 knots, towards the vehicle's track: first
 # heard at about 3.4 km, beyond the 400 m active sonar by far. On a straight course its range
 # cannot be found from bearings (bearings-only observability); after `min_hold_s` the TMA
-# policy turns the vehicle `turn_deg` to the side that costs the route least (here port: the
-# starboard point would be off the map), holds that course `leg_duration_s`, and returns to the
-# route. The log's /passive/bearings, /tma/estimates and /tma/legs record the bearings, the
-# estimate with its covariance (and the true range beside it) and the TMA leg.
-# Run it with `mtvsim run missions/tma_crossing.yaml`.
+# policy turns the vehicle `turn_deg` for `leg_duration_s` to the side that costs the route
+# least among the sides that keep `min_contact_clearance_m` from the contact's estimated track
+# inflated by 2 sigma towards own-ship (or, when the estimate is that uncertain already, do
+# not close on it), then returns to the route. Here the port side (towards the contact, the
+# cheaper and the better ranging leg) is refused, so the vehicle turns to starboard, into the
+# open water south of the route; a leg of 300 s would put the starboard point off the map,
+# hence 200 s. The log's /passive/bearings, /tma/estimates and /tma/legs record the bearings,
+# the estimate with its covariance (and the true range beside it) and the TMA leg; `mtvsim plot`
+# draws them on the map and in tma.png. Run it with `mtvsim run missions/tma_crossing.yaml`.
 #
 # Measured (seed 1), TMA on vs the same mission with `tma.enabled: false`:
-#   first heard at 540 s (the island hides the contact before); TMA leg 660-960 s, port
-#   range error / range sigma:   t = 800 s   3.3 % / 14 %   vs  4.9 % / 21 %
-#                                t = 1000 s  0.6 % / 3.4 %  vs  5.2 % / 18 %
-#                                t = 1500 s  0.2 % / 0.5 %  vs  5.4 % / 9.6 %
-#   time to the leg 1845 s vs 1612 s (+233 s); path 4749 m vs 4149 m (+600 m);
-#   minimum separation 369 m vs 1047 m (the only feasible side turns towards the contact).
+#   first heard at 540 s (the island hides the contact before); at 664 s both sides close on
+#   the inflated estimate (port -1445 m, starboard -572 m: tma:skipped); at 674 s starboard
+#   to 151 deg for 200 s (+339 m added to the route)
+#   range error / range sigma:   t = 1000 s  12.6 % / 12.3 %  vs  2.9 % / 13.8 %
+#                                t = 1200 s   2.5 % /  4.7 %  vs  3.6 % / 11.3 %
+#                                t = 1500 s   1.0 % /  2.8 %  vs  0.8 % /  9.7 %
+#   within 5 % of range for good from 1174 s vs 1184 s
+#   time to the leg 1803 s vs 1624 s (+179 s); path 4641 m vs 4178 m (+463 m);
+#   minimum separation 941 m vs 1092 m (369 m when the TMA leg turned port, before the rule).
+# The opening (starboard) leg changes own-ship's velocity across the line of sight by about a
+# quarter of what the port leg would, so it ranges more slowly: the estimator's confidence
+# (sigma) improves more than its error, which the route's jog round the island already helps.
 # The route without TMA is not straight (it jogs round the island's tip), which is why its
 # range is partly observable too; on a straight route it is not (tests/test_sensing_bearings_only.py).
 

@@ -278,8 +278,12 @@ def test_tma_crossing_flies_one_tma_leg_and_ranges_the_contact(tmp_path):
     before = est["t"] <= t0
     # held on bearings only, the estimator says it does not know the range
     assert np.all(est["range_sigma"][before] > 0.2 * est["range"][before])
-    # after the TMA leg: within 10 % (and the estimate claims no more than it has)
-    after = est["t"] >= t0 + float(legs["duration"][0])
+    # the side that turns towards the contact is refused (min_contact_clearance_m): starboard
+    assert str(legs["side"][0]) == "starboard"
+    assert summary.min_contact_separation_m > 500.0
+    # 200 s after the TMA leg (the weaker, opening side ranges more slowly): within 10 % (and
+    # the estimate claims no more than it has)
+    after = est["t"] >= t0 + float(legs["duration"][0]) + 200.0
     assert np.all(rel[after] < 0.10), rel[after].max()
     assert np.all(est["range_sigma"][after] < 0.10 * est["range"][after])
 

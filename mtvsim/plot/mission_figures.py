@@ -48,7 +48,7 @@ from mtvsim.plot.run_map import (
 )
 from mtvsim.plot.run_timeseries import timeseries_figure
 from mtvsim.plot.tables import planner_rows
-from mtvsim.plot.tma_figures import BEARING_COLOR, draw_tma, tma_figure
+from mtvsim.plot.tma_figures import BEARING_COLOR, draw_tma, tma_events, tma_figure
 
 __all__ = [
     "FIGURE_DPI",
@@ -93,6 +93,8 @@ def map_figure(log: LogReader, *, insets: bool = True) -> plt.Figure:
         :func:`mtvsim.plot.run_map.find_events`) in a column on the right.
     """
     events = find_events(log, max_events=6) if insets else []
+    if insets:  # each TMA leg's close-up first: the encounter and arrivals follow
+        events = sorted((tma_events(log) + events)[:6], key=lambda ev: ev.t_s)
     rows, cols = _inset_grid(len(events))
     fig = plt.figure(figsize=MAP_FIGSIZE, layout="constrained")
     fig.get_layout_engine().set(w_pad=0.03, h_pad=0.03, wspace=0.03, hspace=0.02)
@@ -209,6 +211,7 @@ def _draw_inset(ax, log: LogReader, ev: Event, letter: str, norm) -> None:
     _vehicle_at(ax, log, ev.t_s)
     draw_legs(ax, log, arrow_m=0.45 * ev.half_size_m)
     draw_contacts(ax, log, None, at_t=ev.t_s)
+    draw_tma(ax, log, None, labels=False)
     e, n = ev.center_en
     ax.set_xlim(e - ev.half_size_m, e + ev.half_size_m)
     ax.set_ylim(n - ev.half_size_m, n + ev.half_size_m)

@@ -26,6 +26,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.patches import Ellipse
 
 from mtvsim.io.log import LogReader, TMATables
+from mtvsim.plot.run_map import Event
 
 __all__ = [
     "ESTIMATE_COLOR",
@@ -34,6 +35,7 @@ __all__ = [
     "TMA_FIGSIZE",
     "draw_tma",
     "position_covariances",
+    "tma_events",
     "tma_figure",
 ]
 
@@ -249,6 +251,31 @@ def _draw_legs(ax, log: LogReader, tables: TMATables, t_max, labels: bool) -> li
     return artists
 
 
+def tma_events(log: LogReader, *, margin_m: float = 250.0) -> list[Event]:
+    """A close-up of each TMA leg for the map (kind ``"tma"``): the square around the leg's
+    stretch of the driven track, ``margin_m`` [m] wider on each side."""
+    tables = log.tma()
+    if tables is None or not tables.legs or not log.has("vehicle/t"):
+        return []
+    t = log.array("vehicle/t")
+    e, n = log.array("vehicle/east"), log.array("vehicle/north")
+    out = []
+    legs = tables.legs
+    for t0, dur, side, name in zip(
+        legs["t"], legs["duration"], legs["side"], legs["contact"], strict=True
+    ):
+        on = (t >= t0) & (t <= t0 + dur)
+        if not on.any():
+            continue
+        lo = np.array([e[on].min(), n[on].min()])
+        hi = np.array([e[on].max(), n[on].max()])
+        c = 0.5 * (lo + hi)
+        half = 0.5 * float(np.max(hi - lo)) + margin_m
+        title = f"TMA leg on {name}: {side}, {dur:.0f} s\nfrom t = {t0:.0f} s"
+        out.append(Event("tma", float(t0), (float(c[0]), float(c[1])), half, title))
+    return out
+
+
 def tma_figure(log: LogReader) -> plt.Figure:
     """``tma.png``: for each contact estimated, the range error against the truth with its
     ±2-sigma band [m] over time [s], and both relative to the true range [%] on a log scale;
@@ -286,7 +313,7 @@ def tma_figure(log: LogReader) -> plt.Figure:
         )
         rel.semilogy(t, 100 * band / r, color=ESTIMATE_COLOR, lw=1.1, ls="--", label="2σ / range")
         rel.axhline(20.0, color="#555555", lw=0.7, ls=":")
-        rel.text(t[0], 20.0, " 20 %", fontsize=7, va="bottom", color="#555555")
+        rel.text(t[-1], 20.0, "20 % ", fontsize=7, va="bottom", ha="right", color="#555555")
         rel.set_ylabel("relative to\ntrue range [%]")
         legs = tables.rows("legs", name)
         for a in (ax, rel):

@@ -17,7 +17,13 @@ from mtvsim.core.angles import wrap_pi
 from mtvsim.io.mission import load_mission
 from mtvsim.sensing.bearings_only import BearingsOnlyEstimate
 from mtvsim.sensing.passive import PassiveSonarSettings
-from mtvsim.sim.tma import TMA, TMAPolicySettings, choose_tma_leg, leg_clearance_m
+from mtvsim.sim.tma import (
+    TMA,
+    TMAPolicySettings,
+    choose_tma_leg,
+    leg_clearance_m,
+    tma_keep_out,
+)
 
 CELL = 50.0
 NXY = (100, 100)
@@ -222,6 +228,27 @@ def test_tma_crossing_geometry_rejects_the_side_turning_onto_the_contact():
         rejected=rejected,
     )  # fmt: skip
     assert leg.side == "starboard" and rejected[0].startswith("port")
+
+
+@settings(max_examples=60, deadline=None)
+@given(cov=_COV, dt=st.floats(0, 600), k=st.floats(0, 3), vel=st.tuples(*[st.floats(-3, 3)] * 2))
+def test_keep_out_disc_is_the_extrapolated_estimate_inflated_by_k_sigma(cov, dt, k, vel):
+    own = np.array([1000.0, 1000.0])
+    state = np.array([3000.0, 2000.0, *vel])
+    p = _spd(*cov[:4], cov[4])
+    est = BearingsOnlyEstimate(100.0, state, p, own, 2236.0, 100.0, 10)
+    ((pos, v, r),) = tma_keep_out({"c": est}, 100.0 + dt, radius_m=40.0, k_sigma=k)
+    np.testing.assert_allclose(pos, state[:2] + dt * state[2:], atol=1e-9)
+    np.testing.assert_allclose(v, state[2:])
+    # the oracle: the largest semi-axis of the propagated position covariance, by SVD
+    f = np.eye(4)
+    f[0, 2] = f[1, 3] = dt
+    big = np.linalg.svd((f @ p @ f.T)[:2, :2], compute_uv=False)[0]
+    assert r == pytest.approx(40.0 + k * np.sqrt(big), rel=1e-9, abs=1e-9)
+    # an estimate that does not know its range, or one the active sonar already tracks, is out
+    vague = BearingsOnlyEstimate(100.0, state, p, own, 2236.0, 1500.0, 10)
+    assert tma_keep_out({"c": vague}, 100.0 + dt, radius_m=40.0) == []
+    assert tma_keep_out({"c": est}, 100.0 + dt, radius_m=40.0, seen_en=[pos + 1.0]) == []
 
 
 # ------------------------------------------------------------------------------- bad input

@@ -41,6 +41,7 @@ from mtvsim.sensing.bearings_only import (
     BearingsOnlyEstimate,
     BearingsOnlySettings,
     BearingsOnlyTracker,
+    transition,
 )
 from mtvsim.sensing.passive import PassiveSonar, PassiveSonarSettings
 
@@ -52,6 +53,7 @@ __all__ = [
     "build_tma",
     "choose_tma_leg",
     "leg_clearance_m",
+    "tma_keep_out",
 ]
 
 
@@ -229,6 +231,52 @@ def choose_tma_leg(
                 clearance_m=clearance,
             )
     return best
+
+
+def tma_keep_out(
+    estimates: dict[str, BearingsOnlyEstimate],
+    t_s: float,
+    *,
+    radius_m: float,
+    k_sigma: float = 2.0,
+    max_range_sigma_fraction: float = 0.5,
+    seen_en: list[np.ndarray] | None = None,
+) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """The TMA estimates as contacts for avoidance, in the ``(position_en, velocity_en,
+    extent_m)`` form of :class:`mtvsim.control.mpc.MPCEnvironment`'s ``contacts``, before the
+    active sonar sees them. Not wired into the runner yet (see the issue's part 4).
+
+    Parameters
+    ----------
+    estimates : dict
+        The bearings-only estimates by contact name.
+    t_s : float
+        Time [s] to extrapolate each estimate to (constant velocity).
+    radius_m : float
+        The contact's assumed size [m] (the passive picture has none).
+    k_sigma : float
+        Inflation: the radius grows by ``k_sigma · sqrt(largest eigenvalue of the position
+        covariance)`` [m], propagated to ``t_s``.
+    max_range_sigma_fraction : float
+        An estimate whose range sigma exceeds this fraction of its range is left out: its
+        disc would cover the bearing line from own-ship outwards and make any course unsafe.
+    seen_en : list of ndarray[2], optional
+        Positions [m] of the active sonar's tracks: an estimate whose inflated disc holds one
+        is that contact, already avoided through its track, and is left out.
+    """
+    out = []
+    for name in sorted(estimates):
+        e = estimates[name]
+        if e.range_sigma_m > max_range_sigma_fraction * e.range_m:
+            continue
+        f = transition(float(t_s) - e.t_s)
+        x = f @ e.state
+        pos_cov = (f @ e.covariance @ f.T)[:2, :2]
+        radius = float(radius_m) + k_sigma * float(np.sqrt(max(np.linalg.eigvalsh(pos_cov)[-1], 0)))
+        if seen_en and any(float(np.hypot(*(x[:2] - p))) <= radius for p in seen_en):
+            continue
+        out.append((x[:2].copy(), x[2:].copy(), radius))
+    return out
 
 
 @dataclass

@@ -17,7 +17,13 @@ from mtvsim.core.angles import wrap_pi
 from mtvsim.io.mission import load_mission
 from mtvsim.sensing.bearings_only import BearingsOnlyEstimate
 from mtvsim.sensing.passive import PassiveSonarSettings
-from mtvsim.sim.tma import TMA, TMAPolicySettings, choose_tma_leg
+from mtvsim.sim.tma import (
+    TMA,
+    TMAPolicySettings,
+    choose_tma_leg,
+    leg_clearance_m,
+    tma_keep_out,
+)
 
 CELL = 50.0
 NXY = (100, 100)
@@ -115,6 +121,136 @@ def test_a_leg_is_ordered_only_for_an_uncertain_contact_held_on_bearings_only():
     assert decide(510.0, uncertain) is None  # max_legs_per_contact flown
 
 
+# ----------------------------------------------------------- clearance from the contact's estimate
+def _oracle_clearance(own, course, speed, duration, state, cov, n=4001):
+    """The rule written from its definition: own-ship and the constant-velocity estimate at
+    dense times, the covariance propagated as F P Fᵀ, two sigma along the line of sight."""
+    best = np.inf
+    for tau in np.linspace(0.0, duration, n):
+        o = own + speed * tau * np.array([np.sin(course), np.cos(course)])
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = tau
+        x = f @ state
+        pp = (f @ cov @ f.T)[:2, :2]
+        d = x[:2] - o
+        u = d / max(np.linalg.norm(d), 1e-9)
+        best = min(best, np.linalg.norm(d) - 2.0 * np.sqrt(u @ pp @ u))
+    return best
+
+
+def _spd(a, b, c, d, scale):
+    """A symmetric positive-definite 4×4 covariance from four draws."""
+    m = np.array([[a, 0, 0, 0], [b, c, 0, 0], [d, a, c, 0], [b, d, a, c]]) * scale
+    return m @ m.T + 1e-6 * np.eye(4)
+
+
+_COV = st.tuples(*[st.floats(-1, 1)] * 4, st.floats(0.0, 30.0))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    course=st.floats(0, 2 * np.pi),
+    rng_m=st.floats(300, 4000),
+    brg=st.floats(-np.pi, np.pi),
+    vel=st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    cov=_COV,
+)
+def test_leg_clearance_is_the_two_sigma_inflated_least_separation(course, rng_m, brg, vel, cov):
+    own = np.array([2500.0, 2500.0])
+    state = np.array([*(own + rng_m * np.array([np.sin(brg), np.cos(brg)])), *vel])
+    p = _spd(*cov[:4], cov[4])
+    got = leg_clearance_m(own, course, 2.5, 300.0, state, p, samples=4001)
+    assert got == pytest.approx(_oracle_clearance(own, course, 2.5, 300.0, state, p), abs=1e-6)
+    # the default sampling (every 5 s) never reports less than the dense least clearance
+    assert leg_clearance_m(own, course, 2.5, 300.0, state, p) >= got - 1e-9
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    course=st.floats(0, 2 * np.pi),
+    rng_m=st.floats(300, 4000),
+    brg=st.floats(-np.pi, np.pi),
+    vel=st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    cov=_COV,
+    clearance=st.floats(0, 1500),
+    goal=st.tuples(st.floats(0, 5000), st.floats(0, 5000)),
+)
+def test_no_leg_comes_within_the_clearance_of_the_inflated_estimate(
+    course, rng_m, brg, vel, cov, clearance, goal
+):
+    """The rule, against the oracle: a side is flown only if its leg keeps the clearance from
+    the 2-sigma-inflated estimate (or, when own-ship starts inside it, does not close on it);
+    a side rejected breaks that; with no estimate the choice is the least added distance."""
+    own = np.array([2500.0, 2500.0])
+    state = np.array([*(own + rng_m * np.array([np.sin(brg), np.cos(brg)])), *vel])
+    p = _spd(*cov[:4], cov[4])
+    est = BearingsOnlyEstimate(0.0, state, p, own, rng_m, 0.3 * rng_m, 10)
+    pol = TMAPolicySettings(min_contact_clearance_m=clearance)
+    goal = np.array(goal)
+    rejected: list[str] = []
+    leg = choose_tma_leg(
+        "c", 0.0, own, course, 2.5, brg, goal, pol, CELL, _open, NXY, estimate=est,
+        rejected=rejected,
+    )  # fmt: skip
+    now = _oracle_clearance(own, course, 2.5, 0.0, state, p, n=1)
+    sides = {}
+    for sign, side in ((1, "starboard"), (-1, "port")):
+        c = course + sign * pol.turn_rad
+        sides[side] = _oracle_clearance(own, c, 2.5, pol.leg_duration_s, state, p, n=61)
+    ok = {s for s, c in sides.items() if c >= min(clearance, now - 1.0) - 1e-6}
+    if leg is None:
+        assert not ok and len(rejected) == 2
+    else:
+        assert leg.side in ok
+        assert leg.clearance_m == pytest.approx(sides[leg.side], abs=1e-6)
+        free = choose_tma_leg("c", 0.0, own, course, 2.5, brg, goal, pol, CELL, _open, NXY)
+        if ok == {"port", "starboard"}:  # the rule left both: the route's choice stands
+            assert leg.side == free.side
+    assert {r.split()[0] for r in rejected} == {"port", "starboard"} - ok
+
+
+def test_tma_crossing_geometry_rejects_the_side_turning_onto_the_contact():
+    """The case of the bundled mission: heading east, a contact 2 km to the north-east whose
+    range is barely known; the port leg (towards it) closes, the starboard leg opens."""
+    own = np.array([2500.0, 2500.0])
+    state = np.array([own[0] + 1400.0, own[1] + 1400.0, 0.0, -0.5])
+    u = np.array([1.0, 1.0]) / np.sqrt(2.0)
+    p = np.diag([1.0, 1.0, 0.3, 0.3])
+    p[:2, :2] += 800.0**2 * np.outer(u, u)  # range sigma 800 m along the bearing
+    est = BearingsOnlyEstimate(0.0, state, p, own, 1980.0, 800.0, 10)
+    pol = TMAPolicySettings()
+    goal = own + np.array([2000.0, 0.0])
+    free = choose_tma_leg("c", 0.0, own, np.pi / 2, 2.5, np.pi / 4, goal, pol, CELL, _open, NXY)
+    assert free.side == "port"  # towards the contact: the route's choice
+    rejected: list[str] = []
+    leg = choose_tma_leg(
+        "c", 0.0, own, np.pi / 2, 2.5, np.pi / 4, goal, pol, CELL, _open, NXY, estimate=est,
+        rejected=rejected,
+    )  # fmt: skip
+    assert leg.side == "starboard" and rejected[0].startswith("port")
+
+
+@settings(max_examples=60, deadline=None)
+@given(cov=_COV, dt=st.floats(0, 600), k=st.floats(0, 3), vel=st.tuples(*[st.floats(-3, 3)] * 2))
+def test_keep_out_disc_is_the_extrapolated_estimate_inflated_by_k_sigma(cov, dt, k, vel):
+    own = np.array([1000.0, 1000.0])
+    state = np.array([3000.0, 2000.0, *vel])
+    p = _spd(*cov[:4], cov[4])
+    est = BearingsOnlyEstimate(100.0, state, p, own, 2236.0, 100.0, 10)
+    ((pos, v, r),) = tma_keep_out({"c": est}, 100.0 + dt, radius_m=40.0, k_sigma=k)
+    np.testing.assert_allclose(pos, state[:2] + dt * state[2:], atol=1e-9)
+    np.testing.assert_allclose(v, state[2:])
+    # the oracle: the largest semi-axis of the propagated position covariance, by SVD
+    f = np.eye(4)
+    f[0, 2] = f[1, 3] = dt
+    big = np.linalg.svd((f @ p @ f.T)[:2, :2], compute_uv=False)[0]
+    assert r == pytest.approx(40.0 + k * np.sqrt(big), rel=1e-9, abs=1e-9)
+    # an estimate that does not know its range, or one the active sonar already tracks, is out
+    vague = BearingsOnlyEstimate(100.0, state, p, own, 2236.0, 1500.0, 10)
+    assert tma_keep_out({"c": vague}, 100.0 + dt, radius_m=40.0) == []
+    assert tma_keep_out({"c": est}, 100.0 + dt, radius_m=40.0, seen_en=[pos + 1.0]) == []
+
+
 # ------------------------------------------------------------------------------- bad input
 GOOD = (ROOT / "missions" / "tma_crossing.yaml").read_text()
 
@@ -169,8 +305,12 @@ def test_tma_crossing_flies_one_tma_leg_and_ranges_the_contact(tmp_path):
     before = est["t"] <= t0
     # held on bearings only, the estimator says it does not know the range
     assert np.all(est["range_sigma"][before] > 0.2 * est["range"][before])
-    # after the TMA leg: within 10 % (and the estimate claims no more than it has)
-    after = est["t"] >= t0 + float(legs["duration"][0])
+    # the side that turns towards the contact is refused (min_contact_clearance_m): starboard
+    assert str(legs["side"][0]) == "starboard"
+    assert summary.min_contact_separation_m > 500.0
+    # 200 s after the TMA leg (the weaker, opening side ranges more slowly): within 10 % (and
+    # the estimate claims no more than it has)
+    after = est["t"] >= t0 + float(legs["duration"][0]) + 200.0
     assert np.all(rel[after] < 0.10), rel[after].max()
     assert np.all(est["range_sigma"][after] < 0.10 * est["range"][after])
 

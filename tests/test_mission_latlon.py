@@ -25,7 +25,7 @@ start: {lat: "41 26.64 N", lon: "71 22.67 W", heading_deg: 0}
 legs:
   - {name: A, lat: 41.464667, lon: -71.368167, heading_deg: 45}
 contacts:
-  - {name: c1, lat: "41 27.5 N", lon: "71 21.5 W",
+  - {name: c1, lat: "41 27.5 N", lon: "71 21.7 W",
      waypoints: [{lat: "41 27.0 N", lon: "71 22.0 W", speed_knots: 1}]}
 uncharted_shoals:
   - {lat: 41.455, lon: -71.372, radius_m: 40, depth_m: 12}
@@ -152,12 +152,19 @@ def _datasets(path: Path) -> dict[str, tuple]:
 
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset) and "nondeterministic" not in obj.attrs:
-                out[name] = (obj[()], {k: obj.attrs[k] for k in obj.attrs})
+                # Dimension-scale attributes hold object references (file-specific bytes):
+                # compare the scales' names instead.
+                attrs = {k: obj.attrs[k] for k in obj.attrs if k not in _REFERENCE_ATTRS}
+                attrs["dims"] = np.array([s.name for d in obj.dims for s in d.values()])
+                out[name] = (obj[()], attrs)
 
         f.visititems(visit)
         root = {k: f.attrs[k] for k in f.attrs if k not in ("mission", "created_utc", "summary")}
     out["/"] = (None, root)
     return out
+
+
+_REFERENCE_ATTRS = ("DIMENSION_LIST", "REFERENCE_LIST")
 
 
 def _same(a, b) -> bool:

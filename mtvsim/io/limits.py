@@ -129,6 +129,8 @@ LIMITS: dict[str, Range] = {
     # current
     "CurrentSettings.speed_knots": _nonneg(20.0, "kn"),  # the fastest tidal races are ~16-20 kn
     "CurrentSettings.toward_deg": _COMPASS,
+    "CurrentFieldSettings.speed_knots": _nonneg(20.0, "kn"),  # the mission's `current` section
+    "CurrentFieldSettings.toward_deg": _COMPASS,
     # contacts
     "Contact.east_m": _EAST_NORTH,
     "Contact.north_m": _EAST_NORTH,

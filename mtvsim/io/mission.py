@@ -1599,12 +1599,11 @@ def contact_track_problem(contact: Contact, grid: Any) -> str | None:
             if math.isfinite(depth) and depth >= contact.draft_m:
                 continue
             water = "land" if not math.isfinite(depth) else f"water {depth:.1f} m deep"
-            if j == 0 and water == "land":
-                water = "on land"
             where = f"({e:.0f}, {nn:.0f})"
             if j == 0:
+                place = "on land" if water == "land" else f"in {water}"
                 return (
-                    f"its start {where} is in {water}, shallower than its draft_m ="
+                    f"its start {where} is {place}, shallower than its draft_m ="
                     f" {contact.draft_m:g}; move it into deeper water or lower draft_m"
                 )
             return (

@@ -258,7 +258,10 @@ def test_a_contact_at_course_and_speed_stops_at_the_shore_and_never_enters_shall
         )
         return
     t_stop = stopped.times_s[-1] - stopped.times_s[0] if stopped.times_s.size > 1 else 0.0
-    assert last_good - 1e-9 <= t_stop <= last_good + h / speed + 1e-9
+    # The contact stops 1e-6 cell short of the shallow cell's edge; a sample that lands on
+    # the edge itself (rounded just inside) may count as good, so allow that much early.
+    early = 1e-6 * cell / speed
+    assert last_good - early - 1e-9 <= t_stop <= last_good + h / speed + 1e-9
     last_good = t_stop
     for t in np.linspace(0.0, last_good, 50):
         np.testing.assert_allclose(stopped.position_en(t), c.position_en(t), atol=1e-6)

@@ -302,6 +302,18 @@ def _read_scaled(var: Any) -> np.ndarray:
     return data
 
 
+def _ascending(
+    rows: np.ndarray, cols: np.ndarray, z: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row and column coordinates made increasing (south to north, west to east), with
+    ``z[row, col]`` flipped to match: files store either order."""
+    if rows[0] > rows[-1]:
+        rows, z = rows[::-1], z[::-1, :]
+    if cols[0] > cols[-1]:
+        cols, z = cols[::-1], z[:, ::-1]
+    return rows, cols, z
+
+
 def _regular_step(values: np.ndarray, what: str, path: Path) -> float:
     steps = np.diff(values)
     if values.size < 2 or not np.all(np.isfinite(values)):
@@ -415,10 +427,7 @@ def _read_projected(
         z = z.T
     if z.shape != (y.size, x.size):
         raise InputError(f"{path}: {z_name} has shape {z.shape}, expected (y {y.size}, x {x.size})")
-    if y[0] > y[-1]:
-        y, z = y[::-1], z[::-1, :]
-    if x[0] > x[-1]:
-        x, z = x[::-1], z[:, ::-1]
+    y, x, z = _ascending(y, x, z)
     dx = _regular_step(x, "x", path)
     dy = _regular_step(y, "y", path)
     if not math.isclose(dx, dy, rel_tol=1e-6):
@@ -512,10 +521,7 @@ def _read_netcdf_file(f: Any, path: Path, cell_m: float | None) -> BathymetryGri
         )
     if lat.size < 2 or lon.size < 2:
         raise InputError(f"{path}: need at least 2 x 2 cells, got {lat.size} x {lon.size}")
-    if lat[0] > lat[-1]:
-        lat, z = lat[::-1], z[::-1, :]
-    if lon[0] > lon[-1]:
-        lon, z = lon[::-1], z[:, ::-1]
+    lat, lon, z = _ascending(lat, lon, z)
     dlat = _regular_step(lat, "latitude", path)
     dlon = _regular_step(lon, "longitude", path)
     if np.isnan(z).all():

@@ -93,18 +93,27 @@ def rk4_kernel(x, act, vc, P, h, nsub, limits, cw, k1, k2, k3, k4, xt):
 
 
 @njit(cache=True)
+def _workspace():
+    """Scratch arrays of one closed-loop rollout: coefficient blend ``cw``, RK4 stages
+    ``k1..k4`` and ``xt``, the navigated state ``xs``, actuators ``act`` and command ``c``."""
+    return (
+        np.empty(L.NSC),
+        np.empty(NX),
+        np.empty(NX),
+        np.empty(NX),
+        np.empty(NX),
+        np.empty(NX),
+        np.empty(NX),
+        np.empty(5),
+        np.empty(3),
+    )
+
+
+@njit(cache=True)
 def _run(x, cmd, vc, P, dt, n_steps, offset, overrides, record_every, out, row0):
     nsub = int(P[L.I_NSUB])
     h = dt / nsub
-    cw = np.empty(L.NSC)
-    k1 = np.empty(NX)
-    k2 = np.empty(NX)
-    k3 = np.empty(NX)
-    k4 = np.empty(NX)
-    xt = np.empty(NX)
-    xs = np.empty(NX)
-    act = np.empty(5)
-    c = np.empty(3)
+    cw, k1, k2, k3, k4, xt, xs, act, c = _workspace()
     row = row0
     for k in range(n_steps):
         for i in range(NX):
@@ -152,15 +161,7 @@ def _rollout_outputs(x, u_row, k_of_step, speed, depth, vc, P, dt, cols, out, he
     """
     nsub = int(P[L.I_NSUB])
     h = dt / nsub
-    cw = np.empty(L.NSC)
-    k1 = np.empty(NX)
-    k2 = np.empty(NX)
-    k3 = np.empty(NX)
-    k4 = np.empty(NX)
-    xt = np.empty(NX)
-    xs = np.empty(NX)
-    act = np.empty(5)
-    c = np.empty(3)
+    cw, k1, k2, k3, k4, xt, xs, act, c = _workspace()
     no_override = np.full(2, np.nan)
     c[1] = speed
     c[2] = depth

@@ -23,8 +23,9 @@ import numpy as np
 from scipy.stats import chi2
 
 from mtvsim.core.units import knots_to_mps
-from mtvsim.sensing.navigator import Navigator, replay
+from mtvsim.sensing.navigator import replay
 from mtvsim.sensing.navsensors import kinematic_truth
+from mtvsim.sim.setup import make_navigator
 
 CURRENT_3KN = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0]) * knots_to_mps(3.0)
 WATER_DEPTH_M = 30.0
@@ -42,7 +43,7 @@ def drift(label: str, nav_settings: dict, duration_s: float, seeds: range, water
     wd = WATER_DEPTH_M if water_depth is None else water_depth
     err, var = [], []
     for seed in seeds:
-        nav = Navigator(nav_settings, np.random.default_rng(seed))
+        nav = make_navigator(nav_settings, np.random.default_rng(seed))
         tr = replay(nav, X, CURRENT_3KN, wd, chunk=250)
         e = tr.estimate[:, :2] - tr.truth[:, :2]
         # Drift: the error's change since the start (the initial fix error stays unobservable).
@@ -62,7 +63,7 @@ def nees(runs: int, duration_s: float):
     a, b = [], []
     for seed in range(runs):
         tr = replay(
-            Navigator({"estimator": "ekf"}, np.random.default_rng(seed)),
+            make_navigator({"estimator": "ekf"}, np.random.default_rng(seed)),
             X,
             CURRENT_3KN,
             WATER_DEPTH_M,
@@ -90,7 +91,7 @@ def current_error(seeds: range):
     errs = []
     for seed in seeds:
         tr = replay(
-            Navigator({"estimator": "ekf"}, np.random.default_rng(seed)),
+            make_navigator({"estimator": "ekf"}, np.random.default_rng(seed)),
             X,
             CURRENT_3KN,
             WATER_DEPTH_M,
@@ -109,7 +110,7 @@ def gps_surface(seeds: range):
     worst, sig_end = [], []
     for seed in seeds:
         tr = replay(
-            Navigator({"estimator": "ekf"}, np.random.default_rng(seed)),
+            make_navigator({"estimator": "ekf"}, np.random.default_rng(seed)),
             X,
             CURRENT_3KN,
             WATER_DEPTH_M,
@@ -126,10 +127,10 @@ def gps_surface(seeds: range):
 
 def cost(duration_s: float) -> None:
     X = kinematic_truth(duration_s, turn_every_s=120.0)
-    nav = Navigator({"estimator": "ekf"}, np.random.default_rng(0))
+    nav = make_navigator({"estimator": "ekf"}, np.random.default_rng(0))
     replay(nav, X[:30], CURRENT_3KN, WATER_DEPTH_M)  # compile / load the cache
     for chunk in (25, 250):
-        nav = Navigator({"estimator": "ekf"}, np.random.default_rng(0))
+        nav = make_navigator({"estimator": "ekf"}, np.random.default_rng(0))
         nav.start(0.0, X[0], CURRENT_3KN)
         t_filter = 0.0
         t0 = time.perf_counter()
@@ -172,7 +173,7 @@ def vehicle_loop(seconds: int) -> None:
     x0 = veh.initial_state(1000.0, 1000.0, ft_to_m(20.0), 0.0, knots_to_mps(5.0))
     cmd = np.array([0.0, knots_to_mps(5.0), ft_to_m(20.0)])
     for label, use_nav in (("vehicle alone", False), ("vehicle + EKF navigator", True)):
-        nav = Navigator({"estimator": "ekf"}, np.random.default_rng(0), state_index=IX)
+        nav = make_navigator({"estimator": "ekf"}, np.random.default_rng(0), state_index=IX)
         x, offset = x0.copy(), None
         nav.start(0.0, x, CURRENT_3KN)
         t0 = time.perf_counter()
@@ -192,7 +193,7 @@ def vehicle_loop(seconds: int) -> None:
 def _python_reference(duration_s: float) -> None:
     """Run in a subprocess with NUMBA_DISABLE_JIT=1: the same code as plain Python."""
     X = kinematic_truth(duration_s, turn_every_s=120.0)
-    nav = Navigator({"estimator": "ekf"}, np.random.default_rng(0))
+    nav = make_navigator({"estimator": "ekf"}, np.random.default_rng(0))
     t0 = time.perf_counter()
     replay(nav, X, CURRENT_3KN, WATER_DEPTH_M)
     total = time.perf_counter() - t0

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from mtvsim.cli.main import cli
 from mtvsim.core.units import KNOT_MPS
 from mtvsim.io.mission import parse_mission
-from mtvsim.sim.setup import build_stack
+from mtvsim.sim.setup import build_run
 
 GOOD = """\
 mission: current-test
@@ -100,7 +100,7 @@ def test_uniform_keys_unchanged() -> None:
     m = parse_mission(GOOD + "current: {speed_knots: 2, toward_deg: 90}\n")
     assert m.current.model == "uniform"
     np.testing.assert_allclose(m.current.velocity_ned, [0.0, 2 * KNOT_MPS, 0.0], atol=1e-12)
-    assert build_stack(m, 1).current_field is None  # the uniform path of the dynamics
+    assert build_run(m, 1).world.current_field is None  # the uniform path of the dynamics
 
 
 def test_gridded_field_drives_the_dynamics(tmp_path) -> None:

@@ -8,7 +8,7 @@ subnormals), huge and negative integers, boundaries of the declared ranges, and 
 names get arbitrary text (control characters, 10^3 characters); sometimes a required key goes,
 an unknown key comes, or hostile YAML is appended. ``run``'s side is the same code the command
 runs before flying: :func:`~mtvsim.io.mission.load_mission` then
-:func:`~mtvsim.sim.setup.build_stack`; a smaller property flies the command itself for 0.5 s.
+:func:`~mtvsim.sim.setup.build_run`; a smaller property flies the command itself for 0.5 s.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from mtvsim.cli.main import cli
 from mtvsim.core.errors import InputError
 from mtvsim.io.limits import limit_for
 from mtvsim.io.mission import load_mission
-from mtvsim.sim.setup import build_stack
+from mtvsim.sim.setup import build_run
 
 NUMERIC = schema_numbers()
 NAMES = [("mission",), ("legs", 0, "name"), ("contacts", 0, "name")]
@@ -126,7 +126,7 @@ def _setup_ok(path: Path) -> bool:
     """What ``mtvsim run`` does before flying: True when it would fly."""
     try:
         mission = load_mission(path)
-        build_stack(mission, mission.seed)
+        build_run(mission, mission.seed)
     except InputError as exc:
         assert "\n" not in str(exc)
         return False

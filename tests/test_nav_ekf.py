@@ -16,15 +16,16 @@ from scipy.stats import chi2
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import knots_to_mps
 from mtvsim.sensing import ekf as ekf_mod
-from mtvsim.sensing.navigator import FILTER_STATE_NAMES, Navigator, replay
+from mtvsim.sensing.navigator import FILTER_STATE_NAMES, IdealNavigator, Navigator, replay
 from mtvsim.sensing.navsensors import SensorSuite, kinematic_truth
+from mtvsim.sim.setup import make_navigator
 
 CURRENT_3KN = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0]) * knots_to_mps(3.0)
 WATER_DEPTH_M = 30.0
 
 
 def _ekf(seed: int, **overrides) -> Navigator:
-    return Navigator({"estimator": "ekf", **overrides}, np.random.default_rng(seed))
+    return make_navigator({"estimator": "ekf", **overrides}, np.random.default_rng(seed))
 
 
 def _drift_m(tr) -> float:
@@ -122,12 +123,12 @@ def test_without_bottom_lock_the_current_is_only_as_good_as_the_ins_velocity(sho
 
 
 def test_ideal_passes_the_truth_through(short_truth):
-    nav = Navigator({"estimator": "ideal"}, np.random.default_rng(0))
+    nav = make_navigator({"estimator": "ideal"}, np.random.default_rng(0))
     nav.start(0.0, short_truth[0], CURRENT_3KN)
     est = nav.update(0.0, short_truth[1:26], 0.04, WATER_DEPTH_M, CURRENT_3KN)
     assert np.array_equal(est.state, short_truth[25]) and not est.offset.any()
     assert np.array_equal(est.current_ned, CURRENT_3KN) and est.t_s == pytest.approx(1.0)
-    assert Navigator(None, np.random.default_rng(0)).ideal
+    assert isinstance(make_navigator(None, np.random.default_rng(0)), IdealNavigator)
 
 
 def test_estimate_is_truth_plus_offset_and_keeps_yaw_continuous(short_truth):
@@ -155,7 +156,7 @@ def test_navigator_accepts_a_mission_section_and_a_custom_state_layout(short_tru
     X = np.concatenate([np.zeros((short_truth.shape[0], 3)), short_truth], axis=1)
     names = ("u", "v", "w", "p", "q", "r", "north", "east", "down", "roll", "pitch", "yaw")
     layout = {k: i + 3 for i, k in enumerate(names)}
-    nav = Navigator(section, np.random.default_rng(0), state_index=layout)
+    nav = make_navigator(section, np.random.default_rng(0), state_index=layout)
     assert nav.sensors.dvl.rate_hz == 2.5
     tr = replay(nav, X, CURRENT_3KN, WATER_DEPTH_M)
     assert np.hypot(*(tr.estimate[-1, :2] - tr.truth[-1, :2])) < 10.0

@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 
 from mtvsim.core.errors import InputError
 from mtvsim.sensing.ekf import _step
-from mtvsim.sensing.navigator import Navigator
 from mtvsim.sensing.navsensors import (
     GRAVITY_MPS2,
     NavSensorSettings,
@@ -18,6 +17,7 @@ from mtvsim.sensing.navsensors import (
     kinematic_truth,
     load_navsensor_settings,
 )
+from mtvsim.sim.setup import make_navigator
 
 DT = 0.04
 
@@ -63,7 +63,7 @@ def test_bad_settings_are_one_line_errors_naming_the_field(overrides, field):
     assert msg.startswith(field + ":") and "\n" not in msg
     # The navigator raises the same error when it is built.
     with pytest.raises(InputError, match=field.replace("[", r"\[").replace("]", r"\]")):
-        Navigator({"estimator": "ekf", **overrides}, np.random.default_rng(0))
+        make_navigator({"estimator": "ekf", **overrides}, np.random.default_rng(0))
 
 
 def test_rate_error_suggests_a_rate_that_fits_the_base_step():
@@ -72,7 +72,7 @@ def test_rate_error_suggests_a_rate_that_fits_the_base_step():
     with pytest.raises(InputError, match="did you mean 'bottom_noise_density'"):
         load_navsensor_settings({"dvl": {"bottom_noise_densty": 1e-3}})
     with pytest.raises(InputError, match="navigation.estimator"):
-        Navigator({"estimator": "kalman"}, np.random.default_rng(0))
+        make_navigator({"estimator": "kalman"}, np.random.default_rng(0))
 
 
 def test_mission_file_rejects_negative_noise_in_one_line():

@@ -13,6 +13,7 @@ from scipy.stats import chi2
 from mtvsim import vehicle
 from mtvsim.core.units import ft_to_m, knots_to_mps
 from mtvsim.sensing.navigator import Navigator
+from mtvsim.sim.setup import make_navigator
 
 CURRENT_3KN = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0]) * knots_to_mps(3.0)
 DEPTH_M = ft_to_m(20.0)
@@ -53,14 +54,14 @@ def _fly(veh, x0, nav: Navigator | None, seconds: int, water_depth: float = 30.0
 def test_ideal_navigation_reproduces_the_run_without_navigation_exactly(mtv):
     veh, x0 = mtv
     plain = _fly(veh, x0, None, 60)
-    ideal = _fly(veh, x0, Navigator({"estimator": "ideal"}, np.random.default_rng(0)), 60)
+    ideal = _fly(veh, x0, make_navigator({"estimator": "ideal"}, np.random.default_rng(0)), 60)
     assert all(np.array_equal(a[0], b[0]) for a, b in zip(plain, ideal, strict=True))
 
 
 def test_ekf_in_the_loop_tracks_the_mtv_and_learns_a_3_knot_current(mtv):
     veh, x0 = mtv
     ix = vehicle.IX
-    nav = Navigator({"estimator": "ekf"}, np.random.default_rng(7), state_index=ix)
+    nav = make_navigator({"estimator": "ekf"}, np.random.default_rng(7), state_index=ix)
     run = _fly(veh, x0, nav, 330)
     x, est, _ = run[-1]
     # After 5 minutes of bottom track (plus 30 s), the current is within 0.1 m/s.
@@ -82,7 +83,7 @@ def test_nees_on_vehicle_trajectories_is_inside_its_95_percent_bounds(mtv):
     runs = 10
     nees = []
     for seed in range(runs):
-        nav = Navigator(
+        nav = make_navigator(
             {"estimator": "ekf"}, np.random.default_rng(100 + seed), state_index=vehicle.IX
         )
         values = []

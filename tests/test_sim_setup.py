@@ -8,7 +8,7 @@ import pytest
 from mtvsim.control import MPCSettings
 from mtvsim.core.errors import InputError
 from mtvsim.io.mission import parse_mission
-from mtvsim.sim.setup import build_stack, mpc_settings
+from mtvsim.sim.setup import build_run, mpc_settings
 from mtvsim.vehicle import Vehicle, load_vehicle
 
 BASE = """
@@ -58,12 +58,13 @@ def test_grounding_and_sonar_judge_the_same_truth_with_shoals():
     m = parse_mission(
         BASE + "uncharted_shoals: [{east_m: 2700, north_m: 2500, radius_m: 60, depth_m: 3}]\n"
     )
-    st = build_stack(m, 1)
-    assert np.array_equal(st.truth_depth, st.sonar_truth.depth_m, equal_nan=True)
-    changed = np.argwhere(~np.isclose(st.truth_depth, st.grid.depth_m, equal_nan=True))
+    run = build_run(m, 1)
+    truth, chart = run.world.depth_m, run.onboard.chart.depth_m
+    assert np.array_equal(truth, run.world.sonar_truth.depth_m, equal_nan=True)
+    changed = np.argwhere(~np.isclose(truth, chart, equal_nan=True))
     assert len(changed) >= 4  # the disc overlaps the cells around the shoal's centre
     iy, ix = changed.T
-    assert np.all(st.truth_depth[iy, ix] == 3.0) and np.all(st.grid.depth_m[iy, ix] > 3.0)
+    assert np.all(truth[iy, ix] == 3.0) and np.all(chart[iy, ix] > 3.0)
     centres = np.stack([(ix + 0.5) * 50.0, (iy + 0.5) * 50.0], axis=1)
     # Every changed cell overlaps the disc: its centre is within radius + half a diagonal.
     assert np.all(np.hypot(*(centres - [2700.0, 2500.0]).T) <= 60.0 + 25.0 * np.sqrt(2))
@@ -84,4 +85,4 @@ def test_a_speed_outside_the_vehicles_range_names_its_key(extra, key):
     if extra:
         text = BASE.replace("legs: [{east_m: 800, north_m: 1500, heading_deg: 180}]\n", extra)
     with pytest.raises(InputError, match=rf"^{re.escape(key)}: .* kn is outside the mtv"):
-        build_stack(parse_mission(text), 1)
+        build_run(parse_mission(text), 1)

@@ -19,7 +19,7 @@ from mtvsim.core.units import knots_to_mps
 from mtvsim.io.mission import parse_mission
 from mtvsim.planning.lattice import hold_moves, turn_radius_m
 from mtvsim.sim.runner import run_mission
-from mtvsim.sim.setup import build_stack
+from mtvsim.sim.setup import build_run
 
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "uturn_shore.yaml"
 GOAL_CELL = (8, 12)  # 100 m off the west shore
@@ -30,16 +30,16 @@ def uturn(speed_knots: float, turn_model: str = "radius"):
     data = yaml.safe_load(MISSION.read_text())
     data["vehicle"]["speed_knots"] = speed_knots
     data["planner"]["turn_model"] = turn_model
-    probe = build_stack(parse_mission(yaml.safe_dump(data)), seed=1)
-    leg = probe.legs[0]
-    radius = turn_radius_m(knots_to_mps(speed_knots), probe.mpc.settings.yaw_rate_max_rad_s)
+    probe = build_run(parse_mission(yaml.safe_dump(data)), seed=1)
+    leg = probe.settings.legs[0]
+    radius = turn_radius_m(knots_to_mps(speed_knots), probe.onboard.mpc.settings.yaw_rate_max_rad_s)
     if turn_model == "radius":
         assert leg.turn_radius_m == pytest.approx(radius)
-    run = hold_moves(leg.turn_radius_m, probe.grid.cell_m)
+    run = hold_moves(leg.turn_radius_m, probe.onboard.chart.cell_m)
     gx, gy = GOAL_CELL
     sx = gx + int(run[7] + run[6] + run[5])  # NW, W and SW runs each step one cell west
     sy = gy + int(run[4] + run[5] - run[7])
-    cell = probe.grid.cell_m
+    cell = probe.onboard.chart.cell_m
     data["start"].update(east_m=(sx + 0.5) * cell, north_m=(sy + 0.5) * cell)
     data["legs"][0].update(east_m=(gx + 0.5) * cell, north_m=(gy + 0.5) * cell)
     return parse_mission(yaml.safe_dump(data)), radius
@@ -76,7 +76,7 @@ def test_replans_start_after_the_run_of_the_last_turn():
     """The runner re-plans from the first plan row at which the last turn's run is over."""
     import numpy as np
 
-    from mtvsim.sim.runner import _end_of_run
+    from mtvsim.sim.pilot import _end_of_run
 
     run = np.array([3, 2] * 4)
     lead = np.array([2, 1] * 4)

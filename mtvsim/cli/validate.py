@@ -207,10 +207,10 @@ def _check_setup(mission: Mission) -> list[str]:
     """Build the run as ``mtvsim run`` does before flying (the same function, so the two can
     never disagree): the controller's rules, a contact on the start, every component's own
     checks. Cheap (about 0.1 s): it builds, it does not fly."""
-    from mtvsim.sim.setup import build_stack
+    from mtvsim.sim.setup import build_run
 
     try:
-        build_stack(mission, mission.seed)
+        build_run(mission, mission.seed)
     except InputError as exc:
         return [f"{mission.source}: {exc}"]
     return []

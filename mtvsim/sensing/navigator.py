@@ -3,12 +3,16 @@
 Frames: the vehicle state's NED position (north, east, down) [m], Euler angles [rad] and body
 velocities/rates; the current is NED [m/s]. SI units and radians.
 
-``estimator: ideal`` passes the truth through (the paper's results are reproduced exactly);
-``estimator: ekf`` simulates the INS, DVL, depth sensor and GPS of
-:mod:`mtvsim.sensing.navsensors` from the truth and runs the EKF of
-:mod:`mtvsim.sensing.ekf` at every base step.
+:class:`IdealNavigator` (``estimator: ideal``) passes the truth through (the paper's results
+are reproduced exactly); :class:`EkfNavigator` (``estimator: ekf``) simulates the INS, DVL,
+depth sensor and GPS of :mod:`mtvsim.sensing.navsensors` from the truth and runs the EKF of
+:mod:`mtvsim.sensing.ekf` at every base step. Both take SI settings; the mission's
+``navigation`` section is mapped to them in :mod:`mtvsim.sim.setup`. The navigator is where
+the truth meets the vehicle's autonomy: its simulated sensors read the truth, and only its
+estimate goes on to the pilot.
 
-The runner advances the vehicle in chunks and calls, after each chunk::
+The runner starts it (``est = nav.start(0, x0, current)``: the launch estimate), advances
+the vehicle in chunks and calls, after each chunk::
 
     est = nav.update(t0_s, X_chunk, dt_s, water_depth_m, current_ned=true_current)
     X_next = vehicle.simulate(x, command, current, dt, n, sensed_offset=est.offset)
@@ -46,7 +50,6 @@ from mtvsim.sensing.navsensors import (
     BASE_STEP_S,
     NavSensorSettings,
     SensorSuite,
-    load_navsensor_settings,
     rotation_zyx,
 )
 
@@ -55,6 +58,8 @@ __all__ = [
     "FILTER_STATE_NAMES",
     "FILTER_STATE_UNITS",
     "FOSSEN_INDEX",
+    "EkfNavigator",
+    "IdealNavigator",
     "NavEstimate",
     "NavTrace",
     "Navigator",
@@ -145,41 +150,13 @@ class NavEstimate:
     gps_fix: bool
 
 
-def _overrides(settings: Any) -> tuple[str, dict[str, Any]]:
-    """``(estimator, sensor overrides)`` from a mission section, a mapping or None."""
-    if settings is None:
-        return "ideal", {}
-    if isinstance(settings, Mapping):
-        data = dict(settings)
-    elif hasattr(settings, "model_dump"):
-        data = settings.model_dump()
-    else:
-        data = {
-            k: getattr(settings, k)
-            for k in ("estimator", "ins", "dvl", "depth", "gps", "filter")
-            if hasattr(settings, k)
-        }
-    estimator = data.pop("estimator", "ideal")
-    if estimator not in ESTIMATORS:
-        raise InputError(
-            f"navigation.estimator: {estimator!r} is not allowed; use one of ideal, ekf"
-        )
-    over = {k: v for k, v in data.items() if k in ("ins", "dvl", "depth", "gps", "filter")}
-    over = {k: v for k, v in over.items() if v}
-    return estimator, over
-
-
 class Navigator:
-    """Turns truth chunks into estimates (``ideal`` pass-through or ``ekf``).
+    """Turns truth chunks into estimates; :class:`IdealNavigator` and :class:`EkfNavigator`
+    share this interface (``start``, ``update``, ``truth_filter_state``), so the runner calls
+    either the same way.
 
     Parameters
     ----------
-    settings : NavigationSettings, mapping or None
-        The mission's ``navigation`` section: ``estimator`` (``ideal`` | ``ekf``) and optional
-        ``ins``, ``dvl``, ``depth``, ``gps``, ``filter`` overrides of the bundled figures.
-        None means ``ideal``.
-    rng : numpy.random.Generator
-        The run's random stream (sensor biases and noise, the filter's initial error).
     base_step_s : float
         Base step [s]; every chunk passed to :meth:`update` must use it.
     state_index : object, optional
@@ -188,47 +165,27 @@ class Navigator:
     velocity_relative : bool
         True if the vehicle state's ``u, v, w`` are relative to the water (then the truth over
         the ground is ``ν_r + Rᵀ c`` and the estimate is given back relative too).
-    sensors : NavSensorSettings, optional
-        Use these figures instead of the bundled ones plus overrides.
-
-    Raises
-    ------
-    InputError
-        A bad ``navigation`` setting, naming the field.
     """
+
+    filtered = False
+    """True when there is a filter whose state and covariance are worth logging."""
 
     def __init__(
         self,
-        settings: Any,
-        rng: np.random.Generator,
         *,
         base_step_s: float = BASE_STEP_S,
         state_index: Any = None,
         velocity_relative: bool = False,
-        sensors: NavSensorSettings | None = None,
     ) -> None:
-        self.estimator, over = _overrides(settings)
         self.dt = float(base_step_s)
-        self.rng = rng
         self.ix = FOSSEN_INDEX if state_index is None else StateIndex.from_object(state_index)
         self.velocity_relative = bool(velocity_relative)
-        self.sensors = sensors or load_navsensor_settings(over, base_step_s=self.dt)
         self._suite: SensorSuite | None = None
-        self._ekf: NavEkf | None = None
         self._step = 0
         self._last: np.ndarray | None = None  # truth (pos, att, vel-ground) at the last step
         self._current = np.zeros(3)
-        self.x_hist: np.ndarray | None = None
-        """Filter state after each step of the last chunk, ndarray[n, 26]."""
-        self.pdiag_hist: np.ndarray | None = None
-        """diag(P) after each step of the last chunk, ndarray[n, 26]."""
 
     # -- helpers -------------------------------------------------------------------------
-    @property
-    def ideal(self) -> bool:
-        """True for the pass-through estimator."""
-        return self.estimator == "ideal"
-
     def _nav(self, xs: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
         """Rows ``[north east down roll pitch yaw u v w]`` (ground velocity) of states."""
         ix = self.ix
@@ -241,51 +198,23 @@ class Navigator:
             vel = vel + np.einsum("nji,j->ni", rot, current_ned)
         return np.concatenate([pos, att, vel], axis=1)
 
-    def start(self, t_s: float, x_true: np.ndarray, current_ned: np.ndarray | None = None) -> None:
+    def start(
+        self, t_s: float, x_true: np.ndarray, current_ned: np.ndarray | None = None
+    ) -> NavEstimate:
         """Begin at the truth ``x_true`` at time ``t_s`` [s] (the run's initial state).
 
-        The filter's initial estimate is the truth plus an error drawn from its initial
-        covariance; the sensor biases are drawn here too.
+        Returns the launch estimate: the truth and ``current_ned`` (the vehicle is launched
+        where it knows it is; the filter's own initial error shows from the first chunk on).
         """
         c = np.zeros(3) if current_ned is None else np.asarray(current_ned, float)
         self._step = round(t_s / self.dt)
         self._last = self._nav(x_true, c)[0]
         self._current = c.copy()
-        if self.ideal:
-            return
-        s = self.sensors
-        self._suite = SensorSuite(s, self.rng, self.dt)
-        f = s.filter
-        sig = np.zeros(N_STATE)
-        sig[S_POS : S_POS + 3] = f.initial_position_sigma_m
-        sig[S_ATT : S_ATT + 3] = f.initial_attitude_sigma_rad
-        sig[S_VEL : S_VEL + 3] = f.initial_velocity_sigma_mps
-        sig[S_CUR : S_CUR + 2] = f.initial_current_sigma_mps
-        sig[S_BG : S_BG + 3] = max(s.ins.gyro_bias_sigma, 1e-12)
-        sig[S_BA : S_BA + 3] = max(s.ins.accel_bias_sigma, 1e-12)
-        sig[S_BATT : S_BATT + 2] = max(s.ins.roll_pitch_bias_sigma, 1e-12)
-        sig[S_BATT + 2] = max(s.ins.heading_bias_sigma, 1e-12)
-        sig[S_BDVL : S_BDVL + 3] = max(s.dvl.bias_sigma, 1e-12)
-        sig[S_BDEP] = max(s.depth.bias_sigma, 1e-12)
-        sig[S_BGPS : S_BGPS + 2] = max(s.gps.bias_sigma, 1e-12)
-        x0 = np.zeros(N_STATE)
-        x0[:9] = self._last
-        x0[S_CUR : S_CUR + 2] = c[:2]
-        # The suite's biases are the truth of the bias states.
-        b = self._suite.bias
-        x0[S_BG : S_BG + 3] = b["gyro"]
-        x0[S_BA : S_BA + 3] = b["accel"]
-        x0[S_BATT : S_BATT + 3] = b["att"]
-        x0[S_BDVL : S_BDVL + 3] = b["dvl"]
-        x0[S_BDEP] = b["depth"][0]
-        x0[S_BGPS : S_BGPS + 2] = b["gps"]
-        err = self.rng.standard_normal(N_STATE) * sig
-        # Biases and the current start at zero (their error is minus the truth); the
-        # navigation states start at the truth plus a draw from P0.
-        xhat = x0 + err
-        xhat[S_CUR:] = 0.0
-        xhat[5] = (xhat[5] + math.pi) % (2 * math.pi) - math.pi
-        self._ekf = NavEkf(s, xhat, np.diag(sig**2), self.dt)
+        self._start_filter(c)
+        return self._truth_estimate(t_s, np.asarray(x_true, float), c)
+
+    def _start_filter(self, current_ned: np.ndarray) -> None:
+        """Draw the sensors' biases and the filter's initial state (nothing to do here)."""
 
     # -- the runner's call --------------------------------------------------------------
     def update(
@@ -328,11 +257,7 @@ class Navigator:
             t_start = t0_s + dt_s
             self.start(t0_s + dt_s, X[0], c)
             if n == 1:
-                return (
-                    self._estimate_ideal(t_end, truth_end, c)
-                    if self.ideal
-                    else (self._estimate(t_end, truth_end, c, False, False))
-                )
+                return self._first_estimate(t_end, truth_end, c)
             X = X[1:]
             n -= 1
         step0 = self._step
@@ -346,17 +271,19 @@ class Navigator:
         self._last = nav[-1].copy()
         self._step = step0 + n
         self._current = c.copy()
-        if self.ideal:
-            return self._estimate_ideal(t_end, truth_end, c)
         wd = np.broadcast_to(np.asarray(water_depth_m, float), (n,))
-        assert self._suite is not None and self._ekf is not None
-        meas = self._suite.measure(step0, rows[:, 0:3], rows[:, 3:6], rows[:, 6:9], wd, c)
-        self.x_hist, self.pdiag_hist = self._ekf.run(meas)
-        last_ping = np.flatnonzero(meas.bottom_ok | meas.water_ok)
-        lock = bool(meas.bottom_ok[last_ping[-1]]) if last_ping.size else False
-        return self._estimate(t_end, truth_end, c, lock, bool(meas.gps_ok.any()))
+        return self._chunk(step0, rows, wd, c, t_end, truth_end)
 
-    def _estimate_ideal(self, t: float, truth: np.ndarray, c: np.ndarray) -> NavEstimate:
+    def _first_estimate(self, t: float, truth: np.ndarray, c: np.ndarray) -> NavEstimate:
+        """The estimate after a one-row first chunk without :meth:`start`."""
+        return self._truth_estimate(t, truth, c)
+
+    def _chunk(self, step0, rows, wd, c, t_end, truth_end) -> NavEstimate:
+        """The estimate at the end of a chunk (``rows``: the truth navigation rows from the
+        last step on); the pass-through gives the truth."""
+        return self._truth_estimate(t_end, truth_end, c)
+
+    def _truth_estimate(self, t: float, truth: np.ndarray, c: np.ndarray) -> NavEstimate:
         fs = np.zeros(N_STATE)
         fs[:9] = self._nav(truth, c)[0]
         fs[S_CUR : S_CUR + 2] = c[:2]
@@ -372,6 +299,106 @@ class Navigator:
             bottom_lock=True,
             gps_fix=False,
         )
+
+    def truth_filter_state(self) -> np.ndarray:
+        """The truth in :data:`FILTER_STATE_NAMES` order at the last step (for NEES tests).
+
+        Navigation states from the last truth row, the current last passed in, the sensors'
+        biases (NaN before :meth:`start` or with ``ideal``).
+        """
+        out = np.full(N_STATE, np.nan)
+        if self._last is not None:
+            out[:9] = self._last
+            out[S_CUR : S_CUR + 2] = self._current[:2]
+        if self._suite is not None:
+            b = self._suite.bias
+            out[S_BG : S_BG + 3] = b["gyro"]
+            out[S_BA : S_BA + 3] = b["accel"]
+            out[S_BATT : S_BATT + 3] = b["att"]
+            out[S_BDVL : S_BDVL + 3] = b["dvl"]
+            out[S_BDEP] = b["depth"][0]
+            out[S_BGPS : S_BGPS + 2] = b["gps"]
+        return out
+
+
+class IdealNavigator(Navigator):
+    """``estimator: ideal``: the estimate is the truth (the paper's results exactly); see
+    :class:`Navigator` for the parameters."""
+
+
+class EkfNavigator(Navigator):
+    """``estimator: ekf``: simulated INS, DVL, depth sensor and GPS fused by the EKF.
+
+    Parameters
+    ----------
+    sensors : NavSensorSettings
+        The sensors' and the filter's figures (SI; ``mtvsim.sim.setup`` maps the mission's
+        ``navigation`` section to them).
+    rng : numpy.random.Generator
+        The run's random stream (sensor biases and noise, the filter's initial error).
+    base_step_s, state_index, velocity_relative
+        As for :class:`Navigator`.
+    """
+
+    filtered = True
+
+    def __init__(
+        self,
+        sensors: NavSensorSettings,
+        rng: np.random.Generator,
+        *,
+        base_step_s: float = BASE_STEP_S,
+        state_index: Any = None,
+        velocity_relative: bool = False,
+    ) -> None:
+        super().__init__(
+            base_step_s=base_step_s, state_index=state_index, velocity_relative=velocity_relative
+        )
+        self.rng = rng
+        self.sensors = sensors
+        self._ekf: NavEkf | None = None
+        self.x_hist: np.ndarray | None = None
+        """Filter state after each step of the last chunk, ndarray[n, 26]."""
+        self.pdiag_hist: np.ndarray | None = None
+        """diag(P) after each step of the last chunk, ndarray[n, 26]."""
+
+    def _start_filter(self, c: np.ndarray) -> None:
+        """The filter's initial estimate is the truth plus an error drawn from its initial
+        covariance; the sensor biases are drawn here too."""
+        s = self.sensors
+        self._suite = SensorSuite(s, self.rng, self.dt)
+        f = s.filter
+        sig = np.zeros(N_STATE)
+        sig[S_POS : S_POS + 3] = f.initial_position_sigma_m
+        sig[S_ATT : S_ATT + 3] = f.initial_attitude_sigma_rad
+        sig[S_VEL : S_VEL + 3] = f.initial_velocity_sigma_mps
+        sig[S_CUR : S_CUR + 2] = f.initial_current_sigma_mps
+        sig[S_BG : S_BG + 3] = max(s.ins.gyro_bias_sigma, 1e-12)
+        sig[S_BA : S_BA + 3] = max(s.ins.accel_bias_sigma, 1e-12)
+        sig[S_BATT : S_BATT + 2] = max(s.ins.roll_pitch_bias_sigma, 1e-12)
+        sig[S_BATT + 2] = max(s.ins.heading_bias_sigma, 1e-12)
+        sig[S_BDVL : S_BDVL + 3] = max(s.dvl.bias_sigma, 1e-12)
+        sig[S_BDEP] = max(s.depth.bias_sigma, 1e-12)
+        sig[S_BGPS : S_BGPS + 2] = max(s.gps.bias_sigma, 1e-12)
+        x0 = self.truth_filter_state()  # the suite's biases are the truth of the bias states
+        err = self.rng.standard_normal(N_STATE) * sig
+        # Biases and the current start at zero (their error is minus the truth); the
+        # navigation states start at the truth plus a draw from P0.
+        xhat = x0 + err
+        xhat[S_CUR:] = 0.0
+        xhat[5] = (xhat[5] + math.pi) % (2 * math.pi) - math.pi
+        self._ekf = NavEkf(s, xhat, np.diag(sig**2), self.dt)
+
+    def _first_estimate(self, t: float, truth: np.ndarray, c: np.ndarray) -> NavEstimate:
+        return self._estimate(t, truth, c, False, False)
+
+    def _chunk(self, step0, rows, wd, c, t_end, truth_end) -> NavEstimate:
+        assert self._suite is not None and self._ekf is not None
+        meas = self._suite.measure(step0, rows[:, 0:3], rows[:, 3:6], rows[:, 6:9], wd, c)
+        self.x_hist, self.pdiag_hist = self._ekf.run(meas)
+        last_ping = np.flatnonzero(meas.bottom_ok | meas.water_ok)
+        lock = bool(meas.bottom_ok[last_ping[-1]]) if last_ping.size else False
+        return self._estimate(t_end, truth_end, c, lock, bool(meas.gps_ok.any()))
 
     def _estimate(
         self, t: float, truth: np.ndarray, c: np.ndarray, lock: bool, fix: bool
@@ -407,26 +434,6 @@ class Navigator:
             bottom_lock=lock,
             gps_fix=fix,
         )
-
-    def truth_filter_state(self) -> np.ndarray:
-        """The truth in :data:`FILTER_STATE_NAMES` order at the last step (for NEES tests).
-
-        Navigation states from the last truth row, the current last passed in, the sensors'
-        biases (NaN before :meth:`start` or with ``ideal``).
-        """
-        out = np.full(N_STATE, np.nan)
-        if self._last is not None:
-            out[:9] = self._last
-            out[S_CUR : S_CUR + 2] = self._current[:2]
-        if self._suite is not None:
-            b = self._suite.bias
-            out[S_BG : S_BG + 3] = b["gyro"]
-            out[S_BA : S_BA + 3] = b["accel"]
-            out[S_BATT : S_BATT + 3] = b["att"]
-            out[S_BDVL : S_BDVL + 3] = b["dvl"]
-            out[S_BDEP] = b["depth"][0]
-            out[S_BGPS : S_BGPS + 2] = b["gps"]
-        return out
 
 
 @dataclass
@@ -499,7 +506,7 @@ def replay(
         est.append(e.filter_state)
         pd.append(e.p_diag)
         tr.append(truth)
-        if nav.ideal:
+        if not nav.filtered:
             ne.append(0.0)
             nf.append(0.0)
             continue

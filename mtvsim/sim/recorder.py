@@ -34,21 +34,35 @@ class Recorder:
     ----------
     log : LogWriter
         The open log.
-    stack : mtvsim.sim.setup.Stack
-        The run's components (maps, legs and settings to record).
+    world : mtvsim.sim.world.World
+        The truth to record beside the run (true depths, contacts, the current, the sonar's
+        field of view).
+    chart : BathymetryGrid
+        The a-priori map.
+    settings : mtvsim.sim.setup.RunSettings
+        The legs, the start and the planner's minimum depth.
+    vehicle_label : str
+        The vehicle's name for the log's attributes.
+    n_ref : int
+        Samples of the MPC's horizon (the width of ``/mpc`` and ``/reference`` rows).
+    navigation : bool
+        Whether the run has a navigation filter to log (``/navigation``).
     leg_index : callable
         Returns the current leg's index (recorded with each plan).
     """
 
-    def __init__(self, log: LogWriter, stack, leg_index) -> None:
+    def __init__(
+        self, log: LogWriter, world, *, chart, settings, vehicle_label, n_ref, navigation,
+        leg_index,
+    ) -> None:  # fmt: skip
         self.log = log
-        self.s = stack
+        self.world = world
         self.leg_index = leg_index
         self.n_plans = 0
         self._rows: list[tuple] = []  # buffered base-step rows, see flush()
         self._n_rows = 0
         self._n_flushes = 0
-        n_ref = stack.mpc.settings.n_samples
+        self._navigation = bool(navigation)
         log.declare("vehicle", fin=4)
         log.declare("autopilot")
         log.declare("mpc", sample=n_ref)
@@ -56,7 +70,7 @@ class Recorder:
         for group in ("planner/plans", "sonar", "sonar/detections", "mission/arrivals"):
             log.declare(group)
         log.declare("environment/current")
-        self._static()
+        self._static(chart, settings, vehicle_label)
         self._n_ref = n_ref
 
     def _array(self, path: str, data, attrs=None) -> None:
@@ -64,9 +78,8 @@ class Recorder:
         spec = array_spec(path)
         self.log.array(path, data, units=spec.units, frame=spec.frame, attrs=attrs, dims=spec.dims)
 
-    def _static(self) -> None:
-        c, log = self.s, self.log
-        g = c.grid
+    def _static(self, g, settings, vehicle_label: str) -> None:
+        c, log = self.world, self.log
         self._array(
             "environment/bathymetry",
             g.depth_m,
@@ -79,16 +92,14 @@ class Recorder:
                 **(g.georef.to_attrs() if g.georef is not None else {}),
             },
         )
-        if c.truth_depth is not None and not np.array_equal(
-            c.truth_depth, g.depth_m, equal_nan=True
-        ):
+        if c.depth_m is not None and not np.array_equal(c.depth_m, g.depth_m, equal_nan=True):
             self._array(
                 "environment/true_bathymetry",
-                c.truth_depth,
+                c.depth_m,
                 attrs={"cell_m": g.cell_m},
             )
-        self._array("environment/min_depth_m", c.min_depth_m)
-        legs = c.legs
+        self._array("environment/min_depth_m", settings.min_depth_m)
+        legs = settings.legs
         self._array("mission/leg_names", np.array([leg.name for leg in legs], dtype=object))
         self._array("mission/leg_speed", np.array([leg.speed_mps for leg in legs]))
         self._array("mission/leg_points", np.array([leg.point_en for leg in legs]))
@@ -97,7 +108,7 @@ class Recorder:
             np.array([leg.heading_rad for leg in legs]),
         )
         self._array("mission/arrival_radius", np.array([leg.arrival_radius_m for leg in legs]))
-        self._array("mission/start", np.asarray(c.start_en_heading))
+        self._array("mission/start", np.asarray(settings.start_en_heading))
         if len(c.contacts):
             self._array("contacts/names", np.array(c.contacts.names, dtype=object))
             self._array(
@@ -108,8 +119,8 @@ class Recorder:
             log.declare("contacts/track", contact=len(c.contacts))
         log.attrs["sonar_range_m"] = c.sonar.settings.range_m
         log.attrs["sonar_fov_rad"] = c.sonar.settings.fov_rad
-        log.attrs["vehicle"] = c.vehicle.label
-        if not c.navigator.ideal:
+        log.attrs["vehicle"] = vehicle_label
+        if self._navigation:
             log.declare("navigation", axis=3, filter_state_index=N_STATE)
 
     # -- per event ----------------------------------------------------------------------------
@@ -120,8 +131,8 @@ class Recorder:
         """Buffer one chunk of base steps; rows reach the log in blocks (see :meth:`flush`)."""
         self._rows.append((t, X, np.broadcast_to(command, (len(t), 3)).copy(), cross, keel))
         self._n_rows += len(t)
-        if len(self.s.contacts):
-            pos = self.s.contacts.positions_en(float(t[-1]))
+        if len(self.world.contacts):
+            pos = self.world.contacts.positions_en(float(t[-1]))
             self.log.append("contacts/track", t=t[-1], east=pos[None, :, 0], north=pos[None, :, 1])
         if self._n_rows >= 500:
             self.flush()
@@ -255,12 +266,14 @@ class Recorder:
             self.log.append(
                 "sonar/detections", t=np.full(len(cells), t), ix=cells[:, 0], iy=cells[:, 1]
             )
-        self.log.append(
-            "environment/current", t=t, north=self.s.current_ned[0], east=self.s.current_ned[1]
-        )
+        cur = self.world.current_ned
+        self.log.append("environment/current", t=t, north=cur[0], east=cur[1])
 
     def navigation(self, t: float, x_true, est, true_filter_state) -> None:
-        """Estimate beside truth, the filter's state and covariance diagonal (EKF runs)."""
+        """Estimate beside truth, the filter's state and covariance diagonal (runs with a
+        navigation filter; nothing otherwise)."""
+        if not self._navigation:
+            return
         s = est.state
         self.log.append(
             "navigation",

@@ -7,6 +7,7 @@ same origin, so ``north = y``, ``east = x``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,119 +18,93 @@ from mtvsim.core.errors import InputError
 from mtvsim.core.units import mps_to_knots
 from mtvsim.io.mission import VEHICLE_MODELS, check_against_map, resolve_geographic
 from mtvsim.io.yamlfile import YamlError, check_yaml_file
-from mtvsim.planning import HeadingLattice, shore_cost_factor
+from mtvsim.planning import shore_cost_factor
 from mtvsim.planning.lattice import turn_radius_m
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
-from mtvsim.sensing.navigator import Navigator
+from mtvsim.sensing.navigator import ESTIMATORS, EkfNavigator, IdealNavigator, Navigator
+from mtvsim.sensing.navsensors import BASE_STEP_S, load_navsensor_settings
 from mtvsim.sensing.sonar import Sonar, SonarSettings, SonarTruth
 from mtvsim.sensing.tracking import Tracker
 from mtvsim.sim.legs import Leg
+from mtvsim.sim.onboard import Onboard
 from mtvsim.sim.scheduler import Schedule
-from mtvsim.sim.tma import TMA, build_tma
+from mtvsim.sim.tma import build_tma
+from mtvsim.sim.world import World
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
 
 __all__ = [
-    "Stack",
-    "build_stack",
+    "Run",
+    "RunSettings",
+    "build_run",
     "current_field",
     "load_checked_vehicle",
+    "make_navigator",
     "mpc_problems",
     "mpc_settings",
     "speed_problems",
 ]
 
 
-@dataclass
-class Stack:
-    """Everything one run needs, built from the mission.
+@dataclass(frozen=True)
+class RunSettings:
+    """The run's settings in SI (neither truth nor autonomy).
 
     Attributes
     ----------
-    grid : BathymetryGrid
-        The a-priori map the planner starts from.
-    truth_depth : ndarray[ny, nx]
-        True depths [m] (the truth grid plus uncharted shoals); grounding is judged on it.
-    contacts : ContactSet
-        Moving contacts (truth).
-    current_ned : ndarray[3]
-        True uniform current (north, east, down) [m/s].
-    vehicle : Vehicle
-        Plant + actuators + autopilot.
-    initial_state : ndarray[nx]
-        Trimmed start state.
     legs : list of Leg
         The legs in SI.
     schedule : Schedule
         Base step and task rates.
     depth_m, keel_clearance_m, min_depth_m : float
         Operating depth, keel clearance and the planner's minimum depth [m].
-    cost_factor : ndarray[ny, nx]
-        Lattice cost factor from the shore penalty (all ones without it).
-    algorithm : str
-        Planner algorithm name.
-    sonar, sonar_truth, belief, tracker, strategy
-        Perception and re-planning strategy.
-    mpc : LaguerreMPC
-        The MPC, with its predictor.
-    mpc_current_ned : ndarray[3]
-        The current the MPC assumes (measured, given, or zeros when left out).
-    current_model : str
-        ``measured`` | ``none`` | ``given``.
-    navigator : Navigator
-        ``ideal`` pass-through or the EKF.
-    rng_sonar : numpy.random.Generator
-        Random stream of the sonar (detections, false alarms).
-    tma : mtvsim.sim.tma.TMA or None
-        Passive bearings, bearings-only estimates and the TMA policy (None: passive sonar off).
     start_en_heading : tuple
         Start (east [m], north [m], heading [rad]).
+    time_limit_s : float
+        The run fails when it reaches this simulated time [s].
     no_path_patience_s : float
         How long a re-plan may find no path before the run fails [s].
     """
 
-    grid: BathymetryGrid
-    truth_depth: np.ndarray
-    contacts: ContactSet
-    current_ned: np.ndarray
-    vehicle: Vehicle
-    initial_state: np.ndarray
     legs: list[Leg]
     schedule: Schedule
     depth_m: float
     keel_clearance_m: float
     min_depth_m: float
-    cost_factor: np.ndarray
-    algorithm: str
-    sonar: Sonar
-    sonar_truth: SonarTruth
-    belief: BeliefMap
-    tracker: Tracker
-    strategy: ReplanStrategy
-    mpc: LaguerreMPC
-    mpc_current_ned: np.ndarray
-    current_model: str
-    navigator: Navigator
-    rng_sonar: np.random.Generator
     start_en_heading: tuple[float, float, float]
-    tma: TMA | None = None
+    time_limit_s: float
     no_path_patience_s: float = 300.0
-    confirmation: DetectionConfirmation | None = None
-    """M-of-N confirmation of sonar reports before the tracker and belief see them."""
-    current_field: Any = None
-    """A non-uniform :class:`~mtvsim.world.current.CurrentField` (``current.model: tidal`` or
-    ``gridded``), evaluated at the vehicle every base step; None for a uniform current
-    (``current_ned``)."""
 
-    def lattice(self, leg: Leg | None = None) -> HeadingLattice:
-        """A lattice over the current belief (for a new leg's or an alternate planner), built
-        for the leg's turn radius (``Leg.turn_radius_m``; none given = the paper's lattice)."""
-        radius = 0.0 if leg is None else leg.turn_radius_m
-        return HeadingLattice(
-            self.belief.traversable, self.grid.cell_m, self.cost_factor, turn_radius_m=radius
-        )
+
+@dataclass
+class Run:
+    """Everything one run needs, built from the mission, in three parts and the plant.
+
+    Attributes
+    ----------
+    world : World
+        The truth (true depths, contacts, current, the sonar's truth).
+    onboard : Onboard
+        The vehicle's autonomy (chart, belief, tracker, strategy, MPC, TMA).
+    navigator : Navigator
+        Simulated navigation sensors and the filter (:class:`IdealNavigator` or
+        :class:`EkfNavigator`): the truth goes in, the estimate the pilot uses comes out.
+    vehicle : Vehicle
+        Plant + actuators + autopilot.
+    initial_state : ndarray[nx]
+        Trimmed start state (truth).
+    settings : RunSettings
+        Legs, schedule, depths, limits.
+    """
+
+    world: World
+    onboard: Onboard
+    navigator: Navigator
+    vehicle: Vehicle
+    initial_state: np.ndarray
+    settings: RunSettings
 
 
 # The components' names for the mission's keys, so that their messages name the file's.
@@ -265,7 +240,7 @@ def _legs(mission, grid: BathymetryGrid, yaw_rate_max_rad_s: float) -> list[Leg]
     return legs
 
 
-def build_stack(mission, seed: int) -> Stack:
+def build_run(mission, seed: int) -> Run:
     """Build every component of a run; bad input raises InputError naming the field.
 
     Random streams: ``SeedSequence(seed)`` is spawned into independent children for the
@@ -273,12 +248,12 @@ def build_stack(mission, seed: int) -> Stack:
     ``mtvsim validate`` calls this too, so that it refuses exactly what a run refuses.
     """
     try:
-        return _build_stack(mission, seed)
+        return _build_run(mission, seed)
     except InputError as exc:
         raise _file_keys(exc) from None
 
 
-def _build_stack(mission, seed: int) -> Stack:
+def _build_run(mission, seed: int) -> Run:
     grid = load_bathymetry(mission.bathymetry)
     truth_grid = load_bathymetry(mission.true_bathymetry) if mission.true_bathymetry else None
     if truth_grid is not None and truth_grid.shape != grid.shape:
@@ -293,8 +268,8 @@ def _build_stack(mission, seed: int) -> Stack:
             problems[0] + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else "")
         )
     # Contacts move in the world's water: one at a course and speed stops at the shore.
-    world = truth_grid if truth_grid is not None else grid
-    contacts = ContactSet.from_specs(mission.contacts, world.depth_m, world.cell_m)
+    water = truth_grid if truth_grid is not None else grid
+    contacts = ContactSet.from_specs(mission.contacts, water.depth_m, water.cell_m)
     problem = _contact_on_start(mission, contacts)
     if problem:
         raise InputError(problem)
@@ -351,22 +326,48 @@ def _build_stack(mission, seed: int) -> Stack:
     mpc_current = {"measured": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned
     )
-    return Stack(
-        grid=grid,
-        truth_depth=np.asarray(sonar_truth.depth_m, dtype=float),
+    legs = _legs(mission, grid, mpc_cfg.yaw_rate_max_rad_s)
+    # Built in the order the components check their settings, so that a mission with two
+    # bad sections is told about the same one first as before.
+    onboard = _onboard(mission, grid, prior, vehicle, mpc_cfg, predictor)
+    onboard.mpc_current_ned = np.asarray(mpc_current, dtype=float)
+    navigator = make_navigator(
+        mission.navigation,
+        np.random.default_rng(children[1]),
+        base_step_s=mission.base_step_s,
+        state_index=IX,
+    )
+    onboard.tma = build_tma(mission, seed)
+    world = World(
+        depth_m=np.asarray(sonar_truth.depth_m, dtype=float),
+        cell_m=grid.cell_m,
         contacts=contacts,
         current_ned=np.asarray(current, dtype=float),
-        vehicle=vehicle,
-        initial_state=x0,
-        legs=_legs(mission, grid, mpc_cfg.yaw_rate_max_rad_s),
+        sonar=sonar,
+        sonar_truth=sonar_truth,
+        rng_sonar=np.random.default_rng(children[0]),
+        current_field=field,
+    )
+    settings = RunSettings(
+        legs=legs,
         schedule=schedule,
         depth_m=v.depth_m,
         keel_clearance_m=v.keel_clearance_m,
         min_depth_m=p.min_depth_m,
+        start_en_heading=(start.east_m, start.north_m, start.heading_rad),
+        time_limit_s=mission.time_limit_s,
+    )
+    return Run(world, onboard, navigator, vehicle, x0, settings)
+
+
+def _onboard(mission, grid: BathymetryGrid, prior, vehicle: Vehicle, mpc_cfg, predictor) -> Onboard:
+    """The autonomy's components (the MPC's assumed current and the TMA are set after)."""
+    p, s = mission.planner, mission.sonar
+    speed0 = mission.leg_speed_mps(0)
+    return Onboard(
+        chart=grid,
         cost_factor=shore_cost_factor(grid.depth_m, p.min_depth_m, p.shore_penalty),
         algorithm=p.algorithm,
-        sonar=sonar,
-        sonar_truth=sonar_truth,
         belief=BeliefMap(prior, grid.cell_m, margin_m=s.inflate_m),
         confirmation=DetectionConfirmation(prior.shape, *s.confirmation),
         tracker=Tracker(grid.cell_m, prior),
@@ -381,19 +382,69 @@ def _build_stack(mission, seed: int) -> Stack:
             )
         ),
         mpc=LaguerreMPC(mpc_cfg, predictor),
-        mpc_current_ned=np.asarray(mpc_current, dtype=float),
-        current_model=cm,
-        navigator=Navigator(
-            mission.navigation,
-            np.random.default_rng(children[1]),
-            base_step_s=mission.base_step_s,
-            state_index=IX,
-        ),
-        rng_sonar=np.random.default_rng(children[0]),
-        start_en_heading=(start.east_m, start.north_m, start.heading_rad),
-        tma=build_tma(mission, seed),
-        current_field=field,
+        mpc_current_ned=np.zeros(3),
+        current_model=mission.mpc.current_model,
     )
+
+
+def make_navigator(
+    section: Any,
+    rng: np.random.Generator,
+    *,
+    base_step_s: float = BASE_STEP_S,
+    state_index: Any = None,
+    velocity_relative: bool = False,
+) -> Navigator:
+    """The navigator for a mission's ``navigation`` section (file keys → SI settings).
+
+    Parameters
+    ----------
+    section : NavigationSettings, mapping or None
+        ``estimator`` (``ideal`` | ``ekf``) and optional ``ins``, ``dvl``, ``depth``, ``gps``,
+        ``filter`` overrides of the bundled figures (SI). None means ``ideal``.
+    rng : numpy.random.Generator
+        The navigation sensors' random stream.
+    base_step_s, state_index, velocity_relative
+        As for :class:`~mtvsim.sensing.navigator.Navigator`.
+
+    Raises
+    ------
+    InputError
+        A bad ``navigation`` setting, naming the field. The sensor figures are checked for
+        ``ideal`` too (a run refuses the same sections whichever estimator it uses).
+    """
+    estimator, over = _navigation_overrides(section)
+    sensors = load_navsensor_settings(over, base_step_s=float(base_step_s))
+    frame = {
+        "base_step_s": base_step_s,
+        "state_index": state_index,
+        "velocity_relative": velocity_relative,
+    }
+    if estimator == "ideal":
+        return IdealNavigator(**frame)
+    return EkfNavigator(sensors, rng, **frame)
+
+
+_SENSOR_SECTIONS = ("ins", "dvl", "depth", "gps", "filter")
+
+
+def _navigation_overrides(section: Any) -> tuple[str, dict[str, Any]]:
+    """``(estimator, sensor overrides)`` from a mission section, a mapping or None."""
+    if section is None:
+        return "ideal", {}
+    if isinstance(section, Mapping):
+        data = dict(section)
+    elif hasattr(section, "model_dump"):
+        data = section.model_dump()
+    else:
+        keys = ("estimator", *_SENSOR_SECTIONS)
+        data = {k: getattr(section, k) for k in keys if hasattr(section, k)}
+    estimator = data.pop("estimator", "ideal")
+    if estimator not in ESTIMATORS:
+        raise InputError(
+            f"navigation.estimator: {estimator!r} is not allowed; use one of ideal, ekf"
+        )
+    return estimator, {k: v for k, v in data.items() if k in _SENSOR_SECTIONS and v}
 
 
 def load_checked_vehicle(model: str):

@@ -10,7 +10,9 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-__all__ = ["LegResult", "RunSummary"]
+import numpy as np
+
+__all__ = ["LegResult", "RunSummary", "TrackStats"]
 
 
 @dataclass
@@ -125,3 +127,90 @@ def _finite(v: Any) -> Any:
     if isinstance(v, list):
         return [_finite(x) for x in v]
     return v
+
+
+FLIP_FRACTION = 1.2
+"""A change of MPC command by more than this × the yaw-rate limit, with a change of sign, is a
+bound-to-bound flip (summary ``mpc_command_flips``)."""
+
+FIN_STOP_TOLERANCE_RAD = float(np.radians(0.05))
+"""A fin within this of its mechanical stop [rad] counts as saturated."""
+
+
+class TrackStats:
+    """Running figures of a run for its summary, fed chunk by chunk (vectorized): path
+    length, cross-track error, water under the keel, contact separation, MPC command flips
+    and fin saturation. Map frame (east, north) [m]."""
+
+    def __init__(self) -> None:
+        self.path_length = 0.0
+        self._sq = 0.0
+        self._n = 0
+        self.max_cross = 0.0  # largest distance from the reference [m]
+        self.min_keel = float("inf")
+        self.min_sep: float | None = None
+        self._last: tuple[float, float] | None = None
+        self._ref_pts: np.ndarray | None = None
+        self._ref = None
+        self.flips = 0
+        self._last_cmd: float | None = None
+        self._fin_steps = 0
+        self._fin_saturated = 0
+
+    def command(self, yaw_rate_cmd: float, limit_rad_s: float) -> None:
+        """Count a bound-to-bound flip: this MPC command and the last one [rad/s] of opposite
+        sign, differing by more than 1.2 × the yaw-rate limit [rad/s]."""
+        last, self._last_cmd = self._last_cmd, float(yaw_rate_cmd)
+        if last is not None and last * yaw_rate_cmd < 0:
+            self.flips += int(abs(yaw_rate_cmd - last) > FLIP_FRACTION * limit_rad_s)
+
+    def fins(self, fins_rad: np.ndarray, max_angle_rad: float) -> None:
+        """Count the base steps (rows of ``fins_rad`` [rad]) with any fin at its stop."""
+        at_stop = np.abs(fins_rad) >= max_angle_rad - FIN_STOP_TOLERANCE_RAD
+        self._fin_steps += fins_rad.shape[0]
+        self._fin_saturated += int(np.count_nonzero(at_stop.any(axis=1)))
+
+    @property
+    def fin_saturation_fraction(self) -> float:
+        return self._fin_saturated / self._fin_steps if self._fin_steps else 0.0
+
+    def set_reference(self, traj) -> None:
+        """Sample the current reference every ~10 m (chords within 0.2 m of the curve for the
+        lattice's 65 m turning radius) so cross-track distances are vectorized."""
+        if traj is self._ref:
+            return
+        self._ref = traj
+        s = np.linspace(0.0, traj.length_m, max(16, int(traj.length_m / 10.0)))
+        self._ref_pts = np.asarray(traj.point_at(s), dtype=float)
+
+    def cross_track(self, east, north) -> np.ndarray:
+        """Distance from each position to the reference curve [m] (NaN before the first)."""
+        if self._ref_pts is None:
+            return np.full(len(east), np.nan)
+        a, b = self._ref_pts[:-1], self._ref_pts[1:]
+        ab = b - a
+        p = np.stack([east, north], axis=1)[:, None, :]
+        w = np.clip(
+            np.einsum("ijk,jk->ij", p - a, ab) / np.maximum(np.sum(ab * ab, 1), 1e-12), 0.0, 1.0
+        )
+        closest = a + w[..., None] * ab
+        return np.min(np.linalg.norm(p - closest, axis=2), axis=1)
+
+    def add(self, east, north, cross, keel, sep) -> None:
+        pe = east if self._last is None else np.concatenate([[self._last[0]], east])
+        pn = north if self._last is None else np.concatenate([[self._last[1]], north])
+        self.path_length += float(np.sum(np.hypot(np.diff(pe), np.diff(pn))))
+        self._last = (float(east[-1]), float(north[-1]))
+        ok = np.isfinite(cross)
+        self._sq += float(np.sum(cross[ok] ** 2))
+        self._n += int(np.count_nonzero(ok))
+        if ok.any():
+            self.max_cross = max(self.max_cross, float(np.max(cross[ok])))
+        self.min_keel = min(self.min_keel, float(np.min(keel)))
+        if sep is not None:
+            s = float(np.min(sep))
+            self.min_sep = s if self.min_sep is None else min(self.min_sep, s)
+
+    @property
+    def cross_track_rms(self) -> float:
+        return float(np.sqrt(self._sq / self._n)) if self._n else 0.0

@@ -387,14 +387,7 @@ def _onboard(mission, grid: BathymetryGrid, prior, vehicle: Vehicle, mpc_cfg, pr
     )
 
 
-def make_navigator(
-    section: Any,
-    rng: np.random.Generator,
-    *,
-    base_step_s: float = BASE_STEP_S,
-    state_index: Any = None,
-    velocity_relative: bool = False,
-) -> Navigator:
+def make_navigator(section: Any, rng: np.random.Generator, **frame: Any) -> Navigator:
     """The navigator for a mission's ``navigation`` section (file keys → SI settings).
 
     Parameters
@@ -404,8 +397,9 @@ def make_navigator(
         ``filter`` overrides of the bundled figures (SI). None means ``ideal``.
     rng : numpy.random.Generator
         The navigation sensors' random stream.
-    base_step_s, state_index, velocity_relative
-        As for :class:`~mtvsim.sensing.navigator.Navigator`.
+    **frame
+        ``base_step_s`` [s], ``state_index``, ``velocity_relative``: as for
+        :class:`~mtvsim.sensing.navigator.Navigator`.
 
     Raises
     ------
@@ -414,12 +408,8 @@ def make_navigator(
         ``ideal`` too (a run refuses the same sections whichever estimator it uses).
     """
     estimator, over = _navigation_overrides(section)
-    sensors = load_navsensor_settings(over, base_step_s=float(base_step_s))
-    frame = {
-        "base_step_s": base_step_s,
-        "state_index": state_index,
-        "velocity_relative": velocity_relative,
-    }
+    base_step_s = float(frame.get("base_step_s", BASE_STEP_S))
+    sensors = load_navsensor_settings(over, base_step_s=base_step_s)
     if estimator == "ideal":
         return IdealNavigator(**frame)
     return EkfNavigator(sensors, rng, **frame)

@@ -135,9 +135,7 @@ def _reachable(root, stop=()) -> list[object]:
 
 def _truth_found(objs, world: World, x_true: np.ndarray) -> list[str]:
     arrays = {id(world.depth_m), id(world.sonar_truth.depth_m), id(x_true)}
-    return [
-        type(o).__name__ for o in objs if isinstance(o, TRUTH_TYPES) or id(o) in arrays
-    ]
+    return [type(o).__name__ for o in objs if isinstance(o, TRUTH_TYPES) or id(o) in arrays]
 
 
 @pytest.fixture(scope="module")
@@ -157,6 +155,7 @@ def flown(tmp_path_factory):
     return loop, summary
 
 
+@pytest.mark.slow
 def test_the_walker_finds_the_truth_where_it_is(flown):
     loop, _ = flown
     holder = types.SimpleNamespace(inner=[{"w": types.SimpleNamespace(world=loop.world)}])
@@ -168,6 +167,7 @@ def test_the_walker_finds_the_truth_where_it_is(flown):
     assert "World" in _truth_found(found, loop.world, loop.x)
 
 
+@pytest.mark.slow
 def test_nothing_reachable_from_the_pilot_is_the_truth(flown):
     loop, summary = flown
     assert summary.sim_time_s >= 290.0  # it flew: plans, scans, MPC steps and estimates

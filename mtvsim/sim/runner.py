@@ -274,14 +274,11 @@ class _Loop:
     # -- vehicle ------------------------------------------------------------------------------
     def _advance(self, n: int) -> bool:
         """Simulate ``n`` base steps; True when the last leg was reached."""
-        w = self.world
+        w, cmd, offset = self.world, self.pilot.command, self.pilot.est.offset
         if w.current_field is None:
-            X = self.vehicle.simulate(
-                self.x, self.pilot.command, w.current_ned, self.dt, n,
-                sensed_offset=self.pilot.est.offset,
-            )  # fmt: skip
+            X = self.vehicle.simulate(self.x, cmd, w.current_ned, self.dt, n, sensed_offset=offset)
         else:
-            X = self._simulate_in_field(n)
+            X = self._simulate_in_field(n, cmd, offset)
         t0 = self.t
         self.step += n
         t = t0 + self.dt * np.arange(1, n + 1)
@@ -290,7 +287,7 @@ class _Loop:
         keel, on_map = _keel(depth, X[:, IX.down], self.settings.keel_clearance_m)
         sep = w.separations(t, east, north)
         cross = self.stats.cross_track(east, north)
-        self.rec.vehicle(t, X, self.pilot.command, cross, keel)
+        self.rec.vehicle(t, X, cmd, cross, keel)
         self.stats.add(east, north, cross, keel, sep)
         self.stats.fins(X[:, IX.fins], self.vehicle.params.fins.max_angle_rad)
         self.x = X[-1].copy()
@@ -300,15 +297,13 @@ class _Loop:
         self._safety(t, X, keel, on_map, sep)
         return self._arrival(X)
 
-    def _simulate_in_field(self, n: int) -> np.ndarray:
+    def _simulate_in_field(self, n: int, cmd: np.ndarray, offset: np.ndarray) -> np.ndarray:
         """``n`` base steps, the field evaluated at the vehicle before each (held over it)."""
-        x, offset = self.x, self.pilot.est.offset
+        x = self.x
         X = np.empty((n, x.shape[0]))
         for k in range(n):
             c = self.world.current_at(self.t + k * self.dt, x)
-            x = self.vehicle.simulate(x, self.pilot.command, c, self.dt, 1, sensed_offset=offset)[
-                -1
-            ]
+            x = self.vehicle.simulate(x, cmd, c, self.dt, 1, sensed_offset=offset)[-1]
             X[k] = x
         return X
 

@@ -20,9 +20,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from mtvsim.control import MPCEnvironment
+from mtvsim.control import MPCEnvironment, MPCResult
 from mtvsim.core.angles import heading_to_index
-from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
+from mtvsim.guidance import (
+    N_CONTROL_POINTS,
+    BlendedReference,
+    ReferenceTrajectory,
+    SplineGuidance,
+    reference_samples,
+)
 from mtvsim.planning import make_planner
 from mtvsim.planning.lattice import DX, DY
 from mtvsim.sensing.navigator import NavEstimate
@@ -55,14 +61,14 @@ class Steering:
         The reference samples (east, north) [m] over the horizon.
     heading_ref : float
         The reference heading at the vehicle [rad].
-    reference : BSpline
+    reference : ReferenceTrajectory or BlendedReference
         The guidance curve the samples come from.
     """
 
-    result: object
+    result: MPCResult
     y_ref: np.ndarray
     heading_ref: float
-    reference: object
+    reference: ReferenceTrajectory | BlendedReference
 
 
 class Journal:

@@ -40,7 +40,7 @@ _COMMANDS: dict[str, tuple[str, str, str]] = {
         "export",
         "Write a run's tracks as CSV, GeoJSON or KML.",
     ),
-    "info": ("mtvsim.cli.run", "info", "Summarize a run log: status, summary, plans, datasets."),
+    "info": ("mtvsim.cli.info", "info", "Summarize a run log: status, summary, plans, datasets."),
     "maneuver": ("mtvsim.cli.maneuver", "maneuver", "Standard manoeuvring trials of a vehicle."),
     "plan": ("mtvsim.cli.plan", "plan", "Plan one path on the 8-heading lattice."),
     "plot": ("mtvsim.cli.plot", "plot", "Draw the figures of a run log."),

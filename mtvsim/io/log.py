@@ -52,7 +52,7 @@ import numpy as np
 
 from mtvsim import __version__
 from mtvsim.core.errors import InputError, RunFailed
-from mtvsim.io.log_tables import DIMENSIONS, MISSION_TABLES
+from mtvsim.io.log_tables import DIMENSIONS, LOG_TABLES
 
 __all__ = [
     "KINDS",
@@ -507,14 +507,15 @@ class LogWriter:
         dtypes = {k: (_STR if v is str else v) for k, v in (dtypes or {}).items()}
         self._tables[group] = _Table(g, columns, frame, nondeterministic, dtypes, dims)
 
-    def declare(self, group: str, **widths: int) -> None:
-        """Declare the mission-log table ``group`` as :data:`MISSION_TABLES` describes it.
+    def declare(self, group: str, *, eager: bool = True, **widths: int) -> None:
+        """Declare the mission-log table ``group`` as :data:`LOG_TABLES` describes it.
 
         ``widths`` gives the size of each second dimension its 2-D columns use (``sample=120``);
         the table's datasets are then created at once, empty, so that even a table that never
-        gets a row (or a log cut short) has every declared column.
+        gets a row (or a log cut short) has every declared column. ``eager=False`` (the
+        optional TMA tables) creates them with the first row instead.
         """
-        cols = MISSION_TABLES[group]
+        cols = LOG_TABLES[group]
         missing = {c.dim for c in cols.values() if c.dim is not None} - set(widths)
         if missing:
             raise ValueError(f"log table {group!r}: give the width of {sorted(missing)}")
@@ -526,6 +527,8 @@ class LogWriter:
             dtypes={name: c.dtype for name, c in cols.items() if c.dtype is not np.float64},
             dims={name: c.dim for name, c in cols.items() if c.dim is not None},
         )
+        if not eager:
+            return
         table = self._tables[group]
         empty = {
             name: np.zeros(
@@ -751,19 +754,23 @@ class LogReader:
         """True if a group or dataset exists at ``path``."""
         return path in self._file
 
-    def table(self, group: str) -> dict[str, np.ndarray]:
-        """All columns of a table as arrays (text columns as ``str`` arrays).
+    def table(self, group: str, columns: Iterable[str] | None = None) -> dict[str, np.ndarray]:
+        """The columns of a table as arrays (text columns as ``str`` arrays).
 
-        A table's columns have equal length on disk after a clean finish; in the log of a
-        killed run they are cut to the shortest, so every row returned is whole.
+        ``columns`` names the ones to read (default all). A table's columns have equal length
+        on disk after a clean finish; in the log of a killed run they are cut to the shortest
+        column of the table, so every row returned is whole.
         """
         g = self._file[group]
-        out = {}
-        for name, ds in g.items():
-            if isinstance(ds, h5py.Dataset) and not _is_index_scale(ds, name):
-                out[name] = _read(ds)
-        if "t" in out:
-            n = min(len(a) for a in out.values())
+        wanted = None if columns is None else set(columns)
+        sets = {
+            name: ds
+            for name, ds in g.items()
+            if isinstance(ds, h5py.Dataset) and not _is_index_scale(ds, name)
+        }
+        out = {name: _read(ds) for name, ds in sets.items() if wanted is None or name in wanted}
+        if "t" in sets:
+            n = min(ds.shape[0] for ds in sets.values())
             out = {k: v[:n] for k, v in out.items()}
         return out
 

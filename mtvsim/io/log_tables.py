@@ -21,12 +21,22 @@ import numpy as np
 
 __all__ = [
     "DIMENSIONS",
+    "LOG_TABLES",
     "MISSION_ARRAYS",
     "MISSION_TABLES",
+    "PLAN_KINDS",
+    "TMA_TABLES",
     "ArraySpec",
     "Column",
     "array_spec",
 ]
+
+PLAN_KINDS = ("initial", "replan", "alternate", "final", "periodic")
+"""The ``kind`` of a row of ``/planner/plans`` (and of a ``plan:<kind>`` event): one
+``initial`` per leg, ``replan`` when a detection blocks the path, ``alternate`` behind a
+contact that blocks it again, ``final`` from there to the goal, and ``periodic`` for the
+planner's re-plans at its rate from the vehicle's current state. The run summary counts
+plans per kind in this order; figures and tables style them by it."""
 
 
 @dataclass(frozen=True)
@@ -223,3 +233,47 @@ def array_spec(path: str) -> ArraySpec:
         if "*" in pattern and fnmatch.fnmatchcase(path, pattern):
             return spec
     raise KeyError(f"{path}: not a declared dataset of a mission log (mtvsim.io.log_tables)")
+
+
+_COV = {f"cov_{i}{j}": Column("SI") for i in range(4) for j in range(i, 4)}
+
+TMA_TABLES: dict[str, dict[str, Column]] = {
+    "passive/bearings": {
+        "t": Column("s"),
+        "contact": Column("", dtype=str),
+        "own_east": Column("m", _MAP),
+        "own_north": Column("m", _MAP),
+        "bearing": Column("rad", "compass"),
+        "true_range": Column("m"),
+    },
+    "tma/estimates": {
+        "t": Column("s"),
+        "contact": Column("", dtype=str),
+        "east": Column("m", _MAP),
+        "north": Column("m", _MAP),
+        "v_east": Column("m/s", _MAP),
+        "v_north": Column("m/s", _MAP),
+        "range": Column("m"),
+        "range_sigma": Column("m"),
+        "true_range": Column("m"),
+        "n_bearings": Column(""),
+        **_COV,
+    },
+    "tma/legs": {
+        "t": Column("s"),
+        "contact": Column("", dtype=str),
+        "side": Column("", dtype=str),
+        "course": Column("rad", "compass"),
+        "duration": Column("s"),
+        "point_east": Column("m", _MAP),
+        "point_north": Column("m", _MAP),
+        "added_distance": Column("m"),
+        "clearance": Column("m"),
+    },
+}
+"""The passive sonar's and target motion analysis's tables (runs with a passive sonar only):
+every bearing heard, each contact's estimate (state east, north, v_east, v_north and the upper
+triangle of its covariance ``cov_ij``) after each listen, and each TMA leg ordered."""
+
+LOG_TABLES: dict[str, dict[str, Column]] = {**MISSION_TABLES, **TMA_TABLES}
+"""Every table a mission log may hold: the ones every run writes and the optional ones."""

@@ -42,6 +42,7 @@ import numpy as np
 
 from mtvsim.core.errors import InputError
 from mtvsim.io.log import LogReader
+from mtvsim.io.log_read import read_contact_tracks, read_map, read_planner_rows, read_vehicle
 
 __all__ = [
     "EXTRAS",
@@ -130,6 +131,86 @@ def _compass_deg(yaw_rad: np.ndarray) -> np.ndarray:
     return np.mod(np.degrees(yaw_rad), 360.0)
 
 
+def _vehicle(log: LogReader, every_s: float) -> list[Track]:
+    v = read_vehicle(log)
+    if v is None or len(v) == 0:
+        raise InputError(f"{log.path}: the log has no vehicle track (the run never started)")
+    k = _decimate(v.t, every_s)
+    return [
+        Track(
+            "true",
+            "vehicle",
+            v.t[k],
+            v.east[k],
+            v.north[k],
+            v.down[k],
+            v.speed[k],
+            _compass_deg(v.yaw[k]),
+        )
+    ]
+
+
+def _estimate(log: LogReader, every_s: float) -> list[Track]:
+    if not log.has("navigation/t"):
+        return []
+    nav = log.table("navigation", ("t", "east", "north", "down", "yaw"))
+    k = _decimate(nav["t"], every_s)
+    track = Track(
+        "estimate",
+        "estimate",
+        nav["t"][k],
+        nav["east"][k],
+        nav["north"][k],
+        nav["down"][k],
+        heading_deg=_compass_deg(nav["yaw"][k]),
+    )
+    return [track]
+
+
+def _plans(log: LogReader, every_s: float) -> list[Track]:
+    tracks = []
+    for row in read_planner_rows(log):
+        if row["same_as"] >= 0:
+            continue
+        _, wps = log.plan_arrays(row["plan"])
+        if len(wps) == 0:
+            continue
+        name = f"plan_{row['plan']:04d}"
+        t = np.full(len(wps), row["t_s"])
+        heading = np.degrees(wps[:, 2]) % 360.0
+        tracks.append(Track(name, "plan", t, wps[:, 0], wps[:, 1], heading_deg=heading))
+    return tracks
+
+
+def _contacts(log: LogReader, every_s: float) -> list[Track]:
+    c = read_contact_tracks(log)
+    if c is None:
+        return []
+    k = _decimate(c.t, every_s)
+    return [
+        Track(f"contact_{name}", "contact", c.t[k], c.east[k, j], c.north[k, j])
+        for j, name in enumerate(c.names)
+    ]
+
+
+def _detections(log: LogReader, every_s: float) -> list[Track]:
+    if not log.has("sonar/detections/t"):
+        return []
+    d = log.table("sonar/detections")
+    _, cell = read_map(log)
+    east, north = (d["ix"] + 0.5) * cell, (d["iy"] + 0.5) * cell
+    return [Track("detections", "detections", d["t"], east, north)]
+
+
+_EXTRA_READERS = {
+    "estimate": _estimate,
+    "plans": _plans,
+    "contacts": _contacts,
+    "detections": _detections,
+}
+"""Each extra of :data:`EXTRAS` → its reader (``[]`` when the log lacks it)."""
+
+
 def read_tracks(
     log: LogReader,
     to_geographic: ToGeographic | None = None,
@@ -159,74 +240,10 @@ def read_tracks(
     unknown = [e for e in extras if e not in EXTRAS]
     if unknown:
         raise InputError(f"--include: {unknown[0]!r} is not one of {', '.join(EXTRAS)}")
-    if not log.has("vehicle/t") or len(log.array("vehicle/t")) == 0:
-        raise InputError(f"{log.path}: the log has no vehicle track (the run never started)")
-    tracks: list[Track] = []
-    v = log.table("vehicle")
-    k = _decimate(v["t"], every_s)
-    tracks.append(
-        Track(
-            "true",
-            "vehicle",
-            v["t"][k],
-            v["east"][k],
-            v["north"][k],
-            v["down"][k],
-            np.hypot(v["u"][k], v["v"][k]),
-            _compass_deg(v["yaw"][k]),
-        )
-    )
-    if "estimate" in extras and log.has("navigation/t"):
-        nav = log.table("navigation")
-        k = _decimate(nav["t"], every_s)
-        tracks.append(
-            Track(
-                "estimate",
-                "estimate",
-                nav["t"][k],
-                nav["east"][k],
-                nav["north"][k],
-                nav["down"][k],
-                heading_deg=_compass_deg(nav["yaw"][k]),
-            )
-        )
-    if "plans" in extras and log.has("planner/plans/t"):
-        plans = log.table("planner/plans")
-        same = plans.get("same_as", np.full(len(plans["t"]), -1))
-        for i in np.flatnonzero(same < 0):
-            _, wps = log.plan_arrays(int(i))
-            if len(wps) == 0:
-                continue
-            tracks.append(
-                Track(
-                    f"plan_{int(i):04d}",
-                    "plan",
-                    np.full(len(wps), float(plans["t"][i])),
-                    wps[:, 0],
-                    wps[:, 1],
-                    heading_deg=np.degrees(wps[:, 2]) % 360.0,
-                )
-            )
-    if "contacts" in extras and log.has("contacts/track/t"):
-        names = [str(n) for n in log.array("contacts/names")]
-        c = log.table("contacts/track")
-        k = _decimate(c["t"], every_s)
-        east = np.asarray(c["east"]).reshape(len(c["t"]), -1)
-        north = np.asarray(c["north"]).reshape(len(c["t"]), -1)
-        for j, name in enumerate(names):
-            tracks.append(Track(f"contact_{name}", "contact", c["t"][k], east[k, j], north[k, j]))
-    if "detections" in extras and log.has("sonar/detections/t"):
-        d = log.table("sonar/detections")
-        cell = float(log.dataset_attrs("environment/bathymetry")["cell_m"])
-        tracks.append(
-            Track(
-                "detections",
-                "detections",
-                d["t"],
-                (d["ix"] + 0.5) * cell,
-                (d["iy"] + 0.5) * cell,
-            )
-        )
+    tracks = _vehicle(log, every_s)
+    for name in EXTRAS:  # in a fixed order, whatever the order asked
+        if name in extras:
+            tracks += _EXTRA_READERS[name](log, every_s)
     if to_geographic is not None:
         for tr in tracks:
             if len(tr):

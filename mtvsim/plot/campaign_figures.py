@@ -2,7 +2,7 @@
 
 Frame: map frame, metres east (x) and north (y) of the grid's south-west corner. The figures
 take the campaign index rows (text values, as :func:`mtvsim.sim.campaign.read_index` gives
-them) and read run logs through :mod:`mtvsim.io.log` only.
+them) and read run logs through :mod:`mtvsim.io.log_read` only (``Track``, ``read_tracks``).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
-from mtvsim.core.errors import InputError
-from mtvsim.io.log import open_log
+from mtvsim.io.log_read import RunTrack as Track
+from mtvsim.io.log_read import read_tracks
 from mtvsim.plot.bathymetry_map import draw_bathymetry
 from mtvsim.plot.tables import is_count, unit_of
 
@@ -166,84 +166,6 @@ def save_scatter(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-class Track:
-    """One run's ground track, map frame.
-
-    Attributes
-    ----------
-    run : int
-        Run index.
-    east, north : ndarray
-        Positions [m] east and north of the map's south-west corner.
-    ok : bool
-        True when the run completed.
-    contacts_east, contacts_north : ndarray or None
-        Contact positions ``[n, n_contacts]`` [m] over the run, when the log has them.
-    """
-
-    def __init__(
-        self,
-        run: int,
-        east: np.ndarray,
-        north: np.ndarray,
-        ok: bool,
-        contacts_east: np.ndarray | None = None,
-        contacts_north: np.ndarray | None = None,
-    ) -> None:
-        self.run = run
-        self.east = east
-        self.north = north
-        self.ok = ok
-        self.contacts_east = contacts_east
-        self.contacts_north = contacts_north
-
-
-def read_tracks(
-    rows: Sequence[dict[str, str]], campaign_dir: str | Path, *, every: int = 25
-) -> tuple[list[Track], tuple[np.ndarray, float] | None]:
-    """Every run's track from its log, and the map (depth ``[ny, nx]`` [m], cell [m]).
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        Index rows (``log`` is the log path relative to ``campaign_dir``).
-    campaign_dir : path
-        The campaign folder.
-    every : int
-        Keep every ``every``-th sample (1 s at the 25 Hz base rate for 25).
-
-    Logs that are missing or unreadable are skipped.
-    """
-    tracks: list[Track] = []
-    bathy = None
-    for r in rows:
-        path = Path(campaign_dir) / r.get("log", "")
-        if not r.get("log") or not path.is_file():
-            continue
-        try:
-            with open_log(path) as log:
-                if not log.has("vehicle/east"):
-                    continue
-                v = log.table("vehicle")
-                east = np.asarray(v["east"], dtype=float)
-                north = np.asarray(v["north"], dtype=float)
-                ce = cn = None
-                if log.has("contacts/track/east"):
-                    ce = np.asarray(log.array("contacts/track/east"), dtype=float)
-                    cn = np.asarray(log.array("contacts/track/north"), dtype=float)
-                    ce, cn = ce.reshape(ce.shape[0], -1), cn.reshape(cn.shape[0], -1)
-                if bathy is None and log.has("environment/bathymetry"):
-                    cell = float(log.dataset_attrs("environment/bathymetry")["cell_m"])
-                    bathy = (np.asarray(log.array("environment/bathymetry"), dtype=float), cell)
-        except (InputError, OSError, KeyError):
-            continue
-        keep = np.r_[0 : east.size : max(1, every), max(0, east.size - 1)]
-        keep = keep[keep < east.size]
-        ok = r.get("status") == "complete"
-        tracks.append(Track(int(r["run"]), east[keep], north[keep], ok, ce, cn))
-    return tracks, bathy
 
 
 def save_tracks(

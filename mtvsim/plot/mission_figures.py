@@ -12,7 +12,6 @@ arrival), the time series (:mod:`mtvsim.plot.run_timeseries`) and the planner's 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +24,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.patches import Rectangle
 
 from mtvsim.io.log import LogReader
+from mtvsim.io.log_read import read_summary as summary_from_log
 from mtvsim.plot.bathymetry_map import draw_bathymetry
 from mtvsim.plot.geo_axes import draw_geo_axes
 from mtvsim.plot.nav_figures import navigation_figures
@@ -59,6 +59,7 @@ __all__ = [
     "planner_table_figure",
     "save_animation",
     "save_run_figures",
+    "summary_from_log",
     "timeseries_figure",
 ]
 
@@ -294,9 +295,3 @@ def save_animation(log_path: str | Path, out_path: str | Path, **kwargs: Any) ->
     from mtvsim.plot.animation import save_animation as _save
 
     return _save(log_path, out_path, **kwargs)
-
-
-def summary_from_log(log: LogReader) -> dict[str, Any] | None:
-    """The run summary stored in the log (None for a log whose run never finished)."""
-    text = log.attrs.get("summary")
-    return json.loads(text) if text else None

@@ -1,8 +1,9 @@
 """Rows and numbers for the tables of ``run``, ``info``, ``plot`` and ``campaign-report``.
 
 Pure Python and numpy (no matplotlib, no rich): the CLI prints these rows, the planner
-figure draws them. Numbers are formatted once here so that no table shows ``-0.0``, and
-units come from the key's suffix (``_m``, ``_s``, ``_deg``, ``_knots`` ...).
+figure draws them (``planner_rows`` is :func:`mtvsim.io.log_read.read_planner_rows`).
+Numbers are formatted once here so that no table shows ``-0.0``, and units come from the
+key's suffix (``_m``, ``_s``, ``_deg``, ``_knots`` ...).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
+from mtvsim.io.log_read import read_planner_rows as planner_rows
 
 __all__ = [
     "axis_label",
@@ -85,34 +88,6 @@ def num(value: Any, decimals: int = 1, *, signed: bool = False, missing: str = "
     if re.fullmatch(r"[+-]?0(\.0*)?", text):
         text = text.lstrip("+-")
     return text
-
-
-def planner_rows(log: Any) -> list[dict[str, Any]]:
-    """The planner's Tab. 1-style rows of a run log: one dict per plan.
-
-    Keys: ``plan`` (index), ``t_s`` [s], ``kind``, ``leg``, ``states_considered``, ``ms``
-    (CPU [ms]), ``cost_m`` [m] (None: no path) and ``same_as`` (index of the plan whose path
-    a periodic re-plan found again, -1 for a new path).
-    """
-    if not log.has("planner/plans/t"):
-        return []
-    p = log.table("planner/plans")
-    rows = []
-    for i in range(len(p["t"])):
-        cost = float(p["cost"][i])
-        rows.append(
-            {
-                "plan": int(p["index"][i]),
-                "t_s": float(p["t"][i]),
-                "kind": str(p["kind"][i]),
-                "leg": int(p["leg"][i]),
-                "states_considered": int(p["expanded"][i]),
-                "ms": 1e3 * float(p["seconds"][i]),
-                "cost_m": None if np.isnan(cost) else cost,
-                "same_as": int(p["same_as"][i]) if "same_as" in p else -1,
-            }
-        )
-    return rows
 
 
 def group_plan_rows(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:

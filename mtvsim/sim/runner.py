@@ -26,6 +26,7 @@ from mtvsim.control import MPCEnvironment
 from mtvsim.core.angles import heading_to_index
 from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
 from mtvsim.io.log import LogWriter
+from mtvsim.io.log_tables import PLAN_KINDS
 from mtvsim.planning import make_planner
 from mtvsim.planning.lattice import DX, DY
 from mtvsim.sim.legs import Arrival, ArrivalJudge
@@ -36,12 +37,7 @@ from mtvsim.sim.summary import LegResult, RunSummary
 from mtvsim.sim.tma import TMALog
 from mtvsim.vehicle import IX, Vehicle
 
-__all__ = ["PLAN_KINDS", "Progress", "run_mission"]
-
-PLAN_KINDS = ("initial", "replan", "alternate", "final", "periodic")
-"""Kinds of plan in the log: one ``initial`` per leg, ``replan`` when a detection blocks the
-path, ``alternate`` behind a contact that blocks it again, ``final`` from there to the goal,
-and ``periodic`` for the planner's 0.1 Hz re-plans from the vehicle's current state."""
+__all__ = ["PLAN_KINDS", "Progress", "run_mission"]  # PLAN_KINDS: mtvsim.io.log_tables
 
 
 @dataclass(frozen=True)

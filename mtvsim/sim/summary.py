@@ -10,6 +10,8 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from mtvsim.io.log_tables import PLAN_KINDS
+
 __all__ = ["LegResult", "RunSummary"]
 
 
@@ -94,15 +96,7 @@ class RunSummary:
     max_plan_deviation_m: float = 0.0
     min_water_under_keel_m: float = math.inf
     min_contact_separation_m: float | None = None
-    replans: dict[str, int] = field(
-        default_factory=lambda: {
-            "initial": 0,
-            "replan": 0,
-            "alternate": 0,
-            "final": 0,
-            "periodic": 0,
-        }
-    )
+    replans: dict[str, int] = field(default_factory=lambda: dict.fromkeys(PLAN_KINDS, 0))
     planner_cpu_s: float = 0.0
     mpc_cpu_s: float = 0.0
     mpc_command_flips: int = 0

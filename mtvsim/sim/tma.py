@@ -419,54 +419,8 @@ class TMALog:
 
     def __init__(self, log) -> None:
         self.log = log
-        log.table(
-            "passive/bearings",
-            {
-                "t": "s",
-                "contact": "",
-                "own_east": "m",
-                "own_north": "m",
-                "bearing": "rad",
-                "true_range": "m",
-            },
-            frame={"own_east": "map", "own_north": "map", "bearing": "compass"},
-            dtypes={"contact": str},
-        )
-        cov = {f"cov_{i}{j}": "SI" for i in range(4) for j in range(i, 4)}
-        log.table(
-            "tma/estimates",
-            {
-                "t": "s",
-                "contact": "",
-                "east": "m",
-                "north": "m",
-                "v_east": "m/s",
-                "v_north": "m/s",
-                "range": "m",
-                "range_sigma": "m",
-                "true_range": "m",
-                "n_bearings": "",
-                **cov,
-            },
-            frame={"east": "map", "north": "map", "v_east": "map", "v_north": "map"},
-            dtypes={"contact": str},
-        )
-        log.table(
-            "tma/legs",
-            {
-                "t": "s",
-                "contact": "",
-                "side": "",
-                "course": "rad",
-                "duration": "s",
-                "point_east": "m",
-                "point_north": "m",
-                "added_distance": "m",
-                "clearance": "m",
-            },
-            frame={"course": "compass", "point_east": "map", "point_north": "map"},
-            dtypes={"contact": str, "side": str},
-        )
+        for group in ("passive/bearings", "tma/estimates", "tma/legs"):
+            log.declare(group, eager=False)  # declared in mtvsim.io.log_tables.TMA_TABLES
 
     def bearings(self, heard) -> None:
         """Append the bearings of one listen."""

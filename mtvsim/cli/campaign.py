@@ -1,7 +1,8 @@
 """``mtvsim campaign`` and ``mtvsim campaign-report``: Monte Carlo campaigns of a mission.
 
-The library (:mod:`mtvsim.sim.campaign`) runs the campaign and keeps the index; these commands
-show progress, print the distribution table and draw the report figures.
+The library (:mod:`mtvsim.sim.campaign`) runs the campaign, keeps the index and computes the
+statistics; these commands show progress, print the distribution table and draw the report
+figures.
 """
 
 from __future__ import annotations
@@ -26,11 +27,11 @@ from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED, InputError
 from mtvsim.sim.campaign import (
     NONDETERMINISTIC_COLUMNS,
     load_campaign,
-    metric_stats,
-    outcome_counts,
     read_index,
     read_manifest,
+    report_statistics,
     run_campaign,
+    run_statistics,
 )
 
 __all__ = ["campaign", "campaign_report", "stats_table"]
@@ -132,22 +133,18 @@ def campaign(
         if bar is not None:
             bar.stop()
     rows = result.rows
-    stats = metric_stats(rows, [*c.parameters, *c.metric_columns])
-    numeric = [s for s in stats if s["n"]]
-    outcomes = outcome_counts(rows)
+    doc = run_statistics(
+        c.name,
+        c.runs,
+        rows,
+        [*c.parameters, *c.metric_columns],
+        ran_now=len(result.ran),
+        wall_time_s=result.wall_time_s,
+        engine=result.engine,
+        interrupted=result.interrupted,
+    )
+    outcomes = doc["outcomes"]
     n_ok = outcomes.get("complete", 0)
-    doc = {
-        "campaign": c.name,
-        "runs": c.runs,
-        "recorded": len(rows),
-        "ran_now": len(result.ran),
-        "success_rate": n_ok / len(rows) if rows else None,
-        "outcomes": outcomes,
-        "stats": numeric,
-        "wall_time_s": result.wall_time_s,
-        "engine": result.engine,
-        "interrupted": result.interrupted,
-    }
     if as_json:
         click.echo(json.dumps(doc, indent=2))
     elif not quiet:
@@ -301,13 +298,7 @@ def campaign_report(
                     title=f"{manifest['campaign']}: {len(tracks)} tracks",
                 )
             )
-    stats = {
-        "campaign": manifest["campaign"],
-        "runs": manifest["runs"],
-        "recorded": len(rows),
-        "outcomes": outcome_counts(rows),
-        "stats": metric_stats(rows, [*params, *metrics]),
-    }
+    stats = report_statistics(manifest["campaign"], manifest["runs"], rows, [*params, *metrics])
     stats_path = out_dir / "stats.json"
     stats_path.write_text(json.dumps(stats, indent=2) + "\n", encoding="utf-8")
     written.append(stats_path)

@@ -104,6 +104,8 @@ def read_datasets(log: LogReader) -> dict[str, dict[str, Any]]:
 class VehicleTrack:
     """The true vehicle track of ``/vehicle`` (NED north/east are the map's, same origin).
 
+    One sample per base step; the arrays have equal length.
+
     Attributes
     ----------
     t : ndarray

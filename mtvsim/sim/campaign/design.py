@@ -29,6 +29,8 @@ __all__ = ["Campaign", "RunSpec"]
 class RunSpec:
     """One run's inputs.
 
+    They depend only on the campaign file and the run's index (see :meth:`Campaign.spec`).
+
     Attributes
     ----------
     index : int

@@ -340,6 +340,9 @@ def parse_campaign(
 ) -> Campaign:
     """Parse and validate campaign file text, and every mission it generates.
 
+    Each run's mission is drawn and validated here, so that no run starts before every run
+    is known to be a valid mission.
+
     Parameters
     ----------
     text : str

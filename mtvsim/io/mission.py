@@ -22,9 +22,7 @@ for every section by :class:`_Model`; names are printable text of at most 100 ch
 
 from __future__ import annotations
 
-import difflib
 import math
-import types
 import typing
 from collections.abc import Callable
 from importlib import resources
@@ -39,12 +37,10 @@ from pydantic import (
     ConfigDict,
     Field,
     PrivateAttr,
-    ValidationError,
     ValidationInfo,
     field_validator,
     model_validator,
 )
-from pydantic_core import PydanticCustomError
 
 from mtvsim.core.errors import InputError
 from mtvsim.core.frames import velocity_from_course
@@ -52,7 +48,18 @@ from mtvsim.core.latlon import format_latlon, parse_lat, parse_lon
 from mtvsim.core.units import deg_to_rad, ft_to_m, knots_to_mps
 from mtvsim.core.utc import parse_utc
 from mtvsim.io.limits import SENSOR_LIMITS, limit_for
-from mtvsim.io.yamlfile import YamlError, load_yaml
+from mtvsim.io.validation import (
+    FileError,
+    did_you_mean,
+    kind_of,
+    parse_model,
+    problem,
+    problems,
+    read_mapping,
+    read_text,
+    short,
+    unwrap,
+)
 
 __all__ = [
     "BATHYMETRY_SUFFIXES",
@@ -103,7 +110,7 @@ _HEADING_TOL_DEG = 1e-6  # a required heading this close to a lattice heading is
 # Errors
 
 
-class MissionError(InputError):
+class MissionError(FileError):
     """A mission file that cannot be used, with every problem found.
 
     Attributes
@@ -113,21 +120,11 @@ class MissionError(InputError):
         ``str(error)`` is the first problem plus ``"(and N more)"``.
     """
 
-    def __init__(self, problems: list[str]) -> None:
-        problems = [" ".join(str(p).split()) for p in problems] or ["mission: invalid"]
-        self.problems = problems
-        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-        super().__init__(problems[0] + more)
+    default_problem = "mission: invalid"
 
 
-def _problem(subpath: str, message: str) -> PydanticCustomError:
-    """A validation error for ``subpath`` (relative to the model raising it)."""
-    return PydanticCustomError("mtvsim", "{message}", {"message": message, "subpath": subpath})
-
-
-def _problems(items: list[tuple[str, str]]) -> PydanticCustomError:
-    """Several validation errors at once, each ``(subpath, message)``."""
-    return PydanticCustomError("mtvsim_many", "{message}", {"message": items[0][1], "items": items})
+_problem = problem
+_problems = problems
 
 
 # --------------------------------------------------------------------------------------------
@@ -169,7 +166,7 @@ def _printable(value: str, limit: int, what: str) -> str:
     bad = next((c for c in value if not c.isprintable()), None)
     if bad is not None:
         raise ValueError(
-            f"{_short(value)} holds the control character {bad!a}; write a {what} of"
+            f"{short(value)} holds the control character {bad!a}; write a {what} of"
             " printable characters"
         )
     return value
@@ -226,7 +223,7 @@ class _Model(BaseModel):
         for key, value in data.items():
             field = cls.model_fields.get(key) if isinstance(key, str) else None
             if value is None and field is not None and not field.is_required():
-                inner = _unwrap(field.annotation)
+                inner = unwrap(field.annotation)
                 is_model = isinstance(inner, type) and issubclass(inner, BaseModel)
                 container = typing.get_origin(inner) in (list, dict)
                 if field.default is not None and (is_model or container):
@@ -299,7 +296,7 @@ class VehicleSettings(_Model):
             return value.lower()
         if value not in VEHICLE_MODELS:
             raise ValueError(
-                f"unknown vehicle model {value!r}{_did_you_mean(value, VEHICLE_MODELS)}"
+                f"unknown vehicle model {value!r}{did_you_mean(value, VEHICLE_MODELS)}"
                 f" (models: {', '.join(VEHICLE_MODELS)}, or a path to a .yaml coefficient file)"
             )
         return value
@@ -923,13 +920,13 @@ class NavigationSettings(_Model):
                             found.append(
                                 (
                                     f"{path}[{i}]",
-                                    f"{_short(pair)} is not [start, end] in seconds with end >"
+                                    f"{short(pair)} is not [start, end] in seconds with end >"
                                     " start; write e.g. [600, 900]",
                                 )
                             )
                     continue
                 if not _is_plain_number(value):
-                    found.append((path, f"expected a number, got {_kind(value)}; write a number"))
+                    found.append((path, f"expected a number, got {kind_of(value)}; write a number"))
                 elif isinstance(value, float) and not math.isfinite(value):
                     found.append((path, f"{value!r} is not a finite number; write a number"))
                 elif key == "rate_hz" and value <= 0:
@@ -1170,11 +1167,6 @@ def _resolve_existing(value: str, info: ValidationInfo, what: str) -> str:
     return str(path)
 
 
-def _did_you_mean(word: str, options: typing.Iterable[str]) -> str:
-    match = difflib.get_close_matches(str(word), list(options), n=1, cutoff=0.6)
-    return f"; did you mean {match[0]!r}?" if match else ""
-
-
 def _rates(mission: Mission) -> list[tuple[str, float]]:
     """Every ``*rate_hz`` field of every section, as ``("sonar.rate_hz", value)``."""
     out = []
@@ -1206,205 +1198,6 @@ def _rate_problem(rate_hz: float, base_step_s: float) -> str | None:
 
 
 # --------------------------------------------------------------------------------------------
-# Turning pydantic's errors into one line each
-
-
-def _loc_text(parts: typing.Iterable[Any]) -> str:
-    text = ""
-    for part in parts:
-        if isinstance(part, int):
-            text += f"[{part}]"
-        else:
-            text += f".{part}" if text else str(part)
-    return text or "mission"
-
-
-def _unwrap(annotation: Any) -> Any:
-    """The model class or list item type inside ``Annotated``/``Optional``."""
-    while True:
-        origin = typing.get_origin(annotation)
-        if origin is Annotated:
-            annotation = typing.get_args(annotation)[0]
-        elif origin in (typing.Union, types.UnionType):
-            args = [a for a in typing.get_args(annotation) if a is not type(None)]
-            annotation = args[0] if len(args) == 1 else annotation
-            if len(args) != 1:
-                return annotation
-        else:
-            return annotation
-
-
-def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
-    """The model class at a location inside :class:`Mission`, or None."""
-    current: Any = Mission
-    for part in loc:
-        current = _unwrap(current)
-        if isinstance(part, int):
-            if typing.get_origin(current) is list:
-                current = typing.get_args(current)[0]
-                continue
-            return None
-        if isinstance(current, type) and issubclass(current, BaseModel):
-            field = current.model_fields.get(part)
-            if field is None:
-                return None
-            current = field.annotation
-            continue
-        return None
-    current = _unwrap(current)
-    return current if isinstance(current, type) and issubclass(current, BaseModel) else None
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _kind(value: Any) -> str:
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, bool):
-        return f"{value!s}".lower()
-    if isinstance(value, str):
-        return f"the text {_short(value)}"
-    if value is None:
-        return "nothing (null)"
-    return f"{_short(value)}"
-
-
-def _describe(error: dict[str, Any]) -> list[tuple[tuple[Any, ...], str]]:
-    """``(loc, message)`` pairs for one pydantic error."""
-    loc = tuple(error["loc"])
-    kind = error["type"]
-    ctx = error.get("ctx") or {}
-    value = error.get("input")
-    if kind == "mtvsim":
-        return [(loc + tuple(ctx["subpath"].split(".")), ctx["message"])]
-    if kind == "mtvsim_many":
-        return [(loc + tuple(sub.split(".")), msg) for sub, msg in ctx["items"]]
-    if kind == "missing":
-        return [(loc, f"required key is missing; add {loc[-1]}: ...")]
-    if kind == "extra_forbidden":
-        model = _model_at(loc[:-1])
-        known = list(model.model_fields) if model else []
-        hint = _did_you_mean(str(loc[-1]), known)
-        if not hint:
-            hint = f"; known keys here: {', '.join(known)}" if known else "; remove it"
-        return [(loc, "unknown key" + hint)]
-    if kind in ("finite_number",):
-        return [(loc, f"{_kind(value)} is not a finite number; write a plain number")]
-    if kind in ("float_type", "int_type", "float_parsing", "int_parsing"):
-        want = "a whole number" if kind.startswith("int") else "a number"
-        extra = ""
-        if isinstance(value, str):
-            extra = " (remove the quotes)" if _is_number(value) else ""
-        return [(loc, f"expected {want}, got {_kind(value)}; write {want}{extra}")]
-    if kind == "int_from_float":
-        return [(loc, f"expected a whole number, got {_short(value)}; write e.g. {int(value)}")]
-    if kind in ("string_type",):
-        quote = (
-            " in quotes (YAML reads bare yes/no/on/off/true/false as true or false)"
-            if isinstance(value, bool)
-            else " (a name or a path)"
-        )
-        return [(loc, f"expected text, got {_kind(value)}; write it{quote}")]
-    if kind in ("bool_type", "bool_parsing"):
-        return [(loc, f"expected true or false, got {_kind(value)}")]
-    if kind in ("model_type", "dict_type", "model_attributes_type"):
-        return [(loc, f"expected a mapping of keys, got {_kind(value)}; write key: value pairs")]
-    if kind == "list_type":
-        return [(loc, f"expected a list, got {_kind(value)}; write a YAML list (- item)")]
-    if kind == "too_short":
-        return [(loc, f"needs at least {ctx.get('min_length', 1)} item(s); add one")]
-    if kind == "string_too_short":
-        return [(loc, "is empty; write a name")]
-    if kind == "literal_error":
-        expected = ctx.get("expected", "")
-        options = [o.strip().strip("'") for o in expected.replace(" or ", ",").split(",")]
-        options = [o for o in options if o]
-        hint = _did_you_mean(str(value), options) if isinstance(value, str) else ""
-        return [(loc, f"{_kind(value)} is not allowed; use one of {expected}{hint}")]
-    bounds = {
-        "greater_than": ("gt", "greater than"),
-        "greater_than_equal": ("ge", "at least"),
-        "less_than": ("lt", "less than"),
-        "less_than_equal": ("le", "at most"),
-    }
-    if kind in bounds:
-        key, words = bounds[kind]
-        limit = ctx.get(key)
-        limit = f"{limit:g}" if isinstance(limit, int | float) else limit
-        return [(loc, f"{_short(value)} is out of range; it must be {words} {limit}")]
-    if kind == "value_error":
-        message = str(ctx.get("error", error["msg"]))
-        return [(loc, message)]
-    message = error["msg"]
-    return [(loc, message[:1].lower() + message[1:])]
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _format_errors(exc: ValidationError, source: str) -> list[str]:
-    errors = exc.errors()
-    # A misspelt key also makes the real key "missing": report only the misspelling.
-    suggested = set()
-    for error in errors:
-        if error["type"] == "extra_forbidden":
-            loc = tuple(error["loc"])
-            model = _model_at(loc[:-1])
-            match = difflib.get_close_matches(str(loc[-1]), list(model.model_fields), 1, 0.6)
-            if model and match:
-                suggested.add((*loc[:-1], match[0]))
-    out = []
-    for error in errors:
-        if error["type"] == "missing" and tuple(error["loc"]) in suggested:
-            continue
-        for loc, message in _describe(error):
-            line = f"{source}: {_loc_text(loc)}: {message}"
-            if line not in out:
-                out.append(line)
-    return out
-
-
-# --------------------------------------------------------------------------------------------
-# YAML reading
-
-
-def _read_yaml(text: str, source: str) -> dict[str, Any]:
-    try:
-        data = load_yaml(text, source)  # strict: size, depth, aliases, duplicate keys
-    except YamlError as exc:
-        what = exc.problem
-        if exc.syntax:
-            what += "; check the indentation, colons and brackets there"
-        where = f" {exc.where}" if exc.where else ""
-        raise MissionError([f"{source}: YAML error{where}: {what}"]) from None
-    if data is None:
-        raise MissionError(
-            [f"{source}: the mission file is empty; write bathymetry, vehicle, start and legs"]
-        )
-    if not isinstance(data, dict):
-        raise MissionError(
-            [
-                f"{source}: the top level must be a mapping of keys (bathymetry: ..., legs: ...),"
-                f" got {_kind(data)}"
-            ]
-        )
-    bad = [k for k in data if not isinstance(k, str)]
-    if bad:
-        raise MissionError([f"{source}: key {bad[0]!r} is not a word; keys are plain words"])
-    return data
-
-
-# --------------------------------------------------------------------------------------------
 # Public entry points
 
 
@@ -1433,15 +1226,20 @@ def parse_mission(
     MissionError
         With every problem found, one line each.
     """
-    data = _read_yaml(text, source)
+    data = read_mapping(
+        text,
+        source,
+        "mission file",
+        error=MissionError,
+        empty="write bathymetry, vehicle, start and legs",
+        example=" (bathymetry: ..., legs: ...)",
+    )
     if base_dir is None:
         base_dir = Path(source).parent if source != "<string>" else Path.cwd()
     if "mission" not in data and source != "<string>":
         data = {"mission": Path(source).stem, **data}
-    try:
-        mission = Mission.model_validate(data, context={"base_dir": Path(base_dir)})
-    except ValidationError as exc:
-        raise MissionError(_format_errors(exc, source)) from None
+    context = {"base_dir": Path(base_dir)}
+    mission = parse_model(Mission, data, source, context=context, error=MissionError, top="mission")
     mission._text = text
     mission._source = source
     return mission
@@ -1465,13 +1263,7 @@ def load_mission(path: str | Path) -> Mission:
         When the file is missing or unreadable, or has any problem (one line each).
     """
     path = Path(path)
-    if not path.is_file():
-        what = "is a folder" if path.is_dir() else "not found"
-        raise MissionError([f"{path}: mission file {what}; check the path"])
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionError([f"{path}: cannot read the mission file ({exc})"]) from None
+    text = read_text(path, "mission file", MissionError)
     return parse_mission(text, source=str(path), base_dir=path.resolve().parent)
 
 

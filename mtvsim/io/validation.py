@@ -251,6 +251,16 @@ def _fixed(text: str) -> Callable[[dict[str, Any], Any], str]:
     )
 
 
+def _union_tag(error: dict[str, Any], _root: Any) -> str:
+    ctx = error.get("ctx") or {}
+    key = str(ctx.get("discriminator", "the kind")).strip("'")
+    tags = ctx.get("expected_tags")
+    if tags is None:
+        return f"{key} is missing; add {key}: ..."
+    tag = ctx.get("tag")
+    return f"{key} must be one of {tags}; {short(tag)} is not one of them"
+
+
 def _int_from_float(error: dict[str, Any], _root: Any) -> str:
     value = error.get("input")
     return f"expected a whole number, got {short(value)}; write e.g. {int(value)}"
@@ -274,6 +284,7 @@ _MESSAGES: dict[str, Callable[[dict[str, Any], Any], str]] = {
     "literal_error": _literal,
     **dict.fromkeys(_BOUNDS, _bound),
     "value_error": _value_error,
+    **dict.fromkeys(("union_tag_invalid", "union_tag_not_found"), _union_tag),
 }
 
 

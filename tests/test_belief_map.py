@@ -294,14 +294,14 @@ def test_a_false_alarm_does_not_block_but_a_contact_does():
 
 
 def test_confirmation_settings_and_their_defaults():
-    from mtvsim.io.mission import SonarSettings
+    from mtvsim.io.mission import SonarSection
 
-    assert SonarSettings().confirmation == (1, 1)
-    assert SonarSettings(false_alarms_per_scan=0.1).confirmation == (2, 3)
-    assert SonarSettings(confirm_scans=3).confirmation == (3, 4)
-    assert SonarSettings(confirm_scans=8).confirmation == (8, 8)
-    assert SonarSettings(confirm_scans=2, confirm_window_scans=2).confirmation == (2, 2)
+    assert SonarSection().confirmation == (1, 1)
+    assert SonarSection(false_alarms_per_scan=0.1).confirmation == (2, 3)
+    assert SonarSection(confirm_scans=3).confirmation == (3, 4)
+    assert SonarSection(confirm_scans=8).confirmation == (8, 8)
+    assert SonarSection(confirm_scans=2, confirm_window_scans=2).confirmation == (2, 2)
     with pytest.raises(ValueError, match="confirm_window_scans"):
-        SonarSettings(confirm_scans=3, confirm_window_scans=2)
+        SonarSection(confirm_scans=3, confirm_window_scans=2)
     with pytest.raises(ValueError, match="confirm_scans"):
-        SonarSettings(confirm_scans=9)
+        SonarSection(confirm_scans=9)

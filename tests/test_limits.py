@@ -119,7 +119,7 @@ def test_no_range_error_inside_the_range(owner, key, path):
 
 
 def test_a_range_reads_like_the_file():
-    r = LIMITS["MPCSettings.horizon_s"]
+    r = LIMITS["MPCSection.horizon_s"]
     assert r.problem(1e5) == "100000 is out of range; it must be greater than 0 and at most 600 s"
     assert LIMITS["Mission.seed"].problem(2**64) == (
         "18446744073709551616 is out of range; it must be at least 0 and at most"

@@ -14,7 +14,7 @@ from mtvsim.core.errors import InputError
 from mtvsim.io.mission import (
     Mission,
     MissionError,
-    NavigationSettings,
+    NavigationSection,
     load_mission,
     parse_mission,
 )
@@ -76,7 +76,7 @@ def test_defaults_are_the_documented_ones():
     assert c.weight_terminal_heading is None and c.max_yaw_rate_deg_s is None
     assert c.current_model == "measured" and c.current_given is None
     assert c.contact_margin_m is None and c.solver == "daqp"
-    assert m.navigation == NavigationSettings(estimator="ideal")
+    assert m.navigation == NavigationSection(estimator="ideal")
     assert (m.base_step_s, m.time_limit_s, m.seed) == (0.04, 5000, 1)
     assert m.text == MINIMAL
 
@@ -92,18 +92,18 @@ def test_every_field_has_a_docstring():
 
     for cls in (
         mod.Mission,
-        mod.VehicleSettings,
+        mod.VehicleSection,
         mod.Start,
-        mod.Leg,
-        mod.CurrentSettings,
-        mod.Contact,
+        mod.LegSpec,
+        mod.CurrentSection,
+        mod.ContactSpec,
         mod.ContactWaypoint,
         mod.UnchartedShoal,
-        mod.SonarSettings,
-        mod.PlannerSettings,
-        mod.GuidanceSettings,
-        mod.MPCSettings,
-        mod.NavigationSettings,
+        mod.SonarSection,
+        mod.PlannerSection,
+        mod.GuidanceSection,
+        mod.MPCSection,
+        mod.NavigationSection,
     ):
         for name, field in cls.model_fields.items():
             assert field.description, f"{cls.__name__}.{name} has no docstring"

@@ -148,9 +148,9 @@ def test_estimate_is_truth_plus_offset_and_keeps_yaw_continuous(short_truth):
 
 
 def test_navigator_accepts_a_mission_section_and_a_custom_state_layout(short_truth):
-    from mtvsim.io.mission import NavigationSettings
+    from mtvsim.io.mission import NavigationSection
 
-    section = NavigationSettings(estimator="ekf", dvl={"rate_hz": 2.5})
+    section = NavigationSection(estimator="ekf", dvl={"rate_hz": 2.5})
     # A state with extra entries in front: the layout tells the navigator where to look.
     X = np.concatenate([np.zeros((short_truth.shape[0], 3)), short_truth], axis=1)
     names = ("u", "v", "w", "p", "q", "r", "north", "east", "down", "roll", "pitch", "yaw")

@@ -93,7 +93,7 @@ def _with_common(f):
     @functools.wraps(f)
     def checked(*args, **kwargs):
         # Bad options and unwritable outputs fail here, in one line, before the trial runs.
-        problem = LIMITS["VehicleSettings.depth_ft"].problem(kwargs["depth_ft"])
+        problem = LIMITS["VehicleSection.depth_ft"].problem(kwargs["depth_ft"])
         if problem:
             raise InputError(f"--depth-ft: {problem}")
         for option, bound in _BOUNDS.items():

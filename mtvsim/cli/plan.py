@@ -147,8 +147,8 @@ def plan(
         raise InputError(f"--shore-penalty: {shore_penalty!r} must be a finite number >= 0")
     # The same ranges as the mission keys these options stand for (mtvsim.io.limits).
     for option, value, key in (
-        ("--min-depth", min_depth, "PlannerSettings.min_depth_m"),
-        ("--shore-penalty", shore_penalty, "PlannerSettings.shore_penalty"),
+        ("--min-depth", min_depth, "PlannerSection.min_depth_m"),
+        ("--shore-penalty", shore_penalty, "PlannerSection.shore_penalty"),
     ):
         problem = LIMITS[key].problem(value)
         if problem:

@@ -14,7 +14,7 @@ rate, a horizon of whole samples, ``laguerre_order`` at most the horizon's input
 model validators in :mod:`mtvsim.io.mission`.
 
 Keys are ``"<schema class>.<field>"`` (a class may appear at several places of the file:
-``CurrentSettings`` is ``current`` and ``mpc.current_given``) and, for the sensor figures,
+``CurrentSection`` is ``current`` and ``mpc.current_given``) and, for the sensor figures,
 ``"navigation.<sensor>.<key>"``.
 """
 
@@ -108,41 +108,41 @@ _RATE = Range(1.0e-6, 1.0e9, unit="Hz")
 
 LIMITS: dict[str, Range] = {
     # vehicle
-    "VehicleSettings.speed_knots": _pos(30.0, "kn"),  # the vehicle's own range is tighter
-    "VehicleSettings.depth_ft": _pos(36_500.0, "ft"),  # the deepest sea, 10 994 m
-    "VehicleSettings.keel_clearance_m": _nonneg(1000.0, "m"),
+    "VehicleSection.speed_knots": _pos(30.0, "kn"),  # the vehicle's own range is tighter
+    "VehicleSection.depth_ft": _pos(36_500.0, "ft"),  # the deepest sea, 10 994 m
+    "VehicleSection.keel_clearance_m": _nonneg(1000.0, "m"),
     # start and legs
     "Start.east_m": _EAST_NORTH,
     "Start.north_m": _EAST_NORTH,
     "Start.lat": _LAT,
     "Start.lon": _LON,
     "Start.heading_deg": _COMPASS,
-    "Leg.east_m": _EAST_NORTH,
-    "Leg.north_m": _EAST_NORTH,
-    "Leg.lat": _LAT,
-    "Leg.lon": _LON,
-    "Leg.heading_deg": _COMPASS,
-    "Leg.speed_knots": _pos(30.0, "kn"),
-    "Leg.spline_degree": Range(1, 4),  # the B-spline reference is made for degrees 1-4
-    "Leg.arrival_radius_m": _pos(10_000.0, "m"),
+    "LegSpec.east_m": _EAST_NORTH,
+    "LegSpec.north_m": _EAST_NORTH,
+    "LegSpec.lat": _LAT,
+    "LegSpec.lon": _LON,
+    "LegSpec.heading_deg": _COMPASS,
+    "LegSpec.speed_knots": _pos(30.0, "kn"),
+    "LegSpec.spline_degree": Range(1, 4),  # the B-spline reference is made for degrees 1-4
+    "LegSpec.arrival_radius_m": _pos(10_000.0, "m"),
     "Mission.arrival_radius_m": _pos(10_000.0, "m"),
     # current
-    "CurrentSettings.speed_knots": _nonneg(20.0, "kn"),  # the fastest tidal races are ~16-20 kn
-    "CurrentSettings.toward_deg": _COMPASS,
-    "CurrentFieldSettings.speed_knots": _nonneg(20.0, "kn"),  # the mission's `current` section
-    "CurrentFieldSettings.toward_deg": _COMPASS,
+    "CurrentSection.speed_knots": _nonneg(20.0, "kn"),  # the fastest tidal races are ~16-20 kn
+    "CurrentSection.toward_deg": _COMPASS,
+    "CurrentFieldSection.speed_knots": _nonneg(20.0, "kn"),  # the mission's `current` section
+    "CurrentFieldSection.toward_deg": _COMPASS,
     # contacts
-    "Contact.east_m": _EAST_NORTH,
-    "Contact.north_m": _EAST_NORTH,
-    "Contact.lat": _LAT,
-    "Contact.lon": _LON,
-    "Contact.course_deg": _COMPASS,
-    "Contact.speed_knots": _nonneg(60.0, "kn"),  # a fast boat
-    "Contact.radius_m": _pos(5000.0, "m"),
-    "Contact.length_m": _pos(5000.0, "m"),  # the longest ship is ~460 m
-    "Contact.width_m": _pos(5000.0, "m"),
-    "Contact.start_time_s": _TIME,
-    "Contact.draft_m": _nonneg(30.0, "m"),  # the deepest-draught ships are ~25 m
+    "ContactSpec.east_m": _EAST_NORTH,
+    "ContactSpec.north_m": _EAST_NORTH,
+    "ContactSpec.lat": _LAT,
+    "ContactSpec.lon": _LON,
+    "ContactSpec.course_deg": _COMPASS,
+    "ContactSpec.speed_knots": _nonneg(60.0, "kn"),  # a fast boat
+    "ContactSpec.radius_m": _pos(5000.0, "m"),
+    "ContactSpec.length_m": _pos(5000.0, "m"),  # the longest ship is ~460 m
+    "ContactSpec.width_m": _pos(5000.0, "m"),
+    "ContactSpec.start_time_s": _TIME,
+    "ContactSpec.draft_m": _nonneg(30.0, "m"),  # the deepest-draught ships are ~25 m
     "ContactWaypoint.east_m": _EAST_NORTH,
     "ContactWaypoint.north_m": _EAST_NORTH,
     "ContactWaypoint.lat": _LAT,
@@ -156,46 +156,46 @@ LIMITS: dict[str, Range] = {
     "UnchartedShoal.radius_m": _pos(100_000.0, "m"),  # may cover the whole map, not overflow
     "UnchartedShoal.depth_m": _nonneg(11_000.0, "m"),
     # sonar
-    "SonarSettings.range_m": _pos(10_000.0, "m"),  # forward-looking sonars see hundreds of m
-    "SonarSettings.fov_deg": Range(0.0, 360.0, lo_open=True, unit="deg"),
-    "SonarSettings.rate_hz": _RATE,
-    "SonarSettings.detection_probability": Range(0.0, 1.0, lo_open=True),
-    "SonarSettings.false_alarms_per_scan": _nonneg(100.0, ""),  # Poisson mean per scan
-    "SonarSettings.inflate_m": _nonneg(1000.0, "m"),
-    "SonarSettings.confirm_scans": Range(1, 8),  # M of the M-of-N confirmation
-    "SonarSettings.confirm_window_scans": Range(1, 8),  # N (at least M: a model validator)
+    "SonarSection.range_m": _pos(10_000.0, "m"),  # forward-looking sonars see hundreds of m
+    "SonarSection.fov_deg": Range(0.0, 360.0, lo_open=True, unit="deg"),
+    "SonarSection.rate_hz": _RATE,
+    "SonarSection.detection_probability": Range(0.0, 1.0, lo_open=True),
+    "SonarSection.false_alarms_per_scan": _nonneg(100.0, ""),  # Poisson mean per scan
+    "SonarSection.inflate_m": _nonneg(1000.0, "m"),
+    "SonarSection.confirm_scans": Range(1, 8),  # M of the M-of-N confirmation
+    "SonarSection.confirm_window_scans": Range(1, 8),  # N (at least M: a model validator)
     # passive sonar (bearings only) and the TMA policy
-    "PassiveSonarSettings.range_m": _pos(100_000.0, "m"),  # a ship's noise is heard at tens of km
-    "PassiveSonarSettings.rate_hz": _RATE,
-    "PassiveSonarSettings.bearing_sigma_deg": _pos(30.0, "deg"),
-    "PassiveSonarSettings.p50_range_m": _pos(100_000.0, "m"),
-    "PassiveSonarSettings.p_spread_m": _pos(100_000.0, "m"),
-    "TMASettings.range_sigma_fraction": Range(0.0, 1.0, lo_open=True),
-    "TMASettings.min_hold_s": _TIME,
-    "TMASettings.turn_deg": Range(20.0, 120.0, unit="deg"),  # the classic leg change: 30-90 deg
-    "TMASettings.leg_duration_s": _pos(1.0e6, "s"),
-    "TMASettings.max_legs_per_contact": Range(1, 100),
-    "TMASettings.min_contact_clearance_m": _nonneg(100_000.0, "m"),
+    "PassiveSonarSection.range_m": _pos(100_000.0, "m"),  # a ship's noise is heard at tens of km
+    "PassiveSonarSection.rate_hz": _RATE,
+    "PassiveSonarSection.bearing_sigma_deg": _pos(30.0, "deg"),
+    "PassiveSonarSection.p50_range_m": _pos(100_000.0, "m"),
+    "PassiveSonarSection.p_spread_m": _pos(100_000.0, "m"),
+    "TMASection.range_sigma_fraction": Range(0.0, 1.0, lo_open=True),
+    "TMASection.min_hold_s": _TIME,
+    "TMASection.turn_deg": Range(20.0, 120.0, unit="deg"),  # the classic leg change: 30-90 deg
+    "TMASection.leg_duration_s": _pos(1.0e6, "s"),
+    "TMASection.max_legs_per_contact": Range(1, 100),
+    "TMASection.min_contact_clearance_m": _nonneg(100_000.0, "m"),
     # planner
-    "PlannerSettings.rate_hz": _RATE,
-    "PlannerSettings.min_depth_m": _pos(11_000.0, "m"),
-    "PlannerSettings.shore_penalty": _nonneg(1000.0, ""),
-    "PlannerSettings.alternate_behind_m": _nonneg(10_000.0, "m"),
-    "PlannerSettings.min_turn_radius_m": _pos(100_000.0, "m"),  # beyond it no lattice turns
+    "PlannerSection.rate_hz": _RATE,
+    "PlannerSection.min_depth_m": _pos(11_000.0, "m"),
+    "PlannerSection.shore_penalty": _nonneg(1000.0, ""),
+    "PlannerSection.alternate_behind_m": _nonneg(10_000.0, "m"),
+    "PlannerSection.min_turn_radius_m": _pos(100_000.0, "m"),  # beyond it no lattice turns
     # guidance
-    "GuidanceSettings.spline_degree": Range(1, 4),
+    "GuidanceSection.spline_degree": Range(1, 4),
     # MPC (the paper: 60 s at 2 Hz, N = 12)
-    "MPCSettings.rate_hz": _RATE,
-    "MPCSettings.horizon_s": _pos(600.0, "s"),  # memory grows with horizon x sample rate
-    "MPCSettings.sample_hz": _pos(25.0, "Hz"),
-    "MPCSettings.laguerre_order": Range(1, 100),  # and at most the horizon's input blocks
-    "MPCSettings.laguerre_pole": Range(0.0, 1.0, lo_open=True, hi_open=True),
-    "MPCSettings.weight_position": _pos(1.0e6, "1/m^2"),
-    "MPCSettings.weight_input": _pos(1.0e9, "s^2/rad^2"),
-    "MPCSettings.weight_input_rate": _nonneg(1.0e9, "s^2/rad^2"),
-    "MPCSettings.weight_terminal_heading": _nonneg(1.0e9, "1/rad^2"),
-    "MPCSettings.max_yaw_rate_deg_s": _pos(90.0, "deg/s"),
-    "MPCSettings.contact_margin_m": _nonneg(1000.0, "m"),
+    "MPCSection.rate_hz": _RATE,
+    "MPCSection.horizon_s": _pos(600.0, "s"),  # memory grows with horizon x sample rate
+    "MPCSection.sample_hz": _pos(25.0, "Hz"),
+    "MPCSection.laguerre_order": Range(1, 100),  # and at most the horizon's input blocks
+    "MPCSection.laguerre_pole": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "MPCSection.weight_position": _pos(1.0e6, "1/m^2"),
+    "MPCSection.weight_input": _pos(1.0e9, "s^2/rad^2"),
+    "MPCSection.weight_input_rate": _nonneg(1.0e9, "s^2/rad^2"),
+    "MPCSection.weight_terminal_heading": _nonneg(1.0e9, "1/rad^2"),
+    "MPCSection.max_yaw_rate_deg_s": _pos(90.0, "deg/s"),
+    "MPCSection.contact_margin_m": _nonneg(1000.0, "m"),
     # the whole mission
     "Mission.base_step_s": Range(0.001, 0.2, unit="s"),  # RK4 of the vehicle is tuned at 0.04
     "Mission.time_limit_s": _pos(1.0e6, "s"),

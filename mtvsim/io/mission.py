@@ -65,23 +65,23 @@ __all__ = [
     "BATHYMETRY_SUFFIXES",
     "SCHEMA_VERSION",
     "VEHICLE_MODELS",
-    "Contact",
+    "ContactSpec",
     "ContactWaypoint",
-    "CurrentFieldSettings",
-    "CurrentSettings",
-    "GuidanceSettings",
-    "Leg",
-    "MPCSettings",
+    "CurrentFieldSection",
+    "CurrentSection",
+    "GuidanceSection",
+    "LegSpec",
+    "MPCSection",
     "Mission",
     "MissionError",
-    "NavigationSettings",
-    "PassiveSonarSettings",
-    "PlannerSettings",
-    "SonarSettings",
+    "NavigationSection",
+    "PassiveSonarSection",
+    "PlannerSection",
+    "SonarSection",
     "Start",
-    "TMASettings",
+    "TMASection",
     "UnchartedShoal",
-    "VehicleSettings",
+    "VehicleSection",
     "check_against_map",
     "contact_track_problem",
     "default_mission_path",
@@ -273,7 +273,7 @@ class _Positioned(_Model):
 # Sections
 
 
-class VehicleSettings(_Model):
+class VehicleSection(_Model):
     """``vehicle``: which vehicle flies, how fast and how deep."""
 
     model: PathText
@@ -343,19 +343,19 @@ class Start(_Positioned):
         return np.array([self.east_m, self.north_m])
 
 
-class Leg(_Positioned):
+class LegSpec(_Positioned):
     """One entry of ``legs``: a point to reach with a required arrival heading."""
 
     name: Name = "L?"
-    """Leg name, default ``L1``, ``L2``, ... by position; names must be unique."""
+    """LegSpec name, default ``L1``, ``L2``, ... by position; names must be unique."""
     east_m: float | None = None
-    """Leg point east of the map's south-west corner [m] (or give ``lat``/``lon``)."""
+    """LegSpec point east of the map's south-west corner [m] (or give ``lat``/``lon``)."""
     north_m: float | None = None
-    """Leg point north of the map's south-west corner [m]."""
+    """LegSpec point north of the map's south-west corner [m]."""
     lat: Latitude | None = None
-    """Leg point latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
+    """LegSpec point latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
     lon: Longitude | None = None
-    """Leg point longitude [deg], with ``lat``."""
+    """LegSpec point longitude [deg], with ``lat``."""
     heading_deg: float
     """Required. Arrival heading [deg] in [0, 360); must be a lattice heading (a multiple of
     45 with 8 headings), checked by :func:`check_against_map`."""
@@ -373,16 +373,16 @@ class Leg(_Positioned):
 
     @property
     def speed_mps(self) -> float | None:
-        """Leg speed override [m/s], or None when the leg uses the cruise speed."""
+        """LegSpec speed override [m/s], or None when the leg uses the cruise speed."""
         return None if self.speed_knots is None else float(knots_to_mps(self.speed_knots))
 
     @property
     def position_en(self) -> np.ndarray:
-        """Leg point ``(east, north)`` [m], map frame."""
+        """LegSpec point ``(east, north)`` [m], map frame."""
         return np.array([self.east_m, self.north_m])
 
 
-class CurrentSettings(_Model):
+class CurrentSection(_Model):
     """``current``: a uniform, steady water current."""
 
     speed_knots: float = 0.0
@@ -406,7 +406,7 @@ class CurrentSettings(_Model):
         return velocity_from_course(self.speed_mps, self.toward_rad)
 
 
-class CurrentFieldSettings(CurrentSettings):
+class CurrentFieldSection(CurrentSection):
     """``current``: the water current the vehicle flies in (see :mod:`mtvsim.world.current`).
 
     ``model``:
@@ -449,7 +449,7 @@ class CurrentFieldSettings(CurrentSettings):
         return None if value is None else _resolve_existing(value, info, "a NetCDF current file")
 
     @model_validator(mode="after")
-    def _model_keys(self) -> CurrentFieldSettings:
+    def _model_keys(self) -> CurrentFieldSection:
         if self.model != "uniform":
             for key in ("speed_knots", "toward_deg"):
                 if key in self.model_fields_set:
@@ -497,7 +497,7 @@ class ContactWaypoint(_Positioned):
         return float(knots_to_mps(self.speed_knots))
 
 
-class Contact(_Positioned):
+class ContactSpec(_Positioned):
     """One entry of ``contacts``: a moving obstacle (truth; the planner learns of it by sonar).
 
     It waits at its start position until ``start_time_s``. With ``waypoints`` it then goes
@@ -508,7 +508,7 @@ class Contact(_Positioned):
     """
 
     name: Name = "C?"
-    """Contact name, default ``C1``, ``C2``, ... by position; names must be unique."""
+    """ContactSpec name, default ``C1``, ``C2``, ... by position; names must be unique."""
     east_m: float | None = None
     """Position east at ``start_time_s`` [m], map frame (or give ``lat``/``lon``)."""
     north_m: float | None = None
@@ -543,7 +543,7 @@ class Contact(_Positioned):
     and stays there."""
 
     @model_validator(mode="after")
-    def _box_needs_size(self) -> Contact:
+    def _box_needs_size(self) -> ContactSpec:
         found = []
         for key in ("length_m", "width_m"):
             value = getattr(self, key)
@@ -609,7 +609,7 @@ class UnchartedShoal(_Positioned):
     """Required. True water depth over the shoal [m], positive down (0 = dries)."""
 
 
-class SonarSettings(_Model):
+class SonarSection(_Model):
     """``sonar``: the forward-looking obstacle sonar."""
 
     range_m: float = 400.0
@@ -640,7 +640,7 @@ class SonarSettings(_Model):
     tolerated), else 1."""
 
     @model_validator(mode="after")
-    def _window_holds_the_reports(self) -> SonarSettings:
+    def _window_holds_the_reports(self) -> SonarSection:
         m, n = self.confirmation
         if n < m:
             raise _problems(
@@ -675,7 +675,7 @@ class SonarSettings(_Model):
         return _period(self.rate_hz)
 
 
-class PassiveSonarSettings(_Model):
+class PassiveSonarSection(_Model):
     """``passive_sonar``: the passive array that hears contacts on bearings only
     (:mod:`mtvsim.sensing.passive`)."""
 
@@ -703,7 +703,7 @@ class PassiveSonarSettings(_Model):
         return _period(self.rate_hz)
 
 
-class TMASettings(_Model):
+class TMASection(_Model):
     """``tma``: the target-motion-analysis policy. When a contact is held on passive bearings
     only and its range is uncertain, fly one TMA leg: a course change of ``turn_deg`` towards
     the contact's side of the bow (the classic leg change, after which the bearing rate
@@ -735,7 +735,7 @@ class TMASettings(_Model):
         return float(deg_to_rad(self.turn_deg))
 
 
-class PlannerSettings(_Model):
+class PlannerSection(_Model):
     """``planner``: the path planner on the heading lattice."""
 
     algorithm: Literal["dstar-lite", "dstar", "astar"] = "dstar-lite"
@@ -765,14 +765,14 @@ class PlannerSettings(_Model):
         return _period(self.rate_hz)
 
 
-class GuidanceSettings(_Model):
+class GuidanceSection(_Model):
     """``guidance``: the B-spline reference trajectory."""
 
     spline_degree: int = 3
     """B-spline degree over the five control points (1-4), default 3."""
 
 
-class MPCSettings(_Model):
+class MPCSection(_Model):
     """``mpc``: the Laguerre-basis model predictive controller."""
 
     rate_hz: float = 0.5
@@ -807,7 +807,7 @@ class MPCSettings(_Model):
     current_model: Literal["measured", "none", "given"] = "measured"
     """Current used in prediction: ``measured`` (default, the true current, as the paper),
     ``none``, or ``given`` (then ``current_given`` is required)."""
-    current_given: CurrentSettings | None = None
+    current_given: CurrentSection | None = None
     """``{speed_knots, toward_deg}`` assumed when ``current_model: given``; default null."""
     contact_margin_m: float | None = None
     """Keep-out margin around detected contacts in the QP constraints [m]; default null =
@@ -816,7 +816,7 @@ class MPCSettings(_Model):
     """QP solver used through qpsolvers, default ``daqp``."""
 
     @model_validator(mode="after")
-    def _given_current(self) -> MPCSettings:
+    def _given_current(self) -> MPCSection:
         if self.current_model == "given" and self.current_given is None:
             raise _problem(
                 "current_given",
@@ -877,7 +877,7 @@ class MPCSettings(_Model):
         return None
 
 
-class NavigationSettings(_Model):
+class NavigationSection(_Model):
     """``navigation``: the position estimate the autopilot and planner use.
 
     The sensor sections override the bundled figures of ``mtvsim/sensing/data/navsensors.yaml``
@@ -905,7 +905,7 @@ class NavigationSettings(_Model):
     default none."""
 
     @model_validator(mode="after")
-    def _sensor_numbers(self) -> NavigationSettings:
+    def _sensor_numbers(self) -> NavigationSection:
         found: list[tuple[str, str]] = []
         for section in ("ins", "dvl", "depth", "gps", "filter"):
             for key, value in getattr(self, section).items():
@@ -989,36 +989,36 @@ class Mission(_Model):
     """The truth grid the world uses (grounding, sonar); default null = ``bathymetry``."""
     uncharted_shoals: list[UnchartedShoal] = Field(default_factory=list)
     """Shallow spots in the truth that the map lacks; default none."""
-    vehicle: VehicleSettings
-    """Required (at least ``model``). See :class:`VehicleSettings`."""
+    vehicle: VehicleSection
+    """Required (at least ``model``). See :class:`VehicleSection`."""
     start: Start
     """Required. See :class:`Start`."""
-    legs: Annotated[list[Leg], BeforeValidator(_fill_names("L")), Field(min_length=1)]
+    legs: Annotated[list[LegSpec], BeforeValidator(_fill_names("L")), Field(min_length=1)]
     """Required, at least one. Visited in order."""
     arrival_radius_m: float | None = None
     """A leg counts as reached within this distance of its point [m]; default null = the
     vehicle's minimum turn radius at the leg's speed (so it does not depend on the cell size;
     see :mod:`mtvsim.sim.legs`)."""
-    current: CurrentFieldSettings = Field(default_factory=CurrentFieldSettings)
-    """Water current, default none (uniform, 0 kn). See :class:`CurrentFieldSettings`."""
-    contacts: Annotated[list[Contact], BeforeValidator(_fill_names("C"))] = Field(
+    current: CurrentFieldSection = Field(default_factory=CurrentFieldSection)
+    """Water current, default none (uniform, 0 kn). See :class:`CurrentFieldSection`."""
+    contacts: Annotated[list[ContactSpec], BeforeValidator(_fill_names("C"))] = Field(
         default_factory=list
     )
-    """Moving obstacles, default none. See :class:`Contact`."""
-    sonar: SonarSettings = Field(default_factory=SonarSettings)
-    """Defaults as documented in :class:`SonarSettings`."""
-    passive_sonar: PassiveSonarSettings = Field(default_factory=PassiveSonarSettings)
-    """Off by default; see :class:`PassiveSonarSettings`."""
-    tma: TMASettings = Field(default_factory=TMASettings)
-    """Off by default; see :class:`TMASettings`."""
-    planner: PlannerSettings = Field(default_factory=PlannerSettings)
-    """Defaults as documented in :class:`PlannerSettings`."""
-    guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
-    """Defaults as documented in :class:`GuidanceSettings`."""
-    mpc: MPCSettings = Field(default_factory=MPCSettings)
-    """Defaults as documented in :class:`MPCSettings`."""
-    navigation: NavigationSettings = Field(default_factory=NavigationSettings)
-    """Defaults as documented in :class:`NavigationSettings`."""
+    """Moving obstacles, default none. See :class:`ContactSpec`."""
+    sonar: SonarSection = Field(default_factory=SonarSection)
+    """Defaults as documented in :class:`SonarSection`."""
+    passive_sonar: PassiveSonarSection = Field(default_factory=PassiveSonarSection)
+    """Off by default; see :class:`PassiveSonarSection`."""
+    tma: TMASection = Field(default_factory=TMASection)
+    """Off by default; see :class:`TMASection`."""
+    planner: PlannerSection = Field(default_factory=PlannerSection)
+    """Defaults as documented in :class:`PlannerSection`."""
+    guidance: GuidanceSection = Field(default_factory=GuidanceSection)
+    """Defaults as documented in :class:`GuidanceSection`."""
+    mpc: MPCSection = Field(default_factory=MPCSection)
+    """Defaults as documented in :class:`MPCSection`."""
+    navigation: NavigationSection = Field(default_factory=NavigationSection)
+    """Defaults as documented in :class:`NavigationSection`."""
     base_step_s: float = 0.04
     """Base step of the autopilot and dynamics integrator [s], default 0.04 (25 Hz); no
     ``rate_hz`` may exceed ``1 / base_step_s``."""
@@ -1370,7 +1370,7 @@ def describe_point(point: Any) -> str:
     return f"({metric})"
 
 
-def contact_track_problem(contact: Contact, grid: Any) -> str | None:
+def contact_track_problem(contact: ContactSpec, grid: Any) -> str | None:
     """Where a contact's start or scripted track (sampled every quarter cell) first lies in
     water shallower than its draft, as the rest of a problem line; None when it keeps to
     deep enough water. Points off the map are left to the off-map check."""

@@ -90,7 +90,7 @@ class PassiveSonarSettings:
     @classmethod
     def from_spec(cls, spec) -> PassiveSonarSettings:
         """Settings from a mission file's ``passive_sonar`` section
-        (``mtvsim.io.mission.PassiveSonarSettings``: file units, SI properties)."""
+        (``mtvsim.io.mission.PassiveSonarSection``: file units, SI properties)."""
         return cls(
             range_m=float(spec.range_m),
             rate_hz=float(spec.rate_hz),

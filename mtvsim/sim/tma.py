@@ -59,7 +59,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class TMAPolicySettings:
-    """The ``tma`` section in SI (see :mod:`mtvsim.io.mission`'s ``TMASettings``)."""
+    """The ``tma`` section in SI (see :mod:`mtvsim.io.mission`'s ``TMASection``)."""
 
     range_sigma_fraction: float = 0.2
     min_hold_s: float = 120.0

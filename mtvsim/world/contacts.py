@@ -331,7 +331,7 @@ def disc_mask(grid: GridGeometry, centre_en: np.ndarray, radius_m: float) -> np.
 
 
 def contact_from_spec(spec) -> Contact:
-    """A :class:`Contact` from a mission file's contact entry (``mtvsim.io.mission.Contact``, or
+    """A :class:`Contact` from a mission file's contact entry (``mtvsim.io.mission.ContactSpec``, or
     any object with the same SI attributes: ``name``, ``east_m``, ``north_m``, ``course_rad``,
     ``speed_mps``, ``shape`` ("circle" | "box"), ``radius_m``, ``length_m``, ``width_m``,
     ``start_time_s`` and ``waypoints`` — None or items with ``east_m``, ``north_m``,

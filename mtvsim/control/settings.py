@@ -20,9 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-import numpy as np
-
-from mtvsim.core.errors import InputError
+from mtvsim.core.checks import FieldRules
 
 __all__ = ["MPCSettings"]
 
@@ -164,13 +162,10 @@ class MPCSettings:
     primal_tol: float = 1e-9
     warm_start: bool = False
 
-    def __post_init__(self) -> None:
-        positive = ("horizon_s", "dt_s", "period_s", "perturbation_rad_s")
-        for name in positive:
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise InputError(f"mpc.{name}: {v} must be a positive number")
-        nonneg = (
+    _rules = FieldRules(  # not a field (no annotation): the checks
+        section="mpc",
+        positive=("horizon_s", "dt_s", "period_s", "perturbation_rad_s", "input_weight"),
+        nonnegative=(
             "position_weight",
             "terminal_position_factor",
             "input_rate_weight",
@@ -183,49 +178,58 @@ class MPCSettings:
             "slack_linear_weight",
             "evasive_better_m",
             "relinearize_above_rad_s",
-        )
-        for name in nonneg:
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise InputError(f"mpc.{name}: {v} must be >= 0")
-        if not self.input_weight > 0:
-            raise InputError(
-                "mpc.input_weight: must be > 0 (cross-track is double-integrated input; "
-                "the QP is ill-conditioned without it)"
-            )
+        ),
+        positive_or_none=(
+            "yaw_rate_max_rad_s",
+            "yaw_rate_step_max_rad_s",
+            "yaw_rate_step_fraction",
+        ),
+        choices={
+            "basis": ("laguerre", "step", "step-log", "polynomial"),
+            "differences": ("forward", "central", "auto"),
+            "nominal": ("shifted", "held"),
+            "relinearize": ("full", "nominal"),
+            "max_iterations": (1, 2, 3),
+        },
+        # the mission's mpc keys for the same quantity in the same unit (mtvsim.sim.setup)
+        file_keys={
+            "horizon_s": "mpc.horizon_s",
+            "n_terms": "mpc.laguerre_order",
+            "laguerre_pole": "mpc.laguerre_pole",
+            "basis": "mpc.basis",
+            "position_weight": "mpc.weight_position",
+            "input_weight": "mpc.weight_input",
+            "input_rate_weight": "mpc.weight_input_rate",
+            "terminal_heading_weight": "mpc.weight_terminal_heading",
+            "obstacle_margin_m": "mpc.contact_margin_m",
+        },
+        reasons={
+            "input_weight": "cross-track is double-integrated input; the QP is ill-conditioned"
+            " without it",
+        },
+    )
+
+    def __post_init__(self) -> None:
+        self._rules.check(self)
         if self.n_samples < 2:
-            raise InputError("mpc.horizon_s: the horizon must hold at least 2 samples of dt_s")
+            raise self._rules.fail(
+                self, "horizon_s", "the horizon must hold at least 2 samples of dt_s"
+            )
         if self.input_blocking:
             ratio = self.period_s / self.dt_s
             if abs(ratio - round(ratio)) > 1e-9 or self.n_samples % round(ratio):
-                raise InputError(
-                    "mpc.period_s: with input_blocking the period must be a whole number of "
-                    "dt_s samples dividing the horizon (e.g. 2 s over 0.5 s samples, 60 s)"
+                raise self._rules.fail(
+                    self,
+                    "period_s",
+                    "with input_blocking the period must be a whole number of dt_s samples"
+                    " dividing the horizon (e.g. 2 s over 0.5 s samples, 60 s)",
                 )
         if not 1 <= self.n_terms <= self.n_blocks:
-            raise InputError(f"mpc.laguerre_order: {self.n_terms}; use 1..{self.n_blocks}")
+            raise self._rules.fail(self, "n_terms", f"{self.n_terms}; use 1..{self.n_blocks}")
         if not 0.0 <= self.laguerre_pole < 1.0:
-            raise InputError(f"mpc.laguerre_pole: {self.laguerre_pole}; use 0 <= a < 1")
-        if self.basis not in ("laguerre", "step", "step-log", "polynomial"):
-            raise InputError(
-                f"mpc.basis: {self.basis!r}; use laguerre, step, step-log or polynomial"
-            )
-        if self.differences not in ("forward", "central", "auto"):
-            raise InputError(f"mpc.differences: {self.differences!r}; use forward/central/auto")
-        if self.nominal not in ("shifted", "held"):
-            raise InputError(f"mpc.nominal: {self.nominal!r}; use shifted or held")
-        if self.relinearize not in ("full", "nominal"):
-            raise InputError(f"mpc.relinearize: {self.relinearize!r}; use full or nominal")
-        if self.max_iterations not in (1, 2, 3):
-            raise InputError("mpc.max_iterations: use 1, 2 or 3")
-        if self.yaw_rate_max_rad_s is not None and not self.yaw_rate_max_rad_s > 0:
-            raise InputError("mpc.yaw_rate_max_rad_s: must be > 0 or None (vehicle limit)")
-        if self.yaw_rate_step_max_rad_s is not None and not self.yaw_rate_step_max_rad_s > 0:
-            raise InputError("mpc.yaw_rate_step_max_rad_s: must be > 0 or None")
-        if self.yaw_rate_step_fraction is not None and not self.yaw_rate_step_fraction > 0:
-            raise InputError("mpc.yaw_rate_step_fraction: must be > 0 or None")
+            raise self._rules.fail(self, "laguerre_pole", f"{self.laguerre_pole}; use 0 <= a < 1")
         if not self.solvers:
-            raise InputError("mpc.solvers: name at least one qpsolvers solver")
+            raise self._rules.fail(self, "solvers", "name at least one qpsolvers solver")
 
     @property
     def n_samples(self) -> int:

@@ -48,7 +48,7 @@ from typing import Protocol
 import numpy as np
 from scipy import ndimage
 
-from mtvsim.core.errors import InputError
+from mtvsim.core.checks import FieldRules
 
 __all__ = [
     "Decision",
@@ -137,27 +137,23 @@ class StrategySettings:
     max_alternates: int = 3
     turn_radius_m: float = 100.0
 
-    def __post_init__(self) -> None:
-        positive = ("cell_m", "vehicle_speed_mps", "association_m", "prediction_horizon_s")
-        for name in positive:
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise InputError(f"planner.{name}: {v} must be > 0")
-        for name in (
+    _rules = FieldRules(  # not a field (no annotation): the checks
+        section="planner",
+        positive=("cell_m", "vehicle_speed_mps", "association_m", "prediction_horizon_s"),
+        nonnegative=(
             "alternate_behind_m",
             "min_track_speed_mps",
             "clear_radius_m",
             "turn_radius_m",
-        ):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise InputError(f"planner.{name}: {v} must be >= 0")
+        ),
+        positive_or_none=("arrival_radius_m", "lookahead_m"),
+        file_keys={"alternate_behind_m": "planner.alternate_behind_m"},
+    )
+
+    def __post_init__(self) -> None:
+        self._rules.check(self)
         if self.max_alternates < 0:
-            raise InputError(f"planner.max_alternates: {self.max_alternates} must be >= 0")
-        for name in ("arrival_radius_m", "lookahead_m"):
-            v = getattr(self, name)
-            if v is not None and not (np.isfinite(v) and v > 0):
-                raise InputError(f"planner.{name}: {v} must be > 0 or omitted")
+            raise self._rules.fail(self, "max_alternates", f"{self.max_alternates} must be >= 0")
 
     @property
     def arrival_m(self) -> float:

@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 
 from mtvsim.core.angles import wrap_pi
+from mtvsim.core.checks import FieldRules
 from mtvsim.core.errors import InputError
 from mtvsim.world.contacts import ContactSet, disc_mask
 
@@ -91,21 +92,29 @@ class SonarSettings:
     min_depth_m: float = 0.0
     report_shoals: bool = True
 
+    _rules = FieldRules(  # not a field (no annotation): the checks
+        section="sonar",
+        positive=("range_m", "rate_hz"),
+        nonnegative=("false_alarms_per_scan",),
+        fraction=("detection_probability",),
+        finite=("min_depth_m",),
+        # the mission keys of the same quantity in the same unit (fov_rad is sonar.fov_deg)
+        file_keys={
+            "range_m": "sonar.range_m",
+            "fov_rad": "sonar.fov_deg",
+            "rate_hz": "sonar.rate_hz",
+            "detection_probability": "sonar.detection_probability",
+            "false_alarms_per_scan": "sonar.false_alarms_per_scan",
+            "min_depth_m": "planner.min_depth_m",
+        },
+    )
+
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.range_m) and self.range_m > 0):
-            raise InputError(f"sonar.range_m: {self.range_m} must be > 0 [m]")
+        self._rules.check(self)
         if not (0 < self.fov_rad <= 2 * np.pi + 1e-12):
-            raise InputError(
-                f"sonar.fov_deg: {np.rad2deg(self.fov_rad):g} must be in (0, 360] degrees"
+            raise self._rules.fail(
+                self, "fov_rad", f"{np.rad2deg(self.fov_rad):g} deg must be in (0, 360]"
             )
-        if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
-            raise InputError(f"sonar.rate_hz: {self.rate_hz} must be > 0 [Hz]")
-        if not (0.0 <= self.detection_probability <= 1.0):
-            raise InputError("sonar.detection_probability: must be in [0, 1]")
-        if not (np.isfinite(self.false_alarms_per_scan) and self.false_alarms_per_scan >= 0):
-            raise InputError("sonar.false_alarms_per_scan: must be >= 0")
-        if not np.isfinite(self.min_depth_m):
-            raise InputError("sonar.min_depth_m: must be finite [m]")
 
     @property
     def period_s(self) -> float:

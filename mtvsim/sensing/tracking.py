@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from mtvsim.core.errors import InputError
+from mtvsim.core.checks import FieldRules
 
 __all__ = ["Track", "Tracker", "TrackerSettings", "cluster_cells"]
 
@@ -74,15 +74,15 @@ class TrackerSettings:
     min_cells: int = 1
     whole_blobs_only: bool = False
 
+    _rules = FieldRules(  # not a field (no annotation): the checks
+        section="tracker",
+        positive=("gate_m", "window_s", "max_age_s"),
+        nonnegative=("gate_growth_mps",),
+        count=("min_cells",),
+    )
+
     def __post_init__(self) -> None:
-        for name in ("gate_m", "window_s", "max_age_s"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise InputError(f"tracker.{name}: {v} must be > 0")
-        if not (np.isfinite(self.gate_growth_mps) and self.gate_growth_mps >= 0):
-            raise InputError(f"tracker.gate_growth_mps: {self.gate_growth_mps} must be >= 0")
-        if self.min_cells < 1:
-            raise InputError("tracker.min_cells: must be >= 1")
+        self._rules.check(self)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ ALLOWED = {
     "io": {"core"},
     "plot": {"io", "core"},
     "world": {"core"},
-    "vehicle": {"core"},
+    "vehicle": {"io", "core"},  # io: the one file-validation idiom (io/validation.py)
     "sensing": {"world", "core"},
     "planning": {"world", "core"},
     "guidance": {"core"},

@@ -261,6 +261,11 @@ def _union_tag(error: dict[str, Any], _root: Any) -> str:
     return f"{key} must be one of {tags}; {short(tag)} is not one of them"
 
 
+def _too_long(error: dict[str, Any], _root: Any) -> str:
+    ctx = error.get("ctx") or {}
+    return f"has {ctx.get('actual_length')} items, more than {ctx.get('max_length')}; remove some"
+
+
 def _int_from_float(error: dict[str, Any], _root: Any) -> str:
     value = error.get("input")
     return f"expected a whole number, got {short(value)}; write e.g. {int(value)}"
@@ -279,6 +284,7 @@ _MESSAGES: dict[str, Callable[[dict[str, Any], Any], str]] = {
         _fixed("expected a mapping of keys, got {value}; write key: value pairs"),
     ),
     "list_type": _fixed("expected a list, got {value}; write a YAML list (- item)"),
+    "too_long": _too_long,
     "too_short": _fixed("needs at least {min} item(s); add one"),
     "string_too_short": _fixed("is empty; write a name"),
     "literal_error": _literal,

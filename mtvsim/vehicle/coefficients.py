@@ -24,11 +24,18 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-import yaml
 
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import KNOT_MPS
+from mtvsim.io.validation import FileError, parse_model, read_mapping, read_text
 from mtvsim.vehicle import layout as L
+from mtvsim.vehicle.coefficient_file import (
+    ADDED_MASS_NAMES,
+    Autopilot,
+    Fins,
+    Propeller,
+    VehicleFile,
+)
 
 __all__ = [
     "BUNDLED_VEHICLES",
@@ -36,6 +43,7 @@ __all__ = [
     "FinParams",
     "HydroSet",
     "PropellerParams",
+    "VehicleFileError",
     "VehicleParams",
     "blend_weights",
     "load_vehicle",
@@ -44,14 +52,6 @@ __all__ = [
 
 BUNDLED_VEHICLES = ("mtv", "remus100")
 """Names of the coefficient files shipped in ``mtvsim/vehicle/data``."""
-
-ADDED_MASS_NAMES = (
-    "Xudot", "Yvdot", "Zwdot", "Kpdot", "Mqdot", "Nrdot", "Yrdot", "Zqdot", "Mwdot", "Nvdot",
-)  # fmt: skip
-
-# Coefficients whose sign physics fixes: damping must take energy out.
-_MUST_BE_NEGATIVE = ("Xuu",)
-_MUST_BE_NONPOSITIVE = ("Yvv", "Zww", "Kpp", "Mqq", "Nrr", "Xu", "Yv", "Zw", "Kp", "Mq", "Nr")
 
 
 @dataclass(frozen=True)
@@ -396,60 +396,11 @@ def blend_weights(speed_mps: float, set_speeds: list[float] | np.ndarray) -> np.
 # --- loading ---------------------------------------------------------------------------------
 
 
-class _Reader:
-    """Reads typed values from a nested mapping with error messages naming file and key."""
+class VehicleFileError(FileError):
+    """A coefficient file that cannot be used; ``problems`` has one line per problem, each
+    naming the file and the coefficient as the file writes it."""
 
-    def __init__(self, path: str) -> None:
-        self.path = path
-
-    def fail(self, key: str, what: str) -> InputError:
-        return InputError(f"{self.path}: {key}: {what}")
-
-    def section(self, data: Any, key: str) -> Mapping[str, Any]:
-        node = data.get(key.rsplit(".", 1)[-1]) if isinstance(data, Mapping) else None
-        if not isinstance(node, Mapping):
-            raise self.fail(key, "missing or not a mapping; add this section")
-        return node
-
-    def num(self, data: Mapping[str, Any], prefix: str, key: str, default: Any = None) -> float:
-        full = f"{prefix}.{key}" if prefix else key
-        if key not in data:
-            if default is not None:
-                return float(default)
-            raise self.fail(full, "missing coefficient; add it (SI units)")
-        value = data[key]
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(full, f"{value!r} is not a number")
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.fail(full, f"{value} is not finite; give a finite number")
-        return value
-
-    def positive(self, data: Mapping[str, Any], prefix: str, key: str, default=None) -> float:
-        v = self.num(data, prefix, key, default)
-        if v <= 0.0:
-            raise self.fail(f"{prefix}.{key}", f"{v:g} must be > 0")
-        return v
-
-    def nonneg(self, data: Mapping[str, Any], prefix: str, key: str, default=None) -> float:
-        v = self.num(data, prefix, key, default)
-        if v < 0.0:
-            raise self.fail(f"{prefix}.{key}", f"{v:g} must be >= 0")
-        return v
-
-    def vec3(self, data: Mapping[str, Any], prefix: str, key: str) -> tuple[float, float, float]:
-        full = f"{prefix}.{key}"
-        value = data.get(key)
-        if not isinstance(value, list | tuple) or len(value) != 3:
-            raise self.fail(full, "must be a list of three numbers [x, y, z] in metres")
-        out = []
-        for i, item in enumerate(value):
-            if isinstance(item, bool) or not isinstance(item, int | float):
-                raise self.fail(f"{full}[{i}]", f"{item!r} is not a number")
-            if not math.isfinite(float(item)):
-                raise self.fail(f"{full}[{i}]", f"{item} is not finite")
-            out.append(float(item))
-        return (out[0], out[1], out[2])
+    default_problem = "vehicle coefficient file: invalid"
 
 
 def _added_mass_lift_parts(a: Mapping[str, float]) -> dict[str, float]:
@@ -468,19 +419,6 @@ def _added_mass_lift_parts(a: Mapping[str, float]) -> dict[str, float]:
         "Muq": -a["Zqdot"],
         "Nur": a["Yrdot"],
     }
-
-
-def _read_file(path: Path) -> Any:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read coefficient file ({exc.strerror})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        where = f" near line {line + 1}" if line is not None else ""
-        raise InputError(f"{path}: not valid YAML{where}; fix the syntax") from None
 
 
 def _resolve(name_or_path: str | Path) -> Path:
@@ -518,236 +456,139 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
         coefficient (the message names the file and the coefficient).
     """
     path = _resolve(name_or_path)
-    data = _read_file(path)
-    rd = _Reader(str(path))
-    if not isinstance(data, Mapping):
-        raise rd.fail("(top level)", "must be a mapping of sections")
-    name = str(data.get("name", path.stem))
-    label = str(data.get("label", name))
-    estimate = bool(data.get("estimate", False))
-    if estimate and "ESTIMATE" not in label.upper():
-        label = f"{label} (ESTIMATE)"
-    source = str(data.get("source", "")).strip()
-    if not source:
-        raise rd.fail(
-            "source", "missing; every coefficient file must say where its numbers come from"
-        )
-    notes = tuple(str(n) for n in data.get("notes", []) or [])
-
-    rb = rd.section(data, "rigid_body")
-    pre = "rigid_body"
-    mass = rd.positive(rb, pre, "mass_kg")
-    weight = rd.positive(rb, pre, "weight_n")
-    buoy = rd.positive(rb, pre, "buoyancy_n")
-    length = rd.positive(rb, pre, "length_m")
-    diam = rd.positive(rb, pre, "diameter_m")
-    rho = rd.positive(rb, pre, "rho_kg_m3", 1025.0)
-    r_g = rd.vec3(rb, pre, "r_g_m")
-    r_b = rd.vec3(rb, pre, "r_b_m")
-    inr = rd.section(rb, "rigid_body.inertia_kg_m2")
-    ip = "rigid_body.inertia_kg_m2"
-    ixx = rd.positive(inr, ip, "Ixx")
-    iyy = rd.positive(inr, ip, "Iyy")
-    izz = rd.positive(inr, ip, "Izz")
-    ixy = rd.num(inr, ip, "Ixy", 0.0)
-    ixz = rd.num(inr, ip, "Ixz", 0.0)
-    iyz = rd.num(inr, ip, "Iyz", 0.0)
-    inertia = ((ixx, -ixy, -ixz), (-ixy, iyy, -iyz), (-ixz, -iyz, izz))
-
-    am = rd.section(data, "added_mass")
-    added = {k: rd.num(am, "added_mass", k) for k in ADDED_MASS_NAMES}
-    for k in ("Xudot", "Yvdot", "Zwdot", "Kpdot", "Mqdot", "Nrdot"):
-        if added[k] > 0.0:
-            raise rd.fail(
-                f"added_mass.{k}", f"{added[k]:g} must be <= 0 (SNAME sign of added mass)"
-            )
-    for a, b in (("Yrdot", "Nvdot"), ("Zqdot", "Mwdot")):
-        if not math.isclose(added[a], added[b], rel_tol=1e-9, abs_tol=1e-12):
-            raise rd.fail(
-                f"added_mass.{b}",
-                f"{added[b]:g} must equal {a} = {added[a]:g} (the added-mass matrix is symmetric)",
-            )
-    combined = bool(data.get("combined_lift_includes_added_mass", False))
-    parts = _added_mass_lift_parts(added) if combined else {}
-    munk = rd.num(data, "", "munk_moment_fraction", 1.0)
-    if not 0.0 <= munk <= 1.0:
-        raise rd.fail("munk_moment_fraction", f"{munk:g} must be in [0, 1]")
-    # The Munk moment (Nuv, Muw parts of -C_A(nu_r) nu_r) stays in C_A so that the ideal-fluid
-    # terms conserve energy; the fraction not acting on the real hull is cancelled here, in the
-    # lift terms (they are zeroed with the rest of the hydrodynamics when damping is off).
-    munk_parts = _added_mass_lift_parts(added)
-    munk_cancel = {k: (1.0 - munk) * munk_parts[k] for k in ("Nuv", "Muw")}
-
-    raw_sets = data.get("hydrodynamic_sets")
-    if not isinstance(raw_sets, list) or not 1 <= len(raw_sets) <= L.MAXSETS:
-        raise rd.fail("hydrodynamic_sets", f"must be a list of 1 to {L.MAXSETS} sets")
-    sets = []
-    for i, s in enumerate(raw_sets):
-        sp = f"hydrodynamic_sets[{i}]"
-        if not isinstance(s, Mapping):
-            raise rd.fail(sp, "must be a mapping of coefficients")
-        speed = rd.positive(s, sp, "speed_knots") * KNOT_MPS
-        coef = {}
-        for k in L.SET_NAMES:
-            default = (
-                0.0 if k in ("Xu", "Yv", "Yr", "Zw", "Zq", "Kp", "Mw", "Mq", "Nv", "Nr") else None
-            )
-            coef[k] = rd.num(s, sp, k, default)
-        for k in _MUST_BE_NEGATIVE:
-            if coef[k] >= 0.0:
-                raise rd.fail(
-                    f"{sp}.{k}", f"{coef[k]:g} must be < 0 (drag opposes motion); fix the sign"
-                )
-        for k in _MUST_BE_NONPOSITIVE:
-            if coef[k] > 0.0:
-                raise rd.fail(
-                    f"{sp}.{k}",
-                    f"{coef[k]:g} must be <= 0 (damping takes energy out); fix the sign",
-                )
-        for k, v in parts.items():
-            coef[k] = coef[k] - v
-        for k, v in munk_cancel.items():
-            coef[k] = coef[k] - v
-        sets.append(HydroSet(speed_mps=speed, coef=MappingProxyType(coef)))
-    speeds = [s.speed_mps for s in sets]
-    if any(b <= a for a, b in itertools.pairwise(speeds)):
-        raise rd.fail("hydrodynamic_sets", "set speeds must be strictly ascending")
-
-    pr = rd.section(data, "propeller")
-    pp = "propeller"
-    tnn = rd.positive(pr, pp, "Tnn")
-    tnva = rd.num(pr, pp, "TnVa")
-    qnn = rd.num(pr, pp, "Qnn")
-    if qnn <= 0.0:
-        raise rd.fail("propeller.Qnn", f"{qnn:g} must be > 0 (paper eq. 4); fix the sign")
-    qnva = rd.num(pr, pp, "QnVa")
-    if qnva >= 0.0:
-        raise rd.fail("propeller.QnVa", f"{qnva:g} must be < 0 (paper eq. 4); fix the sign")
-    if tnva > 0.0:
-        raise rd.fail("propeller.TnVa", f"{tnva:g} must be <= 0 (thrust falls with advance speed)")
-    wake = rd.positive(pr, pp, "wake_factor")
-    if wake > 1.0:
-        raise rd.fail("propeller.wake_factor", f"{wake:g} must be in (0, 1] (Va = factor * u)")
-    t_ded = rd.nonneg(pr, pp, "thrust_deduction", 0.0)
-    if t_ded >= 0.5:
-        raise rd.fail("propeller.thrust_deduction", f"{t_ded:g} must be in [0, 0.5)")
-    mo = rd.section(pr, "propeller.motor")
-    mp = "propeller.motor"
-    max_rpm = rd.positive(mo, mp, "max_rpm")
-    min_rpm = rd.nonneg(mo, mp, "min_rpm", 0.0)
-    if min_rpm >= max_rpm:
-        raise rd.fail("propeller.motor.min_rpm", f"{min_rpm:g} must be below max_rpm {max_rpm:g}")
-    prop = PropellerParams(
-        diameter_m=rd.positive(pr, pp, "diameter_m"),
-        Tnn=tnn * (1.0 - t_ded),
-        TnVa=tnva * (1.0 - t_ded),
-        Qnn=qnn,
-        QnVa=qnva,
-        wake_factor=wake,
-        inertia_kg_m2=rd.positive(mo, mp, "inertia_kg_m2"),
-        speed_gain_nm_per_rps=rd.positive(mo, mp, "speed_gain_nm_per_rps"),
-        max_torque_nm=rd.positive(mo, mp, "max_torque_nm"),
-        max_rps=max_rpm / 60.0,
-        min_rps=min_rpm / 60.0,
-        thrust_deduction=t_ded,
-    )
-
-    fi = rd.section(data, "fins")
-    sv = rd.section(fi, "fins.servo")
-    fp = "fins.servo"
-    max_angle = rd.positive(fi, "fins", "max_angle_deg")
-    if max_angle > 45.0:
-        raise rd.fail("fins.max_angle_deg", f"{max_angle:g} must be <= 45")
-    fins = FinParams(
-        max_angle_rad=math.radians(max_angle),
-        max_rate_rad_s=math.radians(rd.positive(fi, "fins", "max_rate_deg_s")),
-        resistance_ohm=rd.positive(sv, fp, "resistance_ohm"),
-        torque_constant_nm_per_a=rd.positive(sv, fp, "torque_constant_nm_per_a"),
-        back_emf_v_s_per_rad=rd.positive(sv, fp, "back_emf_v_s_per_rad"),
-        gear_ratio=rd.positive(sv, fp, "gear_ratio"),
-        inertia_kg_m2=rd.positive(sv, fp, "inertia_kg_m2"),
-        friction_nm_s_per_rad=rd.nonneg(sv, fp, "friction_nm_s_per_rad", 0.0),
-        max_voltage_v=rd.positive(sv, fp, "max_voltage_v"),
-        position_gain_v_per_rad=rd.positive(sv, fp, "position_gain_v_per_rad"),
-    )
-
-    ap = rd.section(data, "autopilot")
-    a = "autopilot"
-    auto = AutopilotParams(
-        rate_hz=rd.positive(ap, a, "rate_hz", 25.0),
-        reference_speed_mps=rd.positive(ap, a, "reference_speed_knots") * KNOT_MPS,
-        schedule_exponent=rd.nonneg(ap, a, "schedule_exponent", 2.0),
-        schedule_min=rd.positive(ap, a, "schedule_min", 0.25),
-        schedule_max=rd.positive(ap, a, "schedule_max", 4.0),
-        yaw_rate_gain_s=rd.nonneg(ap, a, "yaw_rate_gain_s"),
-        heading_gain=rd.nonneg(ap, a, "heading_gain"),
-        max_heading_error_rad=math.radians(rd.positive(ap, a, "max_heading_error_deg")),
-        max_rudder_rad=math.radians(rd.positive(ap, a, "max_rudder_deg")),
-        depth_gain_rad_per_m=rd.nonneg(ap, a, "depth_gain_rad_per_m"),
-        depth_integral_gain_rad_per_m_s=rd.nonneg(ap, a, "depth_integral_gain_rad_per_m_s"),
-        max_depth_integral_m_s=rd.positive(ap, a, "max_depth_integral_m_s"),
-        max_pitch_rad=math.radians(rd.positive(ap, a, "max_pitch_deg")),
-        pitch_gain=rd.nonneg(ap, a, "pitch_gain"),
-        pitch_rate_gain_s=rd.nonneg(ap, a, "pitch_rate_gain_s"),
-        max_elevator_rad=math.radians(rd.positive(ap, a, "max_elevator_deg")),
-        roll_gain=rd.nonneg(ap, a, "roll_gain"),
-        roll_rate_gain_s=rd.nonneg(ap, a, "roll_rate_gain_s"),
-        max_aileron_rad=math.radians(rd.positive(ap, a, "max_aileron_deg")),
-        speed_gain_rps_per_mps=rd.nonneg(ap, a, "speed_gain_rps_per_mps"),
-        speed_integral_gain_rps_per_m=rd.nonneg(ap, a, "speed_integral_gain_rps_per_m"),
-        max_speed_integral_m=rd.positive(ap, a, "max_speed_integral_m"),
-    )
-    if auto.max_pitch_rad >= math.radians(60.0):
-        raise rd.fail("autopilot.max_pitch_deg", "must be < 60 (Euler angles need |pitch| << 90)")
-    if auto.schedule_min > auto.schedule_max:
-        raise rd.fail("autopilot.schedule_min", "must not exceed schedule_max")
-
-    lim = rd.section(data, "limits")
-    r_max = math.radians(rd.positive(lim, "limits", "max_yaw_rate_deg_s"))
-    u_min = rd.positive(lim, "limits", "min_speed_knots") * KNOT_MPS
-    u_max = rd.positive(lim, "limits", "max_speed_knots") * KNOT_MPS
-    if u_min >= u_max:
-        raise rd.fail("limits.min_speed_knots", "must be below max_speed_knots")
-    integ = data.get("integrator", {}) or {}
-    nsub = integ.get("substeps", 1) if isinstance(integ, Mapping) else None
-    if isinstance(nsub, bool) or not isinstance(nsub, int) or not 1 <= nsub <= 64:
-        raise rd.fail("integrator.substeps", f"{nsub!r} must be an integer from 1 to 64")
-
-    params = VehicleParams(
-        name=name,
-        label=label,
-        estimate=estimate,
-        source=source,
-        path=str(path),
-        mass_kg=mass,
-        weight_n=weight,
-        buoyancy_n=buoy,
-        length_m=length,
-        diameter_m=diam,
-        rho_kg_m3=rho,
-        r_g_m=r_g,
-        r_b_m=r_b,
-        inertia_kg_m2=inertia,
-        added_mass=MappingProxyType(added),
-        sets=tuple(sets),
-        propeller=prop,
-        fins=fins,
-        autopilot=auto,
-        max_yaw_rate_rad_s=r_max,
-        min_speed_mps=u_min,
-        max_speed_mps=u_max,
-        substeps=int(nsub),
-        notes=notes,
-        munk_moment_fraction=munk,
-        max_yaw_rate_reason=str(lim.get("max_yaw_rate_reason", "") or "").strip(),
-    )
+    what = "coefficient file"
+    text = read_text(path, what, VehicleFileError)
+    data = read_mapping(text, str(path), what, error=VehicleFileError, syntax_hint=_SYNTAX)
+    f = parse_model(VehicleFile, data, str(path), error=VehicleFileError, top="(top level)")
+    params = _params(f, path)
     try:
         np.linalg.cholesky(params.mass_matrix())
     except np.linalg.LinAlgError:
-        raise rd.fail(
-            "rigid_body/added_mass", "the mass matrix M_RB + M_A is not positive definite"
+        raise VehicleFileError(
+            [f"{path}: rigid_body/added_mass: the mass matrix M_RB + M_A is not positive definite"]
         ) from None
     return params
+
+
+_SYNTAX = "not valid YAML; fix the syntax (indentation, colons and brackets)"
+
+
+def _params(f: VehicleFile, path: Path) -> VehicleParams:
+    """The file's sections in SI (degrees, knots and rpm converted here)."""
+    name = f.name if f.name is not None else path.stem
+    label = f.label if f.label is not None else name
+    if f.estimate and "ESTIMATE" not in label.upper():
+        label = f"{label} (ESTIMATE)"
+    rb, lim = f.rigid_body, f.limits
+    i = rb.inertia_kg_m2
+    added = {k: float(getattr(f.added_mass, k)) for k in ADDED_MASS_NAMES}
+    return VehicleParams(
+        name=name,
+        label=label,
+        estimate=f.estimate,
+        source=f.source,
+        path=str(path),
+        mass_kg=rb.mass_kg,
+        weight_n=rb.weight_n,
+        buoyancy_n=rb.buoyancy_n,
+        length_m=rb.length_m,
+        diameter_m=rb.diameter_m,
+        rho_kg_m3=rb.rho_kg_m3,
+        r_g_m=rb.r_g_m,
+        r_b_m=rb.r_b_m,
+        inertia_kg_m2=((i.Ixx, -i.Ixy, -i.Ixz), (-i.Ixy, i.Iyy, -i.Iyz), (-i.Ixz, -i.Iyz, i.Izz)),
+        added_mass=MappingProxyType(added),
+        sets=_sets(f, added),
+        propeller=_propeller(f.propeller),
+        fins=_fins(f.fins),
+        autopilot=_autopilot(f.autopilot),
+        max_yaw_rate_rad_s=math.radians(lim.max_yaw_rate_deg_s),
+        min_speed_mps=lim.min_speed_knots * KNOT_MPS,
+        max_speed_mps=lim.max_speed_knots * KNOT_MPS,
+        substeps=f.integrator.substeps,
+        notes=tuple(f.notes),
+        munk_moment_fraction=f.munk_moment_fraction,
+        max_yaw_rate_reason=lim.max_yaw_rate_reason.strip(),
+    )
+
+
+def _sets(f: VehicleFile, added: Mapping[str, float]) -> tuple[HydroSet, ...]:
+    """The hydrodynamic sets, with the added-mass parts the Coriolis matrix adds removed."""
+    parts = _added_mass_lift_parts(added) if f.combined_lift_includes_added_mass else {}
+    # The Munk moment (Nuv, Muw parts of -C_A(nu_r) nu_r) stays in C_A so that the ideal-fluid
+    # terms conserve energy; the fraction not acting on the real hull is cancelled here, in the
+    # lift terms (they are zeroed with the rest of the hydrodynamics when damping is off).
+    munk = _added_mass_lift_parts(added)
+    cancel = {k: (1.0 - f.munk_moment_fraction) * munk[k] for k in ("Nuv", "Muw")}
+    sets = []
+    for s in f.hydrodynamic_sets:
+        coef = {k: float(getattr(s, k)) for k in L.SET_NAMES}
+        for k, v in itertools.chain(parts.items(), cancel.items()):
+            coef[k] = coef[k] - v
+        sets.append(HydroSet(speed_mps=s.speed_knots * KNOT_MPS, coef=MappingProxyType(coef)))
+    return tuple(sets)
+
+
+def _propeller(pr: Propeller) -> PropellerParams:
+    mo, t_ded = pr.motor, pr.thrust_deduction
+    return PropellerParams(
+        diameter_m=pr.diameter_m,
+        Tnn=pr.Tnn * (1.0 - t_ded),
+        TnVa=pr.TnVa * (1.0 - t_ded),
+        Qnn=pr.Qnn,
+        QnVa=pr.QnVa,
+        wake_factor=pr.wake_factor,
+        inertia_kg_m2=mo.inertia_kg_m2,
+        speed_gain_nm_per_rps=mo.speed_gain_nm_per_rps,
+        max_torque_nm=mo.max_torque_nm,
+        max_rps=mo.max_rpm / 60.0,
+        min_rps=mo.min_rpm / 60.0,
+        thrust_deduction=t_ded,
+    )
+
+
+def _fins(fi: Fins) -> FinParams:
+    sv = fi.servo
+    return FinParams(
+        max_angle_rad=math.radians(fi.max_angle_deg),
+        max_rate_rad_s=math.radians(fi.max_rate_deg_s),
+        resistance_ohm=sv.resistance_ohm,
+        torque_constant_nm_per_a=sv.torque_constant_nm_per_a,
+        back_emf_v_s_per_rad=sv.back_emf_v_s_per_rad,
+        gear_ratio=sv.gear_ratio,
+        inertia_kg_m2=sv.inertia_kg_m2,
+        friction_nm_s_per_rad=sv.friction_nm_s_per_rad,
+        max_voltage_v=sv.max_voltage_v,
+        position_gain_v_per_rad=sv.position_gain_v_per_rad,
+    )
+
+
+def _autopilot(ap: Autopilot) -> AutopilotParams:
+    rad = math.radians
+    return AutopilotParams(
+        rate_hz=ap.rate_hz,
+        reference_speed_mps=ap.reference_speed_knots * KNOT_MPS,
+        schedule_exponent=ap.schedule_exponent,
+        schedule_min=ap.schedule_min,
+        schedule_max=ap.schedule_max,
+        yaw_rate_gain_s=ap.yaw_rate_gain_s,
+        heading_gain=ap.heading_gain,
+        max_heading_error_rad=rad(ap.max_heading_error_deg),
+        max_rudder_rad=rad(ap.max_rudder_deg),
+        depth_gain_rad_per_m=ap.depth_gain_rad_per_m,
+        depth_integral_gain_rad_per_m_s=ap.depth_integral_gain_rad_per_m_s,
+        max_depth_integral_m_s=ap.max_depth_integral_m_s,
+        max_pitch_rad=rad(ap.max_pitch_deg),
+        pitch_gain=ap.pitch_gain,
+        pitch_rate_gain_s=ap.pitch_rate_gain_s,
+        max_elevator_rad=rad(ap.max_elevator_deg),
+        roll_gain=ap.roll_gain,
+        roll_rate_gain_s=ap.roll_rate_gain_s,
+        max_aileron_rad=rad(ap.max_aileron_deg),
+        speed_gain_rps_per_mps=ap.speed_gain_rps_per_mps,
+        speed_integral_gain_rps_per_m=ap.speed_integral_gain_rps_per_m,
+        max_speed_integral_m=ap.max_speed_integral_m,
+    )
 
 
 def pack(params: VehicleParams) -> np.ndarray:

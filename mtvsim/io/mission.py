@@ -906,51 +906,65 @@ class NavigationSection(_Model):
 
     @model_validator(mode="after")
     def _sensor_numbers(self) -> NavigationSection:
-        found: list[tuple[str, str]] = []
-        for section in ("ins", "dvl", "depth", "gps", "filter"):
-            for key, value in getattr(self, section).items():
-                path = f"{section}.{key}"
-                if isinstance(value, bool):
-                    continue
-                if isinstance(value, list):
-                    for i, pair in enumerate(value):
-                        ok = isinstance(pair, list) and len(pair) == 2
-                        ok = ok and all(_is_plain_number(v) for v in pair) and pair[1] > pair[0]
-                        if not ok:
-                            found.append(
-                                (
-                                    f"{path}[{i}]",
-                                    f"{short(pair)} is not [start, end] in seconds with end >"
-                                    " start; write e.g. [600, 900]",
-                                )
-                            )
-                    continue
-                if not _is_plain_number(value):
-                    found.append((path, f"expected a number, got {kind_of(value)}; write a number"))
-                elif isinstance(value, float) and not math.isfinite(value):
-                    found.append((path, f"{value!r} is not a finite number; write a number"))
-                elif key == "rate_hz" and value <= 0:
-                    found.append((path, f"{value:g} Hz must be positive"))
-                elif value < 0:
-                    found.append(
-                        (path, f"{value:g} is negative; sensor figures are zero or positive")
-                    )
-                elif key == "dropout_probability" and value >= 1:
-                    found.append((path, f"{value:g} must be below 1; use 0 for no dropouts"))
-                elif (limit := SENSOR_LIMITS.get(f"navigation.{path}")) is not None:
-                    if (problem := limit.problem(value)) is not None:  # the upper bounds
-                        found.append((path, problem))
+        found = [
+            (f"{section}.{sub}", message)
+            for section in _SENSOR_SECTIONS
+            for key, value in getattr(self, section).items()
+            for sub, message in _figure_problems(section, key, value)
+        ]
         if found:
             raise _problems(found)
         return self
 
     def sensor_overrides(self) -> dict[str, dict[str, Any]]:
         """``{"ins": {...}, "dvl": {...}, ...}``: the overrides as plain mappings (SI)."""
-        return {k: dict(getattr(self, k)) for k in ("ins", "dvl", "depth", "gps", "filter")}
+        return {k: dict(getattr(self, k)) for k in _SENSOR_SECTIONS}
 
 
 def _is_plain_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+_SENSOR_SECTIONS = ("ins", "dvl", "depth", "gps", "filter")
+
+
+def _figure_problems(section: str, key: str, value: Any) -> list[tuple[str, str]]:
+    """``(subpath, message)`` for one sensor figure of ``navigation.<section>``."""
+    if isinstance(value, bool):
+        return []
+    if isinstance(value, list):  # dropout_intervals_s: [[start, end], ...] in seconds
+        return [
+            (
+                f"{key}[{i}]",
+                f"{short(pair)} is not [start, end] in seconds with end > start; write e.g."
+                " [600, 900]",
+            )
+            for i, pair in enumerate(value)
+            if not _is_interval(pair)
+        ]
+    problem = _figure_problem(section, key, value)
+    return [(key, problem)] if problem else []
+
+
+def _is_interval(pair: Any) -> bool:
+    ok = isinstance(pair, list) and len(pair) == 2 and all(_is_plain_number(v) for v in pair)
+    return ok and pair[1] > pair[0]
+
+
+def _figure_problem(section: str, key: str, value: Any) -> str | None:
+    """What is wrong with one number of a sensor section (SI), or None."""
+    if not _is_plain_number(value):
+        return f"expected a number, got {kind_of(value)}; write a number"
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"{value!r} is not a finite number; write a number"
+    if key == "rate_hz" and value <= 0:
+        return f"{value:g} Hz must be positive"
+    if value < 0:
+        return f"{value:g} is negative; sensor figures are zero or positive"
+    if key == "dropout_probability" and value >= 1:
+        return f"{value:g} must be below 1; use 0 for no dropouts"
+    limit = SENSOR_LIMITS.get(f"navigation.{section}.{key}")
+    return None if limit is None else limit.problem(value)  # the upper bounds
 
 
 # --------------------------------------------------------------------------------------------

@@ -13,14 +13,14 @@ from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from mtvsim.core.errors import InputError
 from mtvsim.io.mission import Mission, MissionError, parse_mission
-from mtvsim.io.yamlfile import YamlError, load_yaml
+from mtvsim.io.validation import FileError, parse_model, read_mapping
 from mtvsim.sim.campaign.columns import DEFAULT_METRICS, FIXED_COLUMNS, resolve_metrics
 from mtvsim.sim.campaign.design import Campaign
-from mtvsim.sim.campaign.paths import leaf_kind, parse_path, path_text, resolve_path
+from mtvsim.sim.campaign.paths import leaf_kind, parse_path, resolve_path
 
 __all__ = [
     "CampaignError",
@@ -34,9 +34,11 @@ __all__ = [
 ]
 
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_DISTRIBUTIONS = ("uniform", "normal", "choice", "grid")
+"""Tags of the parameters' union: pydantic's location parts, not the file's keys."""
 
 
-class CampaignError(InputError):
+class CampaignError(FileError):
     """A campaign file that cannot be used.
 
     Attributes
@@ -46,11 +48,11 @@ class CampaignError(InputError):
         ``str(error)`` is the first plus ``"(and N more)"``.
     """
 
-    def __init__(self, problems: list[str]) -> None:
-        problems = [" ".join(str(p).split()) for p in problems] or ["campaign: invalid"]
-        self.problems = problems
-        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-        super().__init__(problems[0] + more)
+    default_problem = "campaign: invalid"
+
+
+# --------------------------------------------------------------------------------------------
+# The campaign file schema
 
 
 class _Model(BaseModel):
@@ -171,39 +173,18 @@ class CampaignFile(_Model):
     """Wall-clock limit per run [s]; default none. ``--timeout-s`` overrides it."""
 
 
-def _format_pydantic(exc: ValidationError, source: str) -> list[str]:
-    out = []
-    for err in exc.errors():
-        loc = path_text([p for p in err["loc"] if p not in ("uniform", "normal", "choice", "grid")])
-        loc = loc or "campaign"
-        kind = err["type"]
-        if kind == "missing":
-            msg = f"required key is missing; add {err['loc'][-1]}: ..."
-        elif kind == "extra_forbidden":
-            msg = "unknown key; remove it (see the campaign file format in mtvsim.sim.campaign)"
-        elif kind in ("union_tag_not_found", "union_tag_invalid"):
-            msg = "distribution must be one of uniform, normal, choice, grid"
-        else:
-            m = str(err.get("ctx", {}).get("error", err["msg"]))
-            msg = m[:1].lower() + m[1:]
-        line = f"{source}: {loc}: {msg}"
-        if line not in out:
-            out.append(line)
-    return out
+_BRACKET_HINT = ' (quote a path with [i] inside {...} or [...], e.g. "contacts[0].east_m")'
 
 
 def _read_yaml(text: str, source: str, what: str) -> dict[str, Any]:
+    """The file's top-level mapping (:func:`mtvsim.io.validation.read_mapping`); a YAML error
+    at an unquoted ``[i]`` in a flow mapping says to quote the path."""
     try:
-        data = load_yaml(text, source)  # the strict loader: size, depth, aliases, keys
-    except YamlError as exc:
-        where = f" {exc.where}" if exc.where else ""
-        problem = exc.problem
-        if "'['" in problem:
-            problem += ' (quote a path with [i] inside {...} or [...], e.g. "contacts[0].east_m")'
-        raise CampaignError([f"{source}: YAML error{where}: {problem}"]) from None
-    if not isinstance(data, dict):
-        raise CampaignError([f"{source}: the {what} must be a mapping of keys"])
-    return data
+        return read_mapping(text, source, what, error=CampaignError)
+    except CampaignError as exc:
+        if "'['" not in exc.problems[0]:
+            raise
+        raise CampaignError([exc.problems[0] + _BRACKET_HINT, *exc.problems[1:]]) from None
 
 
 @dataclass(frozen=True)
@@ -364,10 +345,9 @@ def parse_campaign(
         generated mission that does not validate (``"<file> run 7: <field>: ..."``).
     """
     data = _read_yaml(text, source, "campaign file")
-    try:
-        cf = CampaignFile.model_validate(data)
-    except ValidationError as exc:
-        raise CampaignError(_format_pydantic(exc, source)) from None
+    cf = parse_model(
+        CampaignFile, data, source, error=CampaignError, top="campaign", hidden=_DISTRIBUTIONS
+    )
     if base_dir is None:
         base_dir = Path(source).parent if source != "<string>" else Path.cwd()
     base = _base_mission(cf, source, Path(base_dir).resolve())

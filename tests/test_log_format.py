@@ -178,3 +178,45 @@ def test_info_json_round_trips_the_summary(full_log):
     res = CliRunner().invoke(cli, ["info", str(path), "--json"])
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["summary"] == json.loads(summary.to_json())
+
+
+def test_every_declared_table_matches_the_golden_logs_units_and_frames():
+    """The declarations (the mandatory tables and the optional TMA ones) against the logs
+    recorded before they moved (tests/data/golden_logs.json): every column a golden log has
+    is declared, with the units and frame it had, and nothing declared is missing there."""
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "tools"))
+    try:
+        from golden_logs import _hash_value
+    finally:
+        sys.path.pop(0)
+    from mtvsim.io.log_tables import LOG_TABLES, TMA_TABLES
+
+    cases = json.loads((root / "tests/data/golden_logs.json").read_text())["cases"]
+    checked = set()
+    for case, hashes in cases.items():
+        if not case.startswith("missions/"):
+            continue
+        for group, cols in LOG_TABLES.items():
+            on_disk = {
+                k[len(group) + 2 :].split("@")[0]
+                for k in hashes
+                if k.startswith(f"/{group}/") and "/" not in k[len(group) + 2 :]
+            }
+            if not on_disk:
+                continue
+            checked.add(group)
+            scales = {n for n in on_disk if n != "t" and f"/{group}/{n}@CLASS" in hashes}
+            wall_clock = {n for n, c in cols.items() if c.nondeterministic}  # not hashed
+            assert on_disk - scales == set(cols) - wall_clock, (case, group)
+            for name, col in cols.items():
+                if name in wall_clock:
+                    continue
+                key = f"/{group}/{name}"
+                assert hashes[f"{key}@units"] == _hash_value(col.units), (case, key)
+                frame = hashes.get(f"{key}@frame")
+                assert frame == (None if col.frame is None else _hash_value(col.frame)), key
+    assert set(TMA_TABLES) <= checked  # tma_crossing.yaml has the optional tables

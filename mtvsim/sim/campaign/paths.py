@@ -5,15 +5,15 @@ metrics."""
 from __future__ import annotations
 
 import re
-import types
 import typing
 from collections.abc import Sequence
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel
 
 from mtvsim.core.errors import InputError
 from mtvsim.io.mission import Mission
+from mtvsim.io.validation import unwrap
 
 __all__ = ["leaf_kind", "parse_path", "path_text", "resolve_path", "set_path"]
 
@@ -58,21 +58,6 @@ def path_text(tokens: Sequence[str | int]) -> str:
     return text
 
 
-def _unwrap(annotation: Any) -> Any:
-    """The type inside ``Annotated[...]`` and ``X | None``."""
-    while True:
-        origin = typing.get_origin(annotation)
-        if origin is Annotated:
-            annotation = typing.get_args(annotation)[0]
-            continue
-        if origin in (typing.Union, types.UnionType):
-            args = [a for a in typing.get_args(annotation) if a is not type(None)]
-            if len(args) == 1:
-                annotation = args[0]
-                continue
-        return annotation
-
-
 def _is_model(t: Any) -> bool:
     return isinstance(t, type) and issubclass(t, BaseModel)
 
@@ -87,7 +72,7 @@ def resolve_path(tokens: tuple[str | int, ...], base: dict[str, Any]) -> Any:
     data: Any = base
     for depth, tok in enumerate(tokens):
         here = path_text(tokens[:depth]) or "the mission"
-        current = _unwrap(current)
+        current = unwrap(current)
         if isinstance(tok, int):
             if typing.get_origin(current) is not list:
                 raise ValueError(f"{here} is not a list; remove [{tok}]")
@@ -112,7 +97,7 @@ def resolve_path(tokens: tuple[str | int, ...], base: dict[str, Any]) -> Any:
             raise ValueError(f"{path_text(tokens[: depth + 1])} names no key; {hint}")
         current = fields[tok].annotation
         data = data.get(tok) if isinstance(data, dict) else None
-    return _unwrap(current)
+    return unwrap(current)
 
 
 def leaf_kind(t: Any) -> str:

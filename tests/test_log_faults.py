@@ -248,10 +248,11 @@ def _fly(mission_text: str, path: str) -> None:
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="open (issue 16): in the final CI run of session 3 (machine loaded by a 200-run"
+    reason="issue 16: in the final CI run of session 3 (machine loaded by a 200-run"
     " campaign beside it) 1 of 50 killed logs could not be read (HDF5: 'address of object past"
-    " end of allocation'); it passed on every other run. A kill can still land between HDF5's"
-    " metadata and its end-of-allocation update: the SWMR layout is not yet crash-proof",
+    " end of allocation'); it passed on every other run. The reader now repairs that state (a"
+    " superblock whose end-of-allocation is behind the objects, tests/test_log_read.py); kept"
+    " non-strict until CI under load has passed it again",
     strict=False,
 )
 def test_50_sigkills_at_random_moments_leave_logs_that_info_reads(tmp_path):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -146,3 +147,59 @@ def test_info_imports_no_matplotlib(tmp_path, args):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert "MATPLOTLIB False" in out.stdout, out.stdout + out.stderr
     assert "replan" in out.stdout
+
+
+def _with_eoa(src, dst, eoa):
+    """A copy of ``src`` whose superblock says the file ends at ``eoa`` (checksum redone)."""
+    import shutil
+    import struct
+
+    from mtvsim.io.log_recover import _SUPERBLOCK, lookup3
+
+    shutil.copyfile(src, dst)
+    fields = list(_SUPERBLOCK.unpack(dst.read_bytes()[: _SUPERBLOCK.size]))
+    fields[7] = eoa
+    head = _SUPERBLOCK.pack(*fields)
+    with dst.open("r+b") as fh:
+        fh.write(head[:-4] + struct.pack("<I", lookup3(head[:-4])))
+
+
+def test_lookup3_is_the_checksum_hdf5_writes(tmp_path):
+    from mtvsim.io.log_recover import _SUPERBLOCK, lookup3
+
+    for n in (3, 40, 400):
+        path = tmp_path / f"l{n}.h5"
+        _write(path, n, ["initial"] * (n % 7), [1.0] * (n % 7))
+        head = path.read_bytes()[: _SUPERBLOCK.size]
+        assert lookup3(head[:-4]) == _SUPERBLOCK.unpack(head)[-1]
+
+
+@pytest.mark.parametrize("behind", [0.99, 0.9, 0.6])
+def test_a_log_whose_superblock_ends_before_its_data_reads_whole(tmp_path, behind):
+    """A writer killed between writing objects and the superblock that covers them (issue 16:
+    'address of object past end of allocation'): h5py alone refuses the file; the log reader
+    reads every dataset, equal to the original, and leaves the file as it was."""
+    good, bad = tmp_path / "good.h5", tmp_path / "bad.h5"
+    _write(good, 400, ["initial", "periodic", "replan"] * 5, [5.0] * 15)
+    _with_eoa(good, bad, int(good.stat().st_size * behind))
+    before = bad.read_bytes()
+
+    def everything(path):
+        out = {}
+        with h5py.File(path, "r", locking=False) as f:
+            f.visititems(
+                lambda n, o: out.__setitem__(n, o[()]) if isinstance(o, h5py.Dataset) else None
+            )
+        return out
+
+    with pytest.raises(OSError):
+        everything(bad)
+    want = everything(good)
+    with open_log(bad) as log:
+        copy = Path(log._file.filename)
+        got = {p: log._file[p][()] for p in log.datasets()}
+        assert read_summary(log)["status"] == "complete"
+    assert got.keys() == want.keys()
+    for k in want:
+        assert np.array_equal(got[k], want[k]), k
+    assert bad.read_bytes() == before and not copy.exists()

@@ -18,7 +18,11 @@ What survives a crash (see the README's "What mtvsim guarantees"):
   SWMR file, so a kill during set-up leaves the old file (or nothing), never half a header.
   (Measured before choosing: SIGKILLs at random moments of a writer with this log's pattern
   left 2 of 100 and 4 of 150 files unreadable with plain HDF5 and flushes, 1 of 100 with
-  SWMR (killed during set-up), 0 of 150 with SWMR and the rename.)
+  SWMR (killed during set-up), 0 of 150 with SWMR and the rename.) HDF5 still writes the
+  superblock after the objects a flush adds, so a kill inside a flush can leave objects past
+  the end-of-allocation the superblock holds (issue 16: "address of object past end of
+  allocation"); :class:`LogReader` then reads a private copy whose superblock covers the
+  whole file (:mod:`mtvsim.io.log_recover`, what ``h5clear --increment`` does).
 - One writer per log: an exclusive lock (``flock`` on ``.<name>.lock`` beside the log) is
   taken before anything is created or replaced; a second writer gets :class:`LogBusy`
   naming the first run, and the first run's file is untouched. The OS drops the lock when
@@ -41,7 +45,9 @@ import json
 import os
 import re
 import resource
+import shutil
 import socket
+import weakref
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,6 +58,7 @@ import numpy as np
 
 from mtvsim import __version__
 from mtvsim.core.errors import InputError, RunFailed
+from mtvsim.io.log_recover import repaired_copy, stale_eoa
 from mtvsim.io.log_tables import DIMENSIONS, LOG_TABLES
 
 __all__ = [
@@ -673,11 +680,17 @@ class LogReader:
         self.path = Path(path)
         if not self.path.is_file():
             raise InputError(f"{self.path}: no such log file; give the path of a .h5 run log")
+        disk = self.path
+        self._cleanup = None
+        with contextlib.suppress(OSError):
+            if stale_eoa(self.path):  # a killed writer's superblock: read a repaired copy
+                disk = repaired_copy(self.path)
+                self._cleanup = weakref.finalize(self, shutil.rmtree, disk.parent, True)
         try:
-            self._file = h5py.File(self.path, "r", locking=False)
+            self._file = h5py.File(disk, "r", locking=False)
         except OSError as exc:
             try:  # an unfinished SWMR log (writer running or killed) opens in SWMR read mode
-                self._file = h5py.File(self.path, "r", swmr=True, locking=False)
+                self._file = h5py.File(disk, "r", swmr=True, locking=False)
             except OSError:
                 raise InputError(
                     f"{self.path}: not a readable HDF5 file ({' '.join(str(exc).split())})"
@@ -832,8 +845,10 @@ class LogReader:
         return TMATables(get("passive/bearings"), get("tma/estimates"), get("tma/legs"))
 
     def close(self) -> None:
-        """Close the file."""
+        """Close the file (and remove the repaired copy, if one was read)."""
         self._file.close()
+        if self._cleanup is not None:
+            self._cleanup()
 
     def __enter__(self) -> LogReader:
         return self

@@ -18,7 +18,11 @@ What survives a crash (see the README's "What mtvsim guarantees"):
   SWMR file, so a kill during set-up leaves the old file (or nothing), never half a header.
   (Measured before choosing: SIGKILLs at random moments of a writer with this log's pattern
   left 2 of 100 and 4 of 150 files unreadable with plain HDF5 and flushes, 1 of 100 with
-  SWMR (killed during set-up), 0 of 150 with SWMR and the rename.)
+  SWMR (killed during set-up), 0 of 150 with SWMR and the rename.) HDF5 still writes the
+  superblock after the objects a flush adds, so a kill inside a flush can leave objects past
+  the end-of-allocation the superblock holds (issue 16: "address of object past end of
+  allocation"); :class:`LogReader` then reads a private copy whose superblock covers the
+  whole file (:mod:`mtvsim.io.log_recover`, what ``h5clear --increment`` does).
 - One writer per log: an exclusive lock (``flock`` on ``.<name>.lock`` beside the log) is
   taken before anything is created or replaced; a second writer gets :class:`LogBusy`
   naming the first run, and the first run's file is untouched. The OS drops the lock when
@@ -41,7 +45,9 @@ import json
 import os
 import re
 import resource
+import shutil
 import socket
+import weakref
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,7 +58,8 @@ import numpy as np
 
 from mtvsim import __version__
 from mtvsim.core.errors import InputError, RunFailed
-from mtvsim.io.log_tables import DIMENSIONS, MISSION_TABLES
+from mtvsim.io.log_recover import repaired_copy, stale_eoa
+from mtvsim.io.log_tables import DIMENSIONS, LOG_TABLES
 
 __all__ = [
     "KINDS",
@@ -507,14 +514,15 @@ class LogWriter:
         dtypes = {k: (_STR if v is str else v) for k, v in (dtypes or {}).items()}
         self._tables[group] = _Table(g, columns, frame, nondeterministic, dtypes, dims)
 
-    def declare(self, group: str, **widths: int) -> None:
-        """Declare the mission-log table ``group`` as :data:`MISSION_TABLES` describes it.
+    def declare(self, group: str, *, eager: bool = True, **widths: int) -> None:
+        """Declare the mission-log table ``group`` as :data:`LOG_TABLES` describes it.
 
         ``widths`` gives the size of each second dimension its 2-D columns use (``sample=120``);
         the table's datasets are then created at once, empty, so that even a table that never
-        gets a row (or a log cut short) has every declared column.
+        gets a row (or a log cut short) has every declared column. ``eager=False`` (the
+        optional TMA tables) creates them with the first row instead.
         """
-        cols = MISSION_TABLES[group]
+        cols = LOG_TABLES[group]
         missing = {c.dim for c in cols.values() if c.dim is not None} - set(widths)
         if missing:
             raise ValueError(f"log table {group!r}: give the width of {sorted(missing)}")
@@ -526,6 +534,8 @@ class LogWriter:
             dtypes={name: c.dtype for name, c in cols.items() if c.dtype is not np.float64},
             dims={name: c.dim for name, c in cols.items() if c.dim is not None},
         )
+        if not eager:
+            return
         table = self._tables[group]
         empty = {
             name: np.zeros(
@@ -670,11 +680,17 @@ class LogReader:
         self.path = Path(path)
         if not self.path.is_file():
             raise InputError(f"{self.path}: no such log file; give the path of a .h5 run log")
+        disk = self.path
+        self._cleanup = None
+        with contextlib.suppress(OSError):
+            if stale_eoa(self.path):  # a killed writer's superblock: read a repaired copy
+                disk = repaired_copy(self.path)
+                self._cleanup = weakref.finalize(self, shutil.rmtree, disk.parent, True)
         try:
-            self._file = h5py.File(self.path, "r", locking=False)
+            self._file = h5py.File(disk, "r", locking=False)
         except OSError as exc:
             try:  # an unfinished SWMR log (writer running or killed) opens in SWMR read mode
-                self._file = h5py.File(self.path, "r", swmr=True, locking=False)
+                self._file = h5py.File(disk, "r", swmr=True, locking=False)
             except OSError:
                 raise InputError(
                     f"{self.path}: not a readable HDF5 file ({' '.join(str(exc).split())})"
@@ -751,19 +767,23 @@ class LogReader:
         """True if a group or dataset exists at ``path``."""
         return path in self._file
 
-    def table(self, group: str) -> dict[str, np.ndarray]:
-        """All columns of a table as arrays (text columns as ``str`` arrays).
+    def table(self, group: str, columns: Iterable[str] | None = None) -> dict[str, np.ndarray]:
+        """The columns of a table as arrays (text columns as ``str`` arrays).
 
-        A table's columns have equal length on disk after a clean finish; in the log of a
-        killed run they are cut to the shortest, so every row returned is whole.
+        ``columns`` names the ones to read (default all). A table's columns have equal length
+        on disk after a clean finish; in the log of a killed run they are cut to the shortest
+        column of the table, so every row returned is whole.
         """
         g = self._file[group]
-        out = {}
-        for name, ds in g.items():
-            if isinstance(ds, h5py.Dataset) and not _is_index_scale(ds, name):
-                out[name] = _read(ds)
-        if "t" in out:
-            n = min(len(a) for a in out.values())
+        wanted = None if columns is None else set(columns)
+        sets = {
+            name: ds
+            for name, ds in g.items()
+            if isinstance(ds, h5py.Dataset) and not _is_index_scale(ds, name)
+        }
+        out = {name: _read(ds) for name, ds in sets.items() if wanted is None or name in wanted}
+        if "t" in sets:
+            n = min(ds.shape[0] for ds in sets.values())
             out = {k: v[:n] for k, v in out.items()}
         return out
 
@@ -825,8 +845,10 @@ class LogReader:
         return TMATables(get("passive/bearings"), get("tma/estimates"), get("tma/legs"))
 
     def close(self) -> None:
-        """Close the file."""
+        """Close the file (and remove the repaired copy, if one was read)."""
         self._file.close()
+        if self._cleanup is not None:
+            self._cleanup()
 
     def __enter__(self) -> LogReader:
         return self

@@ -22,9 +22,7 @@ for every section by :class:`_Model`; names are printable text of at most 100 ch
 
 from __future__ import annotations
 
-import difflib
 import math
-import types
 import typing
 from collections.abc import Callable
 from importlib import resources
@@ -39,12 +37,10 @@ from pydantic import (
     ConfigDict,
     Field,
     PrivateAttr,
-    ValidationError,
     ValidationInfo,
     field_validator,
     model_validator,
 )
-from pydantic_core import PydanticCustomError
 
 from mtvsim.core.errors import InputError
 from mtvsim.core.frames import velocity_from_course
@@ -52,29 +48,40 @@ from mtvsim.core.latlon import format_latlon, parse_lat, parse_lon
 from mtvsim.core.units import deg_to_rad, ft_to_m, knots_to_mps
 from mtvsim.core.utc import parse_utc
 from mtvsim.io.limits import SENSOR_LIMITS, limit_for
-from mtvsim.io.yamlfile import YamlError, load_yaml
+from mtvsim.io.validation import (
+    FileError,
+    did_you_mean,
+    kind_of,
+    parse_model,
+    problem,
+    problems,
+    read_mapping,
+    read_text,
+    short,
+    unwrap,
+)
 
 __all__ = [
     "BATHYMETRY_SUFFIXES",
     "SCHEMA_VERSION",
     "VEHICLE_MODELS",
-    "Contact",
+    "ContactSpec",
     "ContactWaypoint",
-    "CurrentFieldSettings",
-    "CurrentSettings",
-    "GuidanceSettings",
-    "Leg",
-    "MPCSettings",
+    "CurrentFieldSection",
+    "CurrentSection",
+    "GuidanceSection",
+    "LegSpec",
+    "MPCSection",
     "Mission",
     "MissionError",
-    "NavigationSettings",
-    "PassiveSonarSettings",
-    "PlannerSettings",
-    "SonarSettings",
+    "NavigationSection",
+    "PassiveSonarSection",
+    "PlannerSection",
+    "SonarSection",
     "Start",
-    "TMASettings",
+    "TMASection",
     "UnchartedShoal",
-    "VehicleSettings",
+    "VehicleSection",
     "check_against_map",
     "contact_track_problem",
     "default_mission_path",
@@ -103,7 +110,7 @@ _HEADING_TOL_DEG = 1e-6  # a required heading this close to a lattice heading is
 # Errors
 
 
-class MissionError(InputError):
+class MissionError(FileError):
     """A mission file that cannot be used, with every problem found.
 
     Attributes
@@ -113,21 +120,11 @@ class MissionError(InputError):
         ``str(error)`` is the first problem plus ``"(and N more)"``.
     """
 
-    def __init__(self, problems: list[str]) -> None:
-        problems = [" ".join(str(p).split()) for p in problems] or ["mission: invalid"]
-        self.problems = problems
-        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-        super().__init__(problems[0] + more)
+    default_problem = "mission: invalid"
 
 
-def _problem(subpath: str, message: str) -> PydanticCustomError:
-    """A validation error for ``subpath`` (relative to the model raising it)."""
-    return PydanticCustomError("mtvsim", "{message}", {"message": message, "subpath": subpath})
-
-
-def _problems(items: list[tuple[str, str]]) -> PydanticCustomError:
-    """Several validation errors at once, each ``(subpath, message)``."""
-    return PydanticCustomError("mtvsim_many", "{message}", {"message": items[0][1], "items": items})
+_problem = problem
+_problems = problems
 
 
 # --------------------------------------------------------------------------------------------
@@ -169,7 +166,7 @@ def _printable(value: str, limit: int, what: str) -> str:
     bad = next((c for c in value if not c.isprintable()), None)
     if bad is not None:
         raise ValueError(
-            f"{_short(value)} holds the control character {bad!a}; write a {what} of"
+            f"{short(value)} holds the control character {bad!a}; write a {what} of"
             " printable characters"
         )
     return value
@@ -226,7 +223,7 @@ class _Model(BaseModel):
         for key, value in data.items():
             field = cls.model_fields.get(key) if isinstance(key, str) else None
             if value is None and field is not None and not field.is_required():
-                inner = _unwrap(field.annotation)
+                inner = unwrap(field.annotation)
                 is_model = isinstance(inner, type) and issubclass(inner, BaseModel)
                 container = typing.get_origin(inner) in (list, dict)
                 if field.default is not None and (is_model or container):
@@ -276,7 +273,7 @@ class _Positioned(_Model):
 # Sections
 
 
-class VehicleSettings(_Model):
+class VehicleSection(_Model):
     """``vehicle``: which vehicle flies, how fast and how deep."""
 
     model: PathText
@@ -299,7 +296,7 @@ class VehicleSettings(_Model):
             return value.lower()
         if value not in VEHICLE_MODELS:
             raise ValueError(
-                f"unknown vehicle model {value!r}{_did_you_mean(value, VEHICLE_MODELS)}"
+                f"unknown vehicle model {value!r}{did_you_mean(value, VEHICLE_MODELS)}"
                 f" (models: {', '.join(VEHICLE_MODELS)}, or a path to a .yaml coefficient file)"
             )
         return value
@@ -346,19 +343,19 @@ class Start(_Positioned):
         return np.array([self.east_m, self.north_m])
 
 
-class Leg(_Positioned):
+class LegSpec(_Positioned):
     """One entry of ``legs``: a point to reach with a required arrival heading."""
 
     name: Name = "L?"
-    """Leg name, default ``L1``, ``L2``, ... by position; names must be unique."""
+    """LegSpec name, default ``L1``, ``L2``, ... by position; names must be unique."""
     east_m: float | None = None
-    """Leg point east of the map's south-west corner [m] (or give ``lat``/``lon``)."""
+    """LegSpec point east of the map's south-west corner [m] (or give ``lat``/``lon``)."""
     north_m: float | None = None
-    """Leg point north of the map's south-west corner [m]."""
+    """LegSpec point north of the map's south-west corner [m]."""
     lat: Latitude | None = None
-    """Leg point latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
+    """LegSpec point latitude [deg] instead of ``east_m``/``north_m`` (georeferenced maps only)."""
     lon: Longitude | None = None
-    """Leg point longitude [deg], with ``lat``."""
+    """LegSpec point longitude [deg], with ``lat``."""
     heading_deg: float
     """Required. Arrival heading [deg] in [0, 360); must be a lattice heading (a multiple of
     45 with 8 headings), checked by :func:`check_against_map`."""
@@ -376,16 +373,16 @@ class Leg(_Positioned):
 
     @property
     def speed_mps(self) -> float | None:
-        """Leg speed override [m/s], or None when the leg uses the cruise speed."""
+        """LegSpec speed override [m/s], or None when the leg uses the cruise speed."""
         return None if self.speed_knots is None else float(knots_to_mps(self.speed_knots))
 
     @property
     def position_en(self) -> np.ndarray:
-        """Leg point ``(east, north)`` [m], map frame."""
+        """LegSpec point ``(east, north)`` [m], map frame."""
         return np.array([self.east_m, self.north_m])
 
 
-class CurrentSettings(_Model):
+class CurrentSection(_Model):
     """``current``: a uniform, steady water current."""
 
     speed_knots: float = 0.0
@@ -409,7 +406,7 @@ class CurrentSettings(_Model):
         return velocity_from_course(self.speed_mps, self.toward_rad)
 
 
-class CurrentFieldSettings(CurrentSettings):
+class CurrentFieldSection(CurrentSection):
     """``current``: the water current the vehicle flies in (see :mod:`mtvsim.world.current`).
 
     ``model``:
@@ -452,7 +449,7 @@ class CurrentFieldSettings(CurrentSettings):
         return None if value is None else _resolve_existing(value, info, "a NetCDF current file")
 
     @model_validator(mode="after")
-    def _model_keys(self) -> CurrentFieldSettings:
+    def _model_keys(self) -> CurrentFieldSection:
         if self.model != "uniform":
             for key in ("speed_knots", "toward_deg"):
                 if key in self.model_fields_set:
@@ -500,7 +497,7 @@ class ContactWaypoint(_Positioned):
         return float(knots_to_mps(self.speed_knots))
 
 
-class Contact(_Positioned):
+class ContactSpec(_Positioned):
     """One entry of ``contacts``: a moving obstacle (truth; the planner learns of it by sonar).
 
     It waits at its start position until ``start_time_s``. With ``waypoints`` it then goes
@@ -511,7 +508,7 @@ class Contact(_Positioned):
     """
 
     name: Name = "C?"
-    """Contact name, default ``C1``, ``C2``, ... by position; names must be unique."""
+    """ContactSpec name, default ``C1``, ``C2``, ... by position; names must be unique."""
     east_m: float | None = None
     """Position east at ``start_time_s`` [m], map frame (or give ``lat``/``lon``)."""
     north_m: float | None = None
@@ -546,7 +543,7 @@ class Contact(_Positioned):
     and stays there."""
 
     @model_validator(mode="after")
-    def _box_needs_size(self) -> Contact:
+    def _box_needs_size(self) -> ContactSpec:
         found = []
         for key in ("length_m", "width_m"):
             value = getattr(self, key)
@@ -612,7 +609,7 @@ class UnchartedShoal(_Positioned):
     """Required. True water depth over the shoal [m], positive down (0 = dries)."""
 
 
-class SonarSettings(_Model):
+class SonarSection(_Model):
     """``sonar``: the forward-looking obstacle sonar."""
 
     range_m: float = 400.0
@@ -643,7 +640,7 @@ class SonarSettings(_Model):
     tolerated), else 1."""
 
     @model_validator(mode="after")
-    def _window_holds_the_reports(self) -> SonarSettings:
+    def _window_holds_the_reports(self) -> SonarSection:
         m, n = self.confirmation
         if n < m:
             raise _problems(
@@ -678,7 +675,7 @@ class SonarSettings(_Model):
         return _period(self.rate_hz)
 
 
-class PassiveSonarSettings(_Model):
+class PassiveSonarSection(_Model):
     """``passive_sonar``: the passive array that hears contacts on bearings only
     (:mod:`mtvsim.sensing.passive`)."""
 
@@ -706,7 +703,7 @@ class PassiveSonarSettings(_Model):
         return _period(self.rate_hz)
 
 
-class TMASettings(_Model):
+class TMASection(_Model):
     """``tma``: the target-motion-analysis policy. When a contact is held on passive bearings
     only and its range is uncertain, fly one TMA leg: a course change of ``turn_deg`` towards
     the contact's side of the bow (the classic leg change, after which the bearing rate
@@ -738,7 +735,7 @@ class TMASettings(_Model):
         return float(deg_to_rad(self.turn_deg))
 
 
-class PlannerSettings(_Model):
+class PlannerSection(_Model):
     """``planner``: the path planner on the heading lattice."""
 
     algorithm: Literal["dstar-lite", "dstar", "astar"] = "dstar-lite"
@@ -768,14 +765,14 @@ class PlannerSettings(_Model):
         return _period(self.rate_hz)
 
 
-class GuidanceSettings(_Model):
+class GuidanceSection(_Model):
     """``guidance``: the B-spline reference trajectory."""
 
     spline_degree: int = 3
     """B-spline degree over the five control points (1-4), default 3."""
 
 
-class MPCSettings(_Model):
+class MPCSection(_Model):
     """``mpc``: the Laguerre-basis model predictive controller."""
 
     rate_hz: float = 0.5
@@ -810,7 +807,7 @@ class MPCSettings(_Model):
     current_model: Literal["measured", "none", "given"] = "measured"
     """Current used in prediction: ``measured`` (default, the true current, as the paper),
     ``none``, or ``given`` (then ``current_given`` is required)."""
-    current_given: CurrentSettings | None = None
+    current_given: CurrentSection | None = None
     """``{speed_knots, toward_deg}`` assumed when ``current_model: given``; default null."""
     contact_margin_m: float | None = None
     """Keep-out margin around detected contacts in the QP constraints [m]; default null =
@@ -819,7 +816,7 @@ class MPCSettings(_Model):
     """QP solver used through qpsolvers, default ``daqp``."""
 
     @model_validator(mode="after")
-    def _given_current(self) -> MPCSettings:
+    def _given_current(self) -> MPCSection:
         if self.current_model == "given" and self.current_given is None:
             raise _problem(
                 "current_given",
@@ -880,7 +877,7 @@ class MPCSettings(_Model):
         return None
 
 
-class NavigationSettings(_Model):
+class NavigationSection(_Model):
     """``navigation``: the position estimate the autopilot and planner use.
 
     The sensor sections override the bundled figures of ``mtvsim/sensing/data/navsensors.yaml``
@@ -908,52 +905,66 @@ class NavigationSettings(_Model):
     default none."""
 
     @model_validator(mode="after")
-    def _sensor_numbers(self) -> NavigationSettings:
-        found: list[tuple[str, str]] = []
-        for section in ("ins", "dvl", "depth", "gps", "filter"):
-            for key, value in getattr(self, section).items():
-                path = f"{section}.{key}"
-                if isinstance(value, bool):
-                    continue
-                if isinstance(value, list):
-                    for i, pair in enumerate(value):
-                        ok = isinstance(pair, list) and len(pair) == 2
-                        ok = ok and all(_is_plain_number(v) for v in pair) and pair[1] > pair[0]
-                        if not ok:
-                            found.append(
-                                (
-                                    f"{path}[{i}]",
-                                    f"{_short(pair)} is not [start, end] in seconds with end >"
-                                    " start; write e.g. [600, 900]",
-                                )
-                            )
-                    continue
-                if not _is_plain_number(value):
-                    found.append((path, f"expected a number, got {_kind(value)}; write a number"))
-                elif isinstance(value, float) and not math.isfinite(value):
-                    found.append((path, f"{value!r} is not a finite number; write a number"))
-                elif key == "rate_hz" and value <= 0:
-                    found.append((path, f"{value:g} Hz must be positive"))
-                elif value < 0:
-                    found.append(
-                        (path, f"{value:g} is negative; sensor figures are zero or positive")
-                    )
-                elif key == "dropout_probability" and value >= 1:
-                    found.append((path, f"{value:g} must be below 1; use 0 for no dropouts"))
-                elif (limit := SENSOR_LIMITS.get(f"navigation.{path}")) is not None:
-                    if (problem := limit.problem(value)) is not None:  # the upper bounds
-                        found.append((path, problem))
+    def _sensor_numbers(self) -> NavigationSection:
+        found = [
+            (f"{section}.{sub}", message)
+            for section in _SENSOR_SECTIONS
+            for key, value in getattr(self, section).items()
+            for sub, message in _figure_problems(section, key, value)
+        ]
         if found:
             raise _problems(found)
         return self
 
     def sensor_overrides(self) -> dict[str, dict[str, Any]]:
         """``{"ins": {...}, "dvl": {...}, ...}``: the overrides as plain mappings (SI)."""
-        return {k: dict(getattr(self, k)) for k in ("ins", "dvl", "depth", "gps", "filter")}
+        return {k: dict(getattr(self, k)) for k in _SENSOR_SECTIONS}
 
 
 def _is_plain_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+_SENSOR_SECTIONS = ("ins", "dvl", "depth", "gps", "filter")
+
+
+def _figure_problems(section: str, key: str, value: Any) -> list[tuple[str, str]]:
+    """``(subpath, message)`` for one sensor figure of ``navigation.<section>``."""
+    if isinstance(value, bool):
+        return []
+    if isinstance(value, list):  # dropout_intervals_s: [[start, end], ...] in seconds
+        return [
+            (
+                f"{key}[{i}]",
+                f"{short(pair)} is not [start, end] in seconds with end > start; write e.g."
+                " [600, 900]",
+            )
+            for i, pair in enumerate(value)
+            if not _is_interval(pair)
+        ]
+    problem = _figure_problem(section, key, value)
+    return [(key, problem)] if problem else []
+
+
+def _is_interval(pair: Any) -> bool:
+    ok = isinstance(pair, list) and len(pair) == 2 and all(_is_plain_number(v) for v in pair)
+    return ok and pair[1] > pair[0]
+
+
+def _figure_problem(section: str, key: str, value: Any) -> str | None:
+    """What is wrong with one number of a sensor section (SI), or None."""
+    if not _is_plain_number(value):
+        return f"expected a number, got {kind_of(value)}; write a number"
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"{value!r} is not a finite number; write a number"
+    if key == "rate_hz" and value <= 0:
+        return f"{value:g} Hz must be positive"
+    if value < 0:
+        return f"{value:g} is negative; sensor figures are zero or positive"
+    if key == "dropout_probability" and value >= 1:
+        return f"{value:g} must be below 1; use 0 for no dropouts"
+    limit = SENSOR_LIMITS.get(f"navigation.{section}.{key}")
+    return None if limit is None else limit.problem(value)  # the upper bounds
 
 
 # --------------------------------------------------------------------------------------------
@@ -992,36 +1003,36 @@ class Mission(_Model):
     """The truth grid the world uses (grounding, sonar); default null = ``bathymetry``."""
     uncharted_shoals: list[UnchartedShoal] = Field(default_factory=list)
     """Shallow spots in the truth that the map lacks; default none."""
-    vehicle: VehicleSettings
-    """Required (at least ``model``). See :class:`VehicleSettings`."""
+    vehicle: VehicleSection
+    """Required (at least ``model``). See :class:`VehicleSection`."""
     start: Start
     """Required. See :class:`Start`."""
-    legs: Annotated[list[Leg], BeforeValidator(_fill_names("L")), Field(min_length=1)]
+    legs: Annotated[list[LegSpec], BeforeValidator(_fill_names("L")), Field(min_length=1)]
     """Required, at least one. Visited in order."""
     arrival_radius_m: float | None = None
     """A leg counts as reached within this distance of its point [m]; default null = the
     vehicle's minimum turn radius at the leg's speed (so it does not depend on the cell size;
     see :mod:`mtvsim.sim.legs`)."""
-    current: CurrentFieldSettings = Field(default_factory=CurrentFieldSettings)
-    """Water current, default none (uniform, 0 kn). See :class:`CurrentFieldSettings`."""
-    contacts: Annotated[list[Contact], BeforeValidator(_fill_names("C"))] = Field(
+    current: CurrentFieldSection = Field(default_factory=CurrentFieldSection)
+    """Water current, default none (uniform, 0 kn). See :class:`CurrentFieldSection`."""
+    contacts: Annotated[list[ContactSpec], BeforeValidator(_fill_names("C"))] = Field(
         default_factory=list
     )
-    """Moving obstacles, default none. See :class:`Contact`."""
-    sonar: SonarSettings = Field(default_factory=SonarSettings)
-    """Defaults as documented in :class:`SonarSettings`."""
-    passive_sonar: PassiveSonarSettings = Field(default_factory=PassiveSonarSettings)
-    """Off by default; see :class:`PassiveSonarSettings`."""
-    tma: TMASettings = Field(default_factory=TMASettings)
-    """Off by default; see :class:`TMASettings`."""
-    planner: PlannerSettings = Field(default_factory=PlannerSettings)
-    """Defaults as documented in :class:`PlannerSettings`."""
-    guidance: GuidanceSettings = Field(default_factory=GuidanceSettings)
-    """Defaults as documented in :class:`GuidanceSettings`."""
-    mpc: MPCSettings = Field(default_factory=MPCSettings)
-    """Defaults as documented in :class:`MPCSettings`."""
-    navigation: NavigationSettings = Field(default_factory=NavigationSettings)
-    """Defaults as documented in :class:`NavigationSettings`."""
+    """Moving obstacles, default none. See :class:`ContactSpec`."""
+    sonar: SonarSection = Field(default_factory=SonarSection)
+    """Defaults as documented in :class:`SonarSection`."""
+    passive_sonar: PassiveSonarSection = Field(default_factory=PassiveSonarSection)
+    """Off by default; see :class:`PassiveSonarSection`."""
+    tma: TMASection = Field(default_factory=TMASection)
+    """Off by default; see :class:`TMASection`."""
+    planner: PlannerSection = Field(default_factory=PlannerSection)
+    """Defaults as documented in :class:`PlannerSection`."""
+    guidance: GuidanceSection = Field(default_factory=GuidanceSection)
+    """Defaults as documented in :class:`GuidanceSection`."""
+    mpc: MPCSection = Field(default_factory=MPCSection)
+    """Defaults as documented in :class:`MPCSection`."""
+    navigation: NavigationSection = Field(default_factory=NavigationSection)
+    """Defaults as documented in :class:`NavigationSection`."""
     base_step_s: float = 0.04
     """Base step of the autopilot and dynamics integrator [s], default 0.04 (25 Hz); no
     ``rate_hz`` may exceed ``1 / base_step_s``."""
@@ -1170,11 +1181,6 @@ def _resolve_existing(value: str, info: ValidationInfo, what: str) -> str:
     return str(path)
 
 
-def _did_you_mean(word: str, options: typing.Iterable[str]) -> str:
-    match = difflib.get_close_matches(str(word), list(options), n=1, cutoff=0.6)
-    return f"; did you mean {match[0]!r}?" if match else ""
-
-
 def _rates(mission: Mission) -> list[tuple[str, float]]:
     """Every ``*rate_hz`` field of every section, as ``("sonar.rate_hz", value)``."""
     out = []
@@ -1206,205 +1212,6 @@ def _rate_problem(rate_hz: float, base_step_s: float) -> str | None:
 
 
 # --------------------------------------------------------------------------------------------
-# Turning pydantic's errors into one line each
-
-
-def _loc_text(parts: typing.Iterable[Any]) -> str:
-    text = ""
-    for part in parts:
-        if isinstance(part, int):
-            text += f"[{part}]"
-        else:
-            text += f".{part}" if text else str(part)
-    return text or "mission"
-
-
-def _unwrap(annotation: Any) -> Any:
-    """The model class or list item type inside ``Annotated``/``Optional``."""
-    while True:
-        origin = typing.get_origin(annotation)
-        if origin is Annotated:
-            annotation = typing.get_args(annotation)[0]
-        elif origin in (typing.Union, types.UnionType):
-            args = [a for a in typing.get_args(annotation) if a is not type(None)]
-            annotation = args[0] if len(args) == 1 else annotation
-            if len(args) != 1:
-                return annotation
-        else:
-            return annotation
-
-
-def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
-    """The model class at a location inside :class:`Mission`, or None."""
-    current: Any = Mission
-    for part in loc:
-        current = _unwrap(current)
-        if isinstance(part, int):
-            if typing.get_origin(current) is list:
-                current = typing.get_args(current)[0]
-                continue
-            return None
-        if isinstance(current, type) and issubclass(current, BaseModel):
-            field = current.model_fields.get(part)
-            if field is None:
-                return None
-            current = field.annotation
-            continue
-        return None
-    current = _unwrap(current)
-    return current if isinstance(current, type) and issubclass(current, BaseModel) else None
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _kind(value: Any) -> str:
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, bool):
-        return f"{value!s}".lower()
-    if isinstance(value, str):
-        return f"the text {_short(value)}"
-    if value is None:
-        return "nothing (null)"
-    return f"{_short(value)}"
-
-
-def _describe(error: dict[str, Any]) -> list[tuple[tuple[Any, ...], str]]:
-    """``(loc, message)`` pairs for one pydantic error."""
-    loc = tuple(error["loc"])
-    kind = error["type"]
-    ctx = error.get("ctx") or {}
-    value = error.get("input")
-    if kind == "mtvsim":
-        return [(loc + tuple(ctx["subpath"].split(".")), ctx["message"])]
-    if kind == "mtvsim_many":
-        return [(loc + tuple(sub.split(".")), msg) for sub, msg in ctx["items"]]
-    if kind == "missing":
-        return [(loc, f"required key is missing; add {loc[-1]}: ...")]
-    if kind == "extra_forbidden":
-        model = _model_at(loc[:-1])
-        known = list(model.model_fields) if model else []
-        hint = _did_you_mean(str(loc[-1]), known)
-        if not hint:
-            hint = f"; known keys here: {', '.join(known)}" if known else "; remove it"
-        return [(loc, "unknown key" + hint)]
-    if kind in ("finite_number",):
-        return [(loc, f"{_kind(value)} is not a finite number; write a plain number")]
-    if kind in ("float_type", "int_type", "float_parsing", "int_parsing"):
-        want = "a whole number" if kind.startswith("int") else "a number"
-        extra = ""
-        if isinstance(value, str):
-            extra = " (remove the quotes)" if _is_number(value) else ""
-        return [(loc, f"expected {want}, got {_kind(value)}; write {want}{extra}")]
-    if kind == "int_from_float":
-        return [(loc, f"expected a whole number, got {_short(value)}; write e.g. {int(value)}")]
-    if kind in ("string_type",):
-        quote = (
-            " in quotes (YAML reads bare yes/no/on/off/true/false as true or false)"
-            if isinstance(value, bool)
-            else " (a name or a path)"
-        )
-        return [(loc, f"expected text, got {_kind(value)}; write it{quote}")]
-    if kind in ("bool_type", "bool_parsing"):
-        return [(loc, f"expected true or false, got {_kind(value)}")]
-    if kind in ("model_type", "dict_type", "model_attributes_type"):
-        return [(loc, f"expected a mapping of keys, got {_kind(value)}; write key: value pairs")]
-    if kind == "list_type":
-        return [(loc, f"expected a list, got {_kind(value)}; write a YAML list (- item)")]
-    if kind == "too_short":
-        return [(loc, f"needs at least {ctx.get('min_length', 1)} item(s); add one")]
-    if kind == "string_too_short":
-        return [(loc, "is empty; write a name")]
-    if kind == "literal_error":
-        expected = ctx.get("expected", "")
-        options = [o.strip().strip("'") for o in expected.replace(" or ", ",").split(",")]
-        options = [o for o in options if o]
-        hint = _did_you_mean(str(value), options) if isinstance(value, str) else ""
-        return [(loc, f"{_kind(value)} is not allowed; use one of {expected}{hint}")]
-    bounds = {
-        "greater_than": ("gt", "greater than"),
-        "greater_than_equal": ("ge", "at least"),
-        "less_than": ("lt", "less than"),
-        "less_than_equal": ("le", "at most"),
-    }
-    if kind in bounds:
-        key, words = bounds[kind]
-        limit = ctx.get(key)
-        limit = f"{limit:g}" if isinstance(limit, int | float) else limit
-        return [(loc, f"{_short(value)} is out of range; it must be {words} {limit}")]
-    if kind == "value_error":
-        message = str(ctx.get("error", error["msg"]))
-        return [(loc, message)]
-    message = error["msg"]
-    return [(loc, message[:1].lower() + message[1:])]
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _format_errors(exc: ValidationError, source: str) -> list[str]:
-    errors = exc.errors()
-    # A misspelt key also makes the real key "missing": report only the misspelling.
-    suggested = set()
-    for error in errors:
-        if error["type"] == "extra_forbidden":
-            loc = tuple(error["loc"])
-            model = _model_at(loc[:-1])
-            match = difflib.get_close_matches(str(loc[-1]), list(model.model_fields), 1, 0.6)
-            if model and match:
-                suggested.add((*loc[:-1], match[0]))
-    out = []
-    for error in errors:
-        if error["type"] == "missing" and tuple(error["loc"]) in suggested:
-            continue
-        for loc, message in _describe(error):
-            line = f"{source}: {_loc_text(loc)}: {message}"
-            if line not in out:
-                out.append(line)
-    return out
-
-
-# --------------------------------------------------------------------------------------------
-# YAML reading
-
-
-def _read_yaml(text: str, source: str) -> dict[str, Any]:
-    try:
-        data = load_yaml(text, source)  # strict: size, depth, aliases, duplicate keys
-    except YamlError as exc:
-        what = exc.problem
-        if exc.syntax:
-            what += "; check the indentation, colons and brackets there"
-        where = f" {exc.where}" if exc.where else ""
-        raise MissionError([f"{source}: YAML error{where}: {what}"]) from None
-    if data is None:
-        raise MissionError(
-            [f"{source}: the mission file is empty; write bathymetry, vehicle, start and legs"]
-        )
-    if not isinstance(data, dict):
-        raise MissionError(
-            [
-                f"{source}: the top level must be a mapping of keys (bathymetry: ..., legs: ...),"
-                f" got {_kind(data)}"
-            ]
-        )
-    bad = [k for k in data if not isinstance(k, str)]
-    if bad:
-        raise MissionError([f"{source}: key {bad[0]!r} is not a word; keys are plain words"])
-    return data
-
-
-# --------------------------------------------------------------------------------------------
 # Public entry points
 
 
@@ -1433,15 +1240,20 @@ def parse_mission(
     MissionError
         With every problem found, one line each.
     """
-    data = _read_yaml(text, source)
+    data = read_mapping(
+        text,
+        source,
+        "mission file",
+        error=MissionError,
+        empty="write bathymetry, vehicle, start and legs",
+        example=" (bathymetry: ..., legs: ...)",
+    )
     if base_dir is None:
         base_dir = Path(source).parent if source != "<string>" else Path.cwd()
     if "mission" not in data and source != "<string>":
         data = {"mission": Path(source).stem, **data}
-    try:
-        mission = Mission.model_validate(data, context={"base_dir": Path(base_dir)})
-    except ValidationError as exc:
-        raise MissionError(_format_errors(exc, source)) from None
+    context = {"base_dir": Path(base_dir)}
+    mission = parse_model(Mission, data, source, context=context, error=MissionError, top="mission")
     mission._text = text
     mission._source = source
     return mission
@@ -1465,13 +1277,7 @@ def load_mission(path: str | Path) -> Mission:
         When the file is missing or unreadable, or has any problem (one line each).
     """
     path = Path(path)
-    if not path.is_file():
-        what = "is a folder" if path.is_dir() else "not found"
-        raise MissionError([f"{path}: mission file {what}; check the path"])
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionError([f"{path}: cannot read the mission file ({exc})"]) from None
+    text = read_text(path, "mission file", MissionError)
     return parse_mission(text, source=str(path), base_dir=path.resolve().parent)
 
 
@@ -1578,7 +1384,7 @@ def describe_point(point: Any) -> str:
     return f"({metric})"
 
 
-def contact_track_problem(contact: Contact, grid: Any) -> str | None:
+def contact_track_problem(contact: ContactSpec, grid: Any) -> str | None:
     """Where a contact's start or scripted track (sampled every quarter cell) first lies in
     water shallower than its draft, as the rest of a problem line; None when it keeps to
     deep enough water. Points off the map are left to the off-map check."""

@@ -29,6 +29,7 @@ from mtvsim.guidance import (
     SplineGuidance,
     reference_samples,
 )
+from mtvsim.io.log_tables import PLAN_KINDS
 from mtvsim.planning import make_planner
 from mtvsim.planning.lattice import DX, DY
 from mtvsim.sensing.navigator import NavEstimate
@@ -37,12 +38,7 @@ from mtvsim.sim.onboard import Onboard
 from mtvsim.sim.perception import ScanResult
 from mtvsim.vehicle import IX, Vehicle
 
-__all__ = ["PLAN_KINDS", "Journal", "NoPath", "Pilot", "Steering"]
-
-PLAN_KINDS = ("initial", "replan", "alternate", "final", "periodic")
-"""Kinds of plan in the log: one ``initial`` per leg, ``replan`` when a detection blocks the
-path, ``alternate`` behind a contact that blocks it again, ``final`` from there to the goal,
-and ``periodic`` for the planner's 0.1 Hz re-plans from the vehicle's current state."""
+__all__ = ["Journal", "NoPath", "Pilot", "Steering"]
 
 
 class NoPath(Exception):

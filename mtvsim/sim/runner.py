@@ -27,9 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from mtvsim.io.log import LogWriter
+from mtvsim.io.log_tables import PLAN_KINDS
 from mtvsim.sim.legs import Arrival, ArrivalJudge
 from mtvsim.sim.perception import update_belief
-from mtvsim.sim.pilot import PLAN_KINDS, NoPath, Pilot
+from mtvsim.sim.pilot import NoPath, Pilot
 from mtvsim.sim.recorder import Recorder
 from mtvsim.sim.setup import Run, build_run
 from mtvsim.sim.summary import LegResult, RunSummary, TrackStats

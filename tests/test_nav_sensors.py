@@ -138,7 +138,7 @@ def test_water_track_differs_from_bottom_track_by_the_current_in_body_axes(truth
     ok = m.bottom_ok & m.water_ok
     psi = truth[1:, 11][ok]
     phi, th = truth[1:, 9][ok], truth[1:, 10][ok]
-    from mtvsim.sensing.navsensors import rotation_zyx
+    from mtvsim.core.rotations import rotation_zyx
 
     rot = rotation_zyx(phi, th, psi)
     c_body = np.einsum("nji,j->ni", rot, current)

@@ -2,17 +2,22 @@
 
 Headings are compass angles ψ in radians, clockwise from north (0 = N, π/2 = E), which is
 also Fossen's NED yaw angle. Lattice heading index ``k = 0..7`` means ``ψ = k·45°``.
+:func:`wrap_pi_nb` is :func:`wrap_pi` for scalars in compiled kernels (same arithmetic).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 __all__ = [
     "heading_to_index",
     "index_to_heading",
     "wrap_2pi",
     "wrap_pi",
+    "wrap_pi_nb",
 ]
 
 
@@ -20,6 +25,13 @@ def wrap_pi(angle: float | np.ndarray) -> float | np.ndarray:
     """Wrap an angle [rad] into ``[-π, π)``."""
     w = (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
     return np.where(w >= np.pi, -np.pi, w)
+
+
+@njit(cache=True)
+def wrap_pi_nb(angle):
+    """Compiled :func:`wrap_pi` of a scalar angle [rad] into ``[-π, π)``."""
+    w = (angle + math.pi) % (2.0 * math.pi) - math.pi
+    return -math.pi if w >= math.pi else w
 
 
 def wrap_2pi(angle: float | np.ndarray) -> float | np.ndarray:

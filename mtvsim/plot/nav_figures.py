@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from mtvsim.core.angles import wrap_pi
 from mtvsim.core.units import mps_to_knots
 
 __all__ = ["NAV_ERROR_PANELS", "current_figure", "nav_error_figure", "navigation_figures"]
@@ -33,10 +34,6 @@ NAV_ERROR_PANELS = (
     (10, "current east error", "m/s", 1.0),
 )
 """``(column, title, unit, scale)`` of each panel of :func:`nav_error_figure`."""
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def nav_error_figure(
@@ -80,7 +77,7 @@ def nav_error_figure(
             ax.set_axis_off()
             continue
         if col in (3, 4, 5):
-            err = _wrap(err)
+            err = wrap_pi(err)
         band = 3.0 * sig[:, col] * scale
         ax.fill_between(t, -band, band, color="#9ecae1", alpha=0.6, lw=0, label="±3σ")
         ax.plot(t, err * scale, color="#08306b", lw=1.0, label="estimate − truth")

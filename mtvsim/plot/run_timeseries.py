@@ -18,6 +18,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import FuncFormatter, MultipleLocator
 
+from mtvsim.core.angles import wrap_pi
+
 __all__ = ["TIMESERIES_FIGSIZE", "timeseries_figure"]
 
 TIMESERIES_FIGSIZE = (10.0, 13.0)
@@ -32,10 +34,6 @@ _FINS = (
 )
 """Fin name, colour, dash and width: the pairs that move together (top/btm, stbd/port) are
 told apart by dashes so that neither hides the other."""
-
-
-def _wrap_pi(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _mission_name(attrs: dict) -> str:
@@ -101,7 +99,7 @@ def timeseries_figure(log: Any) -> plt.Figure:
         yaw_c = np.unwrap(v["yaw"])[k:]
         ax.plot(
             t[k:],
-            np.rad2deg(yaw_c + _wrap_pi(cog - yaw_c)),
+            np.rad2deg(yaw_c + wrap_pi(cog - yaw_c)),
             lw=0.8,
             color="C2",
             label="course over ground",
@@ -110,7 +108,7 @@ def timeseries_figure(log: Any) -> plt.Figure:
         rt = log.array("reference/t")
         ref = log.array("reference/heading")
         yaw_at = np.interp(rt, t, np.unwrap(v["yaw"]))
-        ref_u = np.rad2deg(yaw_at + _wrap_pi(ref - yaw_at))
+        ref_u = np.rad2deg(yaw_at + wrap_pi(ref - yaw_at))
         ax.step(
             rt,
             ref_u,

@@ -52,11 +52,11 @@ Python with ``NUMBA_DISABLE_JIT=1`` (the reference used in ``bench/nav_drift.py`
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
+from mtvsim.core.angles import wrap_pi_nb
+from mtvsim.core.rotations import euler_rates_nb, rotation_zyx_into
 from mtvsim.sensing.navsensors import GRAVITY_MPS2, Measurements, NavSensorSettings
 
 __all__ = [
@@ -104,27 +104,6 @@ STATE_UNITS = (
 
 
 @njit(cache=True)
-def _wrap(a):
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-@njit(cache=True)
-def _rot(phi, th, psi, r):
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(th), math.sin(th)
-    cpsi, spsi = math.cos(psi), math.sin(psi)
-    r[0, 0] = cpsi * cth
-    r[0, 1] = -spsi * cphi + cpsi * sth * sphi
-    r[0, 2] = spsi * sphi + cpsi * cphi * sth
-    r[1, 0] = spsi * cth
-    r[1, 1] = cpsi * cphi + sphi * sth * spsi
-    r[1, 2] = -cpsi * sphi + sth * spsi * cphi
-    r[2, 0] = -sth
-    r[2, 1] = cth * sphi
-    r[2, 2] = cth * cphi
-
-
-@njit(cache=True)
 def _step(x, wm, fm, dt, g, out, rot):
     """Strapdown step of the first nine states of ``x`` into ``out[0:9]``."""
     phi, th, psi = x[3], x[4], x[5]
@@ -135,21 +114,20 @@ def _step(x, wm, fm, dt, g, out, rot):
     fy = fm[1] - x[S_BA + 1]
     fz = fm[2] - x[S_BA + 2]
     u, v, w = x[6], x[7], x[8]
-    _rot(phi, th, psi, rot)
+    rotation_zyx_into(phi, th, psi, rot)
     vn0 = rot[0, 0] * u + rot[0, 1] * v + rot[0, 2] * w
     ve0 = rot[1, 0] * u + rot[1, 1] * v + rot[1, 2] * w
     vd0 = rot[2, 0] * u + rot[2, 1] * v + rot[2, 2] * w
     # Gravity in body axes: Rᵀ [0, 0, g] is g times the last row of R.
     gx, gy, gz = g * rot[2, 0], g * rot[2, 1], g * rot[2, 2]
-    sphi, cphi = math.sin(phi), math.cos(phi)
-    tth, cth = math.tan(th), math.cos(th)
-    out[3] = phi + dt * (wx + sphi * tth * wy + cphi * tth * wz)
-    out[4] = th + dt * (cphi * wy - sphi * wz)
-    out[5] = psi + dt * (sphi / cth * wy + cphi / cth * wz)
+    dphi, dth, dpsi = euler_rates_nb(phi, th, wx, wy, wz)
+    out[3] = phi + dt * dphi
+    out[4] = th + dt * dth
+    out[5] = psi + dt * dpsi
     out[6] = u + dt * (fx + gx - (wy * w - wz * v))
     out[7] = v + dt * (fy + gy - (wz * u - wx * w))
     out[8] = w + dt * (fz + gz - (wx * v - wy * u))
-    _rot(out[3], out[4], out[5], rot)
+    rotation_zyx_into(out[3], out[4], out[5], rot)
     u1, v1, w1 = out[6], out[7], out[8]
     vn1 = rot[0, 0] * u1 + rot[0, 1] * v1 + rot[0, 2] * w1
     ve1 = rot[1, 0] * u1 + rot[1, 1] * v1 + rot[1, 2] * w1
@@ -160,10 +138,9 @@ def _step(x, wm, fm, dt, g, out, rot):
 
 
 @njit(cache=True)
-def _predict(x, p, wm, fm, dt, g, qg, qa, qdiag, f1, work):
-    """Propagate ``x`` and ``P`` over one step (``qdiag``: random-walk variances per step)."""
+def _transition(x, wm, fm, dt, g, f1, work, rot):
+    """Strapdown step of ``x`` into ``work[2]`` and its Jacobian ``F1`` (first nine rows)."""
     n = x.shape[0]
-    rot = np.empty((3, 3))
     xp = work[0]
     nominal = work[2]
     _step(x, wm, fm, dt, g, nominal, rot)
@@ -184,12 +161,17 @@ def _predict(x, p, wm, fm, dt, g, qg, qa, qdiag, f1, work):
         xp[j] = x[j]
         for i in range(_NMOVE):
             f1[i, j] = ((work[3][i] - xp[i]) - (nominal[i] - x[i])) / h
-    _rot(nominal[3], nominal[4], nominal[5], rot)
+    rotation_zyx_into(nominal[3], nominal[4], nominal[5], rot)
     for i in range(3):
         f1[6 + i, S_BA + i] = -dt
         for k in range(3):
             f1[i, S_BA + k] = -0.5 * dt * dt * rot[i, k]
-    # P⁺ = F P Fᵀ with F = [[F1], [0 I]].
+
+
+@njit(cache=True)
+def _propagate_covariance(p, f1, qg, qa, qdiag):
+    """``P⁺ = F P Fᵀ + Q`` in place, with ``F = [[F1], [0 I]]``."""
+    n = p.shape[0]
     a = np.zeros((_NMOVE, n))
     for i in range(_NMOVE):
         for k in range(n):
@@ -220,9 +202,18 @@ def _predict(x, p, wm, fm, dt, g, qg, qa, qdiag, f1, work):
             p[j, i] = a[i, j]
     for i in range(n):
         p[i, i] += qdiag[i]
+
+
+@njit(cache=True)
+def _predict(x, p, wm, fm, dt, g, qg, qa, qdiag, f1, work):
+    """Propagate ``x`` and ``P`` over one step (``qdiag``: random-walk variances per step)."""
+    rot = np.empty((3, 3))
+    _transition(x, wm, fm, dt, g, f1, work, rot)
+    _propagate_covariance(p, f1, qg, qa, qdiag)
+    nominal = work[2]
     for i in range(_NMOVE):
         x[i] = nominal[i]
-    x[5] = _wrap(x[5])
+    x[5] = wrap_pi_nb(x[5])
 
 
 @njit(cache=True)
@@ -251,7 +242,7 @@ def _update1(x, p, y, idx, val, nnz, r, pht):
             v = p[i, j] - ki * pht[j]
             p[i, j] = v
             p[j, i] = v
-    x[5] = _wrap(x[5])
+    x[5] = wrap_pi_nb(x[5])
     return y * y * inv
 
 
@@ -259,7 +250,7 @@ def _update1(x, p, y, idx, val, nnz, r, pht):
 def _water_h(x, out):
     """Water-track prediction ``v − Rᵀ [c_N, c_E, 0] + b_dvl``."""
     rot = np.empty((3, 3))
-    _rot(x[3], x[4], x[5], rot)
+    rotation_zyx_into(x[3], x[4], x[5], rot)
     cn, ce = x[S_CUR], x[S_CUR + 1]
     for i in range(3):
         out[i] = x[6 + i] - (rot[0, i] * cn + rot[1, i] * ce) + x[S_BDVL + i]
@@ -294,7 +285,7 @@ def _run(
             for i in range(3):
                 idx[0], idx[1] = S_ATT + i, S_BATT + i
                 val[0], val[1] = 1.0, 1.0
-                y = _wrap(att[k, i] - x[S_ATT + i] - x[S_BATT + i])
+                y = wrap_pi_nb(att[k, i] - x[S_ATT + i] - x[S_BATT + i])
                 _update1(x, p, y, idx, val, 2, r_att[i], pht)
         if bottom_ok[k]:
             for i in range(3):

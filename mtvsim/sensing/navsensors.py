@@ -40,7 +40,15 @@ import numpy as np
 import yaml
 from numba import njit
 
+from mtvsim.core.angles import wrap_pi, wrap_pi_nb
 from mtvsim.core.errors import InputError
+from mtvsim.core.rotations import (
+    body_rates_from_euler_rates,
+    body_rates_from_euler_rates_nb,
+    euler_rates_matrix,
+    rotation_zyx,
+    rotation_zyx_nb,
+)
 
 __all__ = [
     "BASE_STEP_S",
@@ -53,11 +61,9 @@ __all__ = [
     "Measurements",
     "NavSensorSettings",
     "SensorSuite",
-    "euler_rates_matrix",
     "imu_truth",
     "kinematic_truth",
     "load_navsensor_settings",
-    "rotation_zyx",
 ]
 
 BASE_STEP_S = 0.04
@@ -368,43 +374,6 @@ def load_navsensor_settings(
 # Kinematics shared with the filter
 
 
-def rotation_zyx(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """Body→NED rotation matrices ``R(φ, θ, ψ)`` (Fossen's Rzyx), shape ``(..., 3, 3)``."""
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    cth, sth = np.cos(theta), np.sin(theta)
-    cpsi, spsi = np.cos(psi), np.sin(psi)
-    r = np.empty((*np.shape(phi), 3, 3))
-    r[..., 0, 0] = cpsi * cth
-    r[..., 0, 1] = -spsi * cphi + cpsi * sth * sphi
-    r[..., 0, 2] = spsi * sphi + cpsi * cphi * sth
-    r[..., 1, 0] = spsi * cth
-    r[..., 1, 1] = cpsi * cphi + sphi * sth * spsi
-    r[..., 1, 2] = -cpsi * sphi + sth * spsi * cphi
-    r[..., 2, 0] = -sth
-    r[..., 2, 1] = cth * sphi
-    r[..., 2, 2] = cth * cphi
-    return r
-
-
-def euler_rates_matrix(phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """``T(φ, θ)`` with ``Θ̇ = T ω`` (ω body rates [rad/s]), shape ``(..., 3, 3)``."""
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    cth, tth = np.cos(theta), np.tan(theta)
-    t = np.zeros((*np.shape(phi), 3, 3))
-    t[..., 0, 0] = 1.0
-    t[..., 0, 1] = sphi * tth
-    t[..., 0, 2] = cphi * tth
-    t[..., 1, 1] = cphi
-    t[..., 1, 2] = -sphi
-    t[..., 2, 1] = sphi / cth
-    t[..., 2, 2] = cphi / cth
-    return t
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
-
-
 def imu_truth(att: np.ndarray, vel: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Error-free gyro rates and specific forces from a sampled truth trajectory.
 
@@ -430,13 +399,8 @@ def imu_truth(att: np.ndarray, vel: np.ndarray, dt: float) -> tuple[np.ndarray, 
         Specific force in body axes [m/s²] over each step.
     """
     a0 = att[:-1]
-    rate = _wrap(np.diff(att, axis=0)) / dt
-    phi, th = a0[:, 0], a0[:, 1]
-    # ω = T⁻¹ Θ̇ in closed form.
-    p = rate[:, 0] - np.sin(th) * rate[:, 2]
-    q = np.cos(phi) * rate[:, 1] + np.sin(phi) * np.cos(th) * rate[:, 2]
-    r = -np.sin(phi) * rate[:, 1] + np.cos(phi) * np.cos(th) * rate[:, 2]
-    omega = np.stack([p, q, r], axis=1)
+    rate = wrap_pi(np.diff(att, axis=0)) / dt
+    omega = np.stack(body_rates_from_euler_rates(a0[:, 0], a0[:, 1], *rate.T), axis=1)
     rot = rotation_zyx(a0[:, 0], a0[:, 1], a0[:, 2])
     g_body = GRAVITY_MPS2 * rot[:, 2, :]  # Rᵀ [0, 0, g]
     v0 = vel[:-1]
@@ -495,23 +459,68 @@ _B_GYRO, _B_ACC, _B_ATT, _B_DVL, _B_DEP, _B_GPS, _B_LEN = 0, 3, 6, 9, 12, 13, 15
 _SENSORS = ("ins", "dvl", "depth", "gps")
 
 
+# Layout of the packed float64 parameter array the compiled kernels read (numba freezes these
+# module-level constants at compile time; delete the kernels' .nbi/.nbc caches after an edit).
+(
+    P_DT,
+    P_GYRO_NOISE, P_GYRO_DRIFT, P_GYRO_QUANT, P_GYRO_LIMIT,
+    P_ACC_NOISE, P_ACC_DRIFT, P_ACC_QUANT, P_ACC_LIMIT,
+    P_RP_NOISE, P_HDG_NOISE, P_ATT_DRIFT, P_ATT_QUANT,
+    P_DVL_RATE, P_DVL_BOTTOM_NOISE, P_DVL_WATER_NOISE, P_DVL_DRIFT, P_DVL_QUANT, P_DVL_LIMIT,
+    P_DVL_ALT_MIN, P_DVL_ALT_MAX, P_DVL_WATER_TRACK,
+    P_DEP_RATE, P_DEP_NOISE, P_DEP_DRIFT, P_DEP_QUANT, P_DEP_LIMIT,
+    P_GPS_RATE, P_GPS_NOISE, P_GPS_DRIFT, P_GPS_QUANT, P_GPS_MAX_DEPTH,
+    P_INS_DROPOUT, P_DVL_DROPOUT, P_DEP_DROPOUT, P_GPS_DROPOUT,
+    P_LEN,
+) = range(37)  # fmt: skip
+
+# (index, section, field) of every entry but the base step.
+_PARAM_FIELDS = (
+    (P_GYRO_NOISE, "ins", "gyro_noise_density"),
+    (P_GYRO_DRIFT, "ins", "gyro_bias_drift"),
+    (P_GYRO_QUANT, "ins", "gyro_quantization"),
+    (P_GYRO_LIMIT, "ins", "gyro_limit"),
+    (P_ACC_NOISE, "ins", "accel_noise_density"),
+    (P_ACC_DRIFT, "ins", "accel_bias_drift"),
+    (P_ACC_QUANT, "ins", "accel_quantization"),
+    (P_ACC_LIMIT, "ins", "accel_limit"),
+    (P_RP_NOISE, "ins", "roll_pitch_noise_density"),
+    (P_HDG_NOISE, "ins", "heading_noise_density"),
+    (P_ATT_DRIFT, "ins", "attitude_bias_drift"),
+    (P_ATT_QUANT, "ins", "attitude_quantization"),
+    (P_DVL_RATE, "dvl", "rate_hz"),
+    (P_DVL_BOTTOM_NOISE, "dvl", "bottom_noise_density"),
+    (P_DVL_WATER_NOISE, "dvl", "water_noise_density"),
+    (P_DVL_DRIFT, "dvl", "bias_drift"),
+    (P_DVL_QUANT, "dvl", "quantization"),
+    (P_DVL_LIMIT, "dvl", "limit"),
+    (P_DVL_ALT_MIN, "dvl", "min_altitude_m"),
+    (P_DVL_ALT_MAX, "dvl", "max_altitude_m"),
+    (P_DVL_WATER_TRACK, "dvl", "water_track"),
+    (P_DEP_RATE, "depth", "rate_hz"),
+    (P_DEP_NOISE, "depth", "noise_density"),
+    (P_DEP_DRIFT, "depth", "bias_drift"),
+    (P_DEP_QUANT, "depth", "quantization"),
+    (P_DEP_LIMIT, "depth", "limit"),
+    (P_GPS_RATE, "gps", "rate_hz"),
+    (P_GPS_NOISE, "gps", "noise_density"),
+    (P_GPS_DRIFT, "gps", "bias_drift"),
+    (P_GPS_QUANT, "gps", "quantization"),
+    (P_GPS_MAX_DEPTH, "gps", "max_depth_m"),
+    (P_INS_DROPOUT, "ins", "dropout_probability"),
+    (P_DVL_DROPOUT, "dvl", "dropout_probability"),
+    (P_DEP_DROPOUT, "depth", "dropout_probability"),
+    (P_GPS_DROPOUT, "gps", "dropout_probability"),
+)
+
+
 def _params(s: NavSensorSettings, dt: float) -> np.ndarray:
-    i, d, z, g = s.ins, s.dvl, s.depth, s.gps
-    return np.array(
-        [
-            dt,
-            i.gyro_noise_density, i.gyro_bias_drift, i.gyro_quantization, i.gyro_limit,
-            i.accel_noise_density, i.accel_bias_drift, i.accel_quantization, i.accel_limit,
-            i.roll_pitch_noise_density, i.heading_noise_density, i.attitude_bias_drift,
-            i.attitude_quantization,
-            d.rate_hz, d.bottom_noise_density, d.water_noise_density, d.bias_drift,
-            d.quantization, d.limit, d.min_altitude_m, d.max_altitude_m, float(d.water_track),
-            z.rate_hz, z.noise_density, z.bias_drift, z.quantization, z.limit,
-            g.rate_hz, g.noise_density, g.bias_drift, g.quantization, g.max_depth_m,
-            i.dropout_probability, d.dropout_probability, z.dropout_probability,
-            g.dropout_probability,
-        ]
-    )  # fmt: skip
+    """The kernels' packed parameters (layout ``P_*`` above) [SI]."""
+    prm = np.empty(P_LEN)
+    prm[P_DT] = dt
+    for index, section, name in _PARAM_FIELDS:
+        prm[index] = float(getattr(getattr(s, section), name))
+    return prm
 
 
 @njit(cache=True)
@@ -535,106 +544,122 @@ def _blocked(intervals, sensor, t):
 
 
 @njit(cache=True)
+def _imu_truth_nb(a0, a1, dt, g):
+    """Error-free body rates and specific forces over one step (scalar :func:`imu_truth`)."""
+    dphi = wrap_pi_nb(a1[3] - a0[3]) / dt
+    dth = wrap_pi_nb(a1[4] - a0[4]) / dt
+    dpsi = wrap_pi_nb(a1[5] - a0[5]) / dt
+    phi, th = a0[3], a0[4]
+    wx, wy, wz = body_rates_from_euler_rates_nb(phi, th, dphi, dth, dpsi)
+    sphi, cphi = math.sin(phi), math.cos(phi)
+    sth, cth = math.sin(th), math.cos(th)
+    u0, v0, w0 = a0[6], a0[7], a0[8]
+    fx = (a1[6] - u0) / dt - g * (-sth) + (wy * w0 - wz * v0)
+    fy = (a1[7] - v0) / dt - g * (cth * sphi) + (wz * u0 - wx * w0)
+    fz = (a1[8] - w0) / dt - g * (cth * cphi) + (wx * v0 - wy * u0)
+    return (wx, wy, wz), (fx, fy, fz)
+
+
+@njit(cache=True)
+def _walk_biases(bias, prm, sq_dt, zi):
+    """Advance every bias random walk by one base step (``zi``: the step's normal draws)."""
+    for k in range(3):
+        bias[_B_GYRO + k] += prm[P_GYRO_DRIFT] * sq_dt * zi[_Z_GYRO_W + k]
+        bias[_B_ACC + k] += prm[P_ACC_DRIFT] * sq_dt * zi[_Z_ACC_W + k]
+        bias[_B_ATT + k] += prm[P_ATT_DRIFT] * sq_dt * zi[_Z_ATT_W + k]
+        bias[_B_DVL + k] += prm[P_DVL_DRIFT] * sq_dt * zi[_Z_DVL_W + k]
+    bias[_B_DEP] += prm[P_DEP_DRIFT] * sq_dt * zi[_Z_DEP_W]
+    for k in range(2):
+        bias[_B_GPS + k] += prm[P_GPS_DRIFT] * sq_dt * zi[_Z_GPS_W + k]
+
+
+@njit(cache=True)
+def _ins_sample(a0, a1, zi, prm, bias, g, imu_i, att_i):
+    """Gyro, accelerometer and attitude outputs of one step into ``imu_i``, ``att_i``."""
+    dt = prm[P_DT]
+    sq_ins = math.sqrt(1.0 / dt)
+    w, f = _imu_truth_nb(a0, a1, dt, g)
+    for k in range(3):
+        gk = w[k] + bias[_B_GYRO + k] + zi[_Z_GYRO + k] * prm[P_GYRO_NOISE] * sq_ins
+        imu_i[k] = _clip(_q(gk, prm[P_GYRO_QUANT]), prm[P_GYRO_LIMIT])
+        ak = f[k] + bias[_B_ACC + k] + zi[_Z_ACC + k] * prm[P_ACC_NOISE] * sq_ins
+        imu_i[3 + k] = _clip(_q(ak, prm[P_ACC_QUANT]), prm[P_ACC_LIMIT])
+        nd = prm[P_HDG_NOISE] if k == 2 else prm[P_RP_NOISE]
+        mk = a1[3 + k] + bias[_B_ATT + k] + zi[_Z_ATT + k] * nd * sq_ins
+        att_i[k] = wrap_pi_nb(_q(mk, prm[P_ATT_QUANT]))
+
+
+@njit(cache=True)
+def _dvl_sample(a1, cur, zi, prm, bias, bottom_i, water_i):
+    """DVL bottom and water track at the end of a step; returns whether each is in range."""
+    sq_dvl = math.sqrt(prm[P_DVL_RATE])
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_zyx_nb(a1[3], a1[4], a1[5])
+    # Rᵀ c: columns of R dotted with c.
+    cb = (
+        r00 * cur[0] + r10 * cur[1] + r20 * cur[2],
+        r01 * cur[0] + r11 * cur[1] + r21 * cur[2],
+        r02 * cur[0] + r12 * cur[1] + r22 * cur[2],
+    )
+    b_in = True
+    w_in = True
+    for k in range(3):
+        bk = a1[6 + k] + bias[_B_DVL + k] + zi[_Z_BOT + k] * prm[P_DVL_BOTTOM_NOISE] * sq_dvl
+        wk = (
+            a1[6 + k] - cb[k] + bias[_B_DVL + k]
+            + zi[_Z_WAT + k] * prm[P_DVL_WATER_NOISE] * sq_dvl
+        )  # fmt: skip
+        bottom_i[k] = _q(bk, prm[P_DVL_QUANT])
+        water_i[k] = _q(wk, prm[P_DVL_QUANT])
+        b_in = b_in and abs(bottom_i[k]) <= prm[P_DVL_LIMIT]
+        w_in = w_in and abs(water_i[k]) <= prm[P_DVL_LIMIT]
+    return b_in, w_in
+
+
+@njit(cache=True)
+def _sample_due(step, periods, ui, prm, intervals, sensor, t):
+    """Whether ``sensor`` (0 INS, 1 DVL, 2 depth, 3 GPS) gives a sample at ``step``."""
+    dropout = (P_INS_DROPOUT, P_DVL_DROPOUT, P_DEP_DROPOUT, P_GPS_DROPOUT)[sensor]
+    return (
+        step % periods[sensor] == 0
+        and ui[sensor] >= prm[dropout]
+        and not _blocked(intervals, sensor, t)
+    )
+
+
+@njit(cache=True)
 def _measure_kernel(
     step0, rows, wd, cur, z, u, prm, periods, intervals, bias,
     imu, imu_ok, att, bottom, bottom_ok, water, water_ok, depth, depth_ok, gps, gps_ok,
 ):  # fmt: skip
     """Compiled sensor models over a chunk (same arithmetic as ``SensorSuite._reference``)."""
     n = rows.shape[0] - 1
-    dt = prm[0]
-    g = GRAVITY_MPS2
-    sq_ins = math.sqrt(1.0 / dt)
+    dt = prm[P_DT]
     sq_dt = math.sqrt(dt)
-    sq_dvl = math.sqrt(prm[13])
-    sq_dep = math.sqrt(prm[22])
-    sq_gps = math.sqrt(prm[27])
-    twopi = 2.0 * math.pi
+    sq_dep = math.sqrt(prm[P_DEP_RATE])
+    sq_gps = math.sqrt(prm[P_GPS_RATE])
     for i in range(n):
         step = step0 + 1 + i
         t = step * dt
-        a0 = rows[i]
         a1 = rows[i + 1]
-        phi, th = a0[3], a0[4]
-        # IMU increments (inverse strapdown step, see imu_truth).
-        dphi = ((a1[3] - a0[3] + math.pi) % twopi - math.pi) / dt
-        dth = ((a1[4] - a0[4] + math.pi) % twopi - math.pi) / dt
-        dpsi = ((a1[5] - a0[5] + math.pi) % twopi - math.pi) / dt
-        sphi, cphi = math.sin(phi), math.cos(phi)
-        sth, cth = math.sin(th), math.cos(th)
-        wx = dphi - sth * dpsi
-        wy = cphi * dth + sphi * cth * dpsi
-        wz = -sphi * dth + cphi * cth * dpsi
-        u0, v0, w0 = a0[6], a0[7], a0[8]
-        fx = (a1[6] - u0) / dt - g * (-sth) + (wy * w0 - wz * v0)
-        fy = (a1[7] - v0) / dt - g * (cth * sphi) + (wz * u0 - wx * w0)
-        fz = (a1[8] - w0) / dt - g * (cth * cphi) + (wx * v0 - wy * u0)
-        # Bias random walks, advanced every base step.
-        for k in range(3):
-            bias[_B_GYRO + k] += prm[2] * sq_dt * z[i, _Z_GYRO_W + k]
-            bias[_B_ACC + k] += prm[6] * sq_dt * z[i, _Z_ACC_W + k]
-            bias[_B_ATT + k] += prm[11] * sq_dt * z[i, _Z_ATT_W + k]
-            bias[_B_DVL + k] += prm[16] * sq_dt * z[i, _Z_DVL_W + k]
-        bias[_B_DEP] += prm[24] * sq_dt * z[i, _Z_DEP_W]
-        for k in range(2):
-            bias[_B_GPS + k] += prm[29] * sq_dt * z[i, _Z_GPS_W + k]
-        w = (wx, wy, wz)
-        f = (fx, fy, fz)
-        for k in range(3):
-            gk = w[k] + bias[_B_GYRO + k] + z[i, _Z_GYRO + k] * prm[1] * sq_ins
-            imu[i, k] = _clip(_q(gk, prm[3]), prm[4])
-            ak = f[k] + bias[_B_ACC + k] + z[i, _Z_ACC + k] * prm[5] * sq_ins
-            imu[i, 3 + k] = _clip(_q(ak, prm[7]), prm[8])
-            nd = prm[10] if k == 2 else prm[9]
-            mk = a1[3 + k] + bias[_B_ATT + k] + z[i, _Z_ATT + k] * nd * sq_ins
-            att[i, k] = (_q(mk, prm[12]) + math.pi) % twopi - math.pi
-        imu_ok[i] = step % periods[0] == 0 and u[i, 0] >= prm[32] and not _blocked(intervals, 0, t)
-        # DVL at the end of the step.
-        p1, t1, s1 = a1[3], a1[4], a1[5]
-        sp, cp = math.sin(p1), math.cos(p1)
-        st, ct = math.sin(t1), math.cos(t1)
-        ss, cs = math.sin(s1), math.cos(s1)
-        # Rᵀ c: columns of R dotted with c.
-        cb0 = cs * ct * cur[0] + ss * ct * cur[1] - st * cur[2]
-        cb1 = (
-            (-ss * cp + cs * st * sp) * cur[0]
-            + (cs * cp + sp * st * ss) * cur[1]
-            + (ct * sp) * cur[2]
-        )
-        cb2 = (
-            (ss * sp + cs * cp * st) * cur[0]
-            + (-cs * sp + st * ss * cp) * cur[1]
-            + (ct * cp) * cur[2]
-        )
-        cb = (cb0, cb1, cb2)
-        ping = step % periods[1] == 0 and u[i, 1] >= prm[33] and not _blocked(intervals, 1, t)
+        zi = z[i]
+        _walk_biases(bias, prm, sq_dt, zi)
+        _ins_sample(rows[i], a1, zi, prm, bias, GRAVITY_MPS2, imu[i], att[i])
+        imu_ok[i] = _sample_due(step, periods, u[i], prm, intervals, 0, t)
+        b_in, w_in = _dvl_sample(a1, cur, zi, prm, bias, bottom[i], water[i])
+        ping = _sample_due(step, periods, u[i], prm, intervals, 1, t)
         alt = wd[i] - a1[2]
-        lock = alt >= prm[19] and alt <= prm[20]  # False for NaN
-        b_in = True
-        w_in = True
-        for k in range(3):
-            bk = a1[6 + k] + bias[_B_DVL + k] + z[i, _Z_BOT + k] * prm[14] * sq_dvl
-            wk = a1[6 + k] - cb[k] + bias[_B_DVL + k] + z[i, _Z_WAT + k] * prm[15] * sq_dvl
-            bottom[i, k] = _q(bk, prm[17])
-            water[i, k] = _q(wk, prm[17])
-            b_in = b_in and abs(bottom[i, k]) <= prm[18]
-            w_in = w_in and abs(water[i, k]) <= prm[18]
+        lock = alt >= prm[P_DVL_ALT_MIN] and alt <= prm[P_DVL_ALT_MAX]  # False for NaN
         bottom_ok[i] = ping and lock and b_in
-        water_ok[i] = ping and prm[21] > 0.5 and w_in
-        # Depth sensor.
-        dk = a1[2] + bias[_B_DEP] + z[i, _Z_DEP] * prm[23] * sq_dep
-        depth[i] = min(_q(dk, prm[25]), prm[26])
-        depth_ok[i] = (
-            step % periods[2] == 0 and u[i, 2] >= prm[34] and not _blocked(intervals, 2, t)
-        )
+        water_ok[i] = ping and prm[P_DVL_WATER_TRACK] > 0.5 and w_in
+        dk = a1[2] + bias[_B_DEP] + zi[_Z_DEP] * prm[P_DEP_NOISE] * sq_dep
+        depth[i] = min(_q(dk, prm[P_DEP_QUANT]), prm[P_DEP_LIMIT])
+        depth_ok[i] = _sample_due(step, periods, u[i], prm, intervals, 2, t)
         # GPS at the surface only.
         for k in range(2):
-            gk = a1[k] + bias[_B_GPS + k] + z[i, _Z_GPS + k] * prm[28] * sq_gps
-            gps[i, k] = _q(gk, prm[30])
+            gk = a1[k] + bias[_B_GPS + k] + zi[_Z_GPS + k] * prm[P_GPS_NOISE] * sq_gps
+            gps[i, k] = _q(gk, prm[P_GPS_QUANT])
         gps_ok[i] = (
-            step % periods[3] == 0
-            and u[i, 3] >= prm[35]
-            and not _blocked(intervals, 3, t)
-            and a1[2] <= prm[31]
+            _sample_due(step, periods, u[i], prm, intervals, 3, t) and a1[2] <= prm[P_GPS_MAX_DEPTH]
         )
 
 
@@ -789,7 +814,7 @@ class SensorSuite:
         acc = np.clip(_quantize(acc, ins.accel_quantization), -ins.accel_limit, ins.accel_limit)
         att_sigma = np.array([ins.roll_pitch_noise_density] * 2 + [ins.heading_noise_density])
         att_m = a1 + bt + z[:, _Z_ATT : _Z_ATT + 3] * att_sigma * sq
-        att_m = _wrap(_quantize(att_m, ins.attitude_quantization))
+        att_m = wrap_pi(_quantize(att_m, ins.attitude_quantization))
         ins_ok = self._available(0, steps, u)
 
         dvl = s.dvl
@@ -920,5 +945,5 @@ def kinematic_truth(
             k3 = deta(eta + 0.5 * h * k2, tj + 0.5 * h)
             k4 = deta(eta + h * k3, tj + h)
             eta = eta + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    x[:, 11] = _wrap(x[:, 11])
+    x[:, 11] = wrap_pi(x[:, 11])
     return x

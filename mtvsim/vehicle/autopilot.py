@@ -37,6 +37,7 @@ import math
 
 from numba import njit
 
+from mtvsim.core.rotations import rotation_zyx_nb
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.actuators import prop_load_torque
 from mtvsim.vehicle.dynamics import _blend
@@ -95,12 +96,9 @@ def autopilot_kernel(xs, x, cmd, vc, P, dt, overrides, cw, act):
     phi = xs[9]
     th = xs[10]
     psi = xs[11]
-    ct = math.cos(th)
-    st = math.sin(th)
-    cp = math.cos(psi)
-    sp = math.sin(psi)
+    r00, _, _, r10, _, _, r20, _, _ = rotation_zyx_nb(phi, th, psi)
     # forward water speed: u - (R^T vc)_x
-    ur = xs[0] - (cp * ct * vc[0] + sp * ct * vc[1] - st * vc[2])
+    ur = xs[0] - (r00 * vc[0] + r10 * vc[1] + r20 * vc[2])
     uabs = abs(ur) if abs(ur) > 1e-3 else 1e-3
     s = (P[L.I_U_REF] / uabs) ** P[L.I_SCHED_EXP]
     s = _clip(s, P[L.I_SCHED_MIN], P[L.I_SCHED_MAX])

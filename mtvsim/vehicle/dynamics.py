@@ -45,6 +45,7 @@ import math
 import numpy as np
 from numba import njit
 
+from mtvsim.core.rotations import rotation_zyx, rotation_zyx_nb
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.actuators import (
     MIXING_PINV,
@@ -61,27 +62,12 @@ __all__ = [
     "derivatives",
     "derivatives_kernel",
     "kinetic_energy",
-    "rotation_body_to_ned",
 ]
 
 NU = 5
 """Length of the actuator input: four fin commands [rad] and the propeller command [rev/s]."""
 
 _COS_FLOOR = 1e-9
-
-
-def rotation_body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
-    """``R(Θ)`` (zyx Euler angles [rad]): body → NED."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
-    return np.array(
-        [
-            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-            [-st, ct * sf, ct * cf],
-        ]
-    )
 
 
 def _euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
@@ -127,7 +113,7 @@ def derivatives(
     vc = np.asarray(env, dtype=float)
     nu = x[0:6]
     phi, theta, psi = x[9:12]
-    R = rotation_body_to_ned(phi, theta, psi)
+    R = rotation_zyx(phi, theta, psi)
     vcb = R.T @ vc
     nur = nu.copy()
     nur[:3] -= vcb
@@ -288,21 +274,7 @@ def derivatives_kernel(x, act, vc, P, cw, xdot):
     phi = x[9]
     th = x[10]
     psi = x[11]
-    cf = math.cos(phi)
-    sf = math.sin(phi)
-    ct = math.cos(th)
-    st = math.sin(th)
-    cp = math.cos(psi)
-    sp = math.sin(psi)
-    r00 = cp * ct
-    r01 = -sp * cf + cp * st * sf
-    r02 = sp * sf + cp * cf * st
-    r10 = sp * ct
-    r11 = cp * cf + sf * st * sp
-    r12 = -cp * sf + st * sp * cf
-    r20 = -st
-    r21 = ct * sf
-    r22 = ct * cf
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_zyx_nb(phi, th, psi)
     # current in body axes, relative velocity
     vcx = r00 * vc[0] + r10 * vc[1] + r20 * vc[2]
     vcy = r01 * vc[0] + r11 * vc[1] + r21 * vc[2]
@@ -492,6 +464,10 @@ def derivatives_kernel(x, act, vc, P, cw, xdot):
     xdot[6] = r00 * u + r01 * v + r02 * w
     xdot[7] = r10 * u + r11 * v + r12 * w
     xdot[8] = r20 * u + r21 * v + r22 * w
+    cf = math.cos(phi)
+    sf = math.sin(phi)
+    ct = math.cos(th)
+    st = math.sin(th)
     if abs(ct) < _COS_FLOOR:
         ct = _COS_FLOOR if ct >= 0.0 else -_COS_FLOOR
     xdot[9] = p + (sf * q + cf * r) * st / ct

@@ -14,10 +14,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from mtvsim.core.errors import InputError, RunFailed
+from mtvsim.core.rotations import rotation_zyx
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import feedforward_rps
 from mtvsim.vehicle.coefficients import VehicleParams, load_vehicle, pack
-from mtvsim.vehicle.dynamics import derivatives, rotation_body_to_ned
+from mtvsim.vehicle.dynamics import derivatives
 from mtvsim.vehicle.integrator import (
     predict_outputs_kernel,
     simulate_batch_kernel,
@@ -111,7 +112,7 @@ class Vehicle:
         """Body velocity relative to the water ``ν_r`` (6,) [m/s, rad/s]."""
         x = np.asarray(x, dtype=float)
         vc = _vec3(current_ned, "current_ned")
-        R = rotation_body_to_ned(x[IX.roll], x[IX.pitch], x[IX.yaw])
+        R = rotation_zyx(x[IX.roll], x[IX.pitch], x[IX.yaw])
         nur = x[IX.nu].copy()
         nur[:3] -= R.T @ vc
         return nur
@@ -120,7 +121,7 @@ class Vehicle:
     def velocity_ned(x: np.ndarray) -> np.ndarray:
         """Velocity over ground in NED (north, east, down) [m/s]."""
         x = np.asarray(x, dtype=float)
-        R = rotation_body_to_ned(x[IX.roll], x[IX.pitch], x[IX.yaw])
+        R = rotation_zyx(x[IX.roll], x[IX.pitch], x[IX.yaw])
         return R @ x[0:3]
 
     @staticmethod
@@ -220,7 +221,7 @@ class Vehicle:
         """``x`` (moving through still water) with the current added to its body velocity."""
         if not np.any(vc):
             return x
-        R = rotation_body_to_ned(x[IX.roll], x[IX.pitch], x[IX.yaw])
+        R = rotation_zyx(x[IX.roll], x[IX.pitch], x[IX.yaw])
         x = x.copy()
         x[IX.nu][:3] += R.T @ vc
         return x

@@ -19,12 +19,12 @@ import time
 
 import numpy as np
 
+from mtvsim.core.rates import BASE_STEP_S
 from mtvsim.vehicle import IX, NX, Vehicle
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import autopilot_kernel
 from mtvsim.vehicle.dynamics import derivatives, derivatives_kernel
 from mtvsim.vehicle.integrator import _apply_limits
-from mtvsim.vehicle.model import BASE_STEP_S
 
 
 def _cpu(fn, repeat: int = 3) -> float:

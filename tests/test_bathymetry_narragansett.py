@@ -21,15 +21,15 @@ def grid():
     return nb.generate_narragansett()
 
 
-def test_same_bytes_twice_and_equal_to_committed_file(tmp_path, grid):
+def test_same_bytes_twice_and_equal_to_committed_file(tmp_path, grid, load_tool):
     a, b = tmp_path / "a.npz", tmp_path / "b.npz"
     nb.generate_narragansett().save(a)
-    nb.main([str(b)])
+    load_tool("make_narragansett").main([str(b)])
     assert a.read_bytes() == b.read_bytes()
     assert COMMITTED.is_file(), "bathymetry/narragansett.npz is missing: regenerate it"
     assert a.read_bytes() == COMMITTED.read_bytes(), (
         "bathymetry/narragansett.npz differs from the generator; regenerate with "
-        "python -m mtvsim.world.narragansett bathymetry/narragansett.npz"
+        "python tools/make_narragansett.py"
     )
     assert read_grid(COMMITTED) == grid
 

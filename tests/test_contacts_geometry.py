@@ -6,14 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mtvsim.core.errors import InputError
-from mtvsim.world.bathymetry import BathymetryGrid
 from mtvsim.world.contacts import Contact, ContactSet
 
 CELL = 50.0
-
-
-def _grid(nx=20, ny=20):
-    return BathymetryGrid(np.full((ny, nx), 20.0), CELL, name="flat")
 
 
 def _sampled_cells(contact, grid, t, n=41):
@@ -75,23 +70,23 @@ def test_waypoints_timing_and_stop_at_end():
     assert c.course_rad(85.0) == pytest.approx(0.0)
 
 
-def test_small_circle_on_a_corner_occupies_all_four_cells():
+def test_small_circle_on_a_corner_occupies_all_four_cells(flat_grid):
     # A centre test would find no cell at all: the four centres are 35 m away.
     c = Contact.constant_velocity("c", 500.0, 500.0, 0.0, 0.0, radius_m=5.0)
-    assert c.occupied_cells(_grid(), 0.0) == {(9, 9), (10, 9), (9, 10), (10, 10)}
+    assert c.occupied_cells(flat_grid(), 0.0) == {(9, 9), (10, 9), (9, 10), (10, 10)}
 
 
-def test_circle_touching_an_edge_only_does_not_occupy():
+def test_circle_touching_an_edge_only_does_not_occupy(flat_grid):
     c = Contact.constant_velocity("c", 525.0, 525.0, 0.0, 0.0, radius_m=25.0)
-    assert c.occupied_cells(_grid(), 0.0) == {(10, 10)}
+    assert c.occupied_cells(flat_grid(), 0.0) == {(10, 10)}
 
 
-def test_occupied_cells_are_clipped_to_the_map():
+def test_occupied_cells_are_clipped_to_the_map(flat_grid):
     c = Contact.constant_velocity("c", 10.0, 10.0, 0.0, 0.0, radius_m=60.0)
-    cells = c.occupied_cells(_grid(), 0.0)
+    cells = c.occupied_cells(flat_grid(), 0.0)
     assert cells == {(0, 0), (1, 0), (0, 1), (1, 1)}
     off = Contact.constant_velocity("c", -500.0, -500.0, 0.0, 0.0, radius_m=60.0)
-    assert off.occupied_cells(_grid(), 0.0) == set()
+    assert off.occupied_cells(flat_grid(), 0.0) == set()
 
 
 @settings(deadline=None, max_examples=25)
@@ -100,8 +95,8 @@ def test_occupied_cells_are_clipped_to_the_map():
     n=st.floats(200, 800),
     r=st.floats(2, 130),
 )
-def test_circle_occupancy_matches_sampling_oracle(e, n, r):
-    grid = _grid()
+def test_circle_occupancy_matches_sampling_oracle(flat_grid, e, n, r):
+    grid = flat_grid()
     c = Contact.constant_velocity("c", e, n, 0.0, 0.0, radius_m=r)
     exact = c.occupied_cells(grid, 0.0)
     sampled = _sampled_cells(c, grid, 0.0)
@@ -120,8 +115,8 @@ def test_circle_occupancy_matches_sampling_oracle(e, n, r):
     length=st.floats(5, 200),
     width=st.floats(3, 60),
 )
-def test_box_occupancy_matches_sampling_oracle(e, n, course, length, width):
-    grid = _grid()
+def test_box_occupancy_matches_sampling_oracle(flat_grid, e, n, course, length, width):
+    grid = flat_grid()
     c = Contact.constant_velocity("b", e, n, course, 1.0, length_m=length, width_m=width)
     exact = c.occupied_cells(grid, 0.0)
     sampled = _sampled_cells(c, grid, 0.0)
@@ -130,16 +125,16 @@ def test_box_occupancy_matches_sampling_oracle(e, n, course, length, width):
         assert _square_distance(c, cell, 0.0) < CELL / 20
 
 
-def test_box_is_oriented_along_the_course():
-    grid = _grid()
+def test_box_is_oriented_along_the_course(flat_grid):
+    grid = flat_grid()
     north = Contact.constant_velocity("b", 525.0, 525.0, 0.0, 1.0, length_m=140.0, width_m=10.0)
     east = Contact.constant_velocity("b", 525.0, 525.0, np.pi / 2, 1.0, length_m=140, width_m=10)
     assert north.occupied_cells(grid, 0.0) == {(10, 9), (10, 10), (10, 11)}
     assert east.occupied_cells(grid, 0.0) == {(9, 10), (10, 10), (11, 10)}
 
 
-def test_contact_set_union_and_separation():
-    grid = _grid()
+def test_contact_set_union_and_separation(flat_grid):
+    grid = flat_grid()
     a = Contact.constant_velocity("a", 125.0, 125.0, 0.0, 0.0, radius_m=10.0)
     b = Contact.constant_velocity("b", 725.0, 125.0, 0.0, 1.0, radius_m=10.0)
     cs = ContactSet([a, b])
@@ -333,7 +328,7 @@ def _random_contact(rng, j):
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(0, 6))
-def test_vectorised_positions_and_separations_equal_the_scalar_ones_exactly(seed, n):
+def test_vectorised_positions_and_separations_equal_the_scalar_ones_exactly(flat_grid, seed, n):
     """The per-chunk vectorised positions, footprint distances and separations are the
     scalar methods' numbers bit for bit (the logs must not change), and the footprint cells
     seen by a sonar are those of the whole-map mask."""
@@ -350,7 +345,7 @@ def test_vectorised_positions_and_separations_equal_the_scalar_ones_exactly(seed
         )
     want = [cs.separation_m(p, x)[0] for p, x in zip(pts, t, strict=True)]
     np.testing.assert_array_equal(cs.separations_m(pts, t), want)
-    grid = _grid(24, 24)
+    grid = flat_grid(24, 24)
     for x in t[::10]:
         iy, ix = np.nonzero(rng.random((24, 24)) < 0.3)
         np.testing.assert_array_equal(

@@ -24,21 +24,7 @@ from mtvsim.control.evasion import (
     choose_manoeuvre,
     manoeuvre_inputs,
 )
-from mtvsim.vehicle.state import IX, NX
-
-
-def cruising_state(speed: float = 2.572) -> np.ndarray:
-    """MTV at (1000, 1000) m heading north at ``speed`` [m/s]."""
-    x = np.zeros(NX)
-    x[IX.u] = speed
-    x[IX.north] = 1000.0
-    x[IX.east] = 1000.0
-    return x
-
-
-def straight_north(n: int, x0: np.ndarray, speed: float = 2.5) -> np.ndarray:
-    t = 0.5 * np.arange(1, n + 1)
-    return np.stack([np.full(n, x0[IX.east]), x0[IX.north] + speed * t], axis=1)
+from mtvsim.vehicle.state import IX
 
 
 def test_manoeuvres_are_straight_then_timed_turns_within_the_limit():
@@ -150,7 +136,7 @@ def test_cell_clearance_matches_brute_force(e, n, seed):
         assert gap[0] >= expect - 1e-9
 
 
-def test_mpc_flies_a_turn_when_the_soft_answer_runs_into_a_contact():
+def test_mpc_flies_a_turn_when_the_soft_answer_runs_into_a_contact(cruising_state, straight_north):
     # Slack nearly free: the QP tracks the reference straight through the contact ahead.
     s = MPCSettings(obstacle_margin_m=20.0, slack_weight=1e-6, slack_linear_weight=0.0)
     x = cruising_state()

@@ -222,20 +222,7 @@ def toy_planar() -> PlanarPredictor:
     return PlanarPredictor(load_planar_model("mtv"), IX)
 
 
-def cruising_state(speed=2.572) -> np.ndarray:
-    x = np.zeros(NX)
-    x[IX.u] = speed
-    x[IX.north] = 1000.0
-    x[IX.east] = 1000.0
-    return x
-
-
-def straight_north(n: int, x0: np.ndarray, speed=2.5) -> np.ndarray:
-    t = 0.5 * np.arange(1, n + 1)
-    return np.stack([np.full(n, x0[IX.east]), x0[IX.north] + speed * t], axis=1)
-
-
-def test_contact_ahead_is_kept_a_margin_away_softly():
+def test_contact_ahead_is_kept_a_margin_away_softly(cruising_state, straight_north):
     s = MPCSettings(obstacle_margin_m=20.0)
     mpc = LaguerreMPC(s, toy_planar())
     x = cruising_state()
@@ -252,7 +239,7 @@ def test_contact_ahead_is_kept_a_margin_away_softly():
     assert res.status.startswith("ok")
 
 
-def test_blocked_cells_are_avoided_and_unchanged_mask_is_cached():
+def test_blocked_cells_are_avoided_and_unchanged_mask_is_cached(cruising_state, straight_north):
     s = MPCSettings()
     mpc = LaguerreMPC(s, toy_planar())
     x = cruising_state()
@@ -290,7 +277,7 @@ def test_bad_settings_are_input_errors_naming_the_field(kw):
         MPCSettings(**kw)
 
 
-def test_blocked_plan_is_constant_over_each_period_and_2hz_option():
+def test_blocked_plan_is_constant_over_each_period_and_2hz_option(cruising_state):
     x = cruising_state()
     for period, hold in ((2.0, 4), (0.5, 1)):
         s = MPCSettings(period_s=period)
@@ -304,7 +291,9 @@ def test_blocked_plan_is_constant_over_each_period_and_2hz_option():
         assert res.yaw_rate_cmd > 0  # the reference steps to starboard (east)
 
 
-def test_a_violation_near_one_obstacle_does_not_free_the_rows_of_another():
+def test_a_violation_near_one_obstacle_does_not_free_the_rows_of_another(
+    cruising_state, straight_north
+):
     # The vehicle starts inside a blocked cell (a violation of the cell rows no input can
     # undo at once) with a contact on its track ahead. Each obstacle has its own slack, so the
     # contact's margin is still kept; with one shared slack the cell violation would let the

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import yaml
 
-from mtvsim.control.data import fit_planar
 from mtvsim.control.prediction import PlanarModel, _data_dir, load_planar_model
 from mtvsim.vehicle import Vehicle, load_vehicle
 
 
-def test_fit_reproduces_the_bundled_planar_model():
+def test_fit_reproduces_the_bundled_planar_model(load_tool):
+    fit_planar = load_tool("fit_planar")
     with open(_data_dir() / "planar_mtv.yaml", encoding="utf-8") as fh:
         stored = yaml.safe_load(fh)
     doc = fit_planar.fit("mtv", stored["speed_knots"], stored["seed"])

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mtvsim.core.errors import InputError
-from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
+from mtvsim.world.bathymetry import BathymetryGrid
 from mtvsim.world.current import (
     CATS_REFERENCE_LONLAT,
     CurrentField,
@@ -23,11 +23,6 @@ from mtvsim.world.georef import Georeference
 from mtvsim.world.tide import parse_utc, quonset_point
 
 START = parse_utc("2026-06-01T00:00:00Z")
-
-
-@pytest.fixture(scope="module")
-def bay() -> BathymetryGrid:
-    return load_bathymetry("narragansett-noaa")
 
 
 @pytest.fixture(scope="module")

@@ -27,11 +27,6 @@ UTM19N = CRS.from_epsg(32619)
 SHARED_NC = Path("/work/shared/data/narragansett_east_passage_50m.nc")
 
 
-@pytest.fixture(scope="module")
-def bay():
-    return load_bathymetry("narragansett-noaa")
-
-
 # --------------------------------------------------------------------------- lat/lon text
 @pytest.mark.parametrize(
     ("text", "kind", "value"),

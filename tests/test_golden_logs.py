@@ -8,26 +8,14 @@ change, re-record and name the changed datasets in the commit.
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-_TOOL = Path(__file__).resolve().parents[1] / "tools" / "golden_logs.py"
 
-
-def _tool():
-    spec = importlib.util.spec_from_file_location("golden_logs", _TOOL)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_hashes_see_a_one_ulp_change_and_skip_wall_clock(tmp_path):
+def test_hashes_see_a_one_ulp_change_and_skip_wall_clock(load_tool, tmp_path):
     import h5py
     import numpy as np
 
-    tool = _tool()
+    tool = load_tool("golden_logs")
     path = tmp_path / "a.h5"
     x = np.linspace(0.0, 1.0, 7)
     with h5py.File(path, "w") as f:
@@ -48,6 +36,6 @@ def test_hashes_see_a_one_ulp_change_and_skip_wall_clock(tmp_path):
 
 
 @pytest.mark.slow
-def test_every_golden_log_is_unchanged():
-    lines = _tool().compare(echo=lambda _line: None)
+def test_every_golden_log_is_unchanged(load_tool):
+    lines = load_tool("golden_logs").compare(echo=lambda _line: None)
     assert not lines, "golden logs differ:\n" + "\n".join(lines)

@@ -35,11 +35,6 @@ seed: 3
 """
 
 
-@pytest.fixture(scope="module")
-def bay():
-    return load_bathymetry("narragansett-noaa")
-
-
 def _metric_text(bay) -> str:
     """The LATLON mission with every point replaced by its map metres (repr: exact floats)."""
     m = resolve_geographic(parse_mission(LATLON), bay.georef)

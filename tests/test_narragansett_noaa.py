@@ -9,7 +9,6 @@ its centre (found with matplotlib's trifinder on a projection made here with pyp
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +21,8 @@ TOOL = ROOT / "tools" / "make_narragansett_noaa.py"
 
 
 @pytest.fixture(scope="module")
-def tool():
-    spec = importlib.util.spec_from_file_location("make_narragansett_noaa", TOOL)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def tool(load_tool):
+    return load_tool("make_narragansett_noaa")
 
 
 @pytest.fixture(scope="module")

@@ -283,9 +283,10 @@ def test_python_backend_agrees_with_numba(algorithm, radius_m):
 
 
 def test_python_backend_is_really_python():
+    from mtvsim.planning import astar, dstar, dstar_lite
     from mtvsim.planning.base import kernels
 
-    k = kernels("python")
+    k = kernels("python", (dstar_lite, dstar, astar))
     for name in ("dsl_compute_shortest_path", "dstar_process_state", "astar_search"):
         f = getattr(k, name)
         assert not hasattr(f, "py_func")

@@ -9,7 +9,6 @@ from mtvsim.control import MPCSettings
 from mtvsim.core.errors import InputError
 from mtvsim.io.mission import parse_mission
 from mtvsim.sim.setup import build_stack, mpc_settings
-from mtvsim.vehicle import Vehicle, load_vehicle
 
 BASE = """
 bathymetry: narragansett
@@ -17,11 +16,6 @@ vehicle: {model: mtv}
 start: {east_m: 1300, north_m: 3000, heading_deg: 180}
 legs: [{east_m: 800, north_m: 1500, heading_deg: 180}]
 """
-
-
-@pytest.fixture(scope="module")
-def mtv():
-    return Vehicle(load_vehicle("mtv"))
 
 
 def test_untouched_mpc_tuning_is_the_controllers_own(mtv):

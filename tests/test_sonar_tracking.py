@@ -12,13 +12,11 @@ from mtvsim.world.contacts import Contact, ContactSet
 CELL = 50.0
 
 
-def _grid(nx=60, ny=60):
-    return BathymetryGrid(np.full((ny, nx), 20.0), CELL, name="flat")
-
-
 def _scans(contacts, t_end, pos=(1500.0, 1500.0), dt=1.0, range_m=1400.0):
     sonar = Sonar(SonarSettings(range_m=range_m, fov_rad=2 * np.pi, min_depth_m=8.0))
-    truth = SonarTruth(_grid(), ContactSet(contacts))
+    truth = SonarTruth(
+        BathymetryGrid(np.full((60, 60), 20.0), CELL, name="flat"), ContactSet(contacts)
+    )
     for t in np.arange(0.0, t_end + 1e-9, dt):
         yield sonar.scan(np.array(pos), 0.0, float(t), truth)
 

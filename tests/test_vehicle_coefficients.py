@@ -44,13 +44,9 @@ def test_mtv_is_labelled_an_estimate():
     assert 6.0 <= p.length_m <= 10.0 and 0.5 <= p.diameter_m <= 1.0
 
 
-def test_mtv_file_matches_its_generator():
-    """The bundled mtv.yaml is what make_mtv.py generates (golden file beside its script)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("make_mtv", DATA / "make_mtv.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+def test_mtv_file_matches_its_generator(load_tool):
+    """The bundled mtv.yaml is what tools/make_mtv.py generates."""
+    mod = load_tool("make_mtv")
     on_disk = yaml.safe_load((DATA / "mtv.yaml").read_text())
     assert on_disk == yaml.safe_load(yaml.safe_dump(mod.build(), sort_keys=False))
 

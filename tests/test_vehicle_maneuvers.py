@@ -20,11 +20,6 @@ DEPTH = 20 * 0.3048
 
 
 @pytest.fixture(scope="module")
-def mtv():
-    return Vehicle("mtv")
-
-
-@pytest.fixture(scope="module")
 def remus():
     return Vehicle("remus100")
 

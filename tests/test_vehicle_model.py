@@ -13,11 +13,6 @@ DEPTH = 20 * 0.3048
 
 
 @pytest.fixture(scope="module")
-def mtv():
-    return Vehicle("mtv")
-
-
-@pytest.fixture(scope="module")
 def x0(mtv):
     return mtv.initial_state(1000.0, 500.0, DEPTH, np.pi / 2, 5 * KNOT)
 

@@ -10,7 +10,7 @@ is at ``k·dt``.
 ``planar``
     A nonlinear reduced model at 2 Hz: horizontal kinematics in the (assumed) current, and
     the closed-loop yaw response of autopilot + vehicle as a small linear model identified
-    from the 6-DOF vehicle (``data/planar_<vehicle>.yaml``, written by ``data/fit_planar.py``).
+    from the 6-DOF vehicle (``data/planar_<vehicle>.yaml``, written by ``tools/fit_planar.py``).
     Its state is ``z = [e, r, v_r, ψ]`` with ``e = ψ_ref − ψ`` the autopilot's heading error
     (``ψ_ref`` integrates the yaw-rate command) and ``v_r`` the water-relative sway, so it
     starts from the measured state; the water-relative surge is held at its measured value.
@@ -32,6 +32,7 @@ import yaml
 from scipy.linalg import expm
 
 from mtvsim.core.errors import InputError
+from mtvsim.core.rates import BASE_STEP_S
 
 __all__ = [
     "FullPredictor",
@@ -169,7 +170,7 @@ def load_planar_model(vehicle_name: str = "mtv", path: str | Path | None = None)
     if not p.is_file():
         raise InputError(
             f"mpc.prediction: no planar model for vehicle {vehicle_name!r} ({p}); "
-            "run mtvsim/control/data/fit_planar.py or use prediction: full"
+            "run tools/fit_planar.py or use prediction: full"
         )
     with open(p, encoding="utf-8") as fh:
         d = yaml.safe_load(fh)
@@ -310,7 +311,7 @@ class FullPredictor:
 
     name = "full"
 
-    def __init__(self, vehicle, dt_s: float = 0.5, base_dt_s: float = 0.04) -> None:
+    def __init__(self, vehicle, dt_s: float = 0.5, base_dt_s: float = BASE_STEP_S) -> None:
         from mtvsim.vehicle import IX
 
         self.vehicle = vehicle
@@ -367,7 +368,13 @@ class FullPredictor:
         return Prediction(en=np.stack([out["east"], out["north"]], axis=-1), heading=out["yaw"])
 
 
-def make_predictor(kind: str, vehicle, dt_s: float = 0.5, n_samples: int = 120) -> Predictor:
+def make_predictor(
+    kind: str,
+    vehicle,
+    dt_s: float = 0.5,
+    n_samples: int = 120,
+    base_step_s: float = BASE_STEP_S,
+) -> Predictor:
     """``planar`` (default model file for the vehicle's name) or ``full`` predictor.
 
     Parameters
@@ -376,6 +383,12 @@ def make_predictor(kind: str, vehicle, dt_s: float = 0.5, n_samples: int = 120) 
         ``"planar"`` or ``"full"``.
     vehicle : mtvsim.vehicle.Vehicle
         The vehicle (its ``params.name`` picks ``data/planar_<name>.yaml``).
+    dt_s : float
+        Output sample interval [s].
+    n_samples : int
+        Samples over the horizon (planar model).
+    base_step_s : float
+        The run's base step [s]: the full model integrates the vehicle at it.
     """
     if kind == "planar":
         from mtvsim.vehicle import IX
@@ -383,7 +396,7 @@ def make_predictor(kind: str, vehicle, dt_s: float = 0.5, n_samples: int = 120) 
         name = _vehicle_name(vehicle)
         return PlanarPredictor(load_planar_model(name), IX, dt_s, n_samples)
     if kind == "full":
-        return FullPredictor(vehicle, dt_s)
+        return FullPredictor(vehicle, dt_s, base_step_s)
     raise InputError(f"mpc.prediction: {kind!r} is unknown; use planar or full")
 
 

@@ -49,6 +49,7 @@ from pydantic_core import PydanticCustomError
 from mtvsim.core.errors import InputError
 from mtvsim.core.frames import velocity_from_course
 from mtvsim.core.latlon import format_latlon, parse_lat, parse_lon
+from mtvsim.core.rates import BASE_STEP_S
 from mtvsim.core.units import deg_to_rad, ft_to_m, knots_to_mps
 from mtvsim.core.utc import parse_utc
 from mtvsim.io.limits import SENSOR_LIMITS, limit_for
@@ -1022,7 +1023,7 @@ class Mission(_Model):
     """Defaults as documented in :class:`MPCSettings`."""
     navigation: NavigationSettings = Field(default_factory=NavigationSettings)
     """Defaults as documented in :class:`NavigationSettings`."""
-    base_step_s: float = 0.04
+    base_step_s: float = BASE_STEP_S
     """Base step of the autopilot and dynamics integrator [s], default 0.04 (25 Hz); no
     ``rate_hz`` may exceed ``1 / base_step_s``."""
     time_limit_s: float = 5000.0

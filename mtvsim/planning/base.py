@@ -3,17 +3,22 @@
 Each planner searches from the goal towards the vehicle (costs are cost-to-goal [m]); the
 search kernels are numba functions over flat arrays (state id ``(iy·nx + ix)·8 + k``). The
 ``backend="python"`` option runs the very same kernel code un-jitted (see :func:`kernels`).
+A planner's kernels are the numba functions of its own module plus those of :mod:`heap` and
+:mod:`lattice`; this module imports none of the planners (they import it).
 """
 
 from __future__ import annotations
 
 import math
+import sys
 import time
 import types
+from collections.abc import Iterable
 
 import numpy as np
 
 from mtvsim.core.errors import InputError
+from mtvsim.planning import heap, lattice
 from mtvsim.planning.lattice import HeadingLattice
 from mtvsim.planning.plan import Plan
 
@@ -22,16 +27,23 @@ __all__ = ["BACKENDS", "LatticePlanner", "kernels"]
 BACKENDS = ("numba", "python")
 
 
-def kernels(backend: str = "numba") -> types.SimpleNamespace:
+def kernels(
+    backend: str = "numba", modules: Iterable[types.ModuleType] = ()
+) -> types.SimpleNamespace:
     """The search kernels, compiled (``"numba"``) or as plain Python (``"python"``).
 
     The Python set is built from each kernel's ``py_func`` re-bound to one shared globals
     dictionary in which every kernel name points at its Python version, so kernels calling
     kernels stay in Python: the same algorithm, line for line, without compilation.
-    """
-    from mtvsim.planning import astar, dstar, dstar_lite, heap, lattice
 
-    modules = (heap, lattice, dstar_lite, dstar, astar)
+    Parameters
+    ----------
+    backend : {"numba", "python"}
+        Compiled kernels or the same kernels in plain Python.
+    modules : iterable of module
+        The planners' kernel modules, added to :mod:`heap` and :mod:`lattice`.
+    """
+    modules = (heap, lattice, *(m for m in modules if m not in (heap, lattice)))
     jitted = {
         name: obj
         for m in modules
@@ -66,6 +78,20 @@ def _warm_up(K: types.SimpleNamespace) -> None:
     run = np.ones(8, dtype=np.int64)
     run.flags.writeable = False
     n, start, goal, inf = 72, 0, 32, np.inf
+    affected = np.array([start], dtype=np.int64)
+    K.lat_extract_min_succ(mask, cf, run, 3, 3, 1.0, np.full(n, inf), start, goal, n)
+    if hasattr(K, "dsl_compute_shortest_path"):
+        _warm_up_dstar_lite(K, mask, cf, run, n, start, goal, affected)
+    if hasattr(K, "dstar_run"):
+        _warm_up_dstar(K, mask, cf, run, n, start, goal, affected)
+    if hasattr(K, "astar_search"):
+        K.astar_search(
+            mask, cf, run, 3, 3, 1.0, np.full(n, inf), np.zeros(n, dtype=np.uint8), start, goal
+        )
+
+
+def _warm_up_dstar_lite(K, mask, cf, run, n, start, goal, affected) -> None:
+    inf = np.inf
     g, rhs, in_open = np.full(n, inf), np.full(n, inf), np.zeros(n, dtype=np.uint8)
     hk1, hk2, hid = K.heap_new(16)
     rhs[goal] = 0.0
@@ -74,11 +100,13 @@ def _warm_up(K: types.SimpleNamespace) -> None:
     hk1, hk2, hid, hn, _ = K.dsl_compute_shortest_path(
         mask, cf, run, 3, 3, 1.0, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, 0.0
     )
-    affected = np.array([start], dtype=np.int64)
     K.dsl_apply_changes(
         mask, cf, run, 3, 3, 1.0, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, 0.0, affected
     )
-    K.lat_extract_min_succ(mask, cf, run, 3, 3, 1.0, g, start, goal, n)
+
+
+def _warm_up_dstar(K, mask, cf, run, n, start, goal, affected) -> None:
+    inf = np.inf
     h, kk, t = np.full(n, inf), np.full(n, inf), np.zeros(n, dtype=np.uint8)
     b = np.full(n, -1, dtype=np.int32)
     hk1, hk2, hid = K.heap_new(16)
@@ -88,9 +116,6 @@ def _warm_up(K: types.SimpleNamespace) -> None:
     )
     K.dstar_modify(mask, cf, run, 3, 3, 1.0, h, kk, t, hk1, hk2, hid, hn, affected)
     K.dstar_follow(mask, cf, run, 3, 3, 1.0, b, start, goal, n)
-    K.astar_search(
-        mask, cf, run, 3, 3, 1.0, np.full(n, inf), np.zeros(n, dtype=np.uint8), start, goal
-    )
 
 
 class LatticePlanner:
@@ -114,7 +139,8 @@ class LatticePlanner:
         self._lat = lattice.copy()
         self._goal = self._lat.check_state(goal, "goal")
         self._goal_id = self._lat.state_id(*self._goal)
-        self._k = kernels(backend)
+        # The kernels of the planner's own module (the subclass's), with heap and lattice.
+        self._k = kernels(backend, (sys.modules[type(self).__module__],))
         if backend == "numba":
             _warm_up(self._k)
         self.backend = backend

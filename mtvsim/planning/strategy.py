@@ -49,6 +49,7 @@ import numpy as np
 from scipy import ndimage
 
 from mtvsim.core.errors import InputError
+from mtvsim.planning.lattice import DX, DY
 
 __all__ = [
     "Decision",
@@ -63,8 +64,6 @@ __all__ = [
 Cell = tuple[int, int]
 State = tuple[int, int, int]
 KINDS = ("replan", "alternate", "final")
-_DX = (0, 1, 1, 1, 0, -1, -1, -1)  # lattice direction d(k), east component [cells]
-_DY = (1, 1, 0, -1, -1, -1, 0, 1)  # north component [cells]
 
 
 class TrackLike(Protocol):
@@ -611,7 +610,7 @@ class ReplanStrategy:
         # beside or behind it, is reached only round a loop (measured in moving_obstacle: a
         # point 150 m to the right of a vehicle heading east entered heading east, a full
         # 360° and 266 s to the final plan).
-        ux, uy = _DX[k % 8], _DY[k % 8]
+        ux, uy = int(DX[k % 8]), int(DY[k % 8])
         norm = float(np.hypot(ux, uy))
         de, dn = (ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1]
         fwd = (de * ux + dn * uy) / norm
@@ -622,7 +621,7 @@ class ReplanStrategy:
         # The goal's predecessor c - d(k_cell) (and, for a diagonal heading, both orthogonal
         # neighbours between them) must be water.
         kc = (k + np.clip(np.rint(np.arctan2(lat, fwd) / (np.pi / 4)), -2, 2).astype(int)) % 8
-        dx, dy = np.asarray(_DX)[kc], np.asarray(_DY)[kc]
+        dx, dy = DX[kc], DY[kc]
         sel &= _water(mask, ix - dx, iy - dy)
         diag = (dx != 0) & (dy != 0)
         sel &= ~diag | (_water(mask, ix - dx, iy) & _water(mask, ix, iy - dy))

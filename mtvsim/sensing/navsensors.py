@@ -42,6 +42,7 @@ from numba import njit
 
 from mtvsim.core.angles import wrap_pi, wrap_pi_nb
 from mtvsim.core.errors import InputError
+from mtvsim.core.rates import BASE_STEP_S
 from mtvsim.core.rotations import (
     body_rates_from_euler_rates,
     body_rates_from_euler_rates_nb,
@@ -51,7 +52,6 @@ from mtvsim.core.rotations import (
 )
 
 __all__ = [
-    "BASE_STEP_S",
     "GRAVITY_MPS2",
     "DepthSettings",
     "DvlSettings",
@@ -65,9 +65,6 @@ __all__ = [
     "kinematic_truth",
     "load_navsensor_settings",
 ]
-
-BASE_STEP_S = 0.04
-"""Base step of the simulator [s] (25 Hz); sensor periods are whole numbers of it."""
 
 GRAVITY_MPS2 = 9.81
 """Gravity [m/s²], NED down."""

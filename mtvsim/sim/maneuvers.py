@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from mtvsim.core.errors import InputError
+from mtvsim.core.rates import BASE_STEP_S
 from mtvsim.core.units import FOOT_M, KNOT_MPS
 from mtvsim.vehicle import IX, STATE_NAMES, STATE_UNITS, Vehicle
-from mtvsim.vehicle.model import BASE_STEP_S
 
 __all__ = [
     "DEFAULT_DEPTH_M",

@@ -346,7 +346,9 @@ def _build_stack(mission, seed: int) -> Stack:
         )
     )
     mpc_cfg = mpc_settings(mission, vehicle)
-    predictor = make_predictor(mission.mpc.prediction, vehicle, mpc_cfg.dt_s, mpc_cfg.n_samples)
+    predictor = make_predictor(
+        mission.mpc.prediction, vehicle, mpc_cfg.dt_s, mpc_cfg.n_samples, mission.base_step_s
+    )
     cm = mission.mpc.current_model
     mpc_current = {"measured": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned

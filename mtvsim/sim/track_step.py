@@ -30,6 +30,7 @@ import numpy as np
 
 from mtvsim.control import LaguerreMPC, MPCEnvironment, MPCSettings, make_predictor
 from mtvsim.core.errors import InputError
+from mtvsim.core.rates import BASE_STEP_S
 from mtvsim.core.units import FOOT_M, KNOT_MPS
 from mtvsim.guidance import SplineGuidance, along_track_speed, reference_samples
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
@@ -42,7 +43,7 @@ __all__ = [
     "track_step",
 ]
 
-BASE_DT_S = 0.04
+BASE_DT_S = BASE_STEP_S
 
 
 @dataclass

@@ -1,11 +1,10 @@
 """6-DOF vehicle model: coefficient files, dynamics, actuators, 25 Hz autopilot, RK4."""
 
 from mtvsim.vehicle.coefficients import BUNDLED_VEHICLES, VehicleParams, load_vehicle, pack
-from mtvsim.vehicle.model import BASE_STEP_S, Vehicle
+from mtvsim.vehicle.model import Vehicle
 from mtvsim.vehicle.state import IX, NX, STATE_NAMES, STATE_UNITS
 
 __all__ = [
-    "BASE_STEP_S",
     "BUNDLED_VEHICLES",
     "IX",
     "NX",

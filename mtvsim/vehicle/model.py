@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from mtvsim.core.errors import InputError, RunFailed
+from mtvsim.core.rates import BASE_STEP_S
 from mtvsim.core.rotations import rotation_zyx
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import feedforward_rps
@@ -26,9 +27,7 @@ from mtvsim.vehicle.integrator import (
 )
 from mtvsim.vehicle.state import IX, NX, STATE_NAMES
 
-__all__ = ["BASE_STEP_S", "Vehicle"]
-
-BASE_STEP_S = 0.04
+__all__ = ["Vehicle"]
 """Base step of autopilot and integrator [s] (25 Hz)."""
 
 _MAX_PITCH_RAD = math.radians(80.0)

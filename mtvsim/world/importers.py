@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from mtvsim.core.errors import InputError
-from mtvsim.world.bathymetry import MAX_CELLS, BathymetryGrid
+from mtvsim.world.grid import MAX_CELLS, BathymetryGrid
 
 __all__ = ["EARTH_RADIUS_M", "read_asc", "read_netcdf", "resample"]
 

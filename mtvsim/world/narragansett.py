@@ -20,20 +20,16 @@ Features that missions rely on (tested in ``tests/test_bathymetry_layout.py``):
   only way out;
 - :data:`GUARANTEED_POINTS_EN` are ≥ 10 m deep with ≥ 8 m in every cell within two cells.
 
-Regenerate the committed file with
-``python -m mtvsim.world.narragansett bathymetry/narragansett.npz`` (byte-identical: depths
-are rounded to 1 cm and the ``.npz`` is written deterministically).
+Regenerate the committed file with ``python tools/make_narragansett.py`` (byte-identical:
+depths are rounded to 1 cm and the ``.npz`` is written deterministically).
 """
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 from scipy import ndimage
 
-from mtvsim.world.bathymetry import BathymetryGrid
+from mtvsim.world.grid import BathymetryGrid
 
 __all__ = [
     "BASIN_CELLS",
@@ -44,7 +40,6 @@ __all__ = [
     "N_CELLS",
     "SEED",
     "generate_narragansett",
-    "main",
 ]
 
 SEED = 20_021_105
@@ -273,16 +268,3 @@ def generate_narragansett() -> BathymetryGrid:
         "basin_center_north_m": BASIN_CENTER_EN[1],
     }
     return BathymetryGrid(depth, CELL_M, "narragansett", metadata)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Write the bundled grid: ``python -m mtvsim.world.narragansett OUT.npz``."""
-    args = sys.argv[1:] if argv is None else argv
-    out = Path(args[0]) if args else Path("bathymetry/narragansett.npz")
-    generate_narragansett().save(out)
-    print(out)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -38,8 +38,8 @@ runs:
 - turn_90
 - random_2s
 seed: 20260101
-source: 'Fitted by mtvsim/control/data/fit_planar.py to the 6-DOF model + autopilot
+source: 'Fitted by tools/fit_planar.py to the 6-DOF model + autopilot
   of vehicle ''mtv'' (MTV-class ESTIMATE (scaled REMUS 100; not the real Manta Test
   Vehicle)) at 5.0 kn, 20 ft, no current: equation-error start, then output-error
-  least squares on 60 s position/heading windows. Regenerate with: python -m mtvsim.control.data.fit_planar'
+  least squares on 60 s position/heading windows. Regenerate with: python tools/fit_planar.py'
 generated_utc: '2026-12-15T06:51:42Z'

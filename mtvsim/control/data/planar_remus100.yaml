@@ -38,8 +38,8 @@ runs:
 - turn_90
 - random_2s
 seed: 20260101
-source: 'Fitted by mtvsim/control/data/fit_planar.py to the 6-DOF model + autopilot
+source: 'Fitted by tools/fit_planar.py to the 6-DOF model + autopilot
   of vehicle ''remus100'' (REMUS 100 (Prestero 2001 model)) at 4.0 kn, 20 ft, no current:
   equation-error start, then output-error least squares on 60 s position/heading windows.
-  Regenerate with: python -m mtvsim.control.data.fit_planar'
+  Regenerate with: python tools/fit_planar.py'
 generated_utc: '2026-12-15T06:56:08Z'

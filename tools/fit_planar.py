@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m mtvsim.control.data.fit_planar [--vehicle mtv] [--speed-knots 5] [--check]
+    python tools/fit_planar.py [--vehicle mtv] [--speed-knots 5]
 
 Runs (deterministic, seeded): the ``mtvsim maneuver step`` trials
 (:func:`mtvsim.sim.maneuvers.yaw_rate_step`, ±max and +max/2 from straight flight) and the
@@ -30,14 +30,15 @@ import numpy as np
 import yaml
 from scipy.optimize import least_squares
 
-from mtvsim.control.prediction import PlanarModel, PlanarPredictor
+from mtvsim.control.prediction import PlanarModel, PlanarPredictor, _data_dir
+from mtvsim.core.rates import BASE_STEP_S
 from mtvsim.core.units import FOOT_M, KNOT_MPS
 from mtvsim.sim import maneuvers
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
 
 __all__ = ["fit", "main", "make_runs", "window_errors"]
 
-BASE_DT = 0.04
+BASE_DT = BASE_STEP_S
 DT = 0.5
 HOLD_STEPS = 50  # 2 s command hold
 WINDOW_S = 60.0
@@ -181,10 +182,10 @@ def fit(vehicle_name: str = "mtv", speed_knots: float = 5.0, seed: int = SEED) -
         "runs": [name for name, _, _ in runs],
         "seed": seed,
         "source": (
-            "Fitted by mtvsim/control/data/fit_planar.py to the 6-DOF model + autopilot of "
+            "Fitted by tools/fit_planar.py to the 6-DOF model + autopilot of "
             f"vehicle {vehicle_name!r} ({veh.label}) at {speed_knots} kn, 20 ft, no current: "
             "equation-error start, then output-error least squares on 60 s position/heading "
-            "windows. Regenerate with: python -m mtvsim.control.data.fit_planar"
+            "windows. Regenerate with: python tools/fit_planar.py"
         ),
     }
     return doc
@@ -194,10 +195,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vehicle", default="mtv")
     ap.add_argument("--speed-knots", type=float, default=5.0)
-    ap.add_argument("--out", default=None, help="output file (default: beside this script)")
+    ap.add_argument(
+        "--out",
+        default=None,
+        help="output file (default: mtvsim/control/data/planar_<vehicle>.yaml)",
+    )
     args = ap.parse_args(argv)
     doc = fit(args.vehicle, args.speed_knots)
-    out = Path(args.out) if args.out else Path(__file__).with_name(f"planar_{args.vehicle}.yaml")
+    out = Path(args.out) if args.out else _data_dir() / f"planar_{args.vehicle}.yaml"
     doc["generated_utc"] = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
     with open(out, "w", encoding="utf-8") as fh:
         fh.write("# Planar MPC prediction model; generated, do not edit by hand.\n")

@@ -35,64 +35,60 @@ _DMS = re.compile(
 )
 
 
+_KINDS = {
+    # kind: (positive hemisphere, negative hemisphere, limit [deg], word, decimal, text example)
+    "lat": ("N", "S", 90.0, "latitude", "41.505", '"41 30.3 N"'),
+    "lon": ("E", "W", 180.0, "longitude", "-71.35", '"71 21.0 W"'),
+}
+
+
 def _parse(value: object, kind: str) -> float:
-    positive, negative, limit = ("N", "S", 90.0) if kind == "lat" else ("E", "W", 180.0)
-    example = '"41 30.3 N"' if kind == "lat" else '"71 21.0 W"'
+    limit, example = _KINDS[kind][2], _KINDS[kind][5]
     if isinstance(value, bool) or not isinstance(value, int | float | str):
         raise ValueError(
             f"expected decimal degrees or text like {example}, got {type(value).__name__}"
         )
-    if isinstance(value, int | float):
-        out = float(value)
-    else:
-        m = _DMS.match(value)
-        if m is None or (m["sec"] is not None and m["min"] is None):
-            raise ValueError(
-                f"{value!r} is not a {'latitude' if kind == 'lat' else 'longitude'}; write "
-                f"decimal degrees ({'41.505' if kind == 'lat' else '-71.35'}) or {example}"
-            )
-        deg = float(m["deg"])
-        minutes = float(m["min"]) if m["min"] else 0.0
-        seconds = float(m["sec"]) if m["sec"] else 0.0
-        if (m["min"] and "." in m["deg"]) or (m["sec"] and "." in m["min"]):
-            raise ValueError(f"{value!r}: only the last field may have decimals")
-        if minutes >= 60.0 or seconds >= 60.0:
-            raise ValueError(f"{value!r}: minutes and seconds must be below 60")
-        out = deg + minutes / 60.0 + seconds / 3600.0
-        hemi = (m["hemi"] or "").upper()
-        if hemi and hemi not in (positive, negative):
-            raise ValueError(
-                f"{value!r}: hemisphere {hemi!r} is not one of {positive}/{negative}"
-                f" for a {'latitude' if kind == 'lat' else 'longitude'}"
-            )
-        if hemi and m["sign"]:
-            raise ValueError(f"{value!r}: give either a sign or a hemisphere letter, not both")
-        if hemi == negative or m["sign"] == "-":
-            out = -out
+    out = _parse_text(value, kind) if isinstance(value, str) else float(value)
     if not math.isfinite(out) or abs(out) > limit:
         raise ValueError(f"{value!r} is outside [-{limit:g}, {limit:g}] degrees")
     return out
 
 
-def parse_lat(value: object) -> float:
-    """Latitude [deg], positive north, from a number or a text such as ``"41 30.3 N"``.
+def _parse_text(value: str, kind: str) -> float:
+    """Degrees [deg] of a degrees(-minutes(-seconds)) text with an optional sign or hemisphere."""
+    positive, negative, _, word, decimal, example = _KINDS[kind]
+    m = _DMS.match(value)
+    if m is None or (m["sec"] is not None and m["min"] is None):
+        raise ValueError(
+            f"{value!r} is not a {word}; write decimal degrees ({decimal}) or {example}"
+        )
+    deg = float(m["deg"])
+    minutes = float(m["min"]) if m["min"] else 0.0
+    seconds = float(m["sec"]) if m["sec"] else 0.0
+    if (m["min"] and "." in m["deg"]) or (m["sec"] and "." in m["min"]):
+        raise ValueError(f"{value!r}: only the last field may have decimals")
+    if minutes >= 60.0 or seconds >= 60.0:
+        raise ValueError(f"{value!r}: minutes and seconds must be below 60")
+    out = deg + minutes / 60.0 + seconds / 3600.0
+    hemi = (m["hemi"] or "").upper()
+    if hemi and hemi not in (positive, negative):
+        raise ValueError(
+            f"{value!r}: hemisphere {hemi!r} is not one of {positive}/{negative} for a {word}"
+        )
+    if hemi and m["sign"]:
+        raise ValueError(f"{value!r}: give either a sign or a hemisphere letter, not both")
+    return -out if hemi == negative or m["sign"] == "-" else out
 
-    Raises
-    ------
-    ValueError
-        With a one-line message saying what is wrong and how to write it.
-    """
+
+def parse_lat(value: object) -> float:
+    """Latitude [deg], positive north, from a number or a text such as ``"41 30.3 N"``;
+    raises ValueError with one line saying what is wrong and how to write it."""
     return _parse(value, "lat")
 
 
 def parse_lon(value: object) -> float:
-    """Longitude [deg], positive east, from a number or a text such as ``"71 21.0 W"``.
-
-    Raises
-    ------
-    ValueError
-        With a one-line message saying what is wrong and how to write it.
-    """
+    """Longitude [deg], positive east, from a number or a text such as ``"71 21.0 W"``;
+    raises ValueError with one line saying what is wrong and how to write it."""
     return _parse(value, "lon")
 
 

@@ -5,10 +5,10 @@ Euler angles are Fossen's z-y-x roll φ, pitch θ, yaw ψ [rad] (ψ is the compa
 ``R(φ, θ, ψ)`` turns body vectors into NED ones; ``Rᵀ`` turns NED into body. ``T(φ, θ)`` maps
 body rates ω = (p, q, r) [rad/s] to Euler-angle rates ``Θ̇ = T ω``.
 
-Two forms of the same formulas: numpy functions (any array shape, for the library and the
-numpy references) and ``@njit`` scalar functions for the compiled kernels, which return
-tuples so that a kernel keeps the entries in registers. Both evaluate every entry with the
-same expression in the same order, so they agree bit for bit.
+Each formula is written once, as an ``@njit`` function of scalars for the compiled kernels
+(it returns a tuple, so a kernel keeps the entries in registers) in numpy calls that also
+run on arrays: the numpy functions call its Python code (``.py_func``), so the library, the
+numpy references and the kernels evaluate every entry with the same expression.
 """
 
 from __future__ import annotations
@@ -35,22 +35,11 @@ def rotation_zyx(phi, theta, psi) -> np.ndarray:
     Parameters
     ----------
     phi, theta, psi : float or ndarray
-        Roll, pitch, yaw [rad] (same shape).
+        Roll, pitch, yaw [rad] (broadcast together).
     """
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    cth, sth = np.cos(theta), np.sin(theta)
-    cpsi, spsi = np.cos(psi), np.sin(psi)
-    r = np.empty((*np.shape(phi), 3, 3))
-    r[..., 0, 0] = cpsi * cth
-    r[..., 0, 1] = -spsi * cphi + cpsi * sth * sphi
-    r[..., 0, 2] = spsi * sphi + cpsi * cphi * sth
-    r[..., 1, 0] = spsi * cth
-    r[..., 1, 1] = cpsi * cphi + sphi * sth * spsi
-    r[..., 1, 2] = -cpsi * sphi + sth * spsi * cphi
-    r[..., 2, 0] = -sth
-    r[..., 2, 1] = cth * sphi
-    r[..., 2, 2] = cth * cphi
-    return r
+    angles = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (phi, theta, psi)))
+    entries = np.broadcast_arrays(*rotation_zyx_nb.py_func(*angles))
+    return np.stack(entries, axis=-1).reshape(*angles[0].shape, 3, 3)
 
 
 def euler_rates_matrix(phi, theta) -> np.ndarray:
@@ -86,21 +75,16 @@ def body_rates_from_euler_rates(phi, theta, dphi, dtheta, dpsi) -> tuple:
     tuple
         ``(p, q, r)`` [rad/s].
     """
-    sphi, cphi = np.sin(phi), np.cos(phi)
-    sth, cth = np.sin(theta), np.cos(theta)
-    return (
-        dphi - sth * dpsi,
-        cphi * dtheta + sphi * cth * dpsi,
-        -sphi * dtheta + cphi * cth * dpsi,
-    )
+    return body_rates_from_euler_rates_nb.py_func(phi, theta, dphi, dtheta, dpsi)
 
 
 @njit(cache=True)
 def rotation_zyx_nb(phi, theta, psi):
-    """Compiled :func:`rotation_zyx` of scalars: ``(r00, r01, …, r22)`` row by row."""
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cpsi, spsi = math.cos(psi), math.sin(psi)
+    """Compiled :func:`rotation_zyx` of scalars: ``(r00, r01, …, r22)`` row by row (its
+    Python code, ``.py_func``, gives the same entries of arrays)."""
+    cphi, sphi = np.cos(phi), np.sin(phi)
+    cth, sth = np.cos(theta), np.sin(theta)
+    cpsi, spsi = np.cos(psi), np.sin(psi)
     return (
         cpsi * cth,
         -spsi * cphi + cpsi * sth * sphi,
@@ -137,9 +121,10 @@ def euler_rates_nb(phi, theta, p, q, r):
 
 @njit(cache=True)
 def body_rates_from_euler_rates_nb(phi, theta, dphi, dtheta, dpsi):
-    """Compiled :func:`body_rates_from_euler_rates` of scalars: ``(p, q, r)`` [rad/s]."""
-    sphi, cphi = math.sin(phi), math.cos(phi)
-    sth, cth = math.sin(theta), math.cos(theta)
+    """Compiled :func:`body_rates_from_euler_rates` of scalars: ``(p, q, r)`` [rad/s] (its
+    Python code, ``.py_func``, runs on arrays)."""
+    sphi, cphi = np.sin(phi), np.cos(phi)
+    sth, cth = np.sin(theta), np.cos(theta)
     return (
         dphi - sth * dpsi,
         cphi * dtheta + sphi * cth * dpsi,

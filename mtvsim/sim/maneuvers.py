@@ -205,34 +205,9 @@ def turn(
     """
     speed_mps = _check_speed(vehicle, speed_mps)
     depth_m = _check_depth(depth_m)
-    if yaw_rate_rad_s is not None and rudder_rad is not None:
-        raise InputError("turn: give a yaw rate or a rudder angle, not both")
-    if rudder_rad is not None:
-        lim = vehicle.params.fins.max_angle_rad
-        if not math.isfinite(rudder_rad) or abs(rudder_rad) > lim + 1e-12:
-            raise InputError(
-                f"rudder: {math.degrees(rudder_rad):g} deg must be within "
-                f"+/-{math.degrees(lim):g} (the fin limit)"
-            )
-        r_cmd = 0.0
-        override = -float(rudder_rad)
-        side = _turn_side(rudder_rad)
-        if rudder_rad == 0.0:
-            max_duration_s = min(max_duration_s, 600.0)
-    else:
-        r_cmd = vehicle.max_yaw_rate_rad_s if yaw_rate_rad_s is None else float(yaw_rate_rad_s)
-        if not math.isfinite(r_cmd) or r_cmd == 0:
-            raise InputError(
-                f"yaw rate: {math.degrees(r_cmd):g} deg/s must be non-zero "
-                "(positive starboard, negative port)"
-            )
-        if abs(r_cmd) > vehicle.max_yaw_rate_rad_s * (1 + 1e-9):
-            raise InputError(
-                f"yaw rate: {math.degrees(r_cmd):g} deg/s exceeds {vehicle.name}'s autopilot "
-                f"limit +/-{math.degrees(vehicle.max_yaw_rate_rad_s):g} deg/s"
-            )
-        override = None
-        side = _turn_side(r_cmd)
+    r_cmd, override, side = _turn_command(vehicle, yaw_rate_rad_s, rudder_rad)
+    if rudder_rad is not None and rudder_rad == 0.0:
+        max_duration_s = min(max_duration_s, 600.0)
     x0 = vehicle.initial_state(0.0, 0.0, depth_m, 0.0, speed_mps)
     cmd = np.array([r_cmd, speed_mps, depth_m])
     chunk = 250  # 10 s
@@ -272,24 +247,59 @@ def turn(
         "roll_max_deg": float(np.degrees(np.max(np.abs(S[:, IX.roll])))),
         "duration_s": float(t[-1]),
     }
-    i180 = int(np.argmax(dpsi >= math.pi)) if np.any(dpsi >= math.pi) else None
-    if i180 is not None:
-        metrics["tactical_diameter_m"] = float(side * (S[i180, IX.east] - x0[IX.east]))
-        sel = (dpsi >= math.pi) & (dpsi <= 2 * math.pi)
-    else:
-        sel = t >= 0.75 * t[-1]
-    r_ss = float(np.mean(S[sel, IX.r]))
-    u_ss = float(np.mean(_water_speed(S[sel])))
-    metrics["steady_yaw_rate_deg_s"] = math.degrees(r_ss)
-    metrics["steady_speed_knots"] = u_ss / KNOT_MPS
-    if abs(r_ss) > 1e-6:
-        metrics["turning_diameter_m"] = 2.0 * u_ss / abs(r_ss)
+    metrics.update(_steady_turn(t, S, dpsi, side))
     cmds = np.tile(cmd, (len(S), 1))
     rud = np.full(len(S), np.nan)
     if override is not None:
         cmds[:, 0] = np.nan
         rud[:] = rudder_rad
     return ManeuverResult("turn", vehicle.name, vehicle.label, t, S, cmds, rud, metrics)
+
+
+def _turn_command(
+    vehicle: Vehicle, yaw_rate_rad_s: float | None, rudder_rad: float | None
+) -> tuple[float, float | None, float]:
+    """``(yaw-rate command [rad/s], rudder override [rad] or None, side ±1)`` of a turn."""
+    if yaw_rate_rad_s is not None and rudder_rad is not None:
+        raise InputError("turn: give a yaw rate or a rudder angle, not both")
+    if rudder_rad is not None:
+        lim = vehicle.params.fins.max_angle_rad
+        if not math.isfinite(rudder_rad) or abs(rudder_rad) > lim + 1e-12:
+            raise InputError(
+                f"rudder: {math.degrees(rudder_rad):g} deg must be within "
+                f"+/-{math.degrees(lim):g} (the fin limit)"
+            )
+        return 0.0, -float(rudder_rad), _turn_side(rudder_rad)
+    r_cmd = vehicle.max_yaw_rate_rad_s if yaw_rate_rad_s is None else float(yaw_rate_rad_s)
+    if not math.isfinite(r_cmd) or r_cmd == 0:
+        raise InputError(
+            f"yaw rate: {math.degrees(r_cmd):g} deg/s must be non-zero "
+            "(positive starboard, negative port)"
+        )
+    if abs(r_cmd) > vehicle.max_yaw_rate_rad_s * (1 + 1e-9):
+        raise InputError(
+            f"yaw rate: {math.degrees(r_cmd):g} deg/s exceeds {vehicle.name}'s autopilot "
+            f"limit +/-{math.degrees(vehicle.max_yaw_rate_rad_s):g} deg/s"
+        )
+    return r_cmd, None, _turn_side(r_cmd)
+
+
+def _steady_turn(t: np.ndarray, S: np.ndarray, dpsi: np.ndarray, side: float) -> dict:
+    """Tactical diameter, steady yaw rate, speed and turning diameter of a turn's states."""
+    out: dict = {}
+    i180 = int(np.argmax(dpsi >= math.pi)) if np.any(dpsi >= math.pi) else None
+    if i180 is not None:
+        out["tactical_diameter_m"] = float(side * (S[i180, IX.east] - S[0, IX.east]))
+        sel = (dpsi >= math.pi) & (dpsi <= 2 * math.pi)
+    else:
+        sel = t >= 0.75 * t[-1]
+    r_ss = float(np.mean(S[sel, IX.r]))
+    u_ss = float(np.mean(_water_speed(S[sel])))
+    out["steady_yaw_rate_deg_s"] = math.degrees(r_ss)
+    out["steady_speed_knots"] = u_ss / KNOT_MPS
+    if abs(r_ss) > 1e-6:
+        out["turning_diameter_m"] = 2.0 * u_ss / abs(r_ss)
+    return out
 
 
 def _first_time(t: np.ndarray, y: np.ndarray, level: float) -> float | None:
@@ -437,20 +447,7 @@ def spiral(
     """
     speed_mps = _check_speed(vehicle, speed_mps)
     depth_m = _check_depth(depth_m)
-    lim = vehicle.params.fins.max_angle_rad
-    max_rud = lim if max_rudder_rad is None else float(max_rudder_rad)
-    if not math.isfinite(max_rud) or not 0 < max_rud <= lim + 1e-12:
-        raise InputError(
-            f"max rudder: {math.degrees(max_rud):g} deg must be in (0, {math.degrees(lim):g}]"
-        )
-    if not math.isfinite(step_rad) or not 0 < step_rad <= max_rud + 1e-12:
-        raise InputError(
-            f"rudder step: {math.degrees(step_rad):g} deg must be in (0, {math.degrees(max_rud):g}]"
-        )
-    if hold_s is None:
-        hold_s = max(60.0, 40.0 * vehicle.params.length_m / speed_mps)
-    if not math.isfinite(hold_s) or not 10.0 <= hold_s <= 3600.0:
-        raise InputError(f"hold: {hold_s:g} s must be in [10, 3600]")
+    max_rud, hold_s = _spiral_inputs(vehicle, speed_mps, max_rudder_rad, step_rad, hold_s)
     down = _spiral_rudders(math.degrees(max_rud), math.degrees(step_rad))
     seq = [(a, "down") for a in down] + [(a, "up") for a in reversed(down[:-1])]
     n_hold = max(5, round(hold_s / BASE_STEP_S / 5) * 5)
@@ -469,15 +466,7 @@ def spiral(
         rudders.append(deg)
         rates.append(float(np.degrees(np.mean(X[-tail:, IX.r]))))
         sweeps.append(sweep)
-    r_arr = np.array(rates)
-    threshold = max(0.1, 0.1 * float(np.max(np.abs(r_arr))))
-    by_angle: dict[float, dict[str, float]] = {}
-    for deg, r, sw in zip(rudders, rates, sweeps, strict=True):
-        by_angle.setdefault(deg, {})[sw] = r
-    loop = [d for d, v in by_angle.items() if len(v) == 2 and abs(v["down"] - v["up"]) > threshold]
-    width = float(max(loop) - min(loop)) if loop else 0.0
-    if len(loop) == 1:
-        width = min(abs(loop[0]) * 2.0, math.degrees(step_rad)) or 0.5
+    width, threshold = _hysteresis(rudders, rates, sweeps, math.degrees(step_rad))
     metrics = {
         "speed_cmd_knots": speed_mps / KNOT_MPS,
         "hold_s": n_hold * BASE_STEP_S,
@@ -491,27 +480,78 @@ def spiral(
     R = np.concatenate(rud_rows)
     if reverse:
         r_top = 0.9 * float(np.min([abs(rates[0]), abs(rates[len(down) - 1])]))
-        r_top = max(r_top, 0.1)
-        fast = Vehicle(vehicle.params.with_changes(max_yaw_rate_rad_s=math.radians(r_top)))
-        cmds_deg = list(np.linspace(-r_top, r_top, 9))
-        rev_rud, rev_r = [], []
-        xr = fast.initial_state(0.0, 0.0, depth_m, 0.0, speed_mps)
-        for rc in cmds_deg:
-            c = np.array([math.radians(rc), speed_mps, depth_m])
-            X = fast.simulate(xr, c, None, BASE_STEP_S, n_hold, record_every=5)
-            xr = X[-1]
-            # helm rudder = minus the virtual rudder, (top - bottom) / 2
-            helm = -0.5 * (X[-tail:, IX.fin_top] - X[-tail:, IX.fin_btm])
-            rev_rud.append(float(np.degrees(np.mean(helm))))
-            rev_r.append(float(np.degrees(np.mean(X[-tail:, IX.r]))))
-        metrics["reverse_yaw_rate_cmd_deg_s"] = [float(v) for v in cmds_deg]
-        metrics["reverse_yaw_rate_deg_s"] = rev_r
-        metrics["reverse_rudder_deg"] = rev_rud
+        metrics.update(_reverse_spiral(vehicle, max(r_top, 0.1), speed_mps, depth_m, n_hold, tail))
     metrics["duration_s"] = float((len(S) - 1) * 5 * BASE_STEP_S)
     t = np.arange(len(S)) * 5 * BASE_STEP_S
     cmds = np.tile(cmd, (len(S), 1))
     cmds[:, 0] = np.nan
     return ManeuverResult("spiral", vehicle.name, vehicle.label, t, S, cmds, R, metrics)
+
+
+def _spiral_inputs(
+    vehicle: Vehicle,
+    speed_mps: float,
+    max_rudder_rad: float | None,
+    step_rad: float,
+    hold_s: float | None,
+) -> tuple[float, float]:
+    """The spiral's checked largest helm angle [rad] and hold per angle [s]."""
+    lim = vehicle.params.fins.max_angle_rad
+    max_rud = lim if max_rudder_rad is None else float(max_rudder_rad)
+    if not math.isfinite(max_rud) or not 0 < max_rud <= lim + 1e-12:
+        raise InputError(
+            f"max rudder: {math.degrees(max_rud):g} deg must be in (0, {math.degrees(lim):g}]"
+        )
+    if not math.isfinite(step_rad) or not 0 < step_rad <= max_rud + 1e-12:
+        raise InputError(
+            f"rudder step: {math.degrees(step_rad):g} deg must be in (0, {math.degrees(max_rud):g}]"
+        )
+    if hold_s is None:
+        hold_s = max(60.0, 40.0 * vehicle.params.length_m / speed_mps)
+    if not math.isfinite(hold_s) or not 10.0 <= hold_s <= 3600.0:
+        raise InputError(f"hold: {hold_s:g} s must be in [10, 3600]")
+    return max_rud, hold_s
+
+
+def _hysteresis(
+    rudders: list[float], rates: list[float], sweeps: list[str], step_deg: float
+) -> tuple[float, float]:
+    """``(loop width [deg], threshold [deg/s])``: the span of helm angles at which the down-
+    and up-sweeps' steady yaw rates differ by more than the threshold."""
+    threshold = max(0.1, 0.1 * float(np.max(np.abs(np.array(rates)))))
+    by_angle: dict[float, dict[str, float]] = {}
+    for deg, r, sw in zip(rudders, rates, sweeps, strict=True):
+        by_angle.setdefault(deg, {})[sw] = r
+    loop = [d for d, v in by_angle.items() if len(v) == 2 and abs(v["down"] - v["up"]) > threshold]
+    width = float(max(loop) - min(loop)) if loop else 0.0
+    if len(loop) == 1:
+        width = min(abs(loop[0]) * 2.0, step_deg) or 0.5
+    return width, threshold
+
+
+def _reverse_spiral(
+    vehicle: Vehicle, r_top: float, speed_mps: float, depth_m: float, n_hold: int, tail: int
+) -> dict:
+    """Bech's reverse spiral: nine yaw rates in ``[-r_top, r_top]`` [deg/s], each held
+    ``n_hold`` base steps with the autopilot's limit lifted to ``r_top``; the mean helm
+    rudder and yaw rate over the last ``tail`` recorded states of each hold."""
+    fast = Vehicle(vehicle.params.with_changes(max_yaw_rate_rad_s=math.radians(r_top)))
+    cmds_deg = list(np.linspace(-r_top, r_top, 9))
+    rev_rud, rev_r = [], []
+    xr = fast.initial_state(0.0, 0.0, depth_m, 0.0, speed_mps)
+    for rc in cmds_deg:
+        c = np.array([math.radians(rc), speed_mps, depth_m])
+        X = fast.simulate(xr, c, None, BASE_STEP_S, n_hold, record_every=5)
+        xr = X[-1]
+        # helm rudder = minus the virtual rudder, (top - bottom) / 2
+        helm = -0.5 * (X[-tail:, IX.fin_top] - X[-tail:, IX.fin_btm])
+        rev_rud.append(float(np.degrees(np.mean(helm))))
+        rev_r.append(float(np.degrees(np.mean(X[-tail:, IX.r]))))
+    return {
+        "reverse_yaw_rate_cmd_deg_s": [float(v) for v in cmds_deg],
+        "reverse_yaw_rate_deg_s": rev_r,
+        "reverse_rudder_deg": rev_rud,
+    }
 
 
 def speed_at_rpm(

@@ -247,6 +247,18 @@ def _blend(U, P, cw):
 
 
 @njit(cache=True)
+def _dot3(P, b, x0, x1, x2):
+    """``P[b:b+3] · x`` summed left to right (a row of a packed matrix times a 3-vector)."""
+    return P[b] * x0 + P[b + 1] * x1 + P[b + 2] * x2
+
+
+@njit(cache=True)
+def _dot6(P, b, x0, x1, x2, x3, x4, x5):
+    """``P[b:b+6] · x`` summed left to right (a row of a packed 6 × 6 matrix times x)."""
+    return P[b] * x0 + P[b + 1] * x1 + P[b + 2] * x2 + P[b + 3] * x3 + P[b + 4] * x4 + P[b + 5] * x5
+
+
+@njit(cache=True)
 def derivatives_kernel(x, act, vc, P, cw, xdot):
     """Compiled state derivative; same maths as :func:`derivatives`.
 
@@ -309,54 +321,12 @@ def derivatives_kernel(x, act, vc, P, cw, xdot):
     nr0 = ur
     nr1 = vr
     nr2 = wr
-    pa0 = (
-        P[ma + 0] * nr0
-        + P[ma + 1] * nr1
-        + P[ma + 2] * nr2
-        + P[ma + 3] * p
-        + P[ma + 4] * q
-        + P[ma + 5] * r
-    )
-    pa1 = (
-        P[ma + 6] * nr0
-        + P[ma + 7] * nr1
-        + P[ma + 8] * nr2
-        + P[ma + 9] * p
-        + P[ma + 10] * q
-        + P[ma + 11] * r
-    )
-    pa2 = (
-        P[ma + 12] * nr0
-        + P[ma + 13] * nr1
-        + P[ma + 14] * nr2
-        + P[ma + 15] * p
-        + P[ma + 16] * q
-        + P[ma + 17] * r
-    )
-    pa3 = (
-        P[ma + 18] * nr0
-        + P[ma + 19] * nr1
-        + P[ma + 20] * nr2
-        + P[ma + 21] * p
-        + P[ma + 22] * q
-        + P[ma + 23] * r
-    )
-    pa4 = (
-        P[ma + 24] * nr0
-        + P[ma + 25] * nr1
-        + P[ma + 26] * nr2
-        + P[ma + 27] * p
-        + P[ma + 28] * q
-        + P[ma + 29] * r
-    )
-    pa5 = (
-        P[ma + 30] * nr0
-        + P[ma + 31] * nr1
-        + P[ma + 32] * nr2
-        + P[ma + 33] * p
-        + P[ma + 34] * q
-        + P[ma + 35] * r
-    )
+    pa0 = _dot6(P, ma, nr0, nr1, nr2, p, q, r)
+    pa1 = _dot6(P, ma + 6, nr0, nr1, nr2, p, q, r)
+    pa2 = _dot6(P, ma + 12, nr0, nr1, nr2, p, q, r)
+    pa3 = _dot6(P, ma + 18, nr0, nr1, nr2, p, q, r)
+    pa4 = _dot6(P, ma + 24, nr0, nr1, nr2, p, q, r)
+    pa5 = _dot6(P, ma + 30, nr0, nr1, nr2, p, q, r)
     fx += pa1 * r - pa2 * q
     fy += pa2 * p - pa0 * r
     fz += pa0 * q - pa1 * p
@@ -441,24 +411,15 @@ def derivatives_kernel(x, act, vc, P, cw, xdot):
     cx = q * vcz - r * vcy
     cy = r * vcx - p * vcz
     cz = p * vcy - q * vcx
-    t0 = fx - (P[ma + 0] * cx + P[ma + 1] * cy + P[ma + 2] * cz)
-    t1 = fy - (P[ma + 6] * cx + P[ma + 7] * cy + P[ma + 8] * cz)
-    t2 = fz - (P[ma + 12] * cx + P[ma + 13] * cy + P[ma + 14] * cz)
-    t3 = mx - (P[ma + 18] * cx + P[ma + 19] * cy + P[ma + 20] * cz)
-    t4 = my - (P[ma + 24] * cx + P[ma + 25] * cy + P[ma + 26] * cz)
-    t5 = mz - (P[ma + 30] * cx + P[ma + 31] * cy + P[ma + 32] * cz)
+    t0 = fx - _dot3(P, ma, cx, cy, cz)
+    t1 = fy - _dot3(P, ma + 6, cx, cy, cz)
+    t2 = fz - _dot3(P, ma + 12, cx, cy, cz)
+    t3 = mx - _dot3(P, ma + 18, cx, cy, cz)
+    t4 = my - _dot3(P, ma + 24, cx, cy, cz)
+    t5 = mz - _dot3(P, ma + 30, cx, cy, cz)
 
-    mi = L.I_MINV
     for i in range(6):
-        b = mi + 6 * i
-        xdot[i] = (
-            P[b] * t0
-            + P[b + 1] * t1
-            + P[b + 2] * t2
-            + P[b + 3] * t3
-            + P[b + 4] * t4
-            + P[b + 5] * t5
-        )
+        xdot[i] = _dot6(P, L.I_MINV + 6 * i, t0, t1, t2, t3, t4, t5)
 
     # kinematics
     xdot[6] = r00 * u + r01 * v + r02 * w

@@ -13,7 +13,14 @@ from pathlib import Path
 
 from mtvsim.core.errors import InputError
 from mtvsim.world import importers
-from mtvsim.world.grid import FORMAT_NAME, FORMAT_VERSION, MAX_CELLS, BathymetryGrid, read_grid
+from mtvsim.world.grid import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    MAX_CELLS,
+    BathymetryGrid,
+    positive_length_m,
+    read_grid,
+)
 from mtvsim.world.narragansett import generate_narragansett
 
 __all__ = [
@@ -59,12 +66,7 @@ def load_bathymetry(spec: str | Path, cell_m: float | None = None) -> Bathymetry
         one-line message names the file and the fix.
     """
     if cell_m is not None:
-        try:
-            cell_m = float(cell_m)
-        except (TypeError, ValueError):
-            raise InputError(f"cell_m: {cell_m!r} is not a number of metres") from None
-        if not math.isfinite(cell_m) or cell_m <= 0:
-            raise InputError(f"cell_m: {cell_m:g} m must be a positive finite number")
+        cell_m = positive_length_m(cell_m, "cell_m")
 
     text = str(spec)
     if isinstance(spec, str) and text.lower() in BUNDLED_GRIDS:

@@ -317,6 +317,84 @@ def _find_var(ds: Any, names: tuple[str, ...]) -> str | None:
     return None
 
 
+def _uv_variables(ds: Any, p: Path, where: str) -> tuple[str, Any, Any]:
+    """The name of the east component and both components, length-1 dimensions dropped."""
+    un, vn = _find_var(ds, _U_NAMES), _find_var(ds, _V_NAMES)
+    if un is None or vn is None:
+        raise InputError(
+            f"{where}: {p.name} has no {'u' if un is None else 'v'} current variable "
+            f"(variables: {', '.join(map(str, ds.data_vars)) or 'none'}); "
+            "name them u and v [m/s]"
+        )
+    u, v = ds[un], ds[vn]
+    for extra in [d for d in u.dims if d not in ("time",) and u.sizes[d] == 1]:
+        u, v = u.isel({extra: 0}), v.isel({extra: 0})
+    return un, u, v
+
+
+def _time_axis(
+    ds: Any, un: str, u: Any, p: Path, start_utc: datetime | None, duration_s: float, where: str
+) -> np.ndarray:
+    """The file's times [s] from the mission's start; the file must span the mission."""
+    if "time" not in set(u.dims):
+        raise InputError(f"{where}: {un} in {p.name} has no time dimension")
+    times = np.asarray(ds["time"].values)
+    if not np.issubdtype(times.dtype, np.datetime64):
+        raise InputError(
+            f"{where}: time in {p.name} is not a CF time (give units 'seconds since ...')"
+        )
+    t0 = np.datetime64(start_utc.replace(tzinfo=None), "ns") if start_utc else times[0]
+    t_s = (times - t0) / np.timedelta64(1, "s")
+    t_s = np.asarray(t_s, dtype=float)
+    if len(t_s) < 1 or t_s[0] > 0 or t_s[-1] < duration_s:
+        span = f"{str(times[0])[:19]} to {str(times[-1])[:19]}"
+        need_end = (t0 + np.timedelta64(int(duration_s * 1e9), "ns")).astype(str)[:19]
+        raise InputError(
+            f"{where}: {p.name} covers {span}, not the mission's "
+            f"{str(t0)[:19]} to {need_end} (start_utc plus time_limit_s); "
+            "give a file spanning the run or a later start_utc"
+        )
+    return t_s
+
+
+def _sample_points(
+    ds: Any, un: str, u: Any, grid: Any, E: np.ndarray, N: np.ndarray, p: Path, where: str
+) -> tuple:
+    """Where to sample the file for the map's cell centres ``E``, ``N`` [m].
+
+    Returns ``(xq, yq, xs, ys, order, rotate)``: the query points and the file's axes in the
+    file's coordinates (lon/lat [deg] or map x/y [m]), the dimension order to read the
+    components in, and the grid convergence [rad] that turns true east/north into map axes
+    (None for a map-frame file).
+    """
+    dims = set(u.dims)
+    if {"lat", "lon"} <= dims or {"latitude", "longitude"} <= dims:
+        la, lo = ("lat", "lon") if "lat" in dims else ("latitude", "longitude")
+        if grid.georef is None:
+            raise InputError(
+                f"{where}: {p.name} is on lat/lon but the map has no georeference; "
+                "use a georeferenced bathymetry (with a crs)"
+            )
+        lat, lon = grid.georef.to_geographic(E, N)
+        xs, ys = np.asarray(ds[lo].values, float), np.asarray(ds[la].values, float)
+        order = ("time", la, lo)
+        found = (lon, lat, xs, ys, order, _convergence_rad(grid.georef, lat, lon))
+    elif {"x", "y"} <= dims:
+        xs, ys = np.asarray(ds["x"].values, float), np.asarray(ds["y"].values, float)
+        order = ("time", "y", "x")
+        found = (E, N, xs, ys, order, None)
+    else:
+        raise InputError(
+            f"{where}: {un} in {p.name} has dimensions {tuple(u.dims)}; "
+            "give (time, lat, lon) or (time, y, x)"
+        )
+    if set(u.dims) != set(order):
+        raise InputError(
+            f"{where}: {un} in {p.name} has dimensions {tuple(u.dims)}, expected {order}"
+        )
+    return found
+
+
 class GriddedCurrent:
     """A current from a NetCDF file, linear in time and bilinear in space.
 
@@ -361,63 +439,10 @@ class GriddedCurrent:
             first = (str(exc).splitlines() or [type(exc).__name__])[0][:120]
             raise InputError(f"{where}: cannot read {p.name} as NetCDF ({first})") from None
         with ds:
-            un, vn = _find_var(ds, _U_NAMES), _find_var(ds, _V_NAMES)
-            if un is None or vn is None:
-                raise InputError(
-                    f"{where}: {p.name} has no {'u' if un is None else 'v'} current variable "
-                    f"(variables: {', '.join(map(str, ds.data_vars)) or 'none'}); "
-                    "name them u and v [m/s]"
-                )
-            u, v = ds[un], ds[vn]
-            for extra in [d for d in u.dims if d not in ("time",) and u.sizes[d] == 1]:
-                u, v = u.isel({extra: 0}), v.isel({extra: 0})
-            dims = set(u.dims)
-            if "time" not in dims:
-                raise InputError(f"{where}: {un} in {p.name} has no time dimension")
-            times = np.asarray(ds["time"].values)
-            if not np.issubdtype(times.dtype, np.datetime64):
-                raise InputError(
-                    f"{where}: time in {p.name} is not a CF time (give units 'seconds since ...')"
-                )
-            t0 = np.datetime64(start_utc.replace(tzinfo=None), "ns") if start_utc else times[0]
-            t_s = (times - t0) / np.timedelta64(1, "s")
-            t_s = np.asarray(t_s, dtype=float)
-            if len(t_s) < 1 or t_s[0] > 0 or t_s[-1] < duration_s:
-                span = f"{str(times[0])[:19]} to {str(times[-1])[:19]}"
-                need_end = (t0 + np.timedelta64(int(duration_s * 1e9), "ns")).astype(str)[:19]
-                raise InputError(
-                    f"{where}: {p.name} covers {span}, not the mission's "
-                    f"{str(t0)[:19]} to {need_end} (start_utc plus time_limit_s); "
-                    "give a file spanning the run or a later start_utc"
-                )
-            ex, ny_ = grid.x_centers_m, grid.y_centers_m
-            E, N = np.meshgrid(ex, ny_)
-            if {"lat", "lon"} <= dims or {"latitude", "longitude"} <= dims:
-                la, lo = ("lat", "lon") if "lat" in dims else ("latitude", "longitude")
-                if grid.georef is None:
-                    raise InputError(
-                        f"{where}: {p.name} is on lat/lon but the map has no georeference; "
-                        "use a georeferenced bathymetry (with a crs)"
-                    )
-                lat, lon = grid.georef.to_geographic(E, N)
-                xq, yq = lon, lat
-                xs, ys = np.asarray(ds[lo].values, float), np.asarray(ds[la].values, float)
-                order = ("time", la, lo)
-                rotate = _convergence_rad(grid.georef, lat, lon)
-            elif {"x", "y"} <= dims:
-                xq, yq = E, N
-                xs, ys = np.asarray(ds["x"].values, float), np.asarray(ds["y"].values, float)
-                order = ("time", "y", "x")
-                rotate = None
-            else:
-                raise InputError(
-                    f"{where}: {un} in {p.name} has dimensions {tuple(u.dims)}; "
-                    "give (time, lat, lon) or (time, y, x)"
-                )
-            if set(u.dims) != set(order):
-                raise InputError(
-                    f"{where}: {un} in {p.name} has dimensions {tuple(u.dims)}, expected {order}"
-                )
+            un, u, v = _uv_variables(ds, p, where)
+            t_s = _time_axis(ds, un, u, p, start_utc, duration_s, where)
+            E, N = np.meshgrid(grid.x_centers_m, grid.y_centers_m)
+            xq, yq, xs, ys, order, rotate = _sample_points(ds, un, u, grid, E, N, p, where)
             ua = np.asarray(u.transpose(*order).values, dtype=float)
             va = np.asarray(v.transpose(*order).values, dtype=float)
         lo_x, hi_x, lo_y, hi_y = xs.min(), xs.max(), ys.min(), ys.max()
@@ -442,7 +467,7 @@ class GriddedCurrent:
         if rotate is not None:
             su, sv = _rotate(su, sv, rotate[None])
         self.t_s = t_s
-        self._x0, self._y0 = float(ex[0]), float(ny_[0])
+        self._x0, self._y0 = float(grid.x_centers_m[0]), float(grid.y_centers_m[0])
         self._cell = float(grid.cell_m)
         self._uv = np.stack([su, sv], axis=-1)  # (nt, ny, nx, 2)
 

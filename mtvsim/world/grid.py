@@ -39,6 +39,7 @@ __all__ = [
     "FORMAT_VERSION",
     "MAX_CELLS",
     "BathymetryGrid",
+    "positive_length_m",
     "read_grid",
 ]
 
@@ -84,6 +85,17 @@ def _check_metadata(metadata: Mapping[str, Any], where: str) -> dict[str, Any]:
     if not isinstance(out["source"], str):
         raise InputError(f"{where}: metadata['source'] must be text")
     return out
+
+
+def positive_length_m(value: Any, key: str) -> float:
+    """``value`` as a positive finite length [m]; else an InputError naming ``key``."""
+    try:
+        length = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{key}: {value!r} is not a number of metres") from None
+    if not math.isfinite(length) or length <= 0.0:
+        raise InputError(f"{key}: {value!r} m must be a positive finite number")
+    return length
 
 
 class BathymetryGrid:
@@ -142,12 +154,7 @@ class BathymetryGrid:
             raise InputError(
                 f"{where}: depth array has shape {depth.shape}; need at least 2 x 2 cells"
             )
-        try:
-            cell = float(cell_m)
-        except (TypeError, ValueError):
-            raise InputError(f"{where}: cell size {cell_m!r} is not a number") from None
-        if not math.isfinite(cell) or cell <= 0.0:
-            raise InputError(f"{where}: cell size {cell_m!r} m must be a positive finite number")
+        cell = positive_length_m(cell_m, f"{where}: cell size")
         if np.isinf(depth).any():
             raise InputError(f"{where}: depth holds infinite values; use NaN for land/unknown")
         finite = np.isfinite(depth)

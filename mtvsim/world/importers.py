@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from mtvsim.core.errors import InputError
-from mtvsim.world.grid import MAX_CELLS, BathymetryGrid
+from mtvsim.world.grid import MAX_CELLS, BathymetryGrid, positive_length_m
 
 __all__ = ["EARTH_RADIUS_M", "read_asc", "read_netcdf", "resample"]
 
@@ -71,9 +71,7 @@ def resample(grid: BathymetryGrid, cell_m: float) -> BathymetryGrid:
     (``nx' = max(2, round(width / cell_m))``); each new cell takes the depth of the old cell
     that contains its centre. Coarsening this way can drop narrow channels or shoals.
     """
-    cell_m = float(cell_m)
-    if not math.isfinite(cell_m) or cell_m <= 0:
-        raise InputError(f"cell_m: {cell_m:g} m must be a positive finite number")
+    cell_m = positive_length_m(cell_m, "cell_m")
     nx = max(2, round(grid.width_m / cell_m))
     ny = max(2, round(grid.height_m / cell_m))
     _check_cells(nx, ny, f"cell_m: {cell_m:g} m")
@@ -146,6 +144,39 @@ def read_asc(path: str | Path, positive: str = "auto") -> BathymetryGrid:
         raise InputError(f"{path}: cannot read as ESRI ASCII text ({exc})") from None
     lines = text.splitlines()
     header, n_header = _parse_asc_header(lines, path)
+    ncols, nrows, cell = _asc_shape(header, path)
+    nodata = header.get("nodata_value", -9999.0)
+    grid = _asc_values(lines[n_header:], nrows, ncols, nodata, path)
+    missing = grid == nodata
+    valid = grid[~missing]
+    if valid.size == 0:
+        raise InputError(f"{path}: every cell is NODATA ({nodata:g}); the grid has no water")
+    convention = positive
+    if convention == "auto":
+        convention = "up" if (valid < 0).any() else "down"
+    depth = _to_depth(grid, convention, missing)
+    if np.isnan(depth).all():
+        raise InputError(
+            f"{path}: no cell is under water with positive={convention!r}; check the sign "
+            "convention (--positive up|down)"
+        )
+    xll = header.get("xllcorner", header.get("xllcenter", 0.0) - 0.5 * cell)
+    yll = header.get("yllcorner", header.get("yllcenter", 0.0) - 0.5 * cell)
+    meta: dict[str, Any] = {
+        "source": f"ESRI ASCII grid {path.name}",
+        "synthetic": False,
+        "file_format": "esri-ascii",
+        "values_positive": convention,
+        "nodata_value": float(nodata),
+        "xllcorner": float(xll),
+        "yllcorner": float(yll),
+    }
+    meta.update(_prj_georef(path, float(xll), float(yll)))
+    return BathymetryGrid(depth, cell, path.stem, meta, where=str(path))
+
+
+def _asc_shape(header: dict[str, float], path: Path) -> tuple[int, int, float]:
+    """``(ncols, nrows, cellsize [m])`` of a parsed ESRI ASCII header, checked."""
     for key in ("ncols", "nrows"):
         if key not in header:
             raise InputError(f"{path}: ESRI ASCII header lacks {key}; add '{key} <count>'")
@@ -160,9 +191,8 @@ def read_asc(path: str | Path, positive: str = "auto") -> BathymetryGrid:
         else:
             raise InputError(f"{path}: ESRI ASCII header lacks cellsize; add 'cellsize <m>'")
     ncols, nrows = header["ncols"], header["nrows"]
-    if not (math.isfinite(ncols) and math.isfinite(nrows)):
-        raise InputError(f"{path}: ncols {ncols:g} / nrows {nrows:g} must be whole numbers >= 2")
-    if ncols != int(ncols) or nrows != int(nrows) or ncols < 2 or nrows < 2:
+    whole = math.isfinite(ncols) and math.isfinite(nrows)
+    if not whole or ncols != int(ncols) or nrows != int(nrows) or ncols < 2 or nrows < 2:
         raise InputError(f"{path}: ncols {ncols:g} / nrows {nrows:g} must be whole numbers >= 2")
     ncols, nrows = int(ncols), int(nrows)
     _check_cells(ncols, nrows, f"{path}: ncols {ncols} x nrows {nrows}")
@@ -174,9 +204,12 @@ def read_asc(path: str | Path, positive: str = "auto") -> BathymetryGrid:
             f"{path}: cellsize {cell:g} looks like degrees; this reader needs a projected grid "
             "in metres (use the .nc reader for lat/lon grids, or reproject)"
         )
-    nodata = header.get("nodata_value", -9999.0)
+    return ncols, nrows, cell
 
-    rows = [ln for ln in lines[n_header:] if ln.strip()]
+
+def _asc_values(lines: list[str], nrows: int, ncols: int, nodata: float, path: Path) -> np.ndarray:
+    """The data lines of an ESRI ASCII grid as ``[nrows, ncols]``, southern row first."""
+    rows = [ln for ln in lines if ln.strip()]
     tokens = " ".join(rows).split()
     if len(tokens) != nrows * ncols:
         raise InputError(
@@ -202,36 +235,35 @@ def read_asc(path: str | Path, positive: str = "auto") -> BathymetryGrid:
             f"{path}: value {tokens[k]!r} at data row {k // ncols + 1}, column {k % ncols + 1} "
             f"is not a finite number; mark missing cells with NODATA_value {nodata:g}"
         )
-    grid = values.reshape(nrows, ncols)[::-1]  # first data row is the northern one
-    missing = grid == nodata
-    valid = grid[~missing]
-    if valid.size == 0:
-        raise InputError(f"{path}: every cell is NODATA ({nodata:g}); the grid has no water")
-    convention = positive
-    if convention == "auto":
-        convention = "up" if (valid < 0).any() else "down"
-    if convention == "up":
-        depth = np.where(missing | (grid >= 0), np.nan, -grid)
-    else:
-        depth = np.where(missing | (grid < 0), np.nan, grid)
+    return values.reshape(nrows, ncols)[::-1]  # first data row is the northern one
+
+
+def _to_depth(z: np.ndarray, positive: str, missing: np.ndarray) -> np.ndarray:
+    """Depth [m], positive down, NaN where ``missing`` or dry, from depths (``positive``
+    ``"down"``) or elevations (``"up"``)."""
+    if positive == "up":
+        return np.where(missing | (z >= 0), np.nan, -z)
+    return np.where(missing | (z < 0), np.nan, z)
+
+
+def _netcdf_depth(z: np.ndarray, positive: str, z_name: str, path: Path) -> np.ndarray:
+    """:func:`_to_depth` of a NetCDF variable (NaN = missing); refuses a grid with no water."""
+    depth = _to_depth(z, positive, np.isnan(z))
     if np.isnan(depth).all():
-        raise InputError(
-            f"{path}: no cell is under water with positive={convention!r}; check the sign "
-            "convention (--positive up|down)"
-        )
-    xll = header.get("xllcorner", header.get("xllcenter", 0.0) - 0.5 * cell)
-    yll = header.get("yllcorner", header.get("yllcenter", 0.0) - 0.5 * cell)
-    meta: dict[str, Any] = {
-        "source": f"ESRI ASCII grid {path.name}",
+        raise InputError(f"{path}: no cell is under water ({z_name} positive {positive})")
+    return depth
+
+
+def _netcdf_meta(path: Path, source: str, title: str, z_name: str, positive: str) -> dict:
+    """The metadata both NetCDF layouts (projected and lat/lon) start with."""
+    return {
+        "source": f"NetCDF {path.name}" + (f": {source}" if source else ""),
+        "title": title,
         "synthetic": False,
-        "file_format": "esri-ascii",
-        "values_positive": convention,
-        "nodata_value": float(nodata),
-        "xllcorner": float(xll),
-        "yllcorner": float(yll),
+        "file_format": "netcdf4",
+        "variable": z_name,
+        "values_positive": positive,
     }
-    meta.update(_prj_georef(path, float(xll), float(yll)))
-    return BathymetryGrid(depth, cell, path.stem, meta, where=str(path))
 
 
 def _prj_georef(path: Path, xll: float, yll: float) -> dict[str, Any]:
@@ -432,20 +464,10 @@ def _read_projected(
     dy = _regular_step(y, "y", path)
     if not math.isclose(dx, dy, rel_tol=1e-6):
         raise InputError(f"{path}: x step {dx:g} m != y step {dy:g} m; only square cells")
-    if positive == "up":
-        depth = np.where(np.isnan(z) | (z >= 0), np.nan, -z)
-    else:
-        depth = np.where(np.isnan(z) | (z < 0), np.nan, z)
-    if np.isnan(depth).all():
-        raise InputError(f"{path}: no cell is under water ({z_name} positive {positive})")
+    depth = _netcdf_depth(z, positive, z_name, path)
     x0, y0 = float(x[0] - 0.5 * dx), float(y[0] - 0.5 * dy)
     meta: dict[str, Any] = {
-        "source": f"NetCDF {path.name}" + (f": {source}" if source else ""),
-        "title": title,
-        "synthetic": False,
-        "file_format": "netcdf4",
-        "variable": z_name,
-        "values_positive": positive,
+        **_netcdf_meta(path, source, title, z_name, positive),
         "xllcorner": x0,
         "yllcorner": y0,
     }
@@ -550,12 +572,7 @@ def _read_netcdf_file(f: Any, path: Path, cell_m: float | None) -> BathymetryGri
     iy = _nearest_index(ny, cell_m, dy, lat.size)
     z = z[np.ix_(iy, ix)]
 
-    if positive == "up":
-        depth = np.where(np.isnan(z) | (z >= 0), np.nan, -z)
-    else:
-        depth = np.where(np.isnan(z) | (z < 0), np.nan, z)
-    if np.isnan(depth).all():
-        raise InputError(f"{path}: no cell is under water ({z_name} positive {positive})")
+    depth = _netcdf_depth(z, positive, z_name, path)
     south_edge = float(lat[0] - 0.5 * dlat)
     west_edge = float(lon[0] - 0.5 * dlon)
     from pyproj import Transformer
@@ -566,12 +583,7 @@ def _read_netcdf_file(f: Any, path: Path, cell_m: float | None) -> BathymetryGri
     x0, y0 = Transformer.from_crs(sphere, crs, always_xy=True).transform(west_edge, south_edge)
     georef = Georeference(crs, x0, y0, where=str(path))
     meta: dict[str, Any] = {
-        "source": f"NetCDF {path.name}" + (f": {source}" if source else ""),
-        "title": title,
-        "synthetic": False,
-        "file_format": "netcdf4",
-        "variable": z_name,
-        "values_positive": positive,
+        **_netcdf_meta(path, source, title, z_name, positive),
         "origin_lat": south_edge,
         "origin_lon": west_edge,
         "center_lat": float(lat0),

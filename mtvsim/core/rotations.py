@@ -75,7 +75,8 @@ def body_rates_from_euler_rates(phi, theta, dphi, dtheta, dpsi) -> tuple:
     tuple
         ``(p, q, r)`` [rad/s].
     """
-    return body_rates_from_euler_rates_nb.py_func(phi, theta, dphi, dtheta, dpsi)
+    trig = (np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta))
+    return body_rates_from_euler_rates_nb.py_func(*trig, dphi, dtheta, dpsi)
 
 
 @njit(cache=True)
@@ -120,11 +121,9 @@ def euler_rates_nb(phi, theta, p, q, r):
 
 
 @njit(cache=True)
-def body_rates_from_euler_rates_nb(phi, theta, dphi, dtheta, dpsi):
-    """Compiled :func:`body_rates_from_euler_rates` of scalars: ``(p, q, r)`` [rad/s] (its
-    Python code, ``.py_func``, runs on arrays)."""
-    sphi, cphi = np.sin(phi), np.cos(phi)
-    sth, cth = np.sin(theta), np.cos(theta)
+def body_rates_from_euler_rates_nb(sphi, cphi, sth, cth, dphi, dtheta, dpsi):
+    """Compiled :func:`body_rates_from_euler_rates` of scalars: ``(p, q, r)`` [rad/s], from
+    ``sin φ, cos φ, sin θ, cos θ`` (a kernel has them already) and the Euler-angle rates."""
     return (
         dphi - sth * dpsi,
         cphi * dtheta + sphi * cth * dpsi,

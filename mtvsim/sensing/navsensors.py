@@ -540,16 +540,16 @@ def _blocked(intervals, sensor, t):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _imu_truth_nb(a0, a1, dt, g):
     """Error-free body rates and specific forces over one step (scalar :func:`imu_truth`)."""
     dphi = wrap_pi_nb(a1[3] - a0[3]) / dt
     dth = wrap_pi_nb(a1[4] - a0[4]) / dt
     dpsi = wrap_pi_nb(a1[5] - a0[5]) / dt
     phi, th = a0[3], a0[4]
-    wx, wy, wz = body_rates_from_euler_rates_nb(phi, th, dphi, dth, dpsi)
     sphi, cphi = math.sin(phi), math.cos(phi)
     sth, cth = math.sin(th), math.cos(th)
+    wx, wy, wz = body_rates_from_euler_rates_nb(sphi, cphi, sth, cth, dphi, dth, dpsi)
     u0, v0, w0 = a0[6], a0[7], a0[8]
     fx = (a1[6] - u0) / dt - g * (-sth) + (wy * w0 - wz * v0)
     fy = (a1[7] - v0) / dt - g * (cth * sphi) + (wz * u0 - wx * w0)
@@ -557,39 +557,38 @@ def _imu_truth_nb(a0, a1, dt, g):
     return (wx, wy, wz), (fx, fy, fz)
 
 
-@njit(cache=True)
-def _walk_biases(bias, prm, sq_dt, zi):
-    """Advance every bias random walk by one base step (``zi``: the step's normal draws)."""
+@njit(cache=True, inline="always")
+def _walk_biases(bias, prm, sq_dt, z, i):
+    """Advance every bias random walk by base step ``i`` (``z[i]``: its normal draws)."""
     for k in range(3):
-        bias[_B_GYRO + k] += prm[P_GYRO_DRIFT] * sq_dt * zi[_Z_GYRO_W + k]
-        bias[_B_ACC + k] += prm[P_ACC_DRIFT] * sq_dt * zi[_Z_ACC_W + k]
-        bias[_B_ATT + k] += prm[P_ATT_DRIFT] * sq_dt * zi[_Z_ATT_W + k]
-        bias[_B_DVL + k] += prm[P_DVL_DRIFT] * sq_dt * zi[_Z_DVL_W + k]
-    bias[_B_DEP] += prm[P_DEP_DRIFT] * sq_dt * zi[_Z_DEP_W]
+        bias[_B_GYRO + k] += prm[P_GYRO_DRIFT] * sq_dt * z[i, _Z_GYRO_W + k]
+        bias[_B_ACC + k] += prm[P_ACC_DRIFT] * sq_dt * z[i, _Z_ACC_W + k]
+        bias[_B_ATT + k] += prm[P_ATT_DRIFT] * sq_dt * z[i, _Z_ATT_W + k]
+        bias[_B_DVL + k] += prm[P_DVL_DRIFT] * sq_dt * z[i, _Z_DVL_W + k]
+    bias[_B_DEP] += prm[P_DEP_DRIFT] * sq_dt * z[i, _Z_DEP_W]
     for k in range(2):
-        bias[_B_GPS + k] += prm[P_GPS_DRIFT] * sq_dt * zi[_Z_GPS_W + k]
+        bias[_B_GPS + k] += prm[P_GPS_DRIFT] * sq_dt * z[i, _Z_GPS_W + k]
 
 
-@njit(cache=True)
-def _ins_sample(a0, a1, zi, prm, bias, g, imu_i, att_i):
-    """Gyro, accelerometer and attitude outputs of one step into ``imu_i``, ``att_i``."""
-    dt = prm[P_DT]
-    sq_ins = math.sqrt(1.0 / dt)
-    w, f = _imu_truth_nb(a0, a1, dt, g)
+@njit(cache=True, inline="always")
+def _ins_sample(rows, z, i, prm, bias, g, sq_ins, imu, att):
+    """Gyro, accelerometer and attitude outputs of step ``i`` into ``imu[i]``, ``att[i]``."""
+    a1 = rows[i + 1]
+    w, f = _imu_truth_nb(rows[i], a1, prm[P_DT], g)
     for k in range(3):
-        gk = w[k] + bias[_B_GYRO + k] + zi[_Z_GYRO + k] * prm[P_GYRO_NOISE] * sq_ins
-        imu_i[k] = _clip(_q(gk, prm[P_GYRO_QUANT]), prm[P_GYRO_LIMIT])
-        ak = f[k] + bias[_B_ACC + k] + zi[_Z_ACC + k] * prm[P_ACC_NOISE] * sq_ins
-        imu_i[3 + k] = _clip(_q(ak, prm[P_ACC_QUANT]), prm[P_ACC_LIMIT])
+        gk = w[k] + bias[_B_GYRO + k] + z[i, _Z_GYRO + k] * prm[P_GYRO_NOISE] * sq_ins
+        imu[i, k] = _clip(_q(gk, prm[P_GYRO_QUANT]), prm[P_GYRO_LIMIT])
+        ak = f[k] + bias[_B_ACC + k] + z[i, _Z_ACC + k] * prm[P_ACC_NOISE] * sq_ins
+        imu[i, 3 + k] = _clip(_q(ak, prm[P_ACC_QUANT]), prm[P_ACC_LIMIT])
         nd = prm[P_HDG_NOISE] if k == 2 else prm[P_RP_NOISE]
-        mk = a1[3 + k] + bias[_B_ATT + k] + zi[_Z_ATT + k] * nd * sq_ins
-        att_i[k] = wrap_pi_nb(_q(mk, prm[P_ATT_QUANT]))
+        mk = a1[3 + k] + bias[_B_ATT + k] + z[i, _Z_ATT + k] * nd * sq_ins
+        att[i, k] = wrap_pi_nb(_q(mk, prm[P_ATT_QUANT]))
 
 
-@njit(cache=True)
-def _dvl_sample(a1, cur, zi, prm, bias, bottom_i, water_i):
-    """DVL bottom and water track at the end of a step; returns whether each is in range."""
-    sq_dvl = math.sqrt(prm[P_DVL_RATE])
+@njit(cache=True, inline="always")
+def _dvl_sample(a1, cur, z, i, prm, bias, sq_dvl, bottom, water):
+    """DVL bottom and water track at the end of step ``i`` into ``bottom[i]``, ``water[i]``;
+    returns whether each is in range."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_zyx_nb(a1[3], a1[4], a1[5])
     # Rᵀ c: columns of R dotted with c.
     cb = (
@@ -600,27 +599,16 @@ def _dvl_sample(a1, cur, zi, prm, bias, bottom_i, water_i):
     b_in = True
     w_in = True
     for k in range(3):
-        bk = a1[6 + k] + bias[_B_DVL + k] + zi[_Z_BOT + k] * prm[P_DVL_BOTTOM_NOISE] * sq_dvl
+        bk = a1[6 + k] + bias[_B_DVL + k] + z[i, _Z_BOT + k] * prm[P_DVL_BOTTOM_NOISE] * sq_dvl
         wk = (
             a1[6 + k] - cb[k] + bias[_B_DVL + k]
-            + zi[_Z_WAT + k] * prm[P_DVL_WATER_NOISE] * sq_dvl
+            + z[i, _Z_WAT + k] * prm[P_DVL_WATER_NOISE] * sq_dvl
         )  # fmt: skip
-        bottom_i[k] = _q(bk, prm[P_DVL_QUANT])
-        water_i[k] = _q(wk, prm[P_DVL_QUANT])
-        b_in = b_in and abs(bottom_i[k]) <= prm[P_DVL_LIMIT]
-        w_in = w_in and abs(water_i[k]) <= prm[P_DVL_LIMIT]
+        bottom[i, k] = _q(bk, prm[P_DVL_QUANT])
+        water[i, k] = _q(wk, prm[P_DVL_QUANT])
+        b_in = b_in and abs(bottom[i, k]) <= prm[P_DVL_LIMIT]
+        w_in = w_in and abs(water[i, k]) <= prm[P_DVL_LIMIT]
     return b_in, w_in
-
-
-@njit(cache=True)
-def _sample_due(step, periods, ui, prm, intervals, sensor, t):
-    """Whether ``sensor`` (0 INS, 1 DVL, 2 depth, 3 GPS) gives a sample at ``step``."""
-    dropout = (P_INS_DROPOUT, P_DVL_DROPOUT, P_DEP_DROPOUT, P_GPS_DROPOUT)[sensor]
-    return (
-        step % periods[sensor] == 0
-        and ui[sensor] >= prm[dropout]
-        and not _blocked(intervals, sensor, t)
-    )
 
 
 @njit(cache=True)
@@ -628,35 +616,56 @@ def _measure_kernel(
     step0, rows, wd, cur, z, u, prm, periods, intervals, bias,
     imu, imu_ok, att, bottom, bottom_ok, water, water_ok, depth, depth_ok, gps, gps_ok,
 ):  # fmt: skip
-    """Compiled sensor models over a chunk (same arithmetic as ``SensorSuite._reference``)."""
+    """Compiled sensor models over a chunk (same arithmetic as ``SensorSuite._reference``).
+
+    A sensor gives a sample at a step that is a multiple of its period, when its uniform draw
+    is at least its dropout probability and no dropout interval holds the time. (Written out
+    per sensor: as one inlined helper the four tests made the kernel twice as slow.)
+    """
     n = rows.shape[0] - 1
     dt = prm[P_DT]
     sq_dt = math.sqrt(dt)
+    sq_ins = math.sqrt(1.0 / dt)
+    sq_dvl = math.sqrt(prm[P_DVL_RATE])
     sq_dep = math.sqrt(prm[P_DEP_RATE])
     sq_gps = math.sqrt(prm[P_GPS_RATE])
     for i in range(n):
         step = step0 + 1 + i
         t = step * dt
         a1 = rows[i + 1]
-        zi = z[i]
-        _walk_biases(bias, prm, sq_dt, zi)
-        _ins_sample(rows[i], a1, zi, prm, bias, GRAVITY_MPS2, imu[i], att[i])
-        imu_ok[i] = _sample_due(step, periods, u[i], prm, intervals, 0, t)
-        b_in, w_in = _dvl_sample(a1, cur, zi, prm, bias, bottom[i], water[i])
-        ping = _sample_due(step, periods, u[i], prm, intervals, 1, t)
+        _walk_biases(bias, prm, sq_dt, z, i)
+        _ins_sample(rows, z, i, prm, bias, GRAVITY_MPS2, sq_ins, imu, att)
+        imu_ok[i] = (
+            step % periods[0] == 0
+            and u[i, 0] >= prm[P_INS_DROPOUT]
+            and not _blocked(intervals, 0, t)
+        )
+        b_in, w_in = _dvl_sample(a1, cur, z, i, prm, bias, sq_dvl, bottom, water)
+        ping = (
+            step % periods[1] == 0
+            and u[i, 1] >= prm[P_DVL_DROPOUT]
+            and not _blocked(intervals, 1, t)
+        )
         alt = wd[i] - a1[2]
         lock = alt >= prm[P_DVL_ALT_MIN] and alt <= prm[P_DVL_ALT_MAX]  # False for NaN
         bottom_ok[i] = ping and lock and b_in
         water_ok[i] = ping and prm[P_DVL_WATER_TRACK] > 0.5 and w_in
-        dk = a1[2] + bias[_B_DEP] + zi[_Z_DEP] * prm[P_DEP_NOISE] * sq_dep
+        dk = a1[2] + bias[_B_DEP] + z[i, _Z_DEP] * prm[P_DEP_NOISE] * sq_dep
         depth[i] = min(_q(dk, prm[P_DEP_QUANT]), prm[P_DEP_LIMIT])
-        depth_ok[i] = _sample_due(step, periods, u[i], prm, intervals, 2, t)
+        depth_ok[i] = (
+            step % periods[2] == 0
+            and u[i, 2] >= prm[P_DEP_DROPOUT]
+            and not _blocked(intervals, 2, t)
+        )
         # GPS at the surface only.
         for k in range(2):
-            gk = a1[k] + bias[_B_GPS + k] + zi[_Z_GPS + k] * prm[P_GPS_NOISE] * sq_gps
+            gk = a1[k] + bias[_B_GPS + k] + z[i, _Z_GPS + k] * prm[P_GPS_NOISE] * sq_gps
             gps[i, k] = _q(gk, prm[P_GPS_QUANT])
         gps_ok[i] = (
-            _sample_due(step, periods, u[i], prm, intervals, 3, t) and a1[2] <= prm[P_GPS_MAX_DEPTH]
+            step % periods[3] == 0
+            and u[i, 3] >= prm[P_GPS_DROPOUT]
+            and not _blocked(intervals, 3, t)
+            and a1[2] <= prm[P_GPS_MAX_DEPTH]
         )
 
 

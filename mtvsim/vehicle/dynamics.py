@@ -247,6 +247,17 @@ def _blend(U, P, cw):
 
 
 @njit(cache=True)
+def _cross_flow(cw, k, ur, a, b):
+    """One of the Y, Z, M, N rows of the module docstring, e.g. ``Y = Yvv v|v| + Yrr r|r| +
+    Yuv u v + Yur u r + Yv v + Yr r``: its six blended coefficients at ``cw[k : k + 6]`` in that
+    order (``layout.SET_NAMES``), relative velocity ``a`` [m/s] and body rate ``b`` [rad/s]."""
+    return (
+        cw[k] * a * abs(a) + cw[k + 1] * b * abs(b) + cw[k + 2] * ur * a + cw[k + 3] * ur * b
+        + cw[k + 4] * a + cw[k + 5] * b
+    )  # fmt: skip
+
+
+@njit(cache=True)
 def _dot3(P, b, x0, x1, x2):
     """``P[b:b+3] · x`` summed left to right (a row of a packed matrix times a 3-vector)."""
     return P[b] * x0 + P[b + 1] * x1 + P[b + 2] * x2
@@ -298,23 +309,11 @@ def derivatives_kernel(x, act, vc, P, cw, xdot):
 
     # hydrodynamic terms
     fx = cw[L.C_XUU] * ur * abs(ur) + cw[L.C_XU] * ur
-    fy = (
-        cw[L.C_YVV] * vr * abs(vr) + cw[L.C_YRR] * r * abs(r) + cw[L.C_YUV] * ur * vr
-        + cw[L.C_YUR] * ur * r + cw[L.C_YV] * vr + cw[L.C_YR] * r
-    )  # fmt: skip
-    fz = (
-        cw[L.C_ZWW] * wr * abs(wr) + cw[L.C_ZQQ] * q * abs(q) + cw[L.C_ZUW] * ur * wr
-        + cw[L.C_ZUQ] * ur * q + cw[L.C_ZW] * wr + cw[L.C_ZQ] * q
-    )  # fmt: skip
+    fy = _cross_flow(cw, L.C_YVV, ur, vr, r)  # Y(v, r)
+    fz = _cross_flow(cw, L.C_ZWW, ur, wr, q)  # Z(w, q)
     mx = cw[L.C_KPP] * p * abs(p) + cw[L.C_KP] * p
-    my = (
-        cw[L.C_MWW] * wr * abs(wr) + cw[L.C_MQQ] * q * abs(q) + cw[L.C_MUW] * ur * wr
-        + cw[L.C_MUQ] * ur * q + cw[L.C_MW] * wr + cw[L.C_MQ] * q
-    )  # fmt: skip
-    mz = (
-        cw[L.C_NVV] * vr * abs(vr) + cw[L.C_NRR] * r * abs(r) + cw[L.C_NUV] * ur * vr
-        + cw[L.C_NUR] * ur * r + cw[L.C_NV] * vr + cw[L.C_NR] * r
-    )  # fmt: skip
+    my = _cross_flow(cw, L.C_MWW, ur, wr, q)  # M(w, q)
+    mz = _cross_flow(cw, L.C_NVV, ur, vr, r)  # N(v, r)
 
     # added-mass Coriolis: pa = MA @ nu_r; force p1 x w, moment p1 x v_r + p2 x w
     ma = L.I_MA

@@ -45,6 +45,7 @@ import math
 import numpy as np
 from numba import njit
 
+from mtvsim.core.rotations import rotation_zyx, rotation_zyx_nb
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.actuators import (
     MIXING_PINV,
@@ -61,27 +62,12 @@ __all__ = [
     "derivatives",
     "derivatives_kernel",
     "kinetic_energy",
-    "rotation_body_to_ned",
 ]
 
 NU = 5
 """Length of the actuator input: four fin commands [rad] and the propeller command [rev/s]."""
 
 _COS_FLOOR = 1e-9
-
-
-def rotation_body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
-    """``R(Θ)`` (zyx Euler angles [rad]): body → NED."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
-    return np.array(
-        [
-            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-            [-st, ct * sf, ct * cf],
-        ]
-    )
 
 
 def _euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
@@ -127,7 +113,7 @@ def derivatives(
     vc = np.asarray(env, dtype=float)
     nu = x[0:6]
     phi, theta, psi = x[9:12]
-    R = rotation_body_to_ned(phi, theta, psi)
+    R = rotation_zyx(phi, theta, psi)
     vcb = R.T @ vc
     nur = nu.copy()
     nur[:3] -= vcb
@@ -261,6 +247,29 @@ def _blend(U, P, cw):
 
 
 @njit(cache=True)
+def _cross_flow(cw, k, ur, a, b):
+    """One of the Y, Z, M, N rows of the module docstring, e.g. ``Y = Yvv v|v| + Yrr r|r| +
+    Yuv u v + Yur u r + Yv v + Yr r``: its six blended coefficients at ``cw[k : k + 6]`` in that
+    order (``layout.SET_NAMES``), relative velocity ``a`` [m/s] and body rate ``b`` [rad/s]."""
+    return (
+        cw[k] * a * abs(a) + cw[k + 1] * b * abs(b) + cw[k + 2] * ur * a + cw[k + 3] * ur * b
+        + cw[k + 4] * a + cw[k + 5] * b
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _dot3(P, b, x0, x1, x2):
+    """``P[b:b+3] · x`` summed left to right (a row of a packed matrix times a 3-vector)."""
+    return P[b] * x0 + P[b + 1] * x1 + P[b + 2] * x2
+
+
+@njit(cache=True)
+def _dot6(P, b, x0, x1, x2, x3, x4, x5):
+    """``P[b:b+6] · x`` summed left to right (a row of a packed 6 × 6 matrix times x)."""
+    return P[b] * x0 + P[b + 1] * x1 + P[b + 2] * x2 + P[b + 3] * x3 + P[b + 4] * x4 + P[b + 5] * x5
+
+
+@njit(cache=True)
 def derivatives_kernel(x, act, vc, P, cw, xdot):
     """Compiled state derivative; same maths as :func:`derivatives`.
 
@@ -288,21 +297,7 @@ def derivatives_kernel(x, act, vc, P, cw, xdot):
     phi = x[9]
     th = x[10]
     psi = x[11]
-    cf = math.cos(phi)
-    sf = math.sin(phi)
-    ct = math.cos(th)
-    st = math.sin(th)
-    cp = math.cos(psi)
-    sp = math.sin(psi)
-    r00 = cp * ct
-    r01 = -sp * cf + cp * st * sf
-    r02 = sp * sf + cp * cf * st
-    r10 = sp * ct
-    r11 = cp * cf + sf * st * sp
-    r12 = -cp * sf + st * sp * cf
-    r20 = -st
-    r21 = ct * sf
-    r22 = ct * cf
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_zyx_nb(phi, th, psi)
     # current in body axes, relative velocity
     vcx = r00 * vc[0] + r10 * vc[1] + r20 * vc[2]
     vcy = r01 * vc[0] + r11 * vc[1] + r21 * vc[2]
@@ -314,77 +309,23 @@ def derivatives_kernel(x, act, vc, P, cw, xdot):
 
     # hydrodynamic terms
     fx = cw[L.C_XUU] * ur * abs(ur) + cw[L.C_XU] * ur
-    fy = (
-        cw[L.C_YVV] * vr * abs(vr) + cw[L.C_YRR] * r * abs(r) + cw[L.C_YUV] * ur * vr
-        + cw[L.C_YUR] * ur * r + cw[L.C_YV] * vr + cw[L.C_YR] * r
-    )  # fmt: skip
-    fz = (
-        cw[L.C_ZWW] * wr * abs(wr) + cw[L.C_ZQQ] * q * abs(q) + cw[L.C_ZUW] * ur * wr
-        + cw[L.C_ZUQ] * ur * q + cw[L.C_ZW] * wr + cw[L.C_ZQ] * q
-    )  # fmt: skip
+    fy = _cross_flow(cw, L.C_YVV, ur, vr, r)  # Y(v, r)
+    fz = _cross_flow(cw, L.C_ZWW, ur, wr, q)  # Z(w, q)
     mx = cw[L.C_KPP] * p * abs(p) + cw[L.C_KP] * p
-    my = (
-        cw[L.C_MWW] * wr * abs(wr) + cw[L.C_MQQ] * q * abs(q) + cw[L.C_MUW] * ur * wr
-        + cw[L.C_MUQ] * ur * q + cw[L.C_MW] * wr + cw[L.C_MQ] * q
-    )  # fmt: skip
-    mz = (
-        cw[L.C_NVV] * vr * abs(vr) + cw[L.C_NRR] * r * abs(r) + cw[L.C_NUV] * ur * vr
-        + cw[L.C_NUR] * ur * r + cw[L.C_NV] * vr + cw[L.C_NR] * r
-    )  # fmt: skip
+    my = _cross_flow(cw, L.C_MWW, ur, wr, q)  # M(w, q)
+    mz = _cross_flow(cw, L.C_NVV, ur, vr, r)  # N(v, r)
 
     # added-mass Coriolis: pa = MA @ nu_r; force p1 x w, moment p1 x v_r + p2 x w
     ma = L.I_MA
     nr0 = ur
     nr1 = vr
     nr2 = wr
-    pa0 = (
-        P[ma + 0] * nr0
-        + P[ma + 1] * nr1
-        + P[ma + 2] * nr2
-        + P[ma + 3] * p
-        + P[ma + 4] * q
-        + P[ma + 5] * r
-    )
-    pa1 = (
-        P[ma + 6] * nr0
-        + P[ma + 7] * nr1
-        + P[ma + 8] * nr2
-        + P[ma + 9] * p
-        + P[ma + 10] * q
-        + P[ma + 11] * r
-    )
-    pa2 = (
-        P[ma + 12] * nr0
-        + P[ma + 13] * nr1
-        + P[ma + 14] * nr2
-        + P[ma + 15] * p
-        + P[ma + 16] * q
-        + P[ma + 17] * r
-    )
-    pa3 = (
-        P[ma + 18] * nr0
-        + P[ma + 19] * nr1
-        + P[ma + 20] * nr2
-        + P[ma + 21] * p
-        + P[ma + 22] * q
-        + P[ma + 23] * r
-    )
-    pa4 = (
-        P[ma + 24] * nr0
-        + P[ma + 25] * nr1
-        + P[ma + 26] * nr2
-        + P[ma + 27] * p
-        + P[ma + 28] * q
-        + P[ma + 29] * r
-    )
-    pa5 = (
-        P[ma + 30] * nr0
-        + P[ma + 31] * nr1
-        + P[ma + 32] * nr2
-        + P[ma + 33] * p
-        + P[ma + 34] * q
-        + P[ma + 35] * r
-    )
+    pa0 = _dot6(P, ma, nr0, nr1, nr2, p, q, r)
+    pa1 = _dot6(P, ma + 6, nr0, nr1, nr2, p, q, r)
+    pa2 = _dot6(P, ma + 12, nr0, nr1, nr2, p, q, r)
+    pa3 = _dot6(P, ma + 18, nr0, nr1, nr2, p, q, r)
+    pa4 = _dot6(P, ma + 24, nr0, nr1, nr2, p, q, r)
+    pa5 = _dot6(P, ma + 30, nr0, nr1, nr2, p, q, r)
     fx += pa1 * r - pa2 * q
     fy += pa2 * p - pa0 * r
     fz += pa0 * q - pa1 * p
@@ -469,29 +410,24 @@ def derivatives_kernel(x, act, vc, P, cw, xdot):
     cx = q * vcz - r * vcy
     cy = r * vcx - p * vcz
     cz = p * vcy - q * vcx
-    t0 = fx - (P[ma + 0] * cx + P[ma + 1] * cy + P[ma + 2] * cz)
-    t1 = fy - (P[ma + 6] * cx + P[ma + 7] * cy + P[ma + 8] * cz)
-    t2 = fz - (P[ma + 12] * cx + P[ma + 13] * cy + P[ma + 14] * cz)
-    t3 = mx - (P[ma + 18] * cx + P[ma + 19] * cy + P[ma + 20] * cz)
-    t4 = my - (P[ma + 24] * cx + P[ma + 25] * cy + P[ma + 26] * cz)
-    t5 = mz - (P[ma + 30] * cx + P[ma + 31] * cy + P[ma + 32] * cz)
+    t0 = fx - _dot3(P, ma, cx, cy, cz)
+    t1 = fy - _dot3(P, ma + 6, cx, cy, cz)
+    t2 = fz - _dot3(P, ma + 12, cx, cy, cz)
+    t3 = mx - _dot3(P, ma + 18, cx, cy, cz)
+    t4 = my - _dot3(P, ma + 24, cx, cy, cz)
+    t5 = mz - _dot3(P, ma + 30, cx, cy, cz)
 
-    mi = L.I_MINV
     for i in range(6):
-        b = mi + 6 * i
-        xdot[i] = (
-            P[b] * t0
-            + P[b + 1] * t1
-            + P[b + 2] * t2
-            + P[b + 3] * t3
-            + P[b + 4] * t4
-            + P[b + 5] * t5
-        )
+        xdot[i] = _dot6(P, L.I_MINV + 6 * i, t0, t1, t2, t3, t4, t5)
 
     # kinematics
     xdot[6] = r00 * u + r01 * v + r02 * w
     xdot[7] = r10 * u + r11 * v + r12 * w
     xdot[8] = r20 * u + r21 * v + r22 * w
+    cf = math.cos(phi)
+    sf = math.sin(phi)
+    ct = math.cos(th)
+    st = math.sin(th)
     if abs(ct) < _COS_FLOOR:
         ct = _COS_FLOOR if ct >= 0.0 else -_COS_FLOOR
     xdot[9] = p + (sf * q + cf * r) * st / ct

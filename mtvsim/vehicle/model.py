@@ -18,11 +18,8 @@ from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import feedforward_rps
 from mtvsim.vehicle.coefficients import VehicleParams, load_vehicle, pack
 from mtvsim.vehicle.dynamics import derivatives, rotation_body_to_ned
-from mtvsim.vehicle.integrator import (
-    predict_outputs_kernel,
-    simulate_batch_kernel,
-    simulate_kernel,
-)
+from mtvsim.vehicle.integrator import simulate_batch_kernel, simulate_kernel
+from mtvsim.vehicle.rollout_kernel import predict_outputs
 from mtvsim.vehicle.state import IX, NX, STATE_NAMES
 
 __all__ = ["BASE_STEP_S", "Vehicle"]
@@ -438,7 +435,7 @@ class Vehicle:
         m = u.shape[0]
         out = np.empty((m, ks.size, cols.size))
         health = np.empty((m, 2))
-        predict_outputs_kernel(x, u, ks, cmd[0], cmd[1], vc, self._P, float(dt), cols, out, health)
+        predict_outputs(x, u, ks, cmd[0], cmd[1], vc, self._P, float(dt), cols, out, health)
         if np.any(health[:, 0] != 0.0) or not np.all(np.isfinite(health[:, 1])):
             raise RunFailed("vehicle state became non-finite (diverged); check inputs")
         if np.max(health[:, 1]) > _MAX_PITCH_RAD:

@@ -48,7 +48,7 @@ def test_planar_within_10_m_of_full_through_a_90_degree_turn(vehicle, current_kn
 
 def test_full_predictor_samples_match_vehicle_simulate(vehicle):
     x0 = settled_state(vehicle, np.zeros(3))
-    full = make_predictor("full", vehicle)
+    full = FullPredictor(vehicle, substeps=None)  # the plant's substeps, as simulate
     u = np.zeros((1, 8))
     u[0, 2:] = 0.01  # changes at t = 1.0 s = 25 base steps
     p = full.predict(x0, u, 0.0, np.zeros(3), 5 * KNOT_MPS, 20 * FOOT_M)
@@ -81,7 +81,7 @@ def test_full_prediction_is_bit_identical_to_simulate_batch(seed, m, n, dt_out, 
     x0[IX.roll] += rng.normal(0.0, 0.05)
     x0[IX.v] += rng.normal(0.0, 0.2)
     u = rng.uniform(-1.5, 1.5, (m, n)) * veh.max_yaw_rate_rad_s  # also beyond the limit
-    full = FullPredictor(veh, dt_out)
+    full = FullPredictor(veh, dt_out, substeps=None)  # the plant's substeps
     spd, dep = speed * float(rng.uniform(0.8, 1.2)), float(rng.uniform(0.0, 12.0))
     p = full.predict(x0, u, 0.0, current, spd, dep)
     # Oracle: the same construction through simulate_batch (the former implementation).
@@ -102,6 +102,35 @@ def test_full_prediction_is_bit_identical_to_simulate_batch(seed, m, n, dt_out, 
     yaw = (1.0 - w) * xb[:, j0, IX.yaw] + w * xb[:, j1, IX.yaw]
     assert np.array_equal(p.en[..., 0], east)
     assert np.array_equal(p.heading, yaw)
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    vehicle_name=st.sampled_from(["mtv", "remus100"]),
+)
+def test_one_substep_prediction_stays_within_centimetres_of_the_plants(seed, vehicle_name):
+    """The full predictor's default one RK4 substep per base step against the vehicle's own
+    two (the plant's integration), over a 60 s horizon of random yaw-rate inputs up to the
+    limit in a random current: positions within 0.15 m, yaw within 0.5°, and the
+    finite-difference sensitivity the MPC takes (rollout minus nominal, 0.002 rad/s
+    perturbations, metres) within 2 % of its size."""
+    rng = np.random.default_rng(seed)
+    veh = _vehicle(vehicle_name)
+    speed = float(rng.uniform(veh.min_speed_mps, veh.max_speed_mps))
+    current = np.array([*rng.normal(0.0, 0.3, 2), 0.0])
+    x0 = veh.initial_state(0.0, 0.0, 5.0, float(rng.uniform(-3, 3)), speed)
+    x0 = veh.simulate(x0, [0.0, speed, 5.0], current, 0.04, 250)[-1]
+    r_max = veh.max_yaw_rate_rad_s
+    u = np.repeat(rng.uniform(-1.0, 1.0, (4, 30)) * r_max, 4, axis=1)  # held for 2 s
+    u = np.vstack([u, np.clip(u + 0.002 * np.sin(np.arange(120) / 9.0), -r_max, r_max)])
+    one = FullPredictor(veh, 0.5).predict(x0, u, 0.0, current, speed, 5.0)
+    plant = FullPredictor(veh, 0.5, substeps=None).predict(x0, u, 0.0, current, speed, 5.0)
+    assert np.max(np.hypot(*(one.en - plant.en).T)) < 0.15
+    assert np.max(np.abs(one.heading - plant.heading)) < np.deg2rad(0.5)
+    sens_one = one.en[4:] - one.en[:4]
+    sens_plant = plant.en[4:] - plant.en[:4]
+    assert np.max(np.abs(sens_one - sens_plant)) <= 0.02 * np.max(np.abs(sens_plant)) + 1e-9
 
 
 def test_full_prediction_reports_a_diverged_rollout(vehicle):

@@ -306,11 +306,17 @@ class FullPredictor:
         Output sample interval [s].
     base_dt_s : float
         Integration step [s] (the autopilot rate).
+    substeps : int | None
+        RK4 substeps per base step (None: the vehicle's, as the plant). Default 1: the
+        prediction costs 0.57× as much and its rollouts stay within centimetres of the
+        plant's two substeps over a 60 s horizon (``tests/test_control_prediction.py``).
     """
 
     name = "full"
 
-    def __init__(self, vehicle, dt_s: float = 0.5, base_dt_s: float = 0.04) -> None:
+    def __init__(
+        self, vehicle, dt_s: float = 0.5, base_dt_s: float = 0.04, substeps: int | None = 1
+    ) -> None:
         from mtvsim.vehicle import IX
 
         self.vehicle = vehicle
@@ -318,6 +324,7 @@ class FullPredictor:
         self.max_yaw_rate_rad_s = float(vehicle.max_yaw_rate_rad_s)
         self.dt_s = float(dt_s)
         self.base_dt_s = float(base_dt_s)
+        self.substeps = substeps
 
     def yaw_rate_of(self, x0: np.ndarray) -> float:
         """Yaw rate [rad/s] of the vehicle state."""
@@ -354,6 +361,7 @@ class FullPredictor:
             cur,
             self.base_dt_s,
             tuple(getattr(ix, key) for key in keys),
+            self.substeps,
         )
         t_out = self.dt_s * np.arange(1, n + 1)
         pos = t_out / self.base_dt_s - 1.0  # fractional index into xb

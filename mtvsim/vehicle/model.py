@@ -389,6 +389,7 @@ class Vehicle:
         current_ned=None,
         dt: float = BASE_STEP_S,
         columns: Sequence[int] = (IX.east, IX.north, IX.yaw),
+        substeps: int | None = None,
     ) -> np.ndarray:
         """Many closed-loop rollouts from one state, keeping a few state entries only.
 
@@ -411,6 +412,9 @@ class Vehicle:
             As in :meth:`simulate`.
         columns : sequence of int
             State entries to keep (default east, north, yaw).
+        substeps : int, optional
+            RK4 substeps per base step (default: the vehicle's ``integrator.substeps``; the
+            same numbers as ``simulate_batch`` only then).
 
         Returns
         -------
@@ -435,7 +439,14 @@ class Vehicle:
         m = u.shape[0]
         out = np.empty((m, ks.size, cols.size))
         health = np.empty((m, 2))
-        predict_outputs(x, u, ks, cmd[0], cmd[1], vc, self._P, float(dt), cols, out, health)
+        P = self._P
+        if substeps is not None and substeps != int(P[L.I_NSUB]):
+            if not 1 <= int(substeps) <= 64:
+                raise InputError(f"substeps: {substeps} must be an integer from 1 to 64")
+            P = P.copy()
+            P[L.I_NSUB] = float(int(substeps))
+            P.setflags(write=False)  # the same compiled signature as self._P
+        predict_outputs(x, u, ks, cmd[0], cmd[1], vc, P, float(dt), cols, out, health)
         if np.any(health[:, 0] != 0.0) or not np.all(np.isfinite(health[:, 1])):
             raise RunFailed("vehicle state became non-finite (diverged); check inputs")
         if np.max(health[:, 1]) > _MAX_PITCH_RAD:

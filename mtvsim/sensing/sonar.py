@@ -34,6 +34,7 @@ from typing import Protocol
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from mtvsim.core.angles import wrap_pi
 from mtvsim.core.errors import InputError
@@ -263,6 +264,60 @@ def _cells_array(cells: frozenset[Cell]) -> np.ndarray:
     return a.reshape(-1, 2)
 
 
+@register_jitable
+def _axis_start(d: float, c: int, o: float, cell: float) -> tuple[int, float, float]:
+    """One axis of the grid traversal of a segment of extent ``d`` [m] from ``o`` [m] in cell
+    ``c``: the step (−1, 0, 1), the parameter at the first cell boundary and per cell."""
+    if d > 0:
+        return 1, ((c + 1) * cell - o) / d, cell / d
+    if d < 0:
+        return -1, (c * cell - o) / d, -cell / d
+    return 0, np.inf, np.inf
+
+
+@register_jitable
+def _occludes(occluder: np.ndarray, cx: int, cy: int, gx: int, gy: int) -> bool:
+    """Cell ``(cx, cy)`` is on the map, is not the target ``(gx, gy)`` and occludes."""
+    ny, nx = occluder.shape
+    if cx == gx and cy == gy:
+        return False
+    return 0 <= cx < nx and 0 <= cy < ny and bool(occluder[cy, cx])
+
+
+@register_jitable
+def _visible(occluder: np.ndarray, x0: float, y0: float, cell: float, gx: int, gy: int) -> bool:
+    """True if the segment from ``(x0, y0)`` [m] to the centre of cell ``(gx, gy)`` crosses no
+    occluding cell strictly between the viewpoint's cell and the target."""
+    tie = 1e-9
+    cx = int(np.floor(x0 / cell))
+    cy = int(np.floor(y0 / cell))
+    stx, tmx, tdx = _axis_start((gx + 0.5) * cell - x0, cx, x0, cell)
+    sty, tmy, tdy = _axis_start((gy + 0.5) * cell - y0, cy, y0, cell)
+    # At most |Δix| + |Δiy| steps; the bound guards against round-off.
+    for _ in range(abs(gx - cx) + abs(gy - cy) + 2):
+        if cx == gx and cy == gy:
+            return True
+        if abs(tmx - tmy) <= tie:
+            # Through a corner: blocked if either cell beside the corner occludes.
+            if _occludes(occluder, cx + stx, cy, gx, gy) or _occludes(
+                occluder, cx, cy + sty, gx, gy
+            ):
+                return False
+            cx += stx
+            cy += sty
+            tmx += tdx
+            tmy += tdy
+        elif tmx < tmy:
+            cx += stx
+            tmx += tdx
+        else:
+            cy += sty
+            tmy += tdy
+        if _occludes(occluder, cx, cy, gx, gy):
+            return False
+    return True
+
+
 def _line_of_sight_py(
     occluder: np.ndarray,
     x0: float,
@@ -274,75 +329,8 @@ def _line_of_sight_py(
 ) -> None:
     """For each target cell, True if the segment from ``(x0, y0)`` [m] to its centre crosses no
     occluding cell strictly between the vehicle's cell and the target cell."""
-    ny, nx = occluder.shape
-    sx0 = int(np.floor(x0 / cell))
-    sy0 = int(np.floor(y0 / cell))
-    tie = 1e-9
     for k in range(tix.shape[0]):
-        gx = int(tix[k])
-        gy = int(tiy[k])
-        dx = (gx + 0.5) * cell - x0
-        dy = (gy + 0.5) * cell - y0
-        cx = sx0
-        cy = sy0
-        if dx > 0:
-            stx = 1
-            tmx = ((cx + 1) * cell - x0) / dx
-            tdx = cell / dx
-        elif dx < 0:
-            stx = -1
-            tmx = (cx * cell - x0) / dx
-            tdx = -cell / dx
-        else:
-            stx = 0
-            tmx = np.inf
-            tdx = np.inf
-        if dy > 0:
-            sty = 1
-            tmy = ((cy + 1) * cell - y0) / dy
-            tdy = cell / dy
-        elif dy < 0:
-            sty = -1
-            tmy = (cy * cell - y0) / dy
-            tdy = -cell / dy
-        else:
-            sty = 0
-            tmy = np.inf
-            tdy = np.inf
-        visible = True
-        # At most |Δix| + |Δiy| steps; the bound guards against round-off.
-        n_max = abs(gx - cx) + abs(gy - cy) + 2
-        for _ in range(n_max):
-            if cx == gx and cy == gy:
-                break
-            if abs(tmx - tmy) <= tie:
-                # Through a corner: blocked if either cell beside the corner occludes.
-                ax = cx + stx
-                ay = cy + sty
-                if 0 <= ax < nx and 0 <= cy < ny and not (ax == gx and cy == gy):
-                    if occluder[cy, ax]:
-                        visible = False
-                        break
-                if 0 <= cx < nx and 0 <= ay < ny and not (cx == gx and ay == gy):
-                    if occluder[ay, cx]:
-                        visible = False
-                        break
-                cx = ax
-                cy = ay
-                tmx += tdx
-                tmy += tdy
-            elif tmx < tmy:
-                cx += stx
-                tmx += tdx
-            else:
-                cy += sty
-                tmy += tdy
-            if cx == gx and cy == gy:
-                break
-            if 0 <= cx < nx and 0 <= cy < ny and occluder[cy, cx]:
-                visible = False
-                break
-        out[k] = visible
+        out[k] = _visible(occluder, x0, y0, cell, int(tix[k]), int(tiy[k]))
 
 
 _line_of_sight_nb = njit(cache=True)(_line_of_sight_py)

@@ -189,36 +189,9 @@ class Tracker:
         live tracks, by id."""
         s = self.settings
         t = float(scan.t_s)
-        cells = scan.cells_detected
-        if self._prior is not None:
-            ny, nx = self._prior.shape
-            cells = [
-                c for c in cells if 0 <= c[0] < nx and 0 <= c[1] < ny and self._prior[c[1], c[0]]
-            ]
+        cells = self._uncharted(scan.cells_detected)
         blobs = [b for b in cluster_cells(cells, self.cell_m) if len(b[0]) >= s.min_cells]
-        ids = sorted(self._tracks)
-        pred = np.array([self._tracks[k].predict(t) for k in ids]).reshape(-1, 2)
-        cent = np.array([b[1] for b in blobs]).reshape(-1, 2)
-        d = np.hypot(*(pred[:, None, :] - cent[None, :, :]).transpose(2, 0, 1))
-        gate = np.array(
-            [s.gate_m + s.gate_growth_mps * max(t - self._tracks[k].t_s, 0.0) for k in ids]
-        )
-        # Normalised distance: <= 1 inside a track's gate; nearest (normalised) pair first.
-        d = d / gate[:, None] if d.size else d
-        assigned: dict[int, list[int]] = {}
-        used: set[int] = set()
-        if d.size:
-            order = np.argsort(d, axis=None, kind="stable")
-            for flat in order:
-                i, j = divmod(int(flat), d.shape[1])
-                if d[i, j] > 1.0:
-                    break
-                if j in used:
-                    continue
-                if ids[i] in assigned and not self._near_update(assigned[ids[i]], blobs, j):
-                    continue
-                assigned.setdefault(ids[i], []).append(j)
-                used.add(j)
+        assigned, used = self._associate(blobs, t)
         view = scan.cells_in_view
         for k, js in assigned.items():
             whole = not s.whole_blobs_only or all(self._complete(blobs[j][0], view) for j in js)
@@ -235,6 +208,42 @@ class Tracker:
                 del self._tracks[k]
                 self._trail.pop(k, None)
         return self.tracks
+
+    def _uncharted(self, cells):
+        """The detected cells that are on the map and not charted land (all without a prior)."""
+        if self._prior is None:
+            return cells
+        ny, nx = self._prior.shape
+        return [c for c in cells if 0 <= c[0] < nx and 0 <= c[1] < ny and self._prior[c[1], c[0]]]
+
+    def _associate(self, blobs, t: float) -> tuple[dict[int, list[int]], set[int]]:
+        """Blobs → tracks, nearest (gate-normalised) pair first: ``{track id: blob indices}``
+        and the set of blob indices used."""
+        s = self.settings
+        ids = sorted(self._tracks)
+        pred = np.array([self._tracks[k].predict(t) for k in ids]).reshape(-1, 2)
+        cent = np.array([b[1] for b in blobs]).reshape(-1, 2)
+        d = np.hypot(*(pred[:, None, :] - cent[None, :, :]).transpose(2, 0, 1))
+        assigned: dict[int, list[int]] = {}
+        used: set[int] = set()
+        if not d.size:
+            return assigned, used
+        gate = np.array(
+            [s.gate_m + s.gate_growth_mps * max(t - self._tracks[k].t_s, 0.0) for k in ids]
+        )
+        # Normalised distance: <= 1 inside a track's gate.
+        d = d / gate[:, None]
+        for flat in np.argsort(d, axis=None, kind="stable"):
+            i, j = divmod(int(flat), d.shape[1])
+            if d[i, j] > 1.0:
+                break
+            if j in used:
+                continue
+            if ids[i] in assigned and not self._near_update(assigned[ids[i]], blobs, j):
+                continue
+            assigned.setdefault(ids[i], []).append(j)
+            used.add(j)
+        return assigned, used
 
     def stale_cells(self, t_s: float, min_speed_mps: float = 0.2) -> set[Cell]:
         """Cells a moving track occupied earlier and has left: their centres are now more than

@@ -123,6 +123,24 @@ class MPCResult:
         return self.solver_seconds
 
 
+@dataclass
+class _Iterate:
+    """What one MPC step carries from iteration to iteration (see :meth:`LaguerreMPC.step`)."""
+
+    u_nom: np.ndarray  # input of the current linearisation point [rad/s]
+    alpha: np.ndarray  # answer's basis coefficients
+    count: int = 0  # linearisations done
+    y_nom: np.ndarray | None = None  # nominal prediction [n, 2] m
+    y_pred: np.ndarray | None = None  # the answer's linearised prediction [n, 2] m
+    cost: float = float("nan")
+    slack: float = 0.0
+    n_rows: int = 0
+    solver_seconds: float = 0.0
+    status: str = "ok"
+    failed: bool = False
+    with_slacks: bool = False  # the last QP had obstacle rows
+
+
 class LaguerreMPC:
     """The MPC between the B-spline guidance and the autopilot.
 
@@ -231,8 +249,6 @@ class LaguerreMPC:
             u_prev = float(self.predictor.yaw_rate_of(x_vehicle))
         u_max = self.u_max
         u_prev = float(np.clip(u_prev, -u_max, u_max))
-        bmat = self.basis
-        delta = s.perturbation_rad_s
         # The linearisation point: the last answer moved on by one period (consistent with
         # what the vehicle was told to do), or the command held when there is none. Holding
         # the command while the last answer planned a turn puts the point tens of metres from
@@ -240,138 +256,160 @@ class LaguerreMPC:
         # one yaw-rate bound to the other (measured: 61 flips in four_legs_current).
         u_ref = self._shifted_plan(u_prev) if s.nominal == "shifted" else None
         u_nom = np.full(n, u_prev) if u_ref is None else np.clip(u_ref, -u_max, u_max)
-        solver_seconds = 0.0
-        status = "ok"
-        alpha = np.zeros(nb)
-        slack = 0.0
-        cost = float("nan")
-        y_pred = None
-        n_rows = 0
-        it = 0
-        failed = False
-        while it < s.max_iterations:
-            it += 1
-            # Linearise about a nominal pulled inside the bounds by the perturbation size, so
-            # that no perturbed rollout is clipped by the autopilot's command limit.
-            reach = delta * float(np.max(np.abs(bmat)))
-            u_lin = np.clip(u_nom, -u_max + reach, u_max - reach) if reach < u_max else u_nom
-            shifted = bool(np.any(u_lin != u_nom))
-            central = s.differences == "central" or (s.differences == "auto" and shifted)
-            if it > 1 and s.relinearize == "nominal":
-                # Chord step: a new nominal rollout only, the sensitivities kept.
-                pred = self._rollout(x_vehicle, u_nom[None, :], u_prev, current, env)
-                y_nom = pred.en[0]
-                h_nom = pred.heading[0]
-            else:
-                pert = delta * bmat.T  # [nb, n]
-                batch = [u_nom[None, :], u_lin[None, :] + pert]
-                if central:
-                    batch.append(u_lin[None, :] - pert)
-                elif shifted:
-                    batch.append(u_lin[None, :])
-                pred = self._rollout(x_vehicle, np.vstack(batch), u_prev, current, env)
-                y_nom = pred.en[0]
-                h_nom = pred.heading[0]
-                if central:
-                    e_mat = (pred.en[1 : 1 + nb] - pred.en[1 + nb :]) / (2.0 * delta)
-                    e_head = wrap_pi(pred.heading[1 : 1 + nb] - pred.heading[1 + nb :]) / (
-                        2 * delta
-                    )
-                else:
-                    base = 1 + nb if shifted else 0
-                    e_mat = (pred.en[1 : 1 + nb] - pred.en[base][None]) / delta
-                    e_head = wrap_pi(pred.heading[1 : 1 + nb] - pred.heading[base][None]) / delta
-            # e_mat: [nb, n, 2] → E: [2n, nb] (rows: east_1, north_1, east_2, ...)
-            e_big = e_mat.reshape(nb, 2 * n).T
-            h_mat, f_vec, c0 = self._cost(
-                u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head, u_ref=u_ref
+        it = _Iterate(u_nom=u_nom, alpha=np.zeros(nb))
+        sens = None
+        while it.count < s.max_iterations:
+            it.count += 1
+            y_nom, h_nom, sens = self._linearise(
+                x_vehicle, it.u_nom, u_prev, current, env, None if it.count == 1 else sens
             )
-            g_rows, h_rows = self._input_rows(u_nom, u_prev)
-            obs_g, obs_h, group = self._obstacle_rows(y_nom, e_mat, env)
-            n_var = nb
-            if obs_g.shape[0]:
-                # One slack per obstacle (each contact, and the blocked cells): a violation
-                # nothing can undo near one obstacle must not make closing on another free.
-                m = int(group.max()) + 1
-                n_var = nb + m
-                h_mat = np.pad(h_mat, ((0, m), (0, m)))
-                h_mat[nb:, nb:] += (2.0 * s.slack_weight + 1e-9) * np.eye(m)
-                f_vec = np.append(f_vec, np.full(m, s.slack_linear_weight))
-                g_rows = np.hstack([g_rows, np.zeros((g_rows.shape[0], m))])
-                obs_rows = np.hstack([obs_g, -np.eye(m)[group]])
-                g_rows = np.vstack([g_rows, obs_rows, np.hstack([np.zeros((m, nb)), -np.eye(m)])])
-                h_rows = np.concatenate([h_rows, obs_h, np.zeros(m)])
-            n_rows = g_rows.shape[0]
+            it.y_nom = y_nom
+            h_mat, f_vec, c0, g_rows, h_rows = self._qp_problem(
+                it.u_nom, u_prev, y_nom, y_ref, h_nom, sens, env, u_ref
+            )
+            it.n_rows = g_rows.shape[0]
             init = None
             if s.warm_start and self._alpha_prev is not None:
-                init = np.zeros(n_var)
+                init = np.zeros(h_mat.shape[0])
                 init[:nb] = self._alpha_prev
             qp = solve_dense_qp(
                 h_mat, f_vec, g_rows, h_rows, s.solvers, initvals=init, primal_tol=s.primal_tol
             )
-            solver_seconds += qp.seconds
+            it.solver_seconds += qp.seconds
             if qp.x is None:
-                failed = True
+                it.failed = True
                 break
             if qp.status != "ok":
-                status = qp.status
-            alpha = qp.x[:nb]
-            slack = float(np.max(qp.x[nb:])) if n_var > nb else 0.0
-            cost = float(0.5 * qp.x @ h_mat @ qp.x + f_vec @ qp.x + c0)
-            y_pred = y_nom + (e_big @ alpha).reshape(n, 2)
-            du = bmat @ alpha
-            u_nom = np.clip(u_nom + du, -u_max, u_max)
+                it.status = qp.status
+            it.alpha = qp.x[:nb]
+            it.slack = float(np.max(qp.x[nb:])) if h_mat.shape[0] > nb else 0.0
+            it.cost = float(0.5 * qp.x @ h_mat @ qp.x + f_vec @ qp.x + c0)
+            e_big = sens[0].reshape(nb, 2 * n).T
+            it.y_pred = y_nom + (e_big @ it.alpha).reshape(n, 2)
+            du = self.basis @ it.alpha
+            it.u_nom = np.clip(it.u_nom + du, -u_max, u_max)
+            it.with_slacks = h_mat.shape[0] > nb
             if float(np.max(np.abs(du))) <= s.relinearize_above_rad_s:
                 break
-        if failed and it > 1:
-            # The re-linearised QP failed: keep the first linearisation's answer.
-            status = "ok-first-iteration: re-linearised QP failed"
-            _log.warning("MPC: %s", status)
-            command = float(u_nom[0])
-        elif failed:
-            status = "solver-failed: held previous command"
-            _log.warning("MPC QP failed (%s); holding previous command %.5f rad/s", status, u_prev)
-            command = u_prev
-            u_nom = np.full(n, u_prev)
-            y_pred = y_nom
-            alpha = np.zeros(nb)
-            self._u_plan = None
-        else:
-            command = float(u_nom[0])
-            self._alpha_prev = alpha
-            # The rollouts cost as much as the QP's own; skip them while the answer's
-            # (linearised) prediction keeps well clear.
-            if (
-                s.evasive_check
-                and n_var > nb
-                and self._clearance(y_pred[None], env)[0][0] < s.evasive_better_m
-            ):
-                j, clear, u_j, y_j = self._manoeuvre_check(
-                    x_vehicle, u_nom, u_prev, current, y_ref, env
-                )
-                if j:
-                    status = (
-                        f"evasive: the QP answer comes {-clear[0]:.0f} m inside the clearance, "
-                        f"manoeuvre {j} keeps {clear[j]:.0f} m"
-                    )
-                    command, u_nom, y_pred = float(u_j[0]), u_j, y_j
-                    self._alpha_prev = None
+        command = self._conclude(it, x_vehicle, u_prev, current, y_ref, env)
         self.u_prev = command
-        if not failed:
-            self._u_plan = u_nom.copy()
+        if not it.failed:
+            self._u_plan = it.u_nom.copy()
         return MPCResult(
             yaw_rate_cmd=command,
-            predicted_en=y_pred,
-            predicted_input=u_nom,
-            cost=cost,
-            status=status,
-            solver_seconds=solver_seconds,
+            predicted_en=it.y_pred,
+            predicted_input=it.u_nom,
+            cost=it.cost,
+            status=it.status,
+            solver_seconds=it.solver_seconds,
             total_seconds=time.perf_counter() - t_start,
-            iterations=it,
-            alpha=alpha,
-            slack_m=slack,
-            n_rows=n_rows,
+            iterations=it.count,
+            alpha=it.alpha,
+            slack_m=it.slack,
+            n_rows=it.n_rows,
         )
+
+    def _linearise(self, x_vehicle, u_nom, u_prev: float, current, env, sens):
+        """Nominal rollout of ``u_nom`` [rad/s] and the sensitivities ``(E [nb, n, 2] m,
+        E_ψ [nb, n] rad)`` per unit ``α``; with ``sens`` given (a chord step of
+        ``relinearize="nominal"``) only the nominal is rolled out and ``sens`` kept.
+
+        Returns ``(y_nom [n, 2] m, ψ_nom [n] rad, (E, E_ψ))``."""
+        s = self.settings
+        nb = s.n_terms
+        u_max = self.u_max
+        bmat = self.basis
+        delta = s.perturbation_rad_s
+        if sens is not None and s.relinearize == "nominal":
+            # Chord step: a new nominal rollout only, the sensitivities kept.
+            pred = self._rollout(x_vehicle, u_nom[None, :], u_prev, current, env)
+            return pred.en[0], pred.heading[0], sens
+        # Linearise about a nominal pulled inside the bounds by the perturbation size, so
+        # that no perturbed rollout is clipped by the autopilot's command limit.
+        reach = delta * float(np.max(np.abs(bmat)))
+        u_lin = np.clip(u_nom, -u_max + reach, u_max - reach) if reach < u_max else u_nom
+        shifted = bool(np.any(u_lin != u_nom))
+        central = s.differences == "central" or (s.differences == "auto" and shifted)
+        pert = delta * bmat.T  # [nb, n]
+        batch = [u_nom[None, :], u_lin[None, :] + pert]
+        if central:
+            batch.append(u_lin[None, :] - pert)
+        elif shifted:
+            batch.append(u_lin[None, :])
+        pred = self._rollout(x_vehicle, np.vstack(batch), u_prev, current, env)
+        if central:
+            e_mat = (pred.en[1 : 1 + nb] - pred.en[1 + nb :]) / (2.0 * delta)
+            e_head = wrap_pi(pred.heading[1 : 1 + nb] - pred.heading[1 + nb :]) / (2 * delta)
+        else:
+            base = 1 + nb if shifted else 0
+            e_mat = (pred.en[1 : 1 + nb] - pred.en[base][None]) / delta
+            e_head = wrap_pi(pred.heading[1 : 1 + nb] - pred.heading[base][None]) / delta
+        return pred.en[0], pred.heading[0], (e_mat, e_head)
+
+    def _qp_problem(self, u_nom, u_prev, y_nom, y_ref, h_nom, sens, env, u_ref):
+        """The QP ``min ½xᵀHx + fᵀx`` s.t. ``Gx ≤ h`` in ``x = [α, slacks]``: returns
+        ``(H, f, c0, G, h)`` (``c0`` the cost's constant)."""
+        s = self.settings
+        n, nb = s.n_samples, s.n_terms
+        e_mat, e_head = sens
+        # e_mat: [nb, n, 2] → E: [2n, nb] (rows: east_1, north_1, east_2, ...)
+        e_big = e_mat.reshape(nb, 2 * n).T
+        h_mat, f_vec, c0 = self._cost(u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head, u_ref)
+        g_rows, h_rows = self._input_rows(u_nom, u_prev)
+        obs_g, obs_h, group = self._obstacle_rows(y_nom, e_mat, env)
+        if obs_g.shape[0]:
+            # One slack per obstacle (each contact, and the blocked cells): a violation
+            # nothing can undo near one obstacle must not make closing on another free.
+            m = int(group.max()) + 1
+            h_mat = np.pad(h_mat, ((0, m), (0, m)))
+            h_mat[nb:, nb:] += (2.0 * s.slack_weight + 1e-9) * np.eye(m)
+            f_vec = np.append(f_vec, np.full(m, s.slack_linear_weight))
+            g_rows = np.hstack([g_rows, np.zeros((g_rows.shape[0], m))])
+            obs_rows = np.hstack([obs_g, -np.eye(m)[group]])
+            g_rows = np.vstack([g_rows, obs_rows, np.hstack([np.zeros((m, nb)), -np.eye(m)])])
+            h_rows = np.concatenate([h_rows, obs_h, np.zeros(m)])
+        return h_mat, f_vec, c0, g_rows, h_rows
+
+    def _conclude(self, it: _Iterate, x_vehicle, u_prev: float, current, y_ref, env) -> float:
+        """The command to apply after the iterations: the answer's first sample, the first
+        linearisation's after a failed re-linearisation, the previous command after a failure,
+        or an evasive manoeuvre's (:meth:`_manoeuvre_check`). Updates ``it`` to match."""
+        s = self.settings
+        n = s.n_samples
+        if it.failed and it.count > 1:
+            # The re-linearised QP failed: keep the first linearisation's answer.
+            it.status = "ok-first-iteration: re-linearised QP failed"
+            _log.warning("MPC: %s", it.status)
+            return float(it.u_nom[0])
+        if it.failed:
+            it.status = "solver-failed: held previous command"
+            _log.warning(
+                "MPC QP failed (%s); holding previous command %.5f rad/s", it.status, u_prev
+            )
+            it.u_nom = np.full(n, u_prev)
+            it.y_pred = it.y_nom
+            it.alpha = np.zeros(s.n_terms)
+            self._u_plan = None
+            return u_prev
+        command = float(it.u_nom[0])
+        self._alpha_prev = it.alpha
+        # The rollouts cost as much as the QP's own; skip them while the answer's
+        # (linearised) prediction keeps well clear.
+        if not (
+            s.evasive_check
+            and it.with_slacks
+            and self._clearance(it.y_pred[None], env)[0][0] < s.evasive_better_m
+        ):
+            return command
+        j, clear, u_j, y_j = self._manoeuvre_check(x_vehicle, it.u_nom, u_prev, current, y_ref, env)
+        if j:
+            it.status = (
+                f"evasive: the QP answer comes {-clear[0]:.0f} m inside the clearance, "
+                f"manoeuvre {j} keeps {clear[j]:.0f} m"
+            )
+            command, it.u_nom, it.y_pred = float(u_j[0]), u_j, y_j
+            self._alpha_prev = None
+        return command
 
     def _rollout(self, x_vehicle, inputs, u_prev: float, current, env: MPCEnvironment):
         """The prediction model's rollouts of input sequences ``[m, n]`` [rad/s] from the

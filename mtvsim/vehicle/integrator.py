@@ -159,10 +159,23 @@ def _rollout_outputs(x, u_row, k_of_step, speed, depth, vc, P, dt, cols, out, he
     ``health`` gets ``[any non-finite state entry 0..20 (1.0/0.0), max |pitch| rad]`` over
     the rollout, the same checks :meth:`Vehicle.simulate` makes on the states it returns.
     """
-    nsub = int(P[L.I_NSUB])
-    h = dt / nsub
     cw, k1, k2, k3, k4, xt, xs, act, c = _workspace()
     no_override = np.full(2, np.nan)
+    _rollout_loop(
+        x, u_row, k_of_step, speed, depth, vc, P, dt, cols, out, health,
+        cw, k1, k2, k3, k4, xt, xs, act, c, no_override,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _rollout_loop(
+    x, u_row, k_of_step, speed, depth, vc, P, dt, cols, out, health,
+    cw, k1, k2, k3, k4, xt, xs, act, c, no_override,
+):  # fmt: skip
+    """:func:`_rollout_outputs` with its scratch arrays given (it allocates nothing, so
+    :mod:`mtvsim.vehicle.rollout_kernel` compiles it again without reference counting)."""
+    nsub = int(P[L.I_NSUB])
+    h = dt / nsub
     c[1] = speed
     c[2] = depth
     bad = 0.0

@@ -10,8 +10,8 @@ no reference counting (and cannot allocate), so this module
 1. compiles the *same source* of the autopilot, dynamics, actuators, RK4 and limit kernels
    once more with ``_nrt=False`` (:func:`_without_nrt`: a copy of each function whose global
    names of the other kernels point at their copies, cached under its own name), and
-2. runs the rollout loop of :func:`mtvsim.vehicle.integrator.predict_outputs_kernel` with
-   its scratch arrays allocated once by the caller.
+2. runs :func:`mtvsim.vehicle.integrator._rollout_loop` (copied the same way) for every
+   rollout with its scratch arrays allocated once by the caller.
 
 Same functions, same order of operations: the numbers are bit-identical to
 :func:`~mtvsim.vehicle.integrator.predict_outputs_kernel` (and so to ``simulate_batch``;
@@ -20,7 +20,6 @@ tested), about 1.35× faster.
 
 from __future__ import annotations
 
-import math
 import types
 
 import numpy as np
@@ -63,58 +62,31 @@ def _compile_tree() -> dict:
     k["autopilot_kernel"] = _without_nrt(autopilot.autopilot_kernel, ap)
     k["_apply_limits"] = _without_nrt(integrator._apply_limits, {})
     k["rk4_kernel"] = _without_nrt(integrator.rk4_kernel, k)
+    k["_rollout_loop"] = _without_nrt(integrator._rollout_loop, k)
     return k
 
 
-_K = _compile_tree()
-_autopilot = _K["autopilot_kernel"]
-_rk4 = _K["rk4_kernel"]
-
-
-@njit(cache=True, _nrt=False)
-def _rollout(x, u_row, k_of_step, speed, depth, vc, P, dt, cols, out, health, w, no_override):
-    """:func:`mtvsim.vehicle.integrator._rollout_outputs` with the scratch arrays given:
-    ``w[9, NX]`` (rows: blend, k1..k4, xt, navigated state, actuators, command)."""
-    nsub = int(P[L.I_NSUB])
-    h = dt / nsub
-    cw, k1, k2, k3, k4, xt, xs, act, c = w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8]
-    c[1] = speed
-    c[2] = depth
-    bad = 0.0
-    pmax = 0.0
-    for k in range(k_of_step.shape[0]):
-        c[0] = u_row[k_of_step[k]]
-        for i in range(NX):
-            xs[i] = x[i] + 0.0
-        _autopilot(xs, x, c, vc, P, dt, no_override, cw, act)
-        _rk4(x, act, vc, P, h, nsub, True, cw, k1, k2, k3, k4, xt)
-        for i in range(cols.shape[0]):
-            out[k, i] = x[cols[i]]
-        for i in range(21):
-            if not math.isfinite(x[i]):
-                bad = 1.0
-        a = abs(x[10])
-        if a > pmax or math.isnan(a):
-            pmax = a
-    health[0] = bad
-    health[1] = pmax
+_rollout_loop = _compile_tree()["_rollout_loop"]
 
 
 @njit(cache=True, _nrt=False)
 def _all_rollouts(x0, u, k_of_step, speed, depth, vc, P, dt, cols, out, health, w, x, no_override):
+    """Every rollout from ``x0``; ``w[9, ≥ max(NX, NSC)]`` scratch rows (blend, k1..k4, xt,
+    navigated state, actuators, command)."""
     for j in range(u.shape[0]):
         for i in range(NX):
             x[i] = x0[i]
-        _rollout(
-            x, u[j], k_of_step, speed, depth, vc, P, dt, cols, out[j], health[j], w, no_override
-        )
+        _rollout_loop(
+            x, u[j], k_of_step, speed, depth, vc, P, dt, cols, out[j], health[j],
+            w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], no_override,
+        )  # fmt: skip
 
 
 def predict_outputs(x0, u, k_of_step, speed, depth, vc, P, dt, cols, out, health) -> None:
     """Drop-in for :func:`mtvsim.vehicle.integrator.predict_outputs_kernel` (same arguments,
     same numbers): all rollouts of a prediction, ``out[m, n_steps, len(cols)]`` and
     ``health[m, 2]`` written in place."""
-    # One row per scratch array (NX ≥ NSC, 5, 3); the rows are views, nothing is allocated
+    # One row per scratch array, max(NX, NSC) wide; the rows are views, nothing is allocated
     # inside the compiled code.
     w = np.empty((9, max(NX, L.NSC)))
     _all_rollouts(

@@ -5,7 +5,8 @@ cache loading included), then runs the same mission in-process under cProfile an
 where the time goes, grouped by package.
 
 Usage: python bench/mission_rtf.py [missions/four_legs_current.yaml] [--repeat 3]
-Target (issue 6): >= 500x real time on these 2-core machines.
+Target (issue 21): >= 1000x real time whole-process. On a loaded machine quote the CPU-time
+factor (the child's user + system time) beside the wall one.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import json
+import os
 import pstats
 import statistics
 import subprocess
@@ -24,30 +26,28 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def whole_process(mission: Path, repeat: int) -> tuple[list[float], dict]:
-    walls, summary = [], {}
+def whole_process(mission: Path, repeat: int) -> tuple[list[float], list[float], dict]:
+    """Wall and CPU seconds (user + system, the child's own rusage) of ``repeat`` fresh
+    ``mtvsim run`` processes, and the last run's summary. Under load the wall time is mostly
+    waiting for a core; the CPU time is what the run itself costs."""
+    walls, cpus, summary = [], [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeat):
             log = Path(tmp) / f"run{i}.h5"
-            cmd = [
-                sys.executable,
-                "-m",
-                "mtvsim.cli",
-                "run",
-                str(mission),
-                "-o",
-                str(log),
-                "--quiet",
-                "--summary-json",
-                "-",
-            ]
+            js = Path(tmp) / f"run{i}.json"
+            cmd = [sys.executable, "-m", "mtvsim.cli", "run", str(mission), "-o", str(log)]
+            cmd += ["--quiet", "--summary-json", str(js)]
             t0 = time.perf_counter()
-            out = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            _pid, status, usage = os.wait4(proc.pid, 0)
             walls.append(time.perf_counter() - t0)
-            if out.returncode not in (0, 3):
-                sys.exit(f"mtvsim run failed ({out.returncode}):\n{out.stderr}")
-            summary = json.loads(out.stdout)
-    return walls, summary
+            cpus.append(usage.ru_utime + usage.ru_stime)
+            code = os.waitstatus_to_exitcode(status)
+            if code not in (0, 3):
+                err = proc.stderr.read().decode() if proc.stderr else ""
+                sys.exit(f"mtvsim run failed ({code}):\n{err}")
+            summary = json.loads(js.read_text())
+    return walls, cpus, summary
 
 
 def profile(mission: Path) -> None:
@@ -88,18 +88,20 @@ def main() -> None:
     ap.add_argument("--no-profile", action="store_true")
     args = ap.parse_args()
     mission = Path(args.mission)
-    walls, s = whole_process(mission, args.repeat)
+    walls, cpus, s = whole_process(mission, args.repeat)
     med = statistics.median(walls)
+    med_cpu = statistics.median(cpus)
     print(f"mission: {mission.name}  status: {s['status']}  sim time: {s['sim_time_s']:.0f} s")
     print(
         f"whole process wall time: median {med:.2f} s over {len(walls)} runs "
-        f"({', '.join(f'{w:.2f}' for w in walls)})"
+        f"({', '.join(f'{w:.2f}' for w in walls)}); CPU time: median {med_cpu:.2f} s "
+        f"({', '.join(f'{c:.2f}' for c in cpus)})"
     )
     print(
-        f"whole-process real-time factor: {s['sim_time_s'] / med:.0f}x "
-        f"(in-loop factor reported by the run: {s['realtime_factor']:.0f}x; target >= 500x)"
+        f"whole-process real-time factor: {s['sim_time_s'] / med:.0f}x wall, "
+        f"{s['sim_time_s'] / med_cpu:.0f}x CPU (in-loop factor reported by the run: "
+        f"{s['realtime_factor']:.0f}x; target >= 1000x)"
     )
-    print(f"planner CPU {s['planner_cpu_s']:.3f} s, MPC CPU {s['mpc_cpu_s']:.3f} s")
     if not args.no_profile:
         profile(mission)
 

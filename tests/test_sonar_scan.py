@@ -314,6 +314,36 @@ def test_every_reported_cell_is_in_range_fov_and_line_of_sight(
     )
 
 
+@settings(deadline=None, max_examples=60)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    density=st.sampled_from([0.0, 0.002, 0.02, 0.2]),
+    blobs=st.integers(0, 6),
+    e=st.floats(-120.0, 2120.0),
+    n=st.floats(-120.0, 2120.0),
+    on_corner=st.booleans(),
+)
+def test_box_skipping_line_of_sight_equals_walking_every_ray(seed, density, blobs, e, n, on_corner):
+    """The compiled line of sight skips rays whose box holds no occluder; on random maps
+    (scattered cells plus rectangular islands), viewpoints on and off the map (and on cell
+    corners, where the traversal's tie rule applies) and every cell of the map as a target,
+    it equals the interpreted traversal that walks every ray, cell for cell."""
+    rng = np.random.default_rng(seed)
+    ny, nx = int(rng.integers(1, 40)), int(rng.integers(1, 40))
+    occ = rng.random((ny, nx)) < density
+    for _ in range(blobs):
+        y0, x0 = int(rng.integers(0, ny)), int(rng.integers(0, nx))
+        occ[y0 : y0 + int(rng.integers(1, 8)), x0 : x0 + int(rng.integers(1, 8))] = True
+    p = np.round(np.array([e, n]) / CELL) * CELL if on_corner else np.array([e, n])
+    gy, gx = np.mgrid[0:ny, 0:nx]
+    ix, iy = gx.ravel(), gy.ravel()
+    order = rng.permutation(ix.size)[: int(rng.integers(0, ix.size + 1))]
+    ix, iy = ix[order], iy[order]
+    fast = line_of_sight(occ, p, CELL, ix, iy)
+    walked = line_of_sight(occ, p, CELL, ix, iy, compiled=False)
+    np.testing.assert_array_equal(fast, walked)
+
+
 @settings(deadline=None, max_examples=12)
 @given(seed=st.integers(0, 50), e=st.floats(100.0, 1900.0), n=st.floats(100.0, 1900.0))
 def test_unobstructed_cells_in_the_footprint_are_all_seen(seed, e, n):

@@ -22,7 +22,9 @@ cell in view in ``(iy, ix)`` order if ``p_d < 1``; then the Poisson count and th
 
 Line of sight is an exact grid traversal (Amanatides & Woo, 1987) of the segment, compiled
 with numba; ``_line_of_sight_py`` is the same code run by the Python interpreter (the
-reference the tests compare with). A ray through a cell corner is blocked if either of the
+reference the tests compare with). The compiled path skips the rays whose box holds no
+occluding cell (a summed-area table over the footprint), so the work follows the footprint.
+A ray through a cell corner is blocked if either of the
 two cells beside the corner occludes — the same rule the planning lattice uses for diagonal
 moves.
 """
@@ -333,7 +335,44 @@ def _line_of_sight_py(
         out[k] = _visible(occluder, x0, y0, cell, int(tix[k]), int(tiy[k]))
 
 
-_line_of_sight_nb = njit(cache=True)(_line_of_sight_py)
+@njit(cache=True)
+def _line_of_sight_nb(occluder, x0, y0, cell, tix, tiy, out):
+    """:func:`_line_of_sight_py`, compiled, walking only the rays that may be blocked.
+
+    A ray's traversal steps monotonically from the viewpoint's cell toward the target's, so
+    every cell it tests lies in the box those two cells span. The occluding cells of each box
+    are counted from a summed-area table over the targets' bounding box (work in the size of
+    the footprint, not of the map); a box without one is visible without walking the ray.
+    The walked rays are the reference's own code, so the answer is the same.
+    """
+    n = tix.shape[0]
+    if n == 0:
+        return
+    ny, nx = occluder.shape
+    sx = int(np.floor(x0 / cell))
+    sy = int(np.floor(y0 / cell))
+    lo_x = max(min(sx, tix.min()), 0)
+    hi_x = min(max(sx, tix.max()), nx - 1)
+    lo_y = max(min(sy, tiy.min()), 0)
+    hi_y = min(max(sy, tiy.max()), ny - 1)
+    table = np.zeros((max(hi_y - lo_y + 2, 1), max(hi_x - lo_x + 2, 1)), dtype=np.int64)
+    for r in range(hi_y - lo_y + 1):
+        for c in range(hi_x - lo_x + 1):
+            table[r + 1, c + 1] = (
+                table[r, c + 1] + table[r + 1, c] - table[r, c] + occluder[lo_y + r, lo_x + c]
+            )
+    for k in range(n):
+        gx = int(tix[k])
+        gy = int(tiy[k])
+        bx0 = max(min(sx, gx), lo_x) - lo_x
+        bx1 = min(max(sx, gx), hi_x) - lo_x
+        by0 = max(min(sy, gy), lo_y) - lo_y
+        by1 = min(max(sy, gy), hi_y) - lo_y
+        count = 0
+        if bx0 <= bx1 and by0 <= by1:
+            count = table[by1 + 1, bx1 + 1] - table[by0, bx1 + 1]
+            count += table[by0, bx0] - table[by1 + 1, bx0]
+        out[k] = True if count == 0 else _visible(occluder, x0, y0, cell, gx, gy)
 
 
 def line_of_sight(

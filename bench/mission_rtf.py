@@ -56,7 +56,9 @@ def profile(mission: Path) -> None:
 
     m = load_mission(mission)
     with tempfile.TemporaryDirectory() as tmp:
-        prof = cProfile.Profile()
+        # CPU time of this thread as the profiler's clock: on a loaded machine wall time
+        # is mostly waiting for a core and would blame whatever ran before the wait.
+        prof = cProfile.Profile(time.thread_time)
         prof.enable()
         run_mission(m, Path(tmp) / "p.h5")
         prof.disable()
@@ -74,7 +76,7 @@ def profile(mission: Path) -> None:
             key = "qpsolvers"
         by_pkg[key] = by_pkg.get(key, 0.0) + tt
     total = sum(by_pkg.values())
-    print("\nwhere the in-process time goes (cProfile self time by package):")
+    print("\nwhere the in-process CPU time goes (cProfile on thread CPU, self time by package):")
     for k, v in sorted(by_pkg.items(), key=lambda kv: -kv[1]):
         print(f"  {k:24s} {v:7.2f} s  {100 * v / total:5.1f} %")
     print("\ntop functions by cumulative time:")

@@ -315,9 +315,9 @@ class _MissionRun:
     def _make_plan(self, kind: str) -> bool:
         """Plan with the active planner (see :meth:`_plan_start`); True on success."""
         start, keep = self._plan_start(kind)
-        t0 = time.thread_time()  # see _guidance_and_mpc
+        t0 = time.process_time()
         plan = self.active_planner.plan(start)
-        self.planner_cpu += time.thread_time() - t0
+        self.planner_cpu += time.process_time() - t0
         if isinstance(keep, np.ndarray) and plan.cost is not None:
             lat = self.active_planner.lattice
             plan = replace(
@@ -527,10 +527,7 @@ class _MissionRun:
 
     # -- guidance and control -----------------------------------------------------------------
     def _guidance_and_mpc(self) -> None:
-        # This thread's CPU clock: the process-wide one (CLOCK_PROCESS_CPUTIME_ID) cost 12 ms
-        # of wall time per read on the loaded sandbox (8270 reads = 36 % of a
-        # four_legs_current run); the MPC and the planner run on this thread.
-        t0 = time.thread_time()
+        t0 = time.process_time()
         x = self._sensed()
         pos = np.array([x[IX.east], x[IX.north]])
         cfg = self.s.mpc.settings
@@ -559,7 +556,7 @@ class _MissionRun:
             depth_cmd_m=self.command[2],
         )
         res = self.s.mpc.step(x, y_ref, env)
-        self.mpc_cpu += time.thread_time() - t0
+        self.mpc_cpu += time.process_time() - t0
         self.stats.command(res.yaw_rate_cmd, self.s.mpc.u_max)
         self.command[0] = res.yaw_rate_cmd
         self.stats.set_reference(traj)

@@ -22,7 +22,9 @@ cell in view in ``(iy, ix)`` order if ``p_d < 1``; then the Poisson count and th
 
 Line of sight is an exact grid traversal (Amanatides & Woo, 1987) of the segment, compiled
 with numba; ``_line_of_sight_py`` is the same code run by the Python interpreter (the
-reference the tests compare with). A ray through a cell corner is blocked if either of the
+reference the tests compare with). The compiled path skips the rays whose box holds no
+occluding cell (a summed-area table over the footprint), so the work follows the footprint.
+A ray through a cell corner is blocked if either of the
 two cells beside the corner occludes — the same rule the planning lattice uses for diagonal
 moves.
 """
@@ -34,6 +36,7 @@ from typing import Protocol
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from mtvsim.core.angles import wrap_pi
 from mtvsim.core.checks import FieldRules
@@ -272,6 +275,60 @@ def _cells_array(cells: frozenset[Cell]) -> np.ndarray:
     return a.reshape(-1, 2)
 
 
+@register_jitable
+def _axis_start(d: float, c: int, o: float, cell: float) -> tuple[int, float, float]:
+    """One axis of the grid traversal of a segment of extent ``d`` [m] from ``o`` [m] in cell
+    ``c``: the step (−1, 0, 1), the parameter at the first cell boundary and per cell."""
+    if d > 0:
+        return 1, ((c + 1) * cell - o) / d, cell / d
+    if d < 0:
+        return -1, (c * cell - o) / d, -cell / d
+    return 0, np.inf, np.inf
+
+
+@register_jitable
+def _occludes(occluder: np.ndarray, cx: int, cy: int, gx: int, gy: int) -> bool:
+    """Cell ``(cx, cy)`` is on the map, is not the target ``(gx, gy)`` and occludes."""
+    ny, nx = occluder.shape
+    if cx == gx and cy == gy:
+        return False
+    return 0 <= cx < nx and 0 <= cy < ny and bool(occluder[cy, cx])
+
+
+@register_jitable
+def _visible(occluder: np.ndarray, x0: float, y0: float, cell: float, gx: int, gy: int) -> bool:
+    """True if the segment from ``(x0, y0)`` [m] to the centre of cell ``(gx, gy)`` crosses no
+    occluding cell strictly between the viewpoint's cell and the target."""
+    tie = 1e-9
+    cx = int(np.floor(x0 / cell))
+    cy = int(np.floor(y0 / cell))
+    stx, tmx, tdx = _axis_start((gx + 0.5) * cell - x0, cx, x0, cell)
+    sty, tmy, tdy = _axis_start((gy + 0.5) * cell - y0, cy, y0, cell)
+    # At most |Δix| + |Δiy| steps; the bound guards against round-off.
+    for _ in range(abs(gx - cx) + abs(gy - cy) + 2):
+        if cx == gx and cy == gy:
+            return True
+        if abs(tmx - tmy) <= tie:
+            # Through a corner: blocked if either cell beside the corner occludes.
+            if _occludes(occluder, cx + stx, cy, gx, gy) or _occludes(
+                occluder, cx, cy + sty, gx, gy
+            ):
+                return False
+            cx += stx
+            cy += sty
+            tmx += tdx
+            tmy += tdy
+        elif tmx < tmy:
+            cx += stx
+            tmx += tdx
+        else:
+            cy += sty
+            tmy += tdy
+        if _occludes(occluder, cx, cy, gx, gy):
+            return False
+    return True
+
+
 def _line_of_sight_py(
     occluder: np.ndarray,
     x0: float,
@@ -283,78 +340,48 @@ def _line_of_sight_py(
 ) -> None:
     """For each target cell, True if the segment from ``(x0, y0)`` [m] to its centre crosses no
     occluding cell strictly between the vehicle's cell and the target cell."""
-    ny, nx = occluder.shape
-    sx0 = int(np.floor(x0 / cell))
-    sy0 = int(np.floor(y0 / cell))
-    tie = 1e-9
     for k in range(tix.shape[0]):
+        out[k] = _visible(occluder, x0, y0, cell, int(tix[k]), int(tiy[k]))
+
+
+@njit(cache=True)
+def _line_of_sight_nb(occluder, x0, y0, cell, tix, tiy, out):
+    """:func:`_line_of_sight_py`, compiled, walking only the rays that may be blocked.
+
+    A ray's traversal steps monotonically from the viewpoint's cell toward the target's, so
+    every cell it tests lies in the box those two cells span. The occluding cells of each box
+    are counted from a summed-area table over the targets' bounding box (work in the size of
+    the footprint, not of the map); a box without one is visible without walking the ray.
+    The walked rays are the reference's own code, so the answer is the same.
+    """
+    n = tix.shape[0]
+    if n == 0:
+        return
+    ny, nx = occluder.shape
+    sx = int(np.floor(x0 / cell))
+    sy = int(np.floor(y0 / cell))
+    lo_x = max(min(sx, tix.min()), 0)
+    hi_x = min(max(sx, tix.max()), nx - 1)
+    lo_y = max(min(sy, tiy.min()), 0)
+    hi_y = min(max(sy, tiy.max()), ny - 1)
+    table = np.zeros((max(hi_y - lo_y + 2, 1), max(hi_x - lo_x + 2, 1)), dtype=np.int64)
+    for r in range(hi_y - lo_y + 1):
+        for c in range(hi_x - lo_x + 1):
+            table[r + 1, c + 1] = (
+                table[r, c + 1] + table[r + 1, c] - table[r, c] + occluder[lo_y + r, lo_x + c]
+            )
+    for k in range(n):
         gx = int(tix[k])
         gy = int(tiy[k])
-        dx = (gx + 0.5) * cell - x0
-        dy = (gy + 0.5) * cell - y0
-        cx = sx0
-        cy = sy0
-        if dx > 0:
-            stx = 1
-            tmx = ((cx + 1) * cell - x0) / dx
-            tdx = cell / dx
-        elif dx < 0:
-            stx = -1
-            tmx = (cx * cell - x0) / dx
-            tdx = -cell / dx
-        else:
-            stx = 0
-            tmx = np.inf
-            tdx = np.inf
-        if dy > 0:
-            sty = 1
-            tmy = ((cy + 1) * cell - y0) / dy
-            tdy = cell / dy
-        elif dy < 0:
-            sty = -1
-            tmy = (cy * cell - y0) / dy
-            tdy = -cell / dy
-        else:
-            sty = 0
-            tmy = np.inf
-            tdy = np.inf
-        visible = True
-        # At most |Δix| + |Δiy| steps; the bound guards against round-off.
-        n_max = abs(gx - cx) + abs(gy - cy) + 2
-        for _ in range(n_max):
-            if cx == gx and cy == gy:
-                break
-            if abs(tmx - tmy) <= tie:
-                # Through a corner: blocked if either cell beside the corner occludes.
-                ax = cx + stx
-                ay = cy + sty
-                if 0 <= ax < nx and 0 <= cy < ny and not (ax == gx and cy == gy):
-                    if occluder[cy, ax]:
-                        visible = False
-                        break
-                if 0 <= cx < nx and 0 <= ay < ny and not (cx == gx and ay == gy):
-                    if occluder[ay, cx]:
-                        visible = False
-                        break
-                cx = ax
-                cy = ay
-                tmx += tdx
-                tmy += tdy
-            elif tmx < tmy:
-                cx += stx
-                tmx += tdx
-            else:
-                cy += sty
-                tmy += tdy
-            if cx == gx and cy == gy:
-                break
-            if 0 <= cx < nx and 0 <= cy < ny and occluder[cy, cx]:
-                visible = False
-                break
-        out[k] = visible
-
-
-_line_of_sight_nb = njit(cache=True)(_line_of_sight_py)
+        bx0 = max(min(sx, gx), lo_x) - lo_x
+        bx1 = min(max(sx, gx), hi_x) - lo_x
+        by0 = max(min(sy, gy), lo_y) - lo_y
+        by1 = min(max(sy, gy), hi_y) - lo_y
+        count = 0
+        if bx0 <= bx1 and by0 <= by1:
+            count = table[by1 + 1, bx1 + 1] - table[by0, bx1 + 1]
+            count += table[by0, bx0] - table[by1 + 1, bx0]
+        out[k] = True if count == 0 else _visible(occluder, x0, y0, cell, gx, gy)
 
 
 def line_of_sight(

@@ -20,15 +20,11 @@ from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import feedforward_rps
 from mtvsim.vehicle.coefficients import VehicleParams, load_vehicle, pack
 from mtvsim.vehicle.dynamics import derivatives
-from mtvsim.vehicle.integrator import (
-    predict_outputs_kernel,
-    simulate_batch_kernel,
-    simulate_kernel,
-)
+from mtvsim.vehicle.integrator import simulate_batch_kernel, simulate_kernel
+from mtvsim.vehicle.rollout_kernel import predict_outputs
 from mtvsim.vehicle.state import IX, NX, STATE_NAMES
 
 __all__ = ["Vehicle"]
-"""Base step of autopilot and integrator [s] (25 Hz)."""
 
 _MAX_PITCH_RAD = math.radians(80.0)
 
@@ -392,6 +388,7 @@ class Vehicle:
         current_ned=None,
         dt: float = BASE_STEP_S,
         columns: Sequence[int] = (IX.east, IX.north, IX.yaw),
+        substeps: int | None = None,
     ) -> np.ndarray:
         """Many closed-loop rollouts from one state, keeping a few state entries only.
 
@@ -414,6 +411,9 @@ class Vehicle:
             As in :meth:`simulate`.
         columns : sequence of int
             State entries to keep (default east, north, yaw).
+        substeps : int, optional
+            RK4 substeps per base step (default: the vehicle's ``integrator.substeps``; the
+            same numbers as ``simulate_batch`` only then).
 
         Returns
         -------
@@ -438,7 +438,14 @@ class Vehicle:
         m = u.shape[0]
         out = np.empty((m, ks.size, cols.size))
         health = np.empty((m, 2))
-        predict_outputs_kernel(x, u, ks, cmd[0], cmd[1], vc, self._P, float(dt), cols, out, health)
+        P = self._P
+        if substeps is not None and substeps != int(P[L.I_NSUB]):
+            if not 1 <= int(substeps) <= 64:
+                raise InputError(f"substeps: {substeps} must be an integer from 1 to 64")
+            P = P.copy()
+            P[L.I_NSUB] = float(int(substeps))
+            P.setflags(write=False)  # the same compiled signature as self._P
+        predict_outputs(x, u, ks, cmd[0], cmd[1], vc, P, float(dt), cols, out, health)
         if np.any(health[:, 0] != 0.0) or not np.all(np.isfinite(health[:, 1])):
             raise RunFailed("vehicle state became non-finite (diverged); check inputs")
         if np.max(health[:, 1]) > _MAX_PITCH_RAD:

@@ -150,6 +150,15 @@ class LatticePlanner:
         self._pending.extend(changed)
         return len(changed)
 
+    def update_cost_factor(self, cost_factor) -> int:
+        """Replace the lattice's per-cell cost factor; the next :meth:`plan` re-plans
+        incrementally over the cells whose factor changed. Returns how many changed."""
+        changed = self._lat.set_cost_factor(cost_factor)
+        lat = self._lat
+        self._args = (lat.raw_mask, lat.cost_factor, lat.run, lat.nx, lat.ny)
+        self._pending.extend(changed)
+        return len(changed)
+
     def plan(self, start) -> Plan:
         """Shortest path from ``start = (ix, iy, k)`` to the goal on the current lattice.
 

@@ -656,6 +656,21 @@ class HeadingLattice:
             self._mask[iy, ix] = 0
         return [c for c, v in before.items() if int(self._mask[c[1], c[0]]) != v]
 
+    def set_cost_factor(self, cost_factor) -> list[tuple[int, int]]:
+        """Replace the per-cell cost factor (``>= 1``, shape of the mask); returns the cells
+        ``(ix, iy)`` whose factor changed. A new read-only array: copies keep their own."""
+        cf = np.array(cost_factor, dtype=np.float64, order="C", copy=True)
+        if cf.shape != self._mask.shape:
+            raise InputError(
+                f"lattice.cost_factor: shape {cf.shape} does not match the mask {self._mask.shape}"
+            )
+        if not np.isfinite(cf).all() or (cf < 1.0).any():
+            raise InputError("lattice.cost_factor: every value must be finite and >= 1")
+        iy, ix = np.nonzero(cf != self._cf)
+        cf.flags.writeable = False
+        self._cf = cf
+        return [(int(a), int(b)) for a, b in zip(ix, iy, strict=True)]
+
     # ------------------------------------------------------------------ geometry
     def cell_center(self, ix: int, iy: int) -> tuple[float, float]:
         """Centre ``(east, north)`` [m] of a cell."""

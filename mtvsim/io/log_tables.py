@@ -149,6 +149,17 @@ MISSION_TABLES: dict[str, dict[str, Column]] = {
         "same_as": Column("", dtype=_I),
         "offset": Column("", dtype=_I),
     },
+    # only in the logs of a risk-bounded mission (planner.risk.min_success_probability > 0)
+    "planner/risk": {
+        "t": Column("s"),
+        "index": Column("", dtype=_I),  # the plan's row in planner/plans
+        "success_probability": Column(""),  # exp(-risk) of the planned part (NaN: no path)
+        "risk": Column("nats"),
+        "length": Column("m"),  # the planned part's geometric length
+        "min_success_probability": Column(""),
+        "gap": Column("m"),  # bound on length - constrained optimum
+        "lagrange": Column("m/nats"),
+    },
     "sonar": {
         "t": Column("s"),
         "east": Column("m", _MAP),

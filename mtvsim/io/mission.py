@@ -70,6 +70,7 @@ __all__ = [
     "NavigationSettings",
     "PassiveSonarSettings",
     "PlannerSettings",
+    "RiskSettings",
     "SonarSettings",
     "Start",
     "TMASettings",
@@ -738,6 +739,24 @@ class TMASettings(_Model):
         return float(deg_to_rad(self.turn_deg))
 
 
+class RiskSettings(_Model):
+    """``planner.risk``: risk-bounded planning (:mod:`mtvsim.planning.constrained`): the
+    shortest path whose probability of a safe traversal is at least the bound."""
+
+    min_success_probability: float = 0.0
+    """Required probability of crossing every cell safely, in [0, 1); default 0 = off (the
+    plain shortest path, bit for bit)."""
+    model: Literal["constant", "layer", "distance"] = "constant"
+    """Per-cell depth sigma: ``constant`` (``depth_sigma_m`` everywhere, default), ``layer``
+    (the grid file's ``depth_sigma_m`` array), ``distance`` (``depth_sigma_m`` at a mesh
+    node, growing by ``sigma_growth_m_per_km`` with the distance to the nearest one)."""
+    depth_sigma_m: float = 0.5
+    """Standard deviation of the charted depth [m], default 0.5."""
+    sigma_growth_m_per_km: float = 2.0
+    """Growth of the sigma with the distance to the nearest mesh node [m/km] (``distance``),
+    default 2."""
+
+
 class PlannerSettings(_Model):
     """``planner``: the path planner on the heading lattice."""
 
@@ -761,6 +780,8 @@ class PlannerSettings(_Model):
     min_turn_radius_m: float | None = None
     """Minimum turn radius the plans allow [m]; default null = each leg's speed over the
     autopilot's yaw-rate limit (``V / r_max``)."""
+    risk: RiskSettings = Field(default_factory=RiskSettings)
+    """Off by default; see :class:`RiskSettings`."""
 
     @property
     def period_s(self) -> float:

@@ -216,6 +216,8 @@ class Recorder:
             same_as=-1 if same_as is None else same_as[0],
             offset=0 if same_as is None else same_as[1],
         )
+        if hasattr(plan, "success_probability"):  # a risk-bounded plan (planning.constrained)
+            self._risk_row(t, idx, plan)
         if same_as is None:
             base = f"planner/plan_{idx:04d}"
             self._array(
@@ -235,6 +237,25 @@ class Recorder:
             + ("" if same_as is None else f" (same path as #{same_as[0]})"),
         )
         return idx
+
+    def _risk_row(self, t: float, idx: int, plan) -> None:
+        """One ``planner/risk`` row (the table is declared at the first risk-bounded plan)."""
+        if not getattr(self, "_risk_declared", False):
+            self.log.declare("planner/risk")
+            self._risk_declared = True
+        wp = np.asarray(plan.waypoints, dtype=float).reshape(-1, 3)
+        p = plan.success_probability
+        self.log.append(
+            "planner/risk",
+            t=t,
+            index=idx,
+            success_probability=np.nan if p is None or plan.cost is None else float(p),
+            risk=np.nan if plan.risk is None or plan.cost is None else float(plan.risk),
+            length=float(np.sum(np.hypot(*np.diff(wp[:, :2], axis=0).T))) if len(wp) else 0.0,
+            min_success_probability=float(plan.min_success_probability),
+            gap=float(plan.gap_m),
+            lagrange=float(plan.lagrange_m),
+        )
 
     def sonar(self, t: float, res) -> None:
         scan = res.scan

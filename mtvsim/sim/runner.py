@@ -28,6 +28,7 @@ from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
 from mtvsim.planning.lattice import DX, DY
+from mtvsim.planning.risk_setup import make_risk_planner
 from mtvsim.sim.legs import Arrival, ArrivalJudge
 from mtvsim.sim.perception import scan_and_update
 from mtvsim.sim.recorder import Recorder
@@ -247,7 +248,9 @@ class _MissionRun:
     # -- legs and plans -----------------------------------------------------------------------
     def _start_leg(self) -> None:
         leg = self.leg
-        self.leg_planner = make_planner(self.s.algorithm, self.s.lattice(leg), leg.goal_state)
+        self.leg_planner = make_risk_planner(
+            self.s.algorithm, self.s.lattice(leg), leg.goal_state, self.s.risk
+        )
         self.judge = ArrivalJudge(leg)
         self.active_planner = self.leg_planner
         self.s.strategy.reset()

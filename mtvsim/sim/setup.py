@@ -19,6 +19,7 @@ from mtvsim.io.mission import VEHICLE_MODELS, check_against_map, resolve_geograp
 from mtvsim.io.yamlfile import YamlError, check_yaml_file
 from mtvsim.planning import HeadingLattice, shore_cost_factor
 from mtvsim.planning.lattice import turn_radius_m
+from mtvsim.planning.risk_setup import risk_config
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.navigator import Navigator
@@ -118,6 +119,9 @@ class Stack:
     no_path_patience_s: float = 300.0
     confirmation: DetectionConfirmation | None = None
     """M-of-N confirmation of sonar reports before the tracker and belief see them."""
+    risk: Any = None
+    """The risk bound (:class:`~mtvsim.planning.risk_setup.RiskConfig`, ``planner.risk``);
+    None when off."""
     current_field: Any = None
     """A non-uniform :class:`~mtvsim.world.current.CurrentField` (``current.model: tidal`` or
     ``gridded``), evaluated at the vehicle every base step; None for a uniform current
@@ -393,6 +397,7 @@ def _build_stack(mission, seed: int) -> Stack:
         start_en_heading=(start.east_m, start.north_m, start.heading_rad),
         tma=build_tma(mission, seed),
         current_field=field,
+        risk=risk_config(grid, p.risk, v.depth_m + v.keel_clearance_m, mission.bathymetry),
     )
 
 

@@ -10,6 +10,7 @@ import json
 import math
 
 import click
+import numpy as np
 
 from mtvsim.cli.outputs import PICTURE_SUFFIXES, check_output_file
 from mtvsim.core.errors import InputError, RunFailed
@@ -42,16 +43,65 @@ def _cell(grid, east: float, north: float, option: str) -> tuple[int, int]:
     return grid.cell_of(east, north)
 
 
+_RISK_KEYS = {
+    "planner.risk.min_success_probability": "--min-success-probability",
+    "planner.risk.depth_sigma_m": "--depth-sigma",
+    "planner.risk.model": "--risk-model",
+    "planner.risk.sigma_growth_m_per_km": "--sigma-growth",
+}
+
+
+def _risk_options(grid, bathy, min_depth, p_min, sigma, model, growth, required):
+    """The risk bound of the options (a RiskConfig, or None when off); option names in
+    the messages."""
+    from types import SimpleNamespace
+
+    from mtvsim.planning.risk_setup import risk_config
+
+    for option, value in (("--depth-sigma", sigma), ("--sigma-growth", growth)):
+        if not math.isfinite(value) or value < 0:
+            raise InputError(f"{option}: {value!r} must be a finite number >= 0")
+    if required is not None and (not math.isfinite(required) or required <= 0):
+        raise InputError(f"--required-depth: {required!r} must be a positive depth [m]")
+    settings = SimpleNamespace(
+        min_success_probability=p_min, model=model, depth_sigma_m=sigma,
+        sigma_growth_m_per_km=growth,
+    )  # fmt: skip
+    need = min_depth if required is None else required
+    try:
+        return risk_config(grid, settings, need, bathy)
+    except InputError as exc:
+        text = str(exc)
+        for key, option in _RISK_KEYS.items():
+            text = text.replace(key, option)
+        raise InputError(text.replace("planner.risk", "--risk-model")) from None
+
+
+def _risk_title(result, baseline) -> str:
+    p = getattr(result, "success_probability", None)
+    if p is None:
+        return ""
+    text = f"\nrisk-bounded: P(success) = {p:.4g} (bound {result.min_success_probability:g})"
+    if baseline is not None and baseline.found:
+        text += f"; distance-only plan {baseline.cost:.0f} m (dashed)"
+    return text
+
+
 def _text_report(result, start_cell, goal_cell) -> str:
     lines = [
         f"{result.algorithm}: from cell {start_cell} to cell {goal_cell}",
         f"states expanded  {result.expanded}",
         f"CPU time         {1e3 * result.seconds:.3f} ms",
     ]
+    p = getattr(result, "success_probability", None)
+    if p is not None:
+        lines.append(f"P(success)       {p:.6g} (bound {result.min_success_probability:g})")
     if result.cost is None:
         lines.append(f"no path          {result.reason}")
         return "\n".join(lines)
     lines.append(f"cost             {result.cost:.3f} m")
+    if p is not None:
+        lines.append(f"gap bound        {result.gap_m:.3f} m ({result.solves} searches)")
     lines.append(f"waypoints        {len(result.states)}")
     lines.append("   ix   iy  k     east_m    north_m  heading_deg")
     for (ix, iy, k), (e, n, h) in zip(result.states, result.waypoints, strict=True):
@@ -121,6 +171,51 @@ def _text_report(result, start_cell, goal_cell) -> str:
     help="Minimum turn radius [m] the path must allow (0 = the paper's lattice, one 45° "
     "change per cell).",
 )
+@click.option(
+    "--min-success-probability",
+    "p_min",
+    type=float,
+    default=0.0,
+    show_default=True,
+    metavar="P",
+    help="Risk bound: the shortest path whose probability of a safe traversal is >= P, in "
+    "[0, 1) (0 = off). Depth risk P(true depth < --required-depth) per cell.",
+)
+@click.option(
+    "--depth-sigma",
+    "depth_sigma",
+    type=float,
+    default=0.5,
+    show_default=True,
+    metavar="M",
+    help="Standard deviation of the charted depth [m] (with --min-success-probability).",
+)
+@click.option(
+    "--risk-model",
+    "risk_model",
+    default="constant",
+    show_default=True,
+    metavar="MODEL",
+    help="constant | layer (the grid file's depth_sigma_m array) | distance (sigma grows "
+    "away from the mesh nodes of the real bay).",
+)
+@click.option(
+    "--sigma-growth",
+    "sigma_growth",
+    type=float,
+    default=2.0,
+    show_default=True,
+    metavar="M_PER_KM",
+    help="Growth of the sigma with the distance to the nearest mesh node [m/km] (distance).",
+)
+@click.option(
+    "--required-depth",
+    "required_depth",
+    type=float,
+    default=None,
+    metavar="M",
+    help="Depth the vehicle needs, operating depth + keel clearance [m]; default --min-depth.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as one JSON object.")
 @click.option(
     "--plot",
@@ -131,7 +226,21 @@ def _text_report(result, start_cell, goal_cell) -> str:
     help="Draw the plan on the bathymetry map into this file.",
 )
 def plan(
-    bathy, min_depth, from_, to, algorithm, blocks, shore_penalty, turn_radius, as_json, plot_path
+    bathy,
+    min_depth,
+    from_,
+    to,
+    algorithm,
+    blocks,
+    shore_penalty,
+    turn_radius,
+    p_min,
+    depth_sigma,
+    risk_model,
+    sigma_growth,
+    required_depth,
+    as_json,
+    plot_path,
 ):
     """Plan a path on the 8-heading lattice (D* Lite by default) and print it.
 
@@ -139,6 +248,7 @@ def plan(
     """  # fmt: skip
     from mtvsim.core.angles import heading_to_index
     from mtvsim.planning import HeadingLattice, make_planner
+    from mtvsim.planning.risk_setup import make_risk_planner
     from mtvsim.world.bathymetry import load_bathymetry
 
     if not math.isfinite(min_depth):
@@ -181,11 +291,17 @@ def plan(
     )
     start = (sx, sy, heading_to_index(math.radians(shdg)))
     goal = (gx, gy, kg % 8)
+    risk = _risk_options(
+        grid, bathy, min_depth, p_min, depth_sigma, risk_model, sigma_growth, required_depth
+    )
     try:
-        planner = make_planner(algorithm, lat, goal)
+        planner = make_risk_planner(algorithm, lat, goal, risk)
     except InputError as exc:  # it names the mission key; here the option was given
         raise InputError(str(exc).replace("planner.algorithm", "--algorithm", 1)) from None
     result = planner.plan(start)
+    baseline = None
+    if risk is not None and plot_path is not None:  # the distance-only plan, for comparison
+        baseline = make_planner(algorithm, lat, goal).plan(start)
 
     if plot_path is not None:
         from mtvsim.plot.plan_figure import save_plan_figure
@@ -199,7 +315,10 @@ def plan(
             goal=(*lat.cell_center(gx, gy), math.radians(45.0 * goal[2])),
             blocked_cells=blocked,
             min_depth_m=min_depth,
-            title=f"{grid.name}: {result.algorithm}, {cost}, {result.expanded} states expanded",
+            title=f"{grid.name}: {result.algorithm}, {cost}, {result.expanded} states expanded"
+            + _risk_title(result, baseline),
+            risk_probability=None if risk is None else -np.expm1(-risk.cell_risk),
+            baseline_waypoints=None if baseline is None else baseline.waypoints,
         )
     if as_json:
         click.echo(json.dumps(result.to_dict()))

@@ -11,7 +11,7 @@ Method: Lagrangian relaxation over the existing planners (measured against an ex
 Pareto label-setting search in ``tests/test_risk_planning.py``)
     For a multiplier ``λ >= 0`` [m per nat] the relaxed problem ``min L + λ·R`` *is* a
     lattice shortest path: the move cost ``cell·|d|·(cf_a + cf_b)/2`` with the per-cell cost
-    factor ``cf + λ·r/cell`` is ``L + λ·R`` up to the constant ``λ·(r_start + r_goal)/2``, so
+    factor ``cf + λ·r/cell`` is ``L + λ·R`` up to the constant ``λ·r_goal/2``, so
     any of D* Lite / D* / A* solves it exactly on either turn model. Its value
     ``φ(λ) = min L + λ·(R − B)`` is a lower bound on the constrained optimum for every λ
     (weak duality); ``φ`` is concave and piecewise linear. The multiplier search is the
@@ -23,8 +23,11 @@ Pareto label-setting search in ``tests/test_risk_planning.py``)
     answer is the feasible end's path; ``gap = L(answer) − max φ`` bounds how much longer
     it can be than the true constrained optimum (0 when the optimum is on the hull).
 
-Cells whose own risk exceeds the budget are blocked before the search (no feasible path
-can cross them), which also keeps ``λ·r`` finite.
+In the cost factor a cell's risk is capped at ``B + 1`` (and at :data:`_R_CAP` for the
+least-risk search): a path entering such a cell misses the budget either way, so the
+constrained optimum and the bound are unchanged, ``λ·r`` stays finite, and the cell can
+still be squeezed past on a diagonal (the lattice needs the corner cells traversable; the
+path does not enter them). Cells are never blocked for their risk.
 
 Incremental re-planning
     The planners of λ = 0 and of the last feasible λ are kept; :meth:`RiskBoundedPlanner.update`
@@ -50,6 +53,8 @@ from mtvsim.planning.risk import path_risk
 
 __all__ = ["RiskBoundedPlanner", "RiskPlan", "check_probability"]
 
+_R_CAP = 50.0
+"""Risk cap [nats] of the least-risk search behind a "no path meets P" report."""
 _MAX_WALK = 40
 """Safety cap on hull-walk solves per plan (the walk ends far sooner in practice)."""
 
@@ -156,7 +161,6 @@ class RiskBoundedPlanner:
         self._base = lattice.copy()
         self._risk = self._checked_risk(cell_risk)
         self._goal = self._base.check_state(goal, "goal")
-        self._blocked_by_risk: list[tuple[int, int]] = []
         self._planners: dict[float, object] = {}
         self._hi_lam: float | None = None
         self._lam_inf = 0.0
@@ -185,7 +189,7 @@ class RiskBoundedPlanner:
         changed = self._base.set_cells(cells_blocked, cells_freed)
         if changed:
             blocked = [c for c in changed if not self._base.traversable(*c)]
-            freed = [c for c in changed if c not in blocked and not self._too_risky(c)]
+            freed = [c for c in changed if c not in blocked]
             for p in self._planners.values():
                 p.update(cells_blocked=blocked, cells_freed=freed)
         return len(changed)
@@ -195,16 +199,9 @@ class RiskBoundedPlanner:
         repair their searches incrementally. Returns how many cells' risk changed."""
         new = self._checked_risk(cell_risk)
         n = int(np.count_nonzero(new != self._risk))
-        old_block = set(self._blocked_by_risk)
         self._risk = new
-        self._blocked_by_risk = []
         for lam, p in self._planners.items():
-            cf, block = self._cost_factor(lam)
-            p.update_cost_factor(cf)
-            now = set(block)
-            mask = self._base.raw_mask
-            freed = [c for c in old_block - now if mask[c[1], c[0]]]
-            p.update(cells_blocked=sorted(now), cells_freed=freed)
+            p.update_cost_factor(self._cost_factor(lam))
         return n
 
     # ------------------------------------------------------------------ planning
@@ -224,8 +221,9 @@ class RiskBoundedPlanner:
         solves = 0
         lo = self._solve(0.0, start)
         solves += 1
-        if lo is None:  # no path through the cells within the budget: how safe can it be?
-            return self._unpruned_best(start, solves + 1, t0)
+        if lo is None:  # no path at all
+            p = self._planners[0.0].plan(start)
+            return self._result(p, None, 0.0, 0.0, solves, t0)
         if lo.risk <= self.budget:
             return self._result(lo.plan, lo.risk, 0.0, 0.0, solves, t0)
         best_lb = lo.length  # φ(0)
@@ -238,11 +236,10 @@ class RiskBoundedPlanner:
             if hi is not None and hi.risk > self.budget:
                 lo, hi = hi, None  # optimal at a larger λ, still too risky: the new low end
         if hi is None:
-            hi = self._solve(self._infinite_lam(lo), start)
+            hi = self._solve(self._infinite_lam(), start)
             solves += 1
             if hi is None or hi.risk > self.budget:
-                best = hi if hi is not None else lo
-                return self._infeasible(best, solves, t0)
+                return self._unpruned_best(start, solves + 1, t0)
         for _ in range(_MAX_WALK):
             d_risk = lo.risk - hi.risk
             if d_risk <= 0.0:
@@ -278,34 +275,25 @@ class RiskBoundedPlanner:
         r.flags.writeable = False
         return r
 
-    def _too_risky(self, c) -> bool:
-        return bool(self._risk[c[1], c[0]] > self.budget)
-
-    def _cost_factor(self, lam: float) -> tuple[np.ndarray, list[tuple[int, int]]]:
-        """The cost factor ``cf + λ·r/cell`` and the cells blocked for risk > budget."""
+    def _cost_factor(self, lam: float, cap: float | None = None) -> np.ndarray:
+        """The cost factor ``cf + λ·min(r, cap)/cell`` (cap: ``B + 1``)."""
         cf = self._base.cost_factor
-        too = ~(self._risk <= self.budget)
-        r = np.where(too, 0.0, self._risk)
-        iy, ix = np.nonzero(too & (self._base.raw_mask != 0))
-        block = [(int(a), int(b)) for a, b in zip(ix, iy, strict=True)]
-        self._blocked_by_risk = block
         if lam == 0.0:
-            return np.array(cf), block
-        return cf + (lam / self._base.cell_m) * r, block
+            return np.array(cf)
+        top = self.budget + 1.0 if cap is None else cap
+        return cf + (lam / self._base.cell_m) * np.minimum(self._risk, top)
 
-    def _lat_for(self, lam: float) -> HeadingLattice:
-        cf, block = self._cost_factor(lam)
+    def _lat_for(self, lam: float, cap: float | None = None) -> HeadingLattice:
         lat = self._base.copy()
-        lat.set_cost_factor(cf)
-        lat.set_cells(cells_blocked=block)
+        lat.set_cost_factor(self._cost_factor(lam, cap))
         return lat
 
-    def _infinite_lam(self, lo: _Point | None, prune: bool = True) -> float:
+    def _infinite_lam(self, prune: bool = True) -> float:
         """A multiplier large enough that the relaxed path is a least-risk one: a risk
         difference of 1e-3 of the smallest nonzero cell risk outweighs any length
         difference, so "infeasible" is decided to that tolerance."""
-        top = self.budget if prune else math.inf
-        r = self._risk[(self._risk > 0.0) & (self._risk <= top) & np.isfinite(self._risk)]
+        top = self.budget + 1.0 if prune else _R_CAP
+        r = np.minimum(self._risk[self._risk > 0.0], top)
         if r.size == 0:
             return 1.0
         lat = self._base
@@ -353,15 +341,9 @@ class RiskBoundedPlanner:
         )
 
     def _unpruned_best(self, start, solves: int, t0: float) -> RiskPlan:
-        """The least-risk path without the budget's pruning (for the "best P" report), or
-        the plain "no path" when the lattice has none at all."""
-        lam = self._infinite_lam(None, prune=False)
-        lat = self._base.copy()
-        r = np.where(np.isfinite(self._risk), self._risk, 0.0)
-        lat.set_cost_factor(self._base.cost_factor + (lam / lat.cell_m) * r)
-        lat.set_cells(
-            cells_blocked=list(zip(*np.nonzero(~np.isfinite(self._risk))[::-1], strict=True))
-        )
+        """The least-risk path (risk capped at :data:`_R_CAP`) for the "best P" report."""
+        lam = self._infinite_lam(prune=False)
+        lat = self._lat_for(lam, _R_CAP)
         p = make_planner(self.algorithm, lat, self._goal, backend=self.backend).plan(start)
         if not p.found:
             return self._result(p, None, 0.0, 0.0, solves, t0)

@@ -304,9 +304,11 @@ def path_risk(states: np.ndarray, cell_risk: np.ndarray) -> float:
 
     Each cell's risk counts in proportion to the path length inside it, in cell sides: a
     move from cell ``a`` to cell ``b`` in direction ``k`` adds ``|d(k)|·(r_a + r_b)/2``, and
-    the two end cells add ``r_start/2 + r_goal/2``. A cell crossed orthogonally counts once,
-    diagonally ``√2`` times (more than once: conservative), so ``exp(−path_risk)`` is at
-    most ``Π (1 − p_i)`` over the cells visited. The move weight is exactly what a
+    the goal cell adds ``r_goal/2`` (the vehicle stops there). A cell crossed orthogonally
+    counts once, diagonally ``√2`` times (more than once: conservative), the start cell
+    half (or ``√2/2``): the vehicle is already at its centre and has only its far half to
+    cross. So ``exp(−path_risk)`` is at most ``Π (1 − p_i)`` over the cells the path
+    enters after the start. The move weight is exactly what a
     per-cell cost factor ``1 + λ·r / cell`` adds to the lattice's move cost
     (:mod:`mtvsim.planning.constrained`).
 
@@ -319,8 +321,8 @@ def path_risk(states: np.ndarray, cell_risk: np.ndarray) -> float:
     if st.shape[0] == 0:
         return math.inf
     r = np.asarray(cell_risk, dtype=np.float64)[st[:, 1], st[:, 0]]
-    ends = 0.5 * (r[0] + r[-1])
+    ends = 0.5 * r[-1]
     if st.shape[0] == 1:
-        return float(r[0])
+        return float(ends)
     step = np.where(st[1:, 2] % 2 == 1, math.sqrt(2.0), 1.0)
     return float(ends + np.sum(step * 0.5 * (r[:-1] + r[1:])))

@@ -5,7 +5,7 @@ Independent of :mod:`mtvsim.planning.constrained` (no Lagrangian, no inner plann
 enumerates every non-dominated ``(L, R)`` label of every state, forward from the start,
 with the transitions of :meth:`HeadingLattice.successors` and the risk of each move
 recomputed here from its definition (a move ``a → b`` in direction ``k`` adds
-``|d(k)|·(r_a + r_b)/2``, the path's end cells ``r/2`` each). Labels whose risk exceeds the
+``|d(k)|·(r_a + r_b)/2``, the goal cell ``r/2``). Labels whose risk exceeds the
 budget are dropped (risk only grows along a path). Pure Python: 20 × 20 × 8 states take a
 second or so.
 """
@@ -39,7 +39,7 @@ def pareto_labels(
     risk is at most ``budget`` (sorted by length; risk includes the end cells)."""
     r = np.asarray(cell_risk, dtype=np.float64)
     start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
-    ends = 0.5 * (r[start[1], start[0]] + r[goal[1], goal[0]])
+    ends = 0.5 * r[goal[1], goal[0]]
     if not (lat.traversable(*start[:2]) and lat.traversable(*goal[:2])) or ends > budget:
         return []
     front: dict[tuple, list[tuple[float, float]]] = {}

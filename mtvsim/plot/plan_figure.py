@@ -63,6 +63,20 @@ def _pose(ax: Any, pose: Sequence[float], marker: str, color: str, label: str) -
     )
 
 
+def _risk_shading(ax: Any, fig: Any, p: np.ndarray, cell: float) -> None:
+    """Shade cells by the probability that crossing them is unsafe (1e-6 .. 1, log)."""
+    from matplotlib.colors import LogNorm
+
+    ny, nx = p.shape
+    shown = np.ma.masked_less(np.where(np.isfinite(p), p, np.nan), 1e-6)
+    shown = np.ma.masked_invalid(np.ma.masked_greater_equal(shown, 1.0))
+    im = ax.pcolormesh(
+        np.arange(nx + 1) * cell, np.arange(ny + 1) * cell, shown,
+        cmap="magma_r", norm=LogNorm(1e-6, 1.0), alpha=0.75, zorder=2, shading="flat",
+    )  # fmt: skip
+    fig.colorbar(im, ax=ax, shrink=0.7, pad=0.01, label="P(cell unsafe) per crossing")
+
+
 def _no_go(ax: Any, grid: Any, min_depth_m: float) -> None:
     depth = np.where(np.isnan(grid.depth_m), 0.0, np.asarray(grid.depth_m, dtype=float))
     if not (depth.min() < min_depth_m < depth.max()):
@@ -86,6 +100,8 @@ def save_plan_figure(
     title: str | None = None,
     dpi: int = 150,
     min_depth_m: float | None = None,
+    risk_probability: np.ndarray | None = None,
+    baseline_waypoints: np.ndarray | None = None,
 ) -> Path:
     """Save a figure of one plan over the bathymetry of ``grid``.
 
@@ -103,6 +119,11 @@ def save_plan_figure(
         Cells marked blocked (drawn as black hatched squares, apart from the red path).
     min_depth_m : float, optional
         The planner's no-go depth [m], drawn as a labelled contour.
+    risk_probability : ndarray[ny, nx], optional
+        Per-cell probability that crossing the cell is unsafe: shaded (log scale) with a
+        colour bar (:mod:`mtvsim.planning.risk`).
+    baseline_waypoints : ndarray[n, 3], optional
+        A second plan (the distance-only one beside a risk-bounded plan), drawn dashed.
     """
     path = Path(path)
     cell = float(grid.cell_m)
@@ -123,8 +144,15 @@ def save_plan_figure(
                     label="blocked cell (--block)" if k == 0 else None,
                 )
             )
+        if risk_probability is not None:
+            _risk_shading(ax, fig, np.asarray(risk_probability, dtype=float), cell)
         if min_depth_m is not None:
             _no_go(ax, grid, float(min_depth_m))
+        if baseline_waypoints is not None:
+            draw_plan(
+                ax, baseline_waypoints, label="distance-only plan", color="0.35",
+                linestyle="--", arrows=False,
+            )  # fmt: skip
         draw_plan(ax, waypoints, label="plan", color="k")
         _pose(ax, start, "o", "lime", "start")
         _pose(ax, goal, "*", "gold", "goal")

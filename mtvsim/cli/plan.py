@@ -77,13 +77,18 @@ def _risk_options(grid, bathy, min_depth, p_min, sigma, model, growth, required)
         raise InputError(text.replace("planner.risk", "--risk-model")) from None
 
 
-def _risk_title(result, baseline) -> str:
+def _risk_title(result, baseline, risk) -> str:
     p = getattr(result, "success_probability", None)
     if p is None:
         return ""
-    text = f"\nrisk-bounded: P(success) = {p:.4g} (bound {result.min_success_probability:g})"
+    text = (
+        f"\nrisk-bounded: 1 - P = {1.0 - p:.2g} (bound {1.0 - result.min_success_probability:.2g})"
+    )
     if baseline is not None and baseline.found:
-        text += f"; distance-only plan {baseline.cost:.0f} m (dashed)"
+        from mtvsim.planning.risk import path_risk
+
+        q = -math.expm1(-path_risk(baseline.states, risk.cell_risk))
+        text += f"; distance-only (dashed) {baseline.cost:.0f} m, 1 - P = {q:.2g}"
     return text
 
 
@@ -316,8 +321,10 @@ def plan(
             blocked_cells=blocked,
             min_depth_m=min_depth,
             title=f"{grid.name}: {result.algorithm}, {cost}, {result.expanded} states expanded"
-            + _risk_title(result, baseline),
-            risk_probability=None if risk is None else -np.expm1(-risk.cell_risk),
+            + _risk_title(result, baseline, risk),
+            risk_probability=None
+            if risk is None
+            else np.where(lat.mask, -np.expm1(-risk.cell_risk), np.nan),
             baseline_waypoints=None if baseline is None else baseline.waypoints,
         )
     if as_json:

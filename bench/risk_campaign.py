@@ -1,0 +1,149 @@
+"""Monte-Carlo validation of risk-bounded planning (issue 20): grounding rates on drawn bays.
+
+For each setting the planner sees only the chart (depths ``d̂``, sigma ``σ``) and plans once:
+the risk-bounded plan at ``P = 0.9, 0.99, 0.999`` and the distance-only plan. Then ``N``
+true bathymetries are drawn from the per-cell depth distribution
+(:func:`mtvsim.world.depth_draw.draw_depths`, a Gaussian error field of correlation length
+``--corr`` cells) and each plan is flown along its cells on every draw: a run *grounds* when
+a cell the path enters after the start is shallower than the required depth (operating depth
++ keel clearance) in that draw. Same draws for every plan. The observed rate must be at most
+``1 − P`` within its binomial 95 % (Clopper–Pearson) interval; the distance-only plan should
+ground more often.
+
+Scenarios: ``synthetic`` — the bundled 100 × 100 bay, the seed paper's Tab. 1 route (West
+Passage → East Passage round Conanicut), sigma ``--sigma`` m everywhere; ``bay`` — the real
+lower bay (NOAA mesh), Castle Hill → Newport Bridge, sigma growing away from the mesh nodes.
+
+Run: ``python bench/risk_campaign.py [--runs 1000] [--sigma 1.0] [--corr 2]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from types import SimpleNamespace
+
+import numpy as np
+from scipy import stats
+
+from mtvsim.planning import HeadingLattice, make_planner
+from mtvsim.planning.constrained import RiskBoundedPlanner
+from mtvsim.planning.risk_setup import risk_config
+from mtvsim.world.bathymetry import load_bathymetry
+from mtvsim.world.depth_draw import draw_depths
+
+LEVELS = (0.9, 0.99, 0.999)
+
+
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact binomial confidence interval of a rate ``k / n``."""
+    a = 1.0 - level
+    lo = 0.0 if k == 0 else float(stats.beta.ppf(a / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(stats.beta.ppf(1 - a / 2, k + 1, n - k))
+    return lo, hi
+
+
+def grounded(states: np.ndarray, draws: np.ndarray, required_m: float) -> np.ndarray:
+    """Per draw: True when a cell the path enters after its start is too shallow."""
+    st = np.asarray(states)[1:]
+    cells = np.unique(st[:, 1] * draws.shape[2] + st[:, 0])
+    flat = draws.reshape(draws.shape[0], -1)[:, cells]
+    return np.any(~(flat >= required_m), axis=1)
+
+
+def scenario(name: str, sigma: float):
+    """(grid, required depth, start, goal, turn radius, risk settings)."""
+    if name == "synthetic":
+        grid = load_bathymetry("narragansett")
+        settings = SimpleNamespace(
+            min_success_probability=0.9, model="constant", depth_sigma_m=sigma,
+            sigma_growth_m_per_km=0.0,
+        )  # fmt: skip
+        return grid, 8.0, (20, 40, 0), (60, 40, 4), 98.0, settings
+    grid = load_bathymetry("narragansett-noaa")
+    settings = SimpleNamespace(
+        min_success_probability=0.9, model="distance", depth_sigma_m=0.5 * sigma,
+        sigma_growth_m_per_km=2.0 * sigma,
+    )  # fmt: skip
+    s = grid.cell_of(*grid.georef.to_map(41.4647, -71.3678))  # Castle Hill
+    g = grid.cell_of(*grid.georef.to_map(41.5052, -71.3497))  # Newport Bridge
+    return grid, 8.0, (*s, 0), (*g, 0), 98.0, settings
+
+
+def run(name: str, runs: int, sigma: float, corr: float, seed: int) -> list[dict]:
+    grid, need, start, goal, radius, settings = scenario(name, sigma)
+    lat = HeadingLattice.from_bathymetry(grid, need, turn_radius_m=radius)
+    cfg = risk_config(grid, settings, need, None)
+    draws = draw_depths(
+        grid.depth_m, cfg.sigma_m, np.random.default_rng(seed), correlation_cells=corr, n=runs
+    )
+    base = make_planner("dstar-lite", lat, goal).plan(start)
+    base_rate = grounded(base.states, draws, need)
+    from mtvsim.planning.risk import path_risk
+
+    rows = []
+    for p in LEVELS:
+        plan = RiskBoundedPlanner(lat, goal, cfg.cell_risk, p).plan(start)
+        if not plan.found:
+            rows.append({"scenario": name, "P": p, "found": False, "reason": plan.reason})
+            continue
+        g = grounded(plan.states, draws, need)
+        k = int(g.sum())
+        lo, hi = clopper_pearson(k, runs)
+        kb = int(base_rate.sum())
+        rows.append(
+            {
+                "scenario": name,
+                "P": p,
+                "found": True,
+                "length": plan.cost,
+                "pred": plan.success_probability,
+                "k": k,
+                "lo": lo,
+                "hi": hi,
+                "base_len": base.cost,
+                "base_pred": math.exp(-path_risk(base.states, cfg.cell_risk)),
+                "kb": kb,
+                "base_ci": clopper_pearson(kb, runs),
+                "ok": lo <= 1.0 - p,
+                "fewer": k < kb,
+            }
+        )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=1000, help="draws per setting (>= 200)")
+    ap.add_argument("--sigma", type=float, default=1.0, help="depth sigma [m] (synthetic)")
+    ap.add_argument("--corr", type=float, default=2.0, help="error correlation length [cells]")
+    ap.add_argument("--seed", type=int, default=20)
+    ap.add_argument("--scenarios", default="synthetic,bay")
+    a = ap.parse_args(argv)
+    print(
+        f"{a.runs} draws per setting, error correlation length {a.corr:g} cells, seed {a.seed}"
+    )
+    print(
+        "| scenario | P bound | length [m] | predicted P | groundings | rate [95 % CI] | "
+        "1 − P | ok | distance-only: length [m], predicted P, groundings [95 % CI] |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name in a.scenarios.split(","):
+        for r in run(name, a.runs, a.sigma, a.corr, a.seed):
+            if not r["found"]:
+                print(f"| {name} | {r['P']} | no path: {r['reason']} |")
+                continue
+            n = a.runs
+            bl, bh = r["base_ci"]
+            print(
+                f"| {name} | {r['P']} | {r['length']:.0f} | {r['pred']:.5f} | {r['k']}/{n} | "
+                f"{r['k'] / n:.4f} [{r['lo']:.4f}, {r['hi']:.4f}] | {1 - r['P']:.3f} | "
+                f"{'yes' if r['ok'] else 'NO'} | {r['base_len']:.0f}, {r['base_pred']:.4f}, "
+                f"{r['kb']}/{n} [{bl:.3f}, {bh:.3f}]"
+                f"{'' if r['fewer'] else ' (not more)'} |"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

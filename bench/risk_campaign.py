@@ -12,9 +12,10 @@ ground more often.
 
 Scenarios: ``synthetic`` — the bundled 100 × 100 bay, the seed paper's Tab. 1 route (West
 Passage → East Passage round Conanicut), sigma ``--sigma`` m everywhere; ``bay`` — the real
-lower bay (NOAA mesh), Castle Hill → Newport Bridge, sigma growing away from the mesh nodes.
+lower bay (NOAA mesh), Castle Hill → Newport Bridge, sigma 1.5 m at a mesh node growing by
+6 m per km away from it (the depths are interpolated between nodes 0.5–1 km apart).
 
-Run: ``python bench/risk_campaign.py [--runs 1000] [--sigma 1.0] [--corr 2]``.
+Run: ``python bench/risk_campaign.py [--runs 1000] [--sigma 0.5] [--corr 2]``.
 """
 
 from __future__ import annotations
@@ -62,8 +63,8 @@ def scenario(name: str, sigma: float):
         return grid, 8.0, (20, 40, 0), (60, 40, 4), 98.0, settings
     grid = load_bathymetry("narragansett-noaa")
     settings = SimpleNamespace(
-        min_success_probability=0.9, model="distance", depth_sigma_m=0.5 * sigma,
-        sigma_growth_m_per_km=2.0 * sigma,
+        min_success_probability=0.9, model="distance", depth_sigma_m=1.5,
+        sigma_growth_m_per_km=6.0,
     )  # fmt: skip
     s = grid.cell_of(*grid.georef.to_map(41.4647, -71.3678))  # Castle Hill
     g = grid.cell_of(*grid.georef.to_map(41.5052, -71.3497))  # Newport Bridge
@@ -115,14 +116,12 @@ def run(name: str, runs: int, sigma: float, corr: float, seed: int) -> list[dict
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=1000, help="draws per setting (>= 200)")
-    ap.add_argument("--sigma", type=float, default=1.0, help="depth sigma [m] (synthetic)")
+    ap.add_argument("--sigma", type=float, default=0.5, help="depth sigma [m] (synthetic)")
     ap.add_argument("--corr", type=float, default=2.0, help="error correlation length [cells]")
     ap.add_argument("--seed", type=int, default=20)
     ap.add_argument("--scenarios", default="synthetic,bay")
     a = ap.parse_args(argv)
-    print(
-        f"{a.runs} draws per setting, error correlation length {a.corr:g} cells, seed {a.seed}"
-    )
+    print(f"{a.runs} draws per setting, error correlation length {a.corr:g} cells, seed {a.seed}")
     print(
         "| scenario | P bound | length [m] | predicted P | groundings | rate [95 % CI] | "
         "1 − P | ok | distance-only: length [m], predicted P, groundings [95 % CI] |"

@@ -284,9 +284,10 @@ class RiskBoundedPlanner:
         return cf + (lam / self._base.cell_m) * np.minimum(self._risk, top)
 
     def _lat_for(self, lam: float, cap: float | None = None) -> HeadingLattice:
-        lat = self._base.copy()
-        lat.set_cost_factor(self._cost_factor(lam, cap))
-        return lat
+        b = self._base  # a new lattice, not a copy + set_cost_factor: no per-cell list
+        return HeadingLattice(
+            b.raw_mask, b.cell_m, self._cost_factor(lam, cap), turn_radius_m=b.turn_radius_m
+        )
 
     def _infinite_lam(self, prune: bool = True) -> float:
         """A multiplier large enough that the relaxed path is a least-risk one: a risk

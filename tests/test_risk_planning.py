@@ -141,3 +141,31 @@ def test_contact_risk_matches_monte_carlo():
     pos = x[:, :2] + t * x[:, 2:]
     mc = np.mean(np.hypot(pos[:, 0] - 625.0, pos[:, 1] - 525.0) <= 60.0)
     assert p[10, 12] == pytest.approx(mc, abs=0.01)
+
+
+def _crossing_margin(pos_sigma_m: float, vel_sigma_mps: float) -> tuple[float, float]:
+    """Closest approach [m] of the risk-bounded path to a crossing contact's predicted track,
+    and the path's length, for a track of the given uncertainty."""
+    ny, nx, speed = 30, 40, 2.5
+    lat = HeadingLattice(np.ones((ny, nx), dtype=bool), CELL)
+    start, goal = (2, 15, 2), (37, 15, 2)
+    # Crosses the straight route at column 20 when the vehicle gets there (t = 360 s).
+    state = (20.5 * CELL, 15.5 * CELL + 2.0 * 360.0, 0.0, -2.0)
+    cov = np.diag([pos_sigma_m**2, pos_sigma_m**2, vel_sigma_mps**2, vel_sigma_mps**2])
+    c = ContactPrediction(state=state, covariance=cov, radius_m=60.0, q=1e-4)
+    risk = probability_to_risk(contact_risk((ny, nx), CELL, start[:2], speed, [c]))
+    plan = RiskBoundedPlanner(lat, goal, risk, 0.99).plan(start)
+    assert plan.found and plan.success_probability >= 0.99
+    wp = plan.waypoints[:, :2]
+    t = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(wp, axis=0).T))]) / speed
+    track = np.c_[state[0] + state[2] * t, state[1] + state[3] * t]
+    return float(np.min(np.hypot(*(wp - track).T))), float(plan.cost)
+
+
+def test_a_more_uncertain_crossing_track_gets_a_larger_margin():
+    sure = _crossing_margin(10.0, 0.02)
+    unsure = _crossing_margin(40.0, 0.15)
+    straight = 35 * CELL
+    assert sure[1] > straight  # even a well-known crossing contact is avoided ...
+    assert unsure[0] > sure[0] + CELL  # ... and an uncertain one by a wider margin
+    assert unsure[1] >= sure[1]

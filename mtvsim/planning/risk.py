@@ -149,7 +149,7 @@ def read_sigma_layer(path, shape: tuple[int, int], key: str = "planner.risk") ->
             )
     except OSError as exc:
         raise InputError(f"{where}: cannot read {p}: {exc.strerror or exc}") from None
-    check_sigma(layer, shape, f"{key}.depth_sigma_m layer")
+    check_sigma(layer, shape, f"{where}: {p.name}: the depth_sigma_m layer")
     return layer
 
 

@@ -150,6 +150,8 @@ def summary_table(s: dict, log_path: str) -> Group:
         ("periodic re-plans", str(plans.get("periodic", 0)), "count"),
         ("planner / MPC CPU", f"{num(s['planner_cpu_s'], 3)} / {num(s['mpc_cpu_s'], 3)}", "s"),
     ]
+    if s.get("predicted_success_probability") is not None:  # planner.risk missions
+        rows.append(("predicted P(success)", f"{s['predicted_success_probability']:.6f}", ""))
     for row in rows:
         metrics.add_row(*row)
     return Group(legs, metrics)

@@ -17,7 +17,7 @@ from mtvsim.planning.constrained import RiskBoundedPlanner, check_probability
 from mtvsim.planning.factory import make_planner
 from mtvsim.planning.risk import depth_risk, depth_sigma, probability_to_risk
 
-__all__ = ["RiskConfig", "make_risk_planner", "risk_config"]
+__all__ = ["FlownRisk", "RiskConfig", "flown_risk", "make_risk_planner", "risk_config"]
 
 
 @dataclass(frozen=True)
@@ -76,3 +76,46 @@ def make_risk_planner(algorithm: str, lattice, goal, risk: RiskConfig | None = N
     return RiskBoundedPlanner(
         lattice, goal, risk.cell_risk, risk.min_success_probability, algorithm=algorithm
     )
+
+
+class FlownRisk:
+    """The predicted probability of success of the path a vehicle actually flew: the cells
+    its track entered (after its start cell), ``exp(−Σ r)`` over them, each counted once
+    (the planner's risk map, so "predicted" from the chart, not the truth).
+
+    Parameters
+    ----------
+    risk : RiskConfig
+    cell_m : float
+        Cell side [m].
+    start_en : (east, north) [m]
+        The start position; its cell is not counted (the vehicle is already there).
+    """
+
+    def __init__(self, risk: RiskConfig, cell_m: float, start_en) -> None:
+        self._r = risk.cell_risk
+        self._cell = float(cell_m)
+        ny, nx = self._r.shape
+        self._seen = np.zeros(ny * nx, dtype=bool)
+        ix, iy = (int(v // self._cell) for v in start_en[:2])
+        self._start = iy * nx + ix if 0 <= ix < nx and 0 <= iy < ny else -1
+
+    def add(self, east: np.ndarray, north: np.ndarray) -> None:
+        """Positions [m] the vehicle passed (any number, any order)."""
+        ny, nx = self._r.shape
+        ix = np.floor(np.asarray(east) / self._cell).astype(np.int64)
+        iy = np.floor(np.asarray(north) / self._cell).astype(np.int64)
+        on = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+        self._seen[iy[on] * nx + ix[on]] = True
+
+    def success_probability(self) -> float:
+        """``exp(−Σ r)`` over the cells entered after the start cell."""
+        seen = self._seen.copy()
+        if self._start >= 0:
+            seen[self._start] = False
+        return float(np.exp(-np.sum(self._r.ravel()[seen])))
+
+
+def flown_risk(risk: RiskConfig | None, cell_m: float, start_en) -> FlownRisk | None:
+    """A :class:`FlownRisk` for a risk-bounded mission, None otherwise."""
+    return None if risk is None else FlownRisk(risk, cell_m, start_en)

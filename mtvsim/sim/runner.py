@@ -28,7 +28,7 @@ from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
 from mtvsim.planning.lattice import DX, DY
-from mtvsim.planning.risk_setup import make_risk_planner
+from mtvsim.planning.risk_setup import flown_risk, make_risk_planner
 from mtvsim.sim.legs import Arrival, ArrivalJudge
 from mtvsim.sim.perception import scan_and_update
 from mtvsim.sim.recorder import Recorder
@@ -168,6 +168,7 @@ class _MissionRun:
         self.plan_index = -1  # the current plan's row in /planner/plans
         self.plan_reason = ""  # why the last plan found no path
         self.leg_planner = None
+        self.flown = flown_risk(stack.risk, stack.grid.cell_m, stack.start_en_heading)
         self.active_planner = None
         self.guidance = SplineGuidance(stack.legs[0].spline_degree)
         self.rec = Recorder(log, stack, lambda: self.leg_index)
@@ -596,6 +597,8 @@ class _MissionRun:
         cross = self.stats.cross_track(east, north)
         self.rec.vehicle(t, X, self.command, cross, keel)
         self.stats.add(east, north, cross, keel, sep)
+        if self.flown is not None:  # risk-bounded missions: the cells the track entered
+            self.flown.add(east, north)
         self.stats.fins(X[:, IX.fins], s.vehicle.params.fins.max_angle_rad)
         self.x = X[-1].copy()
         if s.current_field is not None:  # /environment/current logs the current at the vehicle
@@ -755,6 +758,9 @@ class _MissionRun:
             mpc_cpu_s=self.mpc_cpu,
             mpc_command_flips=self.stats.flips,
             fin_saturation_fraction=self.stats.fin_saturation_fraction,
+            predicted_success_probability=None
+            if self.flown is None
+            else self.flown.success_probability(),
         )
 
 

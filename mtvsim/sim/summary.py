@@ -107,10 +107,17 @@ class RunSummary:
     mpc_cpu_s: float = 0.0
     mpc_command_flips: int = 0
     fin_saturation_fraction: float = 0.0
+    predicted_success_probability: float | None = None
+    """Risk-bounded missions only (``planner.risk``): ``exp(−Σ r)`` over the cells the track
+    entered, from the planner's risk map (:class:`~mtvsim.planning.risk_setup.FlownRisk`)."""
 
     def to_dict(self) -> dict[str, Any]:
-        """The summary as plain JSON-ready values (non-finite floats become None)."""
-        return _finite(asdict(self))
+        """The summary as plain JSON-ready values (non-finite floats become None; the
+        risk figure only when there is one)."""
+        d = _finite(asdict(self))
+        if d["predicted_success_probability"] is None:
+            del d["predicted_success_probability"]
+        return d
 
     def to_json(self) -> str:
         """The summary as an indented JSON document."""

@@ -169,3 +169,30 @@ def test_a_more_uncertain_crossing_track_gets_a_larger_margin():
     assert sure[1] > straight  # even a well-known crossing contact is avoided ...
     assert unsure[0] > sure[0] + CELL  # ... and an uncertain one by a wider margin
     assert unsure[1] >= sure[1]
+
+
+def test_track_prediction_covariance_is_the_least_squares_fit_s():
+    from types import SimpleNamespace
+
+    from mtvsim.planning.risk import track_prediction
+    from mtvsim.sensing.tracking import _fit
+
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 60.0, 6.0)
+    sigma, truth_v = 8.0, np.array([1.5, -0.5])
+    fits, preds = [], []
+    for _ in range(3000):
+        xy = (
+            np.array([100.0, 200.0])
+            + truth_v * t[:, None]
+            + sigma * rng.standard_normal((t.size, 2))
+        )
+        pos, vel = _fit(np.c_[t, xy])
+        fits.append(np.r_[pos, vel])
+        track = SimpleNamespace(t_s=t[-1], position_en=pos, velocity_en=vel, extent_m=30.0,
+                                history=tuple(map(tuple, np.c_[t, xy])))  # fmt: skip
+        preds.append(track_prediction(track, t[-1], 1.0, 0.0).covariance)
+    emp = np.cov(np.array(fits).T)
+    mean_pred = np.mean(preds, axis=0)
+    np.testing.assert_allclose(np.diag(mean_pred), np.diag(emp), rtol=0.1)
+    assert mean_pred[0, 2] == pytest.approx(emp[0, 2], rel=0.15)

@@ -67,6 +67,7 @@ __all__ = [
     "probability_to_risk",
     "read_sigma_layer",
     "risk_to_probability",
+    "track_prediction",
 ]
 
 RISK_MODELS = ("constant", "layer", "distance")
@@ -296,7 +297,51 @@ def contact_risk(
         nc = ((mu_e - ce) ** 2 + (mu_n - cn) ** 2) / s2
         p = stats.ncx2.cdf(float(c.radius_m) ** 2 / s2, 2, nc)
         safe *= 1.0 - np.clip(np.nan_to_num(p, nan=0.0), 0.0, 1.0)
-    return 1.0 - safe
+    p = 1.0 - safe
+    # Below 1e-9 a cell is as good as clear: zero keeps a re-plan's cost changes local.
+    return np.where(p < 1e-9, 0.0, p)
+
+
+def track_prediction(track, now_s: float, cell_m: float, margin_m: float) -> ContactPrediction:
+    """A :class:`ContactPrediction` at ``now_s`` of a tracker track (duck-typed: the
+    ``t_s``, ``position_en``, ``velocity_en``, ``extent_m`` and ``history`` of
+    :class:`mtvsim.sensing.tracking.Track`).
+
+    The tracker fits a straight line to its centroid history by least squares; its
+    covariance is the fit's: per axis, with ``n`` points at times ``t_i`` (mean ``t̄``,
+    ``S = Σ (t_i − t̄)²``) and centroid noise ``σ`` (the residuals' RMS, at least the cell's
+    quantisation ``cell/√12``), ``var(v) = σ²/S``, ``var(p(t_last)) = σ²·(1/n + (t_last −
+    t̄)²/S)``, ``cov = σ²·(t_last − t̄)/S`` — then propagated to ``now_s``. A track seen once
+    has no velocity: its velocity variance is taken as ``(2 m/s)²``, a slow contact's
+    speed. Footprint radius: the track's extent plus ``margin_m``.
+    """
+    hist = np.asarray(track.history, dtype=np.float64).reshape(-1, 3)
+    t_last = float(track.t_s)
+    sig_q = float(cell_m) / math.sqrt(12.0)
+    P = np.zeros((4, 4))
+    if hist.shape[0] >= 2 and np.ptp(hist[:, 0]) > 0:
+        t = hist[:, 0]
+        tc = t - t.mean()
+        S = float(np.sum(tc * tc))
+        vel = np.asarray(track.velocity_en, dtype=np.float64)
+        pos = np.asarray(track.position_en, dtype=np.float64)
+        resid = hist[:, 1:] - (pos[None, :] + vel[None, :] * (t - t_last)[:, None])
+        dof = max(hist.shape[0] - 2, 1)
+        s2 = max(float(np.sum(resid**2)) / (2 * dof), sig_q**2)
+        a = t_last - t.mean()
+        for i in (0, 1):
+            P[i, i] = s2 * (1.0 / hist.shape[0] + a * a / S)
+            P[i + 2, i + 2] = s2 / S
+            P[i, i + 2] = P[i + 2, i] = s2 * a / S
+    else:
+        P[0, 0] = P[1, 1] = sig_q**2
+        P[2, 2] = P[3, 3] = 4.0
+    dt = max(float(now_s) - t_last, 0.0)
+    F = np.eye(4)
+    F[0, 2] = F[1, 3] = dt
+    pos_now = np.asarray(track.position_en, dtype=np.float64) + dt * np.asarray(track.velocity_en)
+    state = (*pos_now, *np.asarray(track.velocity_en, dtype=np.float64))
+    return ContactPrediction(state, F @ P @ F.T, float(track.extent_m) + float(margin_m))
 
 
 def path_risk(states: np.ndarray, cell_risk: np.ndarray) -> float:

@@ -15,9 +15,22 @@ import numpy as np
 
 from mtvsim.planning.constrained import RiskBoundedPlanner, check_probability
 from mtvsim.planning.factory import make_planner
-from mtvsim.planning.risk import depth_risk, depth_sigma, probability_to_risk
+from mtvsim.planning.risk import (
+    contact_risk,
+    depth_risk,
+    depth_sigma,
+    probability_to_risk,
+    track_prediction,
+)
 
-__all__ = ["FlownRisk", "RiskConfig", "flown_risk", "make_risk_planner", "risk_config"]
+__all__ = [
+    "FlownRisk",
+    "RiskConfig",
+    "flown_risk",
+    "make_risk_planner",
+    "refresh_contact_risk",
+    "risk_config",
+]
 
 
 @dataclass(frozen=True)
@@ -119,3 +132,23 @@ class FlownRisk:
 def flown_risk(risk: RiskConfig | None, cell_m: float, start_en) -> FlownRisk | None:
     """A :class:`FlownRisk` for a risk-bounded mission, None otherwise."""
     return None if risk is None else FlownRisk(risk, cell_m, start_en)
+
+
+def refresh_contact_risk(
+    planner, risk: RiskConfig | None, tracks, now_s: float, start, speed_mps: float,
+    cell_m: float, margin_m: float,
+) -> int:  # fmt: skip
+    """Before a plan: give a risk-bounded ``planner`` the depth risk plus the risk of the
+    tracked contacts' predicted footprints (:func:`~mtvsim.planning.risk.contact_risk`,
+    :func:`~mtvsim.planning.risk.track_prediction`) for a plan from ``start = (ix, iy, k)``
+    at ``speed_mps`` [m/s]; the planner repairs its searches incrementally. A no-op (0) for
+    any other planner. Returns how many cells' risk changed."""
+    if risk is None or not isinstance(planner, RiskBoundedPlanner):
+        return 0
+    total = risk.cell_risk
+    preds = [track_prediction(tr, now_s, cell_m, margin_m) for tr in tracks]
+    if preds:
+        shape = risk.cell_risk.shape
+        p = contact_risk(shape, cell_m, start[:2], max(float(speed_mps), 0.1), preds)
+        total = risk.cell_risk + probability_to_risk(p)
+    return planner.update_risk(total)

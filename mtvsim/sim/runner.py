@@ -28,7 +28,7 @@ from mtvsim.guidance import N_CONTROL_POINTS, SplineGuidance, reference_samples
 from mtvsim.io.log import LogWriter
 from mtvsim.planning import make_planner
 from mtvsim.planning.lattice import DX, DY
-from mtvsim.planning.risk_setup import flown_risk, make_risk_planner
+from mtvsim.planning.risk_setup import flown_risk, make_risk_planner, refresh_contact_risk
 from mtvsim.sim.legs import Arrival, ArrivalJudge
 from mtvsim.sim.perception import scan_and_update
 from mtvsim.sim.recorder import Recorder
@@ -320,6 +320,10 @@ class _MissionRun:
         """Plan with the active planner (see :meth:`_plan_start`); True on success."""
         start, keep = self._plan_start(kind)
         t0 = time.process_time()
+        refresh_contact_risk(
+            self.active_planner, self.s.risk, self.s.tracker.tracks, self.t, start,
+            float(self.command[1]), self.s.grid.cell_m, self.s.belief.margin_m,
+        )  # fmt: skip
         plan = self.active_planner.plan(start)
         self.planner_cpu += time.process_time() - t0
         if isinstance(keep, np.ndarray) and plan.cost is not None:

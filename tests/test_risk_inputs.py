@@ -128,3 +128,32 @@ def test_unreachable_probability_fails_the_run(tmp_path):
     assert attrs["status"] == "failed"
     text = r.output + json.dumps(attrs)
     assert "no path meets P >= 0.999999; the best found has P = " in text
+
+
+def test_a_risk_bounded_run_logs_its_plans_probability(tmp_path):
+    m = _mission(tmp_path, min_success_probability=0.99, depth_sigma_m=0.5)
+    log = tmp_path / "run.h5"
+    summary = tmp_path / "s.json"
+    r = CliRunner().invoke(
+        cli, ["run", str(m), "-o", str(log), "--quiet", "--summary-json", str(summary)]
+    )
+    assert r.exit_code in (0, 3), r.output  # the short time limit may end it first
+    with h5py.File(log, "r") as f:
+        rows = f["planner/risk"]
+        p = rows["success_probability"][:]
+        assert len(p) == len(f["planner/plans"]["index"][:])
+        np.testing.assert_array_equal(rows["index"][:], f["planner/plans"]["index"][:])
+        assert np.all(p[np.isfinite(p)] >= 0.99) and np.isfinite(p).any()
+        assert np.all(rows["length"][:] > 0) and np.all(rows["gap"][:] >= 0)
+    s = json.loads(summary.read_text())
+    assert 0.0 < s["predicted_success_probability"] <= 1.0
+
+
+def test_risk_off_logs_nothing_of_it(tmp_path):
+    m = _mission(tmp_path, min_success_probability=0.0)
+    log, summary = tmp_path / "run.h5", tmp_path / "s.json"
+    args = ["run", str(m), "-o", str(log), "--quiet", "--summary-json", str(summary)]
+    CliRunner().invoke(cli, args)
+    with h5py.File(log, "r") as f:
+        assert "risk" not in f["planner"]
+    assert "predicted_success_probability" not in json.loads(summary.read_text())

@@ -92,6 +92,31 @@ def _risk_title(result, baseline, risk) -> str:
     return text
 
 
+def _figure(path, grid, lat, result, start, goal, blocked, min_depth, risk, algorithm) -> None:
+    """The ``--plot`` figure; a risk-bounded plan is drawn over the per-cell risk beside the
+    distance-only plan (dashed)."""
+    from mtvsim.planning import make_planner
+    from mtvsim.plot.plan_figure import save_plan_figure
+
+    baseline = None if risk is None else make_planner(algorithm, lat, goal).plan(start)
+    cost = "no path" if result.cost is None else f"{result.cost:.0f} m"
+    save_plan_figure(
+        grid,
+        path,
+        waypoints=result.waypoints,
+        start=(*lat.cell_center(*start[:2]), math.radians(45.0 * start[2])),
+        goal=(*lat.cell_center(*goal[:2]), math.radians(45.0 * goal[2])),
+        blocked_cells=blocked,
+        min_depth_m=min_depth,
+        title=f"{grid.name}: {result.algorithm}, {cost}, {result.expanded} states expanded"
+        + _risk_title(result, baseline, risk),
+        risk_probability=None
+        if risk is None
+        else np.where(lat.mask, -np.expm1(-risk.cell_risk), np.nan),
+        baseline_waypoints=None if baseline is None else baseline.waypoints,
+    )
+
+
 def _text_report(result, start_cell, goal_cell) -> str:
     lines = [
         f"{result.algorithm}: from cell {start_cell} to cell {goal_cell}",
@@ -252,7 +277,7 @@ def plan(
     Exit 0 with a path, 3 when there is none (the reason is printed), 2 for bad input.
     """  # fmt: skip
     from mtvsim.core.angles import heading_to_index
-    from mtvsim.planning import HeadingLattice, make_planner
+    from mtvsim.planning import HeadingLattice
     from mtvsim.planning.risk_setup import make_risk_planner
     from mtvsim.world.bathymetry import load_bathymetry
 
@@ -304,29 +329,8 @@ def plan(
     except InputError as exc:  # it names the mission key; here the option was given
         raise InputError(str(exc).replace("planner.algorithm", "--algorithm", 1)) from None
     result = planner.plan(start)
-    baseline = None
-    if risk is not None and plot_path is not None:  # the distance-only plan, for comparison
-        baseline = make_planner(algorithm, lat, goal).plan(start)
-
     if plot_path is not None:
-        from mtvsim.plot.plan_figure import save_plan_figure
-
-        cost = "no path" if result.cost is None else f"{result.cost:.0f} m"
-        save_plan_figure(
-            grid,
-            plot_path,
-            waypoints=result.waypoints,
-            start=(*lat.cell_center(sx, sy), math.radians(45.0 * start[2])),
-            goal=(*lat.cell_center(gx, gy), math.radians(45.0 * goal[2])),
-            blocked_cells=blocked,
-            min_depth_m=min_depth,
-            title=f"{grid.name}: {result.algorithm}, {cost}, {result.expanded} states expanded"
-            + _risk_title(result, baseline, risk),
-            risk_probability=None
-            if risk is None
-            else np.where(lat.mask, -np.expm1(-risk.cell_risk), np.nan),
-            baseline_waypoints=None if baseline is None else baseline.waypoints,
-        )
+        _figure(plot_path, grid, lat, result, start, goal, blocked, min_depth, risk, algorithm)
     if as_json:
         click.echo(json.dumps(result.to_dict()))
     else:

@@ -139,6 +139,13 @@ def _text_report(result, start_cell, goal_cell) -> str:
     return "\n".join(lines)
 
 
+def _float_option(flag: str, dest: str, default: float | None, metavar: str, text: str):
+    return click.option(
+        flag, dest, type=float, default=default, show_default=default is not None,
+        metavar=metavar, help=text,
+    )  # fmt: skip
+
+
 @click.command("plan")
 @click.option(
     "--bathymetry",
@@ -201,24 +208,20 @@ def _text_report(result, start_cell, goal_cell) -> str:
     help="Minimum turn radius [m] the path must allow (0 = the paper's lattice, one 45° "
     "change per cell).",
 )
-@click.option(
+@_float_option(
     "--min-success-probability",
     "p_min",
-    type=float,
-    default=0.0,
-    show_default=True,
-    metavar="P",
-    help="Risk bound: the shortest path whose probability of a safe traversal is >= P, in "
-    "[0, 1) (0 = off). Depth risk P(true depth < --required-depth) per cell.",
+    0.0,
+    "P",
+    "Risk bound: the shortest path whose probability of a safe traversal is >= P, in [0, 1) "
+    "(0 = off). Depth risk P(true depth < --required-depth) per cell.",
 )
-@click.option(
+@_float_option(
     "--depth-sigma",
     "depth_sigma",
-    type=float,
-    default=0.5,
-    show_default=True,
-    metavar="M",
-    help="Standard deviation of the charted depth [m] (with --min-success-probability).",
+    0.5,
+    "M",
+    "Standard deviation of the charted depth [m] (with --min-success-probability).",
 )
 @click.option(
     "--risk-model",
@@ -229,22 +232,19 @@ def _text_report(result, start_cell, goal_cell) -> str:
     help="constant | layer (the grid file's depth_sigma_m array) | distance (sigma grows "
     "away from the mesh nodes of the real bay).",
 )
-@click.option(
+@_float_option(
     "--sigma-growth",
     "sigma_growth",
-    type=float,
-    default=2.0,
-    show_default=True,
-    metavar="M_PER_KM",
-    help="Growth of the sigma with the distance to the nearest mesh node [m/km] (distance).",
+    2.0,
+    "M_PER_KM",
+    "Growth of the sigma with the distance to the nearest mesh node [m/km] (distance).",
 )
-@click.option(
+@_float_option(
     "--required-depth",
     "required_depth",
-    type=float,
-    default=None,
-    metavar="M",
-    help="Depth the vehicle needs, operating depth + keel clearance [m]; default --min-depth.",
+    None,
+    "M",
+    "Depth the vehicle needs, operating depth + keel clearance [m]; default --min-depth.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as one JSON object.")
 @click.option(

@@ -90,7 +90,7 @@ class RiskPlan(Plan):
     gap_m : float
         Upper bound on ``cost − constrained optimum`` [m] (0 = proven optimal).
     solves : int
-        Lattice searches this call made.
+        Lattice searches this call made (``expanded`` counts the states of all of them).
     """
 
     success_probability: float | None = None
@@ -163,7 +163,7 @@ class RiskBoundedPlanner:
         self._goal = self._base.check_state(goal, "goal")
         self._planners: dict[float, object] = {}
         self._hi_lam: float | None = None
-        self._lam_inf = 0.0
+        self._expanded = 0
         self._planners[0.0] = make_planner(
             self.algorithm, self._lat_for(0.0), self._goal, backend=backend
         )
@@ -213,6 +213,7 @@ class RiskBoundedPlanner:
         ``success_probability``.
         """
         t0 = time.process_time()
+        self._expanded = 0  # states expanded by every search of this call
         start = self._base.check_state(start, "start")
         if self.budget == math.inf:
             p = self._planners[0.0].plan(start)
@@ -300,7 +301,6 @@ class RiskBoundedPlanner:
         lat = self._base
         longest = float(lat.cost_factor.max()) * lat.cell_m * 1.5 * lat.nx * lat.ny
         lam = min(1e3 * longest / max(float(r.min()), 1e-12), 1e15)
-        self._lam_inf = lam
         return lam
 
     def _planner_for(self, lam: float):
@@ -317,6 +317,7 @@ class RiskBoundedPlanner:
 
     def _solve(self, lam: float, start) -> _Point | None:
         p = self._planner_for(lam).plan(start)
+        self._expanded += int(p.expanded)
         if not p.found:
             return None
         length = self._base.path_cost(p.states)
@@ -326,6 +327,7 @@ class RiskBoundedPlanner:
         fields = {
             k: getattr(p, k) for k in ("states", "waypoints", "expanded", "reason", "algorithm")
         }
+        fields["expanded"] = max(int(p.expanded), self._expanded)
         cost = None
         if p.found:
             cost = float(self._base.path_cost(p.states)) if lam != 0.0 else p.cost
@@ -346,6 +348,7 @@ class RiskBoundedPlanner:
         lam = self._infinite_lam(prune=False)
         lat = self._lat_for(lam, _R_CAP)
         p = make_planner(self.algorithm, lat, self._goal, backend=self.backend).plan(start)
+        self._expanded += int(p.expanded)
         if not p.found:
             return self._result(p, None, 0.0, 0.0, solves, t0)
         return self._infeasible(_Point(lam, p, 0.0, path_risk(p.states, self._risk)), solves, t0)

@@ -113,6 +113,48 @@ def run(name: str, runs: int, sigma: float, corr: float, seed: int) -> list[dict
     return rows
 
 
+FLOWN_MISSION = """\
+mission: risk-flown
+bathymetry: narragansett
+true_bathymetry: {truth}
+vehicle: {{model: mtv, speed_knots: 5, depth_ft: 20, keel_clearance_m: 1.904}}
+start: {{east_m: 1025, north_m: 2025, heading_deg: 0}}
+legs:
+  - {{name: east-passage, east_m: 3025, north_m: 2025, heading_deg: 180}}
+planner: {{min_depth_m: 8, risk: {{min_success_probability: {p}, depth_sigma_m: {sigma}}}}}
+sonar: {{report_shoals: false}}  # the plan alone decides (no shoal re-plans)
+time_limit_s: 2500
+"""
+
+
+def flown(runs: int, sigma: float, corr: float, seed: int, p: float) -> tuple[int, int, int]:
+    """The full closed loop (6-DOF vehicle, MPC, sonar) on ``runs`` drawn truths, flying the
+    risk-bounded plan (``p``) and the distance-only plan: ``(runs, groundings risk-bounded,
+    groundings distance-only)``. The vehicle grounds when its keel meets the drawn bottom
+    (operating depth 6.1 m + keel clearance 1.9 m = the 8 m the planner needs)."""
+    import tempfile
+    from pathlib import Path
+
+    from mtvsim.io.mission import parse_mission
+    from mtvsim.sim.runner import run_mission
+    from mtvsim.world.bathymetry import BathymetryGrid
+
+    grid = load_bathymetry("narragansett")
+    draws = draw_depths(
+        grid.depth_m, sigma, np.random.default_rng(seed), correlation_cells=corr, n=runs
+    )
+    counts = [0, 0]
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, d in enumerate(draws):
+            truth = Path(tmp) / f"truth_{i}.npz"
+            BathymetryGrid(d, grid.cell_m, f"draw-{i}", {}).save(truth)
+            for j, bound in enumerate((p, 0.0)):
+                text = FLOWN_MISSION.format(truth=truth, p=bound, sigma=sigma)
+                summary = run_mission(parse_mission(text), Path(tmp) / "run.h5", seed=i)
+                counts[j] += "grounding" in (summary.reason or "")
+    return runs, counts[0], counts[1]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=1000, help="draws per setting (>= 200)")
@@ -120,7 +162,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--corr", type=float, default=2.0, help="error correlation length [cells]")
     ap.add_argument("--seed", type=int, default=20)
     ap.add_argument("--scenarios", default="synthetic,bay")
+    ap.add_argument(
+        "--flown", type=int, default=0, metavar="N",
+        help="also fly N closed-loop missions per plan on drawn truths (slow: ~15 s each)",
+    )  # fmt: skip
     a = ap.parse_args(argv)
+    if a.flown:
+        n, k, kb = flown(a.flown, a.sigma, a.corr, a.seed, 0.99)
+        print(f"closed loop, synthetic, P = 0.99: {k}/{n} grounded; distance-only {kb}/{n}")
     print(f"{a.runs} draws per setting, error correlation length {a.corr:g} cells, seed {a.seed}")
     print(
         "| scenario | P bound | length [m] | predicted P | groundings | rate [95 % CI] | "

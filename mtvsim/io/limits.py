@@ -182,9 +182,9 @@ LIMITS: dict[str, Range] = {
     "PlannerSettings.shore_penalty": _nonneg(1000.0, ""),
     "PlannerSettings.alternate_behind_m": _nonneg(10_000.0, "m"),
     "PlannerSettings.min_turn_radius_m": _pos(100_000.0, "m"),  # beyond it no lattice turns
-    "RiskSettings.min_success_probability": Range(0.0, 1.0, hi_open=True),  # 1 = no risk at all
-    "RiskSettings.depth_sigma_m": _nonneg(1000.0, "m"),
-    "RiskSettings.sigma_growth_m_per_km": _nonneg(1000.0, "m/km"),
+    "RiskSection.min_success_probability": Range(0.0, 1.0, hi_open=True),  # 1 = no risk at all
+    "RiskSection.depth_sigma_m": _nonneg(1000.0, "m"),
+    "RiskSection.sigma_growth_m_per_km": _nonneg(1000.0, "m/km"),
     # guidance
     "GuidanceSettings.spline_degree": Range(1, 4),
     # MPC (the paper: 60 s at 2 Hz, N = 12)

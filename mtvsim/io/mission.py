@@ -70,7 +70,7 @@ __all__ = [
     "NavigationSettings",
     "PassiveSonarSettings",
     "PlannerSettings",
-    "RiskSettings",
+    "RiskSection",
     "SonarSettings",
     "Start",
     "TMASettings",
@@ -739,7 +739,7 @@ class TMASettings(_Model):
         return float(deg_to_rad(self.turn_deg))
 
 
-class RiskSettings(_Model):
+class RiskSection(_Model):
     """``planner.risk``: risk-bounded planning (:mod:`mtvsim.planning.constrained`): the
     shortest path whose probability of a safe traversal is at least the bound."""
 
@@ -780,8 +780,8 @@ class PlannerSettings(_Model):
     min_turn_radius_m: float | None = None
     """Minimum turn radius the plans allow [m]; default null = each leg's speed over the
     autopilot's yaw-rate limit (``V / r_max``)."""
-    risk: RiskSettings = Field(default_factory=RiskSettings)
-    """Off by default; see :class:`RiskSettings`."""
+    risk: RiskSection = Field(default_factory=RiskSection)
+    """Off by default; see :class:`RiskSection`."""
 
     @property
     def period_s(self) -> float:

@@ -59,7 +59,7 @@ def risk_config(grid, settings, min_depth_m: float, bathymetry: str | None = Non
     grid : BathymetryGrid
         The planner's map.
     settings : object with ``min_success_probability``, ``model``, ``depth_sigma_m``,
-        ``sigma_growth_m_per_km`` (the mission's :class:`~mtvsim.io.mission.RiskSettings`)
+        ``sigma_growth_m_per_km`` (the mission's :class:`~mtvsim.io.mission.RiskSection`)
     min_depth_m : float
         The depth the vehicle needs, operating depth + keel clearance or more [m].
     bathymetry : str, optional

@@ -29,7 +29,9 @@ CELL = 50.0
 def _case(seed: int, n: int, radius: float):
     rng = np.random.default_rng(seed)
     mask = rng.random((n, n)) > 0.15
-    risk = probability_to_risk(0.3 * rng.random((n, n)) ** 3)
+    p = 0.3 * rng.random((n, n)) ** 3
+    p[rng.random((n, n)) < 0.04] = 1.0  # certain grounding: never entered, may be squeezed past
+    risk = probability_to_risk(p)
     start, goal = (1, 1, int(rng.integers(8))), (n - 2, n - 2, int(rng.integers(8)))
     mask[1, 1] = mask[n - 2, n - 2] = True
     return HeadingLattice(mask, CELL, turn_radius_m=radius), start, goal, risk

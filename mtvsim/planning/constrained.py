@@ -23,9 +23,11 @@ Pareto label-setting search in ``tests/test_risk_planning.py``)
     answer is the feasible end's path; ``gap = L(answer) − max φ`` bounds how much longer
     it can be than the true constrained optimum (0 when the optimum is on the hull).
 
-In the cost factor a cell's risk is capped at ``B + 1`` (and at :data:`_R_CAP` for the
-least-risk search): a path entering such a cell misses the budget either way, so the
-constrained optimum and the bound are unchanged, ``λ·r`` stays finite, and the cell can
+In the cost factor a cell's risk is capped at ``2B + 2`` (and at :data:`_R_CAP` for the
+least-risk search): every cell a path enters weighs at least ½, so a path entering such a
+cell misses the budget either way, a path within the budget has no capped cell, and the
+constrained optimum is unchanged (the walk's lines and the bound use the capped risk, the
+relaxation's own objective), ``λ·r`` stays finite, and the cell can
 still be squeezed past on a diagonal (the lattice needs the corner cells traversable; the
 path does not enter them). Cells are never blocked for their risk.
 
@@ -122,6 +124,8 @@ class _Point:
     plan: Plan
     length: float
     risk: float
+    rcap: float
+    """The risk with the cells capped as in the cost factor (the relaxation's objective)."""
 
 
 class RiskBoundedPlanner:
@@ -233,7 +237,7 @@ class RiskBoundedPlanner:
             hi = self._solve(self._hi_lam, start)
             solves += 1
             if hi is not None:
-                best_lb = max(best_lb, hi.length + hi.lam * (hi.risk - self.budget))
+                best_lb = max(best_lb, hi.length + hi.lam * (hi.rcap - self.budget))
             if hi is not None and hi.risk > self.budget:
                 lo, hi = hi, None  # optimal at a larger λ, still too risky: the new low end
         if hi is None:
@@ -242,7 +246,7 @@ class RiskBoundedPlanner:
             if hi is None or hi.risk > self.budget:
                 return self._unpruned_best(start, solves + 1, t0)
         for _ in range(_MAX_WALK):
-            d_risk = lo.risk - hi.risk
+            d_risk = lo.rcap - hi.rcap
             if d_risk <= 0.0:
                 break
             lam = max((hi.length - lo.length) / d_risk, 0.0)
@@ -250,9 +254,9 @@ class RiskBoundedPlanner:
             solves += 1
             if mid is None:
                 break
-            best_lb = max(best_lb, mid.length + lam * (mid.risk - self.budget))
-            line = lo.length + lam * lo.risk
-            value = mid.length + lam * mid.risk
+            best_lb = max(best_lb, mid.length + lam * (mid.rcap - self.budget))
+            line = lo.length + lam * lo.rcap
+            value = mid.length + lam * mid.rcap
             if value >= line - 1e-9 * max(1.0, abs(line)):
                 break  # nothing below the line: lo-hi is an edge of the hull
             if mid.risk <= self.budget:
@@ -276,12 +280,16 @@ class RiskBoundedPlanner:
         r.flags.writeable = False
         return r
 
+    def _cap(self) -> float:
+        """Cell risk cap [nats] of the relaxation, ``2B + 2`` (module docstring)."""
+        return 2.0 * self.budget + 2.0
+
     def _cost_factor(self, lam: float, cap: float | None = None) -> np.ndarray:
-        """The cost factor ``cf + λ·min(r, cap)/cell`` (cap: ``B + 1``)."""
+        """The cost factor ``cf + λ·min(r, cap)/cell`` (cap: :meth:`_cap`)."""
         cf = self._base.cost_factor
         if lam == 0.0:
             return np.array(cf)
-        top = self.budget + 1.0 if cap is None else cap
+        top = self._cap() if cap is None else cap
         return cf + (lam / self._base.cell_m) * np.minimum(self._risk, top)
 
     def _lat_for(self, lam: float, cap: float | None = None) -> HeadingLattice:
@@ -294,7 +302,7 @@ class RiskBoundedPlanner:
         """A multiplier large enough that the relaxed path is a least-risk one: a risk
         difference of 1e-3 of the smallest nonzero cell risk outweighs any length
         difference, so "infeasible" is decided to that tolerance."""
-        top = self.budget + 1.0 if prune else _R_CAP
+        top = self._cap() if prune else _R_CAP
         r = np.minimum(self._risk[self._risk > 0.0], top)
         if r.size == 0:
             return 1.0
@@ -321,7 +329,8 @@ class RiskBoundedPlanner:
         if not p.found:
             return None
         length = self._base.path_cost(p.states)
-        return _Point(lam, p, float(length), path_risk(p.states, self._risk))
+        capped = path_risk(p.states, np.minimum(self._risk, self._cap()))
+        return _Point(lam, p, float(length), path_risk(p.states, self._risk), capped)
 
     def _result(self, p: Plan, risk, lam: float, gap: float, solves: int, t0: float) -> RiskPlan:
         fields = {
@@ -351,7 +360,8 @@ class RiskBoundedPlanner:
         self._expanded += int(p.expanded)
         if not p.found:
             return self._result(p, None, 0.0, 0.0, solves, t0)
-        return self._infeasible(_Point(lam, p, 0.0, path_risk(p.states, self._risk)), solves, t0)
+        r = path_risk(p.states, self._risk)
+        return self._infeasible(_Point(lam, p, 0.0, r, r), solves, t0)
 
     def _infeasible(self, best: _Point, solves: int, t0: float) -> RiskPlan:
         pb = math.exp(-best.risk)

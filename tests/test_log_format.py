@@ -36,6 +36,7 @@ legs:
 contacts:
   - {name: far, east_m: 2400, north_m: 3400, course_deg: 90, speed_knots: 0.5, radius_m: 20}
 navigation: {estimator: ekf}
+planner: {risk: {min_success_probability: 0.5}}  # so that planner/risk is written too
 time_limit_s: 900
 seed: 3
 """

@@ -9,6 +9,7 @@ north) [m].
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -67,6 +68,9 @@ class Onboard:
     current_model: str
     confirmation: DetectionConfirmation | None = None
     tma: TMA | None = None
+    risk: Any = None
+    """The risk bound (:class:`~mtvsim.planning.risk_setup.RiskConfig`, ``planner.risk``);
+    None when off."""
 
     def lattice(self, leg: Leg | None = None) -> HeadingLattice:
         """A lattice over the current belief (for a new leg's or an alternate planner), built

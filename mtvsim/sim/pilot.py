@@ -32,6 +32,7 @@ from mtvsim.guidance import (
 from mtvsim.io.log_tables import PLAN_KINDS
 from mtvsim.planning import make_planner
 from mtvsim.planning.lattice import DX, DY
+from mtvsim.planning.risk_setup import make_risk_planner, refresh_contact_risk
 from mtvsim.sensing.navigator import NavEstimate
 from mtvsim.sim.legs import Leg
 from mtvsim.sim.onboard import Onboard
@@ -168,7 +169,7 @@ class Pilot:
         self.t = t
         self.leg = leg
         ob = self.onboard
-        self.leg_planner = make_planner(ob.algorithm, ob.lattice(leg), leg.goal_state)
+        self.leg_planner = make_risk_planner(ob.algorithm, ob.lattice(leg), leg.goal_state, ob.risk)
         self.active_planner = self.leg_planner
         ob.strategy.reset()
         self.guidance.set_degree(leg.spline_degree)
@@ -287,6 +288,11 @@ class Pilot:
         """Plan with the active planner (see :meth:`_plan_start`); True on success."""
         start, keep = self._plan_start(kind)
         t0 = time.process_time()
+        ob = self.onboard
+        refresh_contact_risk(
+            self.active_planner, ob.risk, ob.tracker.tracks, self.t, start,
+            float(self.command[1]), ob.chart.cell_m, ob.belief.margin_m,
+        )  # fmt: skip
         plan = self.active_planner.plan(start)
         self.planner_cpu += time.process_time() - t0
         if isinstance(keep, np.ndarray) and plan.cost is not None:

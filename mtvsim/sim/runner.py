@@ -28,6 +28,7 @@ import numpy as np
 
 from mtvsim.io.log import LogWriter
 from mtvsim.io.log_tables import PLAN_KINDS
+from mtvsim.planning.risk_setup import flown_risk
 from mtvsim.sim.legs import Arrival, ArrivalJudge
 from mtvsim.sim.perception import update_belief
 from mtvsim.sim.pilot import NoPath, Pilot
@@ -162,6 +163,7 @@ class _Loop:
         )
         self.wall0 = time.perf_counter()
         self.stats = TrackStats()
+        self.flown = flown_risk(self.onboard.risk, self.onboard.chart.cell_m, cfg.start_en_heading)
         self.tma_log = TMALog(log) if self.onboard.tma is not None else None
         self.judge: ArrivalJudge | None = None  # the current leg's arrival rule
         launch = self.navigator.start(0.0, self.x, self.world.current_ned)
@@ -290,6 +292,8 @@ class _Loop:
         cross = self.stats.cross_track(east, north)
         self.rec.vehicle(t, X, cmd, cross, keel)
         self.stats.add(east, north, cross, keel, sep)
+        if self.flown is not None:  # risk-bounded missions: the cells the track entered
+            self.flown.add(east, north)
         self.stats.fins(X[:, IX.fins], self.vehicle.params.fins.max_angle_rad)
         self.x = X[-1].copy()
         if w.current_field is not None:  # /environment/current logs the current at the vehicle
@@ -448,6 +452,9 @@ class _Loop:
             mpc_cpu_s=self.pilot.mpc_cpu,
             mpc_command_flips=self.stats.flips,
             fin_saturation_fraction=self.stats.fin_saturation_fraction,
+            predicted_success_probability=None
+            if self.flown is None
+            else self.flown.success_probability(),
         )
 
 

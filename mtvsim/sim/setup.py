@@ -20,6 +20,7 @@ from mtvsim.io.mission import VEHICLE_MODELS, check_against_map, resolve_geograp
 from mtvsim.io.yamlfile import YamlError, check_yaml_file
 from mtvsim.planning import shore_cost_factor
 from mtvsim.planning.lattice import turn_radius_m
+from mtvsim.planning.risk_setup import risk_config
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.navigator import ESTIMATORS, EkfNavigator, IdealNavigator, Navigator
@@ -386,6 +387,12 @@ def _onboard(mission, grid: BathymetryGrid, prior, vehicle: Vehicle, mpc_cfg, pr
         mpc=LaguerreMPC(mpc_cfg, predictor),
         mpc_current_ned=np.zeros(3),
         current_model=mission.mpc.current_model,
+        risk=risk_config(
+            grid,
+            p.risk,
+            mission.vehicle.depth_m + mission.vehicle.keel_clearance_m,
+            mission.bathymetry,
+        ),
     )
 
 

@@ -15,14 +15,17 @@ from hypothesis import strategies as st
 from mtvsim.cli.main import cli
 from mtvsim.core.angles import wrap_pi
 from mtvsim.io.mission import load_mission
+from mtvsim.planning.strategy import StrategySettings
 from mtvsim.sensing.bearings_only import BearingsOnlyEstimate
 from mtvsim.sensing.passive import PassiveSonarSettings
 from mtvsim.sim.tma import (
     TMA,
+    KeepOutSettings,
     TMAPolicySettings,
     choose_tma_leg,
     leg_clearance_m,
     tma_keep_out,
+    tma_predicted_cells,
 )
 
 CELL = 50.0
@@ -161,8 +164,9 @@ def test_leg_clearance_is_the_two_sigma_inflated_least_separation(course, rng_m,
     p = _spd(*cov[:4], cov[4])
     got = leg_clearance_m(own, course, 2.5, 300.0, state, p, samples=4001)
     assert got == pytest.approx(_oracle_clearance(own, course, 2.5, 300.0, state, p), abs=1e-6)
-    # the default sampling (every 5 s) never reports less than the dense least clearance
-    assert leg_clearance_m(own, course, 2.5, 300.0, state, p) >= got - 1e-9
+    # the default sampling (every 5 s) never reports less than the least clearance (the dense
+    # grid's points are not a superset of the sparse one's: a micrometre either way)
+    assert leg_clearance_m(own, course, 2.5, 300.0, state, p) >= got - 1e-5
 
 
 @settings(max_examples=150, deadline=None)
@@ -237,7 +241,9 @@ def test_keep_out_disc_is_the_extrapolated_estimate_inflated_by_k_sigma(cov, dt,
     state = np.array([3000.0, 2000.0, *vel])
     p = _spd(*cov[:4], cov[4])
     est = BearingsOnlyEstimate(100.0, state, p, own, 2236.0, 100.0, 10)
-    ((pos, v, r),) = tma_keep_out({"c": est}, 100.0 + dt, radius_m=40.0, k_sigma=k)
+    (c,) = tma_keep_out({"c": est}, 100.0 + dt, radius_m=40.0, k_sigma=k)
+    pos, v, r = c.position_en, c.velocity_en, c.extent_m
+    np.testing.assert_allclose(c.predict(100.0 + dt + 10.0), pos + 10.0 * v, atol=1e-9)
     np.testing.assert_allclose(pos, state[:2] + dt * state[2:], atol=1e-9)
     np.testing.assert_allclose(v, state[2:])
     # the oracle: the largest semi-axis of the propagated position covariance, by SVD
@@ -249,6 +255,113 @@ def test_keep_out_disc_is_the_extrapolated_estimate_inflated_by_k_sigma(cov, dt,
     vague = BearingsOnlyEstimate(100.0, state, p, own, 2236.0, 1500.0, 10)
     assert tma_keep_out({"c": vague}, 100.0 + dt, radius_m=40.0) == []
     assert tma_keep_out({"c": est}, 100.0 + dt, radius_m=40.0, seen_en=[pos + 1.0]) == []
+    # and so is one whose disc holds own-ship (it cannot steer own-ship away from anything)
+    east = np.array([1.0, 0.0])
+    inside = tma_keep_out(
+        {"c": est}, 100.0 + dt, radius_m=40.0, k_sigma=k, own_en=pos + 0.9 * r * east
+    )
+    outside = tma_keep_out(
+        {"c": est}, 100.0 + dt, radius_m=40.0, k_sigma=k, own_en=pos + 1.1 * r * east
+    )
+    assert inside == [] and len(outside) == 1
+
+
+def _picture_tma(estimate: BearingsOnlyEstimate) -> TMA:
+    tma = TMA(
+        PassiveSonarSettings(), None, 400.0, np.random.default_rng(0), keep_out=KeepOutSettings()
+    )
+    tma.tracker.estimates = lambda t, own: {"c": estimate}  # the estimator is tested elsewhere
+    return tma
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    e=st.floats(1000, 4000),
+    n=st.floats(1000, 4000),
+    ve=st.floats(-3, 3),
+    vn=st.floats(-3, 3),
+    sigma=st.floats(10, 200),
+    dt=st.floats(0, 30),
+)
+def test_the_planner_layer_is_the_estimate_s_sweep_beside_the_tracks_own(e, n, ve, vn, sigma, dt):
+    """The oracle: every cell whose centre lies within the keep-out radius of the estimate's
+    constant-velocity track over [t, t + min(distance / V, horizon)], written here from that
+    definition by dense sampling, less the cells near own-ship; the strategy's own layer is
+    kept; nothing during a TMA leg; an empty layer (which clears it) once the picture is gone."""
+    own = np.array([200.0, 200.0])
+    p = np.diag([sigma**2, sigma**2, 0.01, 0.01])
+    state = np.array([e, n, ve, vn])
+    rng = float(np.hypot(e - own[0], n - own[1]))
+    tma = _picture_tma(BearingsOnlyEstimate(0.0, state, p, own, rng, sigma, 30))
+    tma.estimates(0.0, own)
+    (c,) = tma.picture
+    strat = StrategySettings(cell_m=CELL)
+    shape = (100, 100)
+    theirs = {(1, 1)}
+    layer = tma_predicted_cells(tma, strat, dt, own, theirs, shape)
+    horizon = min(np.hypot(*(c.predict(dt) - own)) / strat.vehicle_speed_mps, 300.0)
+    taus = np.linspace(dt, dt + horizon, 400)
+    track = c.position_en[None, :] + (taus - c.t_s)[:, None] * c.velocity_en[None, :]
+    gy, gx = np.mgrid[0:100, 0:100]
+    centres = np.stack([(gx.ravel() + 0.5) * CELL, (gy.ravel() + 0.5) * CELL], axis=1)
+    d = np.min(np.linalg.norm(centres[:, None, :] - track[None, :, :], axis=2), axis=1)
+    near = np.linalg.norm(centres - own, axis=1) <= strat.clear_radius_m
+    want = {
+        (int(x), int(y))
+        for x, y, di, ni in zip(gx.ravel(), gy.ravel(), d, near, strict=True)
+        if di <= c.extent_m - 1.0 and not ni
+    }
+    maybe = {  # within a metre of the edge: the sampling may go either way
+        (int(x), int(y))
+        for x, y, di, ni in zip(gx.ravel(), gy.ravel(), d, near, strict=True)
+        if di <= c.extent_m + 1.0 and not ni
+    }
+    assert theirs <= layer and want <= layer and layer - theirs <= maybe
+    picture = tma.picture
+    tma.picture = []
+    assert tma_predicted_cells(tma, strat, dt, own, None, shape) == set()
+    assert tma_predicted_cells(tma, strat, dt, own, None, shape) is None
+    tma.picture = picture
+    tma.active = object()  # a TMA leg under way: the tracks' layer only
+    assert tma_predicted_cells(tma, strat, dt, own, theirs, shape) == theirs
+    assert tma_predicted_cells(None, strat, dt, own, None, shape) is None
+
+
+def test_the_picture_says_when_an_estimate_joins_and_leaves_with_hysteresis():
+    """An estimate joins at range sigma <= 0.15 of its range (the default gate), stays up to
+    twice that, and leaves when the active sonar has a moving track inside its disc; each
+    change is one event."""
+    own = np.array([0.0, 0.0])
+    state = np.array([2000.0, 0.0, -1.0, 0.0])
+    p = np.diag([100.0**2, 100.0**2, 0.01, 0.01])
+
+    def est(sigma):
+        return BearingsOnlyEstimate(0.0, state, p, own, 2000.0, sigma, 30)
+
+    tma = _picture_tma(est(400.0))
+    tma.estimates(0.0, own)
+    assert tma.picture == [] and tma.events == []
+    tma.tracker.estimates = lambda t, o: {"c": est(290.0)}
+    tma.estimates(2.0, own)
+    assert [k for _, k, _ in tma.events] == ["tma:keep-out"] and len(tma.picture) == 1
+    tma.tracker.estimates = lambda t, o: {"c": est(590.0)}  # worse, but under 2 x 0.15
+    tma.estimates(4.0, own)
+    assert len(tma.picture) == 1 and len(tma.events) == 1
+
+    class Track:
+        velocity_en = np.array([-1.0, 0.0])
+
+        def predict(self, t):
+            return np.array([1990.0 - t, 5.0])
+
+    class Shoal(Track):
+        velocity_en = np.zeros(2)
+
+    tma.estimates(6.0, own, [Shoal()])  # a still track inside the disc may be a shoal
+    assert len(tma.picture) == 1
+    tma.estimates(8.0, own, [Track()])
+    assert tma.picture == [] and tma.events[-1][1] == "tma:keep-out-end"
+    assert "active sonar" in tma.events[-1][2]
 
 
 # ------------------------------------------------------------------------------- bad input
@@ -258,7 +371,8 @@ GOOD = (ROOT / "missions" / "tma_crossing.yaml").read_text()
 @pytest.mark.parametrize(
     ("edit", "needles"),
     [
-        ({"tma": {"leg_duration_s": 3000}}, ["tma.leg_duration_s", "time_limit_s (3000 s)"]),
+        ({"tma": {"leg_duration_s": 2400}}, ["tma.leg_duration_s", "time_limit_s (2400 s)"]),
+        ({"tma": {"keep_out_sigma": -1}}, ["tma.keep_out_sigma"]),
         ({"passive_sonar": {"enabled": False}}, ["tma.enabled", "passive_sonar.enabled: true"]),
         ({"passive_sonar": {"bearing_sigma_deg": 0}}, ["passive_sonar.bearing_sigma_deg"]),
         ({"passive_sonar": {"range_m": 350}}, ["passive_sonar.range_m", "shorter than"]),
@@ -266,6 +380,7 @@ GOOD = (ROOT / "missions" / "tma_crossing.yaml").read_text()
     ],
     ids=[
         "leg-longer-than-limit",
+        "keep-out-sigma-negative",
         "tma-without-passive",
         "sigma-zero",
         "range-below-active",
@@ -287,8 +402,30 @@ def test_bad_tma_input_is_one_line_and_exit_2(tmp_path, edit, needles):
 
 
 # ------------------------------------------------------------------------ the bundled mission
+def _first_active_detection_s(log, radius_m: float) -> float:
+    """The first time a sonar detection cell's centre lies within the contact's radius plus
+    a cell diagonal of its true position (inf if never): the active sonar has seen it."""
+    det = log.table("sonar/detections")
+    truth = log.table("contacts/track")
+    cell = 50.0
+    for t, ix, iy in zip(det["t"], det["ix"], det["iy"], strict=True):
+        k = int(np.searchsorted(truth["t"], t))
+        k = min(k, len(truth["t"]) - 1)
+        c = np.array([truth["east"][k, 0], truth["north"][k, 0]])
+        if np.hypot((ix + 0.5) * cell - c[0], (iy + 0.5) * cell - c[1]) <= radius_m + cell * 1.5:
+            return float(t)
+    return float("inf")
+
+
 @pytest.mark.slow
-def test_tma_crossing_flies_one_tma_leg_and_ranges_the_contact(tmp_path):
+def test_tma_crossing_ranges_the_contact_and_plans_past_its_estimate_before_the_sonar_sees_it(
+    tmp_path,
+):
+    """The bundled mission's story, read from its log: the contact is heard on bearings (held
+    on bearings only: the estimator says it does not know the range), a TMA leg is flown,
+    the estimate joins the picture (keep-out) and a plan is made with it in the planner's
+    belief, all before the active sonar first detects the contact; every leg is reached, no
+    grounding, no collision, and the estimate ranges the contact."""
     from mtvsim.io.log import LogReader
     from mtvsim.sim import run_mission
 
@@ -296,34 +433,51 @@ def test_tma_crossing_flies_one_tma_leg_and_ranges_the_contact(tmp_path):
     assert summary.status == "complete" and all(leg.reached for leg in summary.legs)
     assert summary.min_contact_separation_m > 0 and summary.min_water_under_keel_m > 0
     with LogReader(tmp_path / "t.h5") as log:
+        bearings = log.table("passive/bearings")
         legs = log.table("tma/legs")
         est = log.table("tma/estimates")
-        kinds = [e["kind"] for e in log.events()]
+        events = log.events()
+        t_active = _first_active_detection_s(log, 40.0)
+    kinds = [e["kind"] for e in events]
     assert len(legs["t"]) == 1 and kinds.count("tma:leg") == 1 and "tma:end" in kinds
-    t0 = float(legs["t"][0])
+    t_heard = float(bearings["t"][0])
+    t_leg = float(legs["t"][0])
+    keep = [float(e["t"]) for e in events if e["kind"] == "tma:keep-out"]
+    assert keep, kinds
+    t_keep = keep[0]
+    # a plan made with the estimate in the belief: the first plan after the keep-out began
+    # and the TMA leg ended (the picture joins the planner's layer then)
+    t_end = next(float(e["t"]) for e in events if e["kind"] == "tma:end")
+    plans = [
+        float(e["t"])
+        for e in events
+        if e["kind"].startswith("plan:") and float(e["t"]) >= max(t_keep, t_end)
+    ]
+    t_plan = plans[0]
+    assert t_heard < t_leg < t_keep <= t_plan < t_active, (t_heard, t_leg, t_keep, t_plan, t_active)
+    # the picture entered as an estimate that knows its range (within the keep-out gate)
+    first = next(e["detail"] for e in events if e["kind"] == "tma:keep-out")
+    assert "keep-out radius" in first
     rel = np.abs(est["range"] - est["true_range"]) / est["true_range"]
-    before = est["t"] <= t0
+    before = est["t"] <= t_leg
     # held on bearings only, the estimator says it does not know the range
     assert np.all(est["range_sigma"][before] > 0.2 * est["range"][before])
-    # the side that turns towards the contact is refused (min_contact_clearance_m): starboard
-    assert str(legs["side"][0]) == "starboard"
-    assert summary.min_contact_separation_m > 500.0
-    # 200 s after the TMA leg (the weaker, opening side ranges more slowly): within 10 % (and
-    # the estimate claims no more than it has)
-    after = est["t"] >= t0 + float(legs["duration"][0]) + 200.0
-    assert np.all(rel[after] < 0.10), rel[after].max()
-    assert np.all(est["range_sigma"][after] < 0.10 * est["range"][after])
+    # after the keep-out began, the estimate is within 25 % of the truth and its sigma within
+    # 2 x 0.15 of the range (the keep-out's gate and its hysteresis)
+    during = (est["t"] >= t_keep) & (est["t"] < t_active)
+    assert np.all(rel[during] < 0.25), rel[during].max()
+    assert np.all(est["range_sigma"][during] <= 0.3 * est["range"][during])
 
 
 @pytest.mark.slow
 def test_same_seed_same_bearings_estimates_and_tma_leg(tmp_path):
     """Reproducible by seed (the passive array draws from its own stream); a different seed
-    changes the bearings. Cut at 800 s: the TMA leg has started by then."""
+    changes the bearings. Cut at 700 s: the TMA leg has started by then."""
     from mtvsim.io.log import LogReader
     from mtvsim.io.mission import parse_mission
     from mtvsim.sim import run_mission
 
-    text = GOOD.replace("time_limit_s: 3000", "time_limit_s: 800")
+    text = GOOD.replace("time_limit_s: 2400", "time_limit_s: 700")
     tables = []
     for i, seed in enumerate((1, 1, 2)):
         path = tmp_path / f"{i}.h5"

@@ -176,6 +176,9 @@ LIMITS: dict[str, Range] = {
     "TMASettings.leg_duration_s": _pos(1.0e6, "s"),
     "TMASettings.max_legs_per_contact": Range(1, 100),
     "TMASettings.min_contact_clearance_m": _nonneg(100_000.0, "m"),
+    "TMASettings.keep_out_radius_m": _pos(100_000.0, "m"),
+    "TMASettings.keep_out_sigma": Range(0.0, 5.0),
+    "TMASettings.keep_out_max_sigma_fraction": Range(0.0, 1.0, lo_open=True),
     # planner
     "PlannerSettings.rate_hz": _RATE,
     "PlannerSettings.min_depth_m": _pos(11_000.0, "m"),

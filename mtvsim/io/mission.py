@@ -731,6 +731,23 @@ class TMASettings(_Model):
     """A side whose TMA leg passes within this distance [m] of the contact's estimated track
     (inflated by two sigma towards own-ship) is not flown; if both sides are, the leg is
     skipped and the log's events say why. Default 500; 0 turns the rule off."""
+    keep_out: bool = True
+    """Whether the bearings-only estimates join the contact picture for avoidance before the
+    active sonar sees the contact, default true (whenever ``passive_sonar.enabled``, with the
+    policy on or off): an estimate whose range sigma is at most
+    ``keep_out_max_sigma_fraction`` of its range becomes a disc of radius
+    ``keep_out_radius_m`` + ``keep_out_sigma`` × its largest position sigma, which the planner
+    sees as a predicted sweep and the MPC as a keep-out contact, until the active sonar
+    tracks the contact (``mtvsim.sim.tma.tma_keep_out``)."""
+    keep_out_radius_m: Positive = 50.0
+    """The contact's assumed radius [m] in the passive picture (bearings give no size),
+    default 50."""
+    keep_out_sigma: Annotated[float, Field(ge=0.0, le=5.0)] = 2.0
+    """Growth of the keep-out radius, in position standard deviations, in [0, 5], default 2."""
+    keep_out_max_sigma_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.15
+    """An estimate joins the picture once its range sigma is at most this fraction of its
+    range (a vaguer one's disc would cover the bearing line and close narrow water), and
+    leaves it above twice the fraction; in (0, 1], default 0.15."""
 
     @property
     def turn_rad(self) -> float:

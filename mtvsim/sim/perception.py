@@ -13,6 +13,7 @@ import numpy as np
 
 from mtvsim.core.angles import wrap_2pi
 from mtvsim.sensing.sonar import SonarScan
+from mtvsim.sim.tma import tma_predicted_cells
 
 __all__ = ["ScanResult", "scan_and_update"]
 
@@ -87,6 +88,10 @@ def scan_and_update(stack, t_s: float, pose_true, pose_est, vehicle_cell) -> Sca
         predicted = stack.strategy.predicted_cells(
             t_s, np.array(pose_est[:2]), tracks, stack.belief.shape
         )
+    # The passive picture's estimates (before the active sonar sees them) sweep cells too.
+    predicted = tma_predicted_cells(
+        stack.tma, stack.strategy.settings, t_s, pose_est[:2], predicted, stack.belief.shape
+    )
     # The tracker's stale trail cells (BeliefMap.apply(forget_cells=...)) are not forgotten
     # early: measured on bench/contact_campaign.py (200 runs, seed 7) it made things worse,
     # 187 complete instead of 194; a trail cell stays blocked until the sonar sees it clear.

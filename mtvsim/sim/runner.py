@@ -33,7 +33,7 @@ from mtvsim.sim.perception import scan_and_update
 from mtvsim.sim.recorder import Recorder
 from mtvsim.sim.setup import Stack, build_stack
 from mtvsim.sim.summary import LegResult, RunSummary
-from mtvsim.sim.tma import TMALog
+from mtvsim.sim.tma import TMALog, tma_contacts
 from mtvsim.vehicle import IX, Vehicle
 
 __all__ = ["PLAN_KINDS", "Progress", "run_mission"]
@@ -487,11 +487,12 @@ class _MissionRun:
         true_en = np.array([x[IX.east], x[IX.north]])
         own = np.array(self._pose_est()[:2])
         self.tma_log.bearings(tma.listen(self.t, true_en, own, self.s.sonar_truth))
-        est = tma.estimates(self.t, own)
+        est = tma.estimates(self.t, own, self.s.tracker.tracks)
         true_r = {
             c.name: float(np.hypot(*(c.position_en(self.t) - true_en))) for c in self.s.contacts
         }
         self.tma_log.estimates(self.t, est, true_r)
+        self._tma_events()
         g = self.s.grid
         if tma.finished(self.t, own, g.cell_m):
             self.rec.event(self.t, "tma:end", "TMA leg over; back to the route")
@@ -506,9 +507,7 @@ class _MissionRun:
             self.t, own, course, float(self.command[1]), self.leg.point_en, g.cell_m,
             self.s.belief.is_traversable, (g.nx, g.ny), est,
         )  # fmt: skip
-        while tma.skipped:  # both sides too close to the contact's estimate: say why, once
-            t_skip, _, why = tma.skipped.pop(0)
-            self.rec.event(t_skip, "tma:skipped", why)
+        self._tma_events()
         if leg is None:
             return
         self.active_planner = make_planner(self.s.algorithm, self.s.lattice(), leg.goal_state)
@@ -524,6 +523,11 @@ class _MissionRun:
             tma.give_up(leg)
             self.active_planner = self.leg_planner
             self.rec.event(self.t, "tma:no-path", detail)
+
+    def _tma_events(self) -> None:
+        """Log the TMA helper's events (skipped legs, the keep-out picture's changes)."""
+        while self.s.tma.events:
+            self.rec.event(*self.s.tma.events.pop(0))
 
     # -- guidance and control -----------------------------------------------------------------
     def _guidance_and_mpc(self) -> None:
@@ -548,7 +552,8 @@ class _MissionRun:
         env = MPCEnvironment(
             current_ned=current,
             contacts=[
-                (tr.predict(self.t), tr.velocity_en, tr.extent_m) for tr in self.s.tracker.tracks
+                (tr.predict(self.t), tr.velocity_en, tr.extent_m)
+                for tr in [*self.s.tracker.tracks, *tma_contacts(self.s.tma)]
             ],
             traversable=self.s.belief.traversable,
             cell_m=self.s.grid.cell_m,

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mtvsim.core.angles import heading_to_index, wrap_2pi, wrap_pi
+from mtvsim.planning.strategy import swept_cells
 from mtvsim.sensing.bearings_only import (
     BearingsOnlyEstimate,
     BearingsOnlySettings,
@@ -47,13 +48,17 @@ from mtvsim.sensing.passive import PassiveSonar, PassiveSonarSettings
 
 __all__ = [
     "TMA",
+    "EstimatedContact",
+    "KeepOutSettings",
     "TMALeg",
     "TMALog",
     "TMAPolicySettings",
     "build_tma",
     "choose_tma_leg",
     "leg_clearance_m",
+    "tma_contacts",
     "tma_keep_out",
+    "tma_predicted_cells",
 ]
 
 
@@ -233,18 +238,79 @@ def choose_tma_leg(
     return best
 
 
+@dataclass(frozen=True)
+class KeepOutSettings:
+    """The ``tma`` section's keep-out keys in SI: how the bearings-only estimates join the
+    contact picture for avoidance (see :func:`tma_keep_out`)."""
+
+    enabled: bool = True
+    radius_m: float = 50.0
+    k_sigma: float = 2.0
+    max_range_sigma_fraction: float = 0.15
+    min_track_speed_mps: float = 0.2
+    """An active-sonar track at least this fast [m/s] inside an estimate's disc is that
+    contact (the re-planning strategy's default for a moving track); a slower one may be a
+    shoal and hides nothing."""
+
+    @classmethod
+    def from_spec(cls, spec) -> KeepOutSettings:
+        """From the mission file's ``tma`` section."""
+        return cls(
+            enabled=bool(spec.keep_out),
+            radius_m=float(spec.keep_out_radius_m),
+            k_sigma=float(spec.keep_out_sigma),
+            max_range_sigma_fraction=float(spec.keep_out_max_sigma_fraction),
+        )
+
+
+@dataclass(frozen=True)
+class EstimatedContact:
+    """A bearings-only estimate as a contact for avoidance: the duck-typed track of
+    :class:`mtvsim.planning.strategy.TrackLike` (for the predicted sweep) and the
+    ``(position, velocity, radius)`` of the MPC's keep-out rows. Map frame, SI.
+
+    Attributes
+    ----------
+    name : str
+        The contact's name in the passive picture.
+    id : int
+        Negative (``-1``, ``-2``, ...), so it never equals an active-sonar track's id.
+    t_s : float
+        Time [s] of ``position_en``.
+    position_en, velocity_en : ndarray[2]
+        Estimated position [m] and velocity [m/s].
+    extent_m : float
+        The keep-out radius [m]: the assumed size plus ``k_sigma`` position sigmas.
+    range_m, range_sigma_m : float
+        The estimate's range from own-ship and its sigma [m] (for the log's events).
+    """
+
+    name: str
+    id: int
+    t_s: float
+    position_en: np.ndarray
+    velocity_en: np.ndarray
+    extent_m: float
+    range_m: float = float("nan")
+    range_sigma_m: float = float("nan")
+    cells: frozenset = frozenset()
+
+    def predict(self, t_s: float) -> np.ndarray:
+        """Position [m] at ``t_s`` [s], constant velocity."""
+        return self.position_en + (float(t_s) - self.t_s) * self.velocity_en
+
+
 def tma_keep_out(
     estimates: dict[str, BearingsOnlyEstimate],
     t_s: float,
     *,
     radius_m: float,
     k_sigma: float = 2.0,
-    max_range_sigma_fraction: float = 0.5,
+    max_range_sigma_fraction: float = 0.15,
     seen_en: list[np.ndarray] | None = None,
-) -> list[tuple[np.ndarray, np.ndarray, float]]:
-    """The TMA estimates as contacts for avoidance, in the ``(position_en, velocity_en,
-    extent_m)`` form of :class:`mtvsim.control.mpc.MPCEnvironment`'s ``contacts``, before the
-    active sonar sees them. Not wired into the runner yet (see the issue's part 4).
+    own_en: np.ndarray | None = None,
+) -> list[EstimatedContact]:
+    """The TMA estimates as contacts for avoidance, before the active sonar sees them.
 
     Parameters
     ----------
@@ -256,27 +322,116 @@ def tma_keep_out(
         The contact's assumed size [m] (the passive picture has none).
     k_sigma : float
         Inflation: the radius grows by ``k_sigma · sqrt(largest eigenvalue of the position
-        covariance)`` [m], propagated to ``t_s``.
+        covariance)`` [m], propagated to ``t_s`` — a disc that holds the contact with about
+        the probability of a ``k_sigma`` ellipse (86 % for 2 in two dimensions, more for the
+        long thin ellipse of a bearings-only fix, whose small axis the disc overstates).
     max_range_sigma_fraction : float
         An estimate whose range sigma exceeds this fraction of its range is left out: its
-        disc would cover the bearing line from own-ship outwards and make any course unsafe.
+        disc would cover the bearing line from own-ship outwards and make any course unsafe
+        (with 0.15 and ``k_sigma = 2`` the disc reaches less than a third of the way to own-ship).
     seen_en : list of ndarray[2], optional
-        Positions [m] of the active sonar's tracks: an estimate whose inflated disc holds one
-        is that contact, already avoided through its track, and is left out.
+        Positions [m] of the active sonar's moving tracks: an estimate whose inflated disc
+        holds one is that contact, already avoided through its track, and is left out.
+    own_en : ndarray[2], optional
+        Own-ship [m]: an estimate whose disc holds it is left out (it cannot steer own-ship
+        away from anything).
+
+    Returns
+    -------
+    list of EstimatedContact
+        Sorted by contact name; ids ``-1, -2, ...`` in that order of ``estimates``.
     """
     out = []
-    for name in sorted(estimates):
-        e = estimates[name]
-        if e.range_sigma_m > max_range_sigma_fraction * e.range_m:
-            continue
-        f = transition(float(t_s) - e.t_s)
-        x = f @ e.state
-        pos_cov = (f @ e.covariance @ f.T)[:2, :2]
-        radius = float(radius_m) + k_sigma * float(np.sqrt(max(np.linalg.eigvalsh(pos_cov)[-1], 0)))
-        if seen_en and any(float(np.hypot(*(x[:2] - p))) <= radius for p in seen_en):
-            continue
-        out.append((x[:2].copy(), x[2:].copy(), radius))
+    for i, name in enumerate(sorted(estimates)):
+        c = _keep_out_one(
+            name, -1 - i, estimates[name], t_s, radius_m, k_sigma, max_range_sigma_fraction,
+            seen_en, own_en,
+        )  # fmt: skip
+        if isinstance(c, EstimatedContact):
+            out.append(c)
     return out
+
+
+def _keep_out_one(
+    name, ident, e, t_s, radius_m, k_sigma, max_fraction, seen_en, own_en
+) -> EstimatedContact | str:
+    """One estimate as a contact for avoidance (:func:`tma_keep_out`), or why it is not."""
+    if e.range_sigma_m > max_fraction * e.range_m:
+        return f"range sigma {e.range_sigma_m:.0f} m above {max_fraction:g} of its range"
+    f = transition(float(t_s) - e.t_s)
+    x = f @ e.state
+    pos_cov = (f @ e.covariance @ f.T)[:2, :2]
+    radius = float(radius_m) + k_sigma * float(np.sqrt(max(np.linalg.eigvalsh(pos_cov)[-1], 0)))
+    if seen_en and any(float(np.hypot(*(x[:2] - p))) <= radius for p in seen_en):
+        return "the active sonar tracks it"
+    if own_en is not None and float(np.hypot(*(x[:2] - np.asarray(own_en)))) <= radius:
+        return "own-ship is inside its keep-out disc"
+    return EstimatedContact(
+        name, ident, float(t_s), x[:2].copy(), x[2:].copy(), radius, e.range_m, e.range_sigma_m
+    )
+
+
+def tma_contacts(tma: TMA | None) -> list[EstimatedContact]:
+    """The passive picture for avoidance (the MPC's keep-out rows): the estimates that
+    :func:`tma_keep_out` let in at the last listen ([] without passive sonar or keep-out)."""
+    return [] if tma is None else list(tma.picture)
+
+
+def tma_predicted_cells(
+    tma: TMA | None,
+    strategy,
+    t_s: float,
+    own_en,
+    predicted: set | None,
+    shape: tuple[int, int],
+) -> set | None:
+    """The belief's predicted-motion layer with the passive picture's sweeps added, for the
+    planner (and so the re-planning strategy, which re-plans when a new blocked cell lies
+    on the path ahead).
+
+    Each estimated contact sweeps the cells within its keep-out radius of its predicted
+    positions from ``t_s`` until own-ship could reach it (distance over the strategy's
+    ``vehicle_speed_mps``, capped at ``prediction_horizon_s``), less the cells within
+    ``clear_radius_m`` of own-ship — as :meth:`ReplanStrategy.predicted_cells` does for the
+    active sonar's tracks, and whether ``planner.predicted_motion`` is on or not. Not while
+    a TMA leg is under way (the MPC's keep-out rows still hold the estimate then).
+
+    Parameters
+    ----------
+    tma : TMA or None
+    strategy : mtvsim.planning.strategy.StrategySettings
+    t_s : float
+        Scan time [s].
+    own_en : array_like[2]
+        Own-ship [m], map frame.
+    predicted : set of (ix, iy) or None
+        The layer the strategy made from the tracks (None: it keeps the belief's layer).
+    shape : (ny, nx)
+        The belief's shape.
+
+    Returns
+    -------
+    set or None
+        ``predicted`` itself when there is no passive picture now and was none at the last
+        scan; else the union (an empty set clears a picture that has gone).
+    """
+    if tma is None:
+        return predicted
+    cells: set = set()
+    own = np.asarray(own_en, dtype=float)
+    # Not while a TMA leg is flown: the policy chose the leg clear of this estimate (inflated
+    # by two sigma), and a sweep across the TMA point would only make its plan fail.
+    for c in tma.picture if tma.active is None else []:
+        dist = float(np.hypot(*(c.predict(t_s) - own)))
+        horizon = min(dist / strategy.vehicle_speed_mps, strategy.prediction_horizon_s)
+        cells |= swept_cells(c, t_s, horizon, strategy.cell_m, shape)
+    cm = strategy.cell_m
+    near = strategy.clear_radius_m
+    cells = {x for x in cells if np.hypot(*((np.array(x) + 0.5) * cm - own)) > near}
+    was, tma.layer_on = tma.layer_on, bool(cells)
+    if not cells and not was:
+        return predicted
+    return cells | (predicted or set())
 
 
 @dataclass
@@ -288,6 +443,8 @@ class TMA:
     passive : PassiveSonarSettings
     policy : TMAPolicySettings or None
         None: listen and estimate, never manoeuvre.
+    keep_out : KeepOutSettings or None
+        How the estimates join the contact picture for avoidance (None: they do not).
     active_range_m : float
         The active sonar's range [m]: a contact estimated beyond it is held on bearings only.
     rng : numpy.random.Generator
@@ -298,16 +455,22 @@ class TMA:
     policy: TMAPolicySettings | None
     active_range_m: float
     rng: np.random.Generator
+    keep_out: KeepOutSettings | None = None
     tracker: BearingsOnlyTracker = field(init=False)
     sonar: PassiveSonar = field(init=False)
     first_heard_s: dict[str, float] = field(default_factory=dict)
     legs_flown: dict[str, int] = field(default_factory=dict)
     active: TMALeg | None = None
     legs: list[TMALeg] = field(default_factory=list)
-    skipped: list[tuple[float, str, str]] = field(default_factory=list)
-    """``(t [s], contact, why)`` of each leg skipped for clearance, once per contact (the
-    runner logs them and empties the list)."""
+    events: list[tuple[float, str, str]] = field(default_factory=list)
+    """``(t [s], kind, detail)`` for the log's events, which the runner logs and empties:
+    ``tma:skipped`` (a leg skipped for clearance, once per contact), ``tma:keep-out`` (an
+    estimate joins the picture for avoidance) and ``tma:keep-out-end`` (it leaves it)."""
     skip_told: set[str] = field(default_factory=set)
+    picture: list[EstimatedContact] = field(default_factory=list)
+    """The estimates used for avoidance, as of the last listen (:func:`tma_keep_out`)."""
+    layer_on: bool = False
+    """Whether the picture's sweep was in the belief's predicted layer at the last scan."""
 
     def __post_init__(self) -> None:
         self.sonar = PassiveSonar(self.passive)
@@ -329,9 +492,48 @@ class TMA:
             self.tracker.add(b)
         return heard
 
-    def estimates(self, t_s: float, own_en: np.ndarray) -> dict[str, BearingsOnlyEstimate]:
-        """Every heard contact's estimate at ``t_s`` [s]."""
-        return self.tracker.estimates(t_s, own_en)
+    def estimates(
+        self, t_s: float, own_en: np.ndarray, tracks=()
+    ) -> dict[str, BearingsOnlyEstimate]:
+        """Every heard contact's estimate at ``t_s`` [s]; with keep-out on, also the picture
+        for avoidance, given the active sonar's ``tracks`` (a moving one inside an
+        estimate's disc is that contact)."""
+        est = self.tracker.estimates(t_s, own_en)
+        if self.keep_out is not None:
+            self._update_picture(t_s, own_en, est, tracks)
+        return est
+
+    def _update_picture(self, t_s: float, own_en: np.ndarray, est: dict, tracks) -> None:
+        k = self.keep_out
+        seen = [
+            np.asarray(tr.predict(t_s), float)
+            for tr in tracks
+            if np.hypot(*tr.velocity_en) >= k.min_track_speed_mps
+        ]
+        before = {c.name for c in self.picture}
+        picture = []
+        for i, name in enumerate(sorted(est)):
+            # Hysteresis: an estimate in the picture stays until its range sigma is twice the
+            # fraction that let it in (it wobbles about the threshold from listen to listen,
+            # and each entry and exit moves the planner's blocked cells).
+            fraction = k.max_range_sigma_fraction * (2.0 if name in before else 1.0)
+            c = _keep_out_one(
+                name, -1 - i, est[name], t_s, k.radius_m, k.k_sigma, fraction, seen, own_en
+            )
+            if isinstance(c, str):
+                if name in before:
+                    self.events.append((float(t_s), "tma:keep-out-end", f"contact {name}: {c}"))
+                continue
+            picture.append(c)
+            if name not in before:
+                why = (
+                    f"contact {name}: estimate {c.range_m:.0f} m +- {c.range_sigma_m:.0f} m at "
+                    f"({c.position_en[0]:.0f}, {c.position_en[1]:.0f}) m; keep-out radius "
+                    f"{c.extent_m:.0f} m ({k.radius_m:g} m + {k.k_sigma:g} sigma) for the "
+                    "planner and the MPC"
+                )
+                self.events.append((float(t_s), "tma:keep-out", why))
+        self.picture = picture
 
     def decide(
         self,
@@ -385,7 +587,7 @@ class TMA:
                     f"contact {name}: TMA leg skipped, within {p.min_contact_clearance_m:g} m "
                     f"of its estimate (+2 sigma): " + ", ".join(rejected) + other
                 )
-                self.skipped.append((float(t_s), name, why))
+                self.events.append((float(t_s), "tma:skipped", why))
         return None
 
     def start(self, leg: TMALeg) -> None:
@@ -527,9 +729,11 @@ def build_tma(mission, seed: int) -> TMA | None:
     if not ps.enabled:
         return None
     policy = TMAPolicySettings.from_spec(mission.tma) if mission.tma.enabled else None
+    keep_out = KeepOutSettings.from_spec(mission.tma) if mission.tma.keep_out else None
     return TMA(
         passive=PassiveSonarSettings.from_spec(ps),
         policy=policy,
         active_range_m=float(mission.sonar.range_m),
         rng=np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2]),
+        keep_out=keep_out,
     )

@@ -232,6 +232,15 @@ def test_tma_crossing_geometry_rejects_the_side_turning_onto_the_contact():
         rejected=rejected,
     )  # fmt: skip
     assert leg.side == "starboard" and rejected[0].startswith("port")
+    # min_contact_clearance_m: 0 turns the rule off, even when the estimate is that vague
+    # (the inflated estimate reaches own-ship already): the route's choice stands
+    off = TMAPolicySettings(min_contact_clearance_m=0.0)
+    rejected = []
+    leg = choose_tma_leg(
+        "c", 0.0, own, np.pi / 2, 2.5, np.pi / 4, goal, off, CELL, _open, NXY, estimate=est,
+        rejected=rejected,
+    )  # fmt: skip
+    assert leg.side == "port" and rejected == []
 
 
 @settings(max_examples=60, deadline=None)

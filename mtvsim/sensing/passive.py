@@ -25,7 +25,7 @@ out of range or out of view draw nothing.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -38,6 +38,7 @@ __all__ = [
     "PassiveSonar",
     "PassiveSonarSettings",
     "detection_probability",
+    "settings_from_spec",
 ]
 
 
@@ -91,13 +92,22 @@ class PassiveSonarSettings:
     def from_spec(cls, spec) -> PassiveSonarSettings:
         """Settings from a mission file's ``passive_sonar`` section
         (``mtvsim.io.mission.PassiveSonarSettings``: file units, SI properties)."""
-        return cls(
-            range_m=float(spec.range_m),
-            rate_hz=float(spec.rate_hz),
-            bearing_sigma_rad=float(spec.bearing_sigma_rad),
-            p50_range_m=float(spec.p50_range_m),
-            p_spread_m=float(spec.p_spread_m),
-        )
+        return settings_from_spec(cls, spec)
+
+
+def settings_from_spec(cls, spec, prefix: str = ""):
+    """A frozen settings dataclass ``cls`` from a mission-file section ``spec``: each field
+    takes ``spec``'s attribute (or SI property) of the same name, or of ``prefix`` + the name,
+    converted to the type of the field's default; a field ``spec`` has neither keeps its
+    default. The one mapping from the mission schema's sections to the SI settings of the
+    passive sonar and the TMA policy."""
+    values = {}
+    for f in fields(cls):
+        for name in (f.name, prefix + f.name):
+            if hasattr(spec, name):
+                values[f.name] = type(f.default)(getattr(spec, name))
+                break
+    return cls(**values)
 
 
 def detection_probability(range_m: float | np.ndarray, s: PassiveSonarSettings) -> np.ndarray:

@@ -44,7 +44,7 @@ from mtvsim.sensing.bearings_only import (
     BearingsOnlyTracker,
     transition,
 )
-from mtvsim.sensing.passive import PassiveSonar, PassiveSonarSettings
+from mtvsim.sensing.passive import PassiveSonar, PassiveSonarSettings, settings_from_spec
 
 __all__ = [
     "TMA",
@@ -76,14 +76,7 @@ class TMAPolicySettings:
     @classmethod
     def from_spec(cls, spec) -> TMAPolicySettings:
         """From the mission file's ``tma`` section."""
-        return cls(
-            range_sigma_fraction=float(spec.range_sigma_fraction),
-            min_hold_s=float(spec.min_hold_s),
-            turn_rad=float(spec.turn_rad),
-            leg_duration_s=float(spec.leg_duration_s),
-            max_legs_per_contact=int(spec.max_legs_per_contact),
-            min_contact_clearance_m=float(spec.min_contact_clearance_m),
-        )
+        return settings_from_spec(cls, spec)
 
 
 @dataclass(frozen=True)
@@ -219,7 +212,8 @@ def choose_tma_leg(
                 own, course, speed_mps, settings.leg_duration_s,
                 estimate.state, estimate.covariance,
             )  # fmt: skip
-            if clearance < min(settings.min_contact_clearance_m, now - 1.0):
+            limit = settings.min_contact_clearance_m
+            if limit > 0 and clearance < min(limit, now - 1.0):  # 0: the rule is off
                 if rejected is not None:
                     rejected.append(f"{side} {clearance:.0f} m")
                 continue
@@ -240,13 +234,12 @@ def choose_tma_leg(
 
 @dataclass(frozen=True)
 class KeepOutSettings:
-    """The ``tma`` section's keep-out keys in SI: how the bearings-only estimates join the
-    contact picture for avoidance (see :func:`tma_keep_out`)."""
+    """The ``tma`` section's ``keep_out_*`` keys in SI: how the bearings-only estimates join
+    the contact picture for avoidance (see :func:`tma_keep_out`)."""
 
-    enabled: bool = True
     radius_m: float = 50.0
-    k_sigma: float = 2.0
-    max_range_sigma_fraction: float = 0.15
+    sigma: float = 2.0
+    max_sigma_fraction: float = 0.15
     min_track_speed_mps: float = 0.2
     """An active-sonar track at least this fast [m/s] inside an estimate's disc is that
     contact (the re-planning strategy's default for a moving track); a slower one may be a
@@ -255,12 +248,7 @@ class KeepOutSettings:
     @classmethod
     def from_spec(cls, spec) -> KeepOutSettings:
         """From the mission file's ``tma`` section."""
-        return cls(
-            enabled=bool(spec.keep_out),
-            radius_m=float(spec.keep_out_radius_m),
-            k_sigma=float(spec.keep_out_sigma),
-            max_range_sigma_fraction=float(spec.keep_out_max_sigma_fraction),
-        )
+        return settings_from_spec(cls, spec, prefix="keep_out_")
 
 
 @dataclass(frozen=True)
@@ -516,9 +504,9 @@ class TMA:
             # Hysteresis: an estimate in the picture stays until its range sigma is twice the
             # fraction that let it in (it wobbles about the threshold from listen to listen,
             # and each entry and exit moves the planner's blocked cells).
-            fraction = k.max_range_sigma_fraction * (2.0 if name in before else 1.0)
+            fraction = k.max_sigma_fraction * (2.0 if name in before else 1.0)
             c = _keep_out_one(
-                name, -1 - i, est[name], t_s, k.radius_m, k.k_sigma, fraction, seen, own_en
+                name, -1 - i, est[name], t_s, k.radius_m, k.sigma, fraction, seen, own_en
             )
             if isinstance(c, str):
                 if name in before:
@@ -529,7 +517,7 @@ class TMA:
                 why = (
                     f"contact {name}: estimate {c.range_m:.0f} m +- {c.range_sigma_m:.0f} m at "
                     f"({c.position_en[0]:.0f}, {c.position_en[1]:.0f}) m; keep-out radius "
-                    f"{c.extent_m:.0f} m ({k.radius_m:g} m + {k.k_sigma:g} sigma) for the "
+                    f"{c.extent_m:.0f} m ({k.radius_m:g} m + {k.sigma:g} sigma) for the "
                     "planner and the MPC"
                 )
                 self.events.append((float(t_s), "tma:keep-out", why))

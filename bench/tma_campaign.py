@@ -9,11 +9,10 @@ time cost of the TMA leg, and the order of its events.
 a seeded generator (``numpy.random.default_rng(2026)``) on the crossing's route (own-ship west
 along y = 4200 m from x = 3400 m to 1800 m, 1.6 km, 5 kn): a meeting point on the route at
 35–90 % of its length, the contact's course uniform, its speed 1–4 kn, and its start placed
-back along its
-course so that it reaches the meeting point within −150…+250 s of own-ship's straight-line
-time there (a collision course, give or take); a geometry is drawn again if the contact's
-start is within 1 km of own-ship or any point of its track over the run is in water shallower
-than the planner's 8 m. Each geometry is flown with the policy on and off (same seed, same
+back along its course so that it reaches the meeting point within −150…+250 s of own-ship's
+straight-line time there (a collision course, give or take); a geometry is drawn again if the
+contact's start is within 1 km of own-ship or any point of its track over the run is in water
+shallower than the planner's 8 m. Each geometry is flown with the policy on and off (same seed, same
 contact; the keep-out picture on in both), on 2 processes. Per run: time from the first
 bearing to a range estimate that stays within 20 % of the truth (never: censored), arrival
 time, path length, largest distance from the straight route, minimum separation from the

@@ -22,6 +22,14 @@ and the paired on − off difference of the arrival time (the route time cost of
 Wall-clock figures are not tabled (the machine is shared); the whole campaign is about
 2 × N runs of ~700 s simulated each; ``python bench/tma_campaign.py table`` tables the
 rows flown so far (``out/tma_campaign.jsonl``; a run there is not flown again).
+
+Measured (session 4, shared machine; 55 of the 100 geometries flown before the deadline):
+TMA legs flown in 14 of 55 (the side-clearance rule skips most collision-course legs); t20
+median 392 vs 412 s (on vs off; in the 14 with a leg 319 vs 374 s, paired −32 s); arrival
+median 1017 vs 997 s, paired cost median 0 s, 95th 256 s (162 s median where a leg was flown);
+minimum separation median 167 vs 144 m (226 vs 155 m with a leg); no grounding, no collision;
+12 (on) and 15 (off) runs fail on "no path for 300 s", the same failure with the keep-out off
+(a head-on contact's detection trail closing the route near the goal).
 """
 
 from __future__ import annotations

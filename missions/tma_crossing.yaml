@@ -1,35 +1,38 @@
-# Target motion analysis on a crossing: a contact is heard on passive bearings long before the
-# active sonar can see it; the vehicle flies one TMA leg to range it, then returns to its route.
+# Target motion analysis on a collision-course crossing: a contact is heard on passive
+# bearings long before the active sonar can see it; the vehicle flies one TMA leg to range it,
+# and plans past the contact's estimate before the active sonar detects it.
 #
-# The vehicle crosses the lower bay eastward along y = 600 m. The contact comes down from the
-# middle channel (3200, 3000) on course 200 deg at 3 knots, towards the vehicle's track: first
-# heard at about 3.4 km, beyond the 400 m active sonar by far. On a straight course its range
-# cannot be found from bearings (bearings-only observability); after `min_hold_s` the TMA
-# policy turns the vehicle `turn_deg` for `leg_duration_s` to the side that costs the route
-# least among the sides that keep `min_contact_clearance_m` from the contact's estimated track
-# inflated by 2 sigma towards own-ship (or, when the estimate is that uncertain already, do
-# not close on it), then returns to the route. Here the port side (towards the contact, the
-# cheaper and the better ranging leg) is refused, so the vehicle turns to starboard, into the
-# open water south of the route; a leg of 300 s would put the starboard point off the map,
-# hence 200 s. The log's /passive/bearings, /tma/estimates and /tma/legs record the bearings,
-# the estimate with its covariance (and the true range beside it) and the TMA leg; `mtvsim plot`
-# draws them on the map and in tma.png. Run it with `mtvsim run missions/tma_crossing.yaml`.
+# The vehicle crosses the open water north of the islands westward along y = 4200 m. The
+# contact comes down from the north-west (1018, 4782) on course 135 deg at 2 knots, on a
+# collision course (its bearing barely moves): heard at once at 2.5 km, far beyond the 400 m
+# active sonar. On a straight course its range cannot be found from bearings (bearings-only
+# observability). After `min_hold_s` the TMA policy looks for a leg of `turn_deg` for
+# `leg_duration_s` to the side that costs the route least among the sides that keep
+# `min_contact_clearance_m` from the contact's estimated track inflated by 2 sigma towards
+# own-ship (or, when the estimate is that uncertain already, do not close on it). Here the
+# starboard point is on the land to the north and the port leg closes on the vague estimate,
+# so the leg is skipped (tma:skipped) until the port leg stops closing on it. Once the range
+# sigma is within `keep_out_max_sigma_fraction` of the range, the estimate joins the contact
+# picture (tma:keep-out): a disc of `keep_out_radius_m` + `keep_out_sigma` position sigmas,
+# which the planner sees as the contact's predicted sweep (after the TMA leg) and the MPC as
+# a keep-out contact, until the active sonar tracks the contact (tma:keep-out-end). The log's
+# /passive/bearings, /tma/estimates and /tma/legs record the bearings, the estimate with its
+# covariance (and the true range beside it) and the TMA leg; `mtvsim plot` draws them on the
+# map and in tma.png. Run it with `mtvsim run missions/tma_crossing.yaml`; the table below is
+# `python bench/tma_campaign.py crossing`.
 #
-# Measured (seed 1), TMA on vs the same mission with `tma.enabled: false`:
-#   first heard at 540 s (the island hides the contact before); at 664 s both sides close on
-#   the inflated estimate (port -1445 m, starboard -572 m: tma:skipped); at 674 s starboard
-#   to 151 deg for 200 s (+339 m added to the route)
-#   range error / range sigma:   t = 1000 s  12.6 % / 12.3 %  vs  2.9 % / 13.8 %
-#                                t = 1200 s   2.5 % /  4.7 %  vs  3.6 % / 11.3 %
-#                                t = 1500 s   1.0 % /  2.8 %  vs  0.8 % /  9.7 %
-#   within 5 % of range for good from 1174 s vs 1184 s
-#   time to the leg 1803 s vs 1624 s (+179 s); path 4641 m vs 4178 m (+463 m);
-#   minimum separation 941 m vs 1092 m (369 m when the TMA leg turned port, before the rule).
-# The opening (starboard) leg changes own-ship's velocity across the line of sight by about a
-# quarter of what the port leg would, so it ranges more slowly: the estimator's confidence
-# (sigma) improves more than its error, which the route's jog round the island already helps.
-# The route without TMA is not straight (it jogs round the island's tip), which is why its
-# range is partly observable too; on a straight route it is not (tests/test_sensing_bearings_only.py).
+# Measured (seed 1), TMA on vs the same mission with `tma.enabled: false` (keep-out on in both):
+#   heard at 0 s; on: tma:skipped 120 s, port TMA leg to 210 deg at 526 s (+329 m), keep-out
+#   at 562 s (range 500 m +- 74 m, disc 198 m), final plan with it at 726 s, first active
+#   detection 766 s. Off: first active detection 600 s, keep-out only at 672 s (266 m away).
+#   range error / range sigma [% of range]:   on              off
+#     t = 300 s                               55.5 / 38.1     55.5 / 38.1   (same bearings)
+#     t = 550 s                                7.9 / 27.9     22.9 / 35.5
+#     t = 600 s                                0.2 /  3.6     19.6 / 32.1
+#     t = 650 s                                1.4 /  1.9      0.9 /  9.1
+#   heard -> range within 20 % for good:  556 s vs 628 s
+#   arrival 1269 s vs 1191 s (+79 s); path 3269 m vs 3065 m (+204 m); largest distance from
+#   the route 402 m vs 304 m; minimum separation 314 m vs 186 m.
 
 mission: tma-crossing
 bathymetry: narragansett
@@ -39,13 +42,13 @@ vehicle:
   speed_knots: 5
   depth_ft: 20
 
-start: {east_m: 600, north_m: 600, heading_deg: 90}
+start: {east_m: 3400, north_m: 4200, heading_deg: 270}
 
 legs:
-  - {name: east, east_m: 4600, north_m: 600, heading_deg: 90}
+  - {name: west, east_m: 600, north_m: 4200, heading_deg: 270}
 
 contacts:
-  - {name: crosser, east_m: 3200, north_m: 3000, course_deg: 200, speed_knots: 3,
+  - {name: crosser, east_m: 1018, north_m: 4782, course_deg: 135, speed_knots: 2,
      radius_m: 40}
 
 sonar: {range_m: 400, fov_deg: 120, rate_hz: 1, inflate_m: 50}
@@ -66,8 +69,12 @@ tma:
   leg_duration_s: 200         # second leg's length
   max_legs_per_contact: 1
   min_contact_clearance_m: 500  # no TMA leg within 500 m of the estimate's track (+2 sigma)
+  keep_out: true
+  keep_out_radius_m: 50
+  keep_out_sigma: 2
+  keep_out_max_sigma_fraction: 0.15
 
 planner: {algorithm: dstar-lite, min_depth_m: 8, predicted_motion: true}
 
-time_limit_s: 3000
+time_limit_s: 2400
 seed: 1

@@ -12,6 +12,7 @@ import numpy as np
 
 from mtvsim.sensing.sonar import SonarScan
 from mtvsim.sim.onboard import Onboard
+from mtvsim.sim.tma import tma_predicted_cells
 
 __all__ = ["ScanResult", "update_belief"]
 
@@ -64,6 +65,10 @@ def update_belief(
         predicted = strategy.predicted_cells(
             t_s, np.array(pose_est[:2]), tracks, onboard.belief.shape
         )
+    # The passive picture's estimates (before the active sonar sees them) sweep cells too.
+    predicted = tma_predicted_cells(
+        onboard.tma, strategy.settings, t_s, pose_est[:2], predicted, onboard.belief.shape
+    )
     # The tracker's stale trail cells (BeliefMap.apply(forget_cells=...)) are not forgotten
     # early: measured on bench/contact_campaign.py (200 runs, seed 7) it made things worse,
     # 187 complete instead of 194; a trail cell stays blocked until the sonar sees it clear.

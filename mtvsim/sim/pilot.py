@@ -37,6 +37,7 @@ from mtvsim.sensing.navigator import NavEstimate
 from mtvsim.sim.legs import Leg
 from mtvsim.sim.onboard import Onboard
 from mtvsim.sim.perception import ScanResult
+from mtvsim.sim.tma import tma_contacts
 from mtvsim.vehicle import IX, Vehicle
 
 __all__ = ["Journal", "NoPath", "Pilot", "Steering"]
@@ -437,6 +438,7 @@ class Pilot:
         ob = self.onboard
         tma, g = ob.tma, ob.chart
         own = np.array(self.pose()[:2])
+        self._tma_events()
         if tma.finished(t, own, g.cell_m):
             self.journal.event(t, "tma:end", "TMA leg over; back to the route")
             if self.active_planner is not self.leg_planner and ob.strategy.mode == "normal":
@@ -450,11 +452,15 @@ class Pilot:
             t, own, course, float(self.command[1]), self.leg.point_en, g.cell_m,
             ob.belief.is_traversable, (g.nx, g.ny), estimates,
         )  # fmt: skip
-        while tma.skipped:  # both sides too close to the contact's estimate: say why, once
-            t_skip, _, why = tma.skipped.pop(0)
-            self.journal.event(t_skip, "tma:skipped", why)
+        self._tma_events()
         if leg is not None:
             self._fly_tma_leg(leg)
+
+    def _tma_events(self) -> None:
+        """Journal the TMA helper's events (skipped legs, the keep-out picture's changes)."""
+        events = self.onboard.tma.events
+        while events:
+            self.journal.event(*events.pop(0))
 
     def _fly_tma_leg(self, leg) -> None:
         ob = self.onboard
@@ -491,7 +497,10 @@ class Pilot:
         )
         env = MPCEnvironment(
             current_ned=current,
-            contacts=[(tr.predict(t), tr.velocity_en, tr.extent_m) for tr in ob.tracker.tracks],
+            contacts=[
+                (tr.predict(t), tr.velocity_en, tr.extent_m)
+                for tr in [*ob.tracker.tracks, *tma_contacts(ob.tma)]
+            ],
             traversable=ob.belief.traversable,
             cell_m=ob.chart.cell_m,
             speed_cmd_mps=self.command[1],

@@ -247,7 +247,7 @@ class _Loop:
         true_en = np.array(self._true_pose()[:2])
         own = np.array(self.pilot.pose()[:2])
         self.tma_log.bearings(tma.listen(self.t, true_en, own, self.world.sonar_truth))
-        est = tma.estimates(self.t, own)
+        est = tma.estimates(self.t, own, self.onboard.tracker.tracks)
         true_r = {
             c.name: float(np.hypot(*(c.position_en(self.t) - true_en))) for c in self.world.contacts
         }

@@ -202,6 +202,8 @@ def test_no_leg_comes_within_the_clearance_of_the_inflated_estimate(
         c = course + sign * pol.turn_rad
         sides[side] = _oracle_clearance(own, c, 2.5, pol.leg_duration_s, state, p, n=61)
     ok = {s for s, c in sides.items() if c >= min(clearance, now - 1.0) - 1e-6}
+    if clearance == 0.0:  # a clearance of 0 turns the rule off: both sides stay open
+        ok = {"port", "starboard"}
     if leg is None:
         assert not ok and len(rejected) == 2
     else:

@@ -7,6 +7,7 @@ search kernels are numba functions over flat arrays (state id ``(iy·nx + ix)·8
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 import types
@@ -14,6 +15,7 @@ import types
 import numpy as np
 
 from mtvsim.core.errors import InputError
+from mtvsim.core.units import mps_to_knots
 from mtvsim.planning.lattice import HeadingLattice
 from mtvsim.planning.plan import Plan
 
@@ -60,9 +62,14 @@ def _warm_up(K: types.SimpleNamespace) -> None:
     call of each kernel; doing it here keeps that out of :attr:`Plan.seconds`. Afterwards
     this takes microseconds.
     """
+    for cf in (HeadingLattice(np.ones((3, 3), bool), 1.0).move_factor, np.ones((3, 3, 8))):
+        _warm_up_with(K, cf)
+
+
+def _warm_up_with(K: types.SimpleNamespace, cf: np.ndarray) -> None:
+    """:func:`_warm_up` for one move-factor array type (distance: a read-only broadcast view;
+    time: a C-ordered array)."""
     mask = np.ones((3, 3), dtype=np.uint8)
-    cf = np.ones((3, 3))
-    cf.flags.writeable = False
     run = np.ones(8, dtype=np.int64)
     run.flags.writeable = False
     n, start, goal, inf = 72, 0, 32, np.inf
@@ -120,7 +127,7 @@ class LatticePlanner:
         self.backend = backend
         self._pending: list[tuple[int, int]] = []
         lat = self._lat
-        self._args = (lat.raw_mask, lat.cost_factor, lat.run, lat.nx, lat.ny)
+        self._args = (lat.raw_mask, lat.move_factor, lat.run, lat.nx, lat.ny)
 
     # ------------------------------------------------------------------ protocol
     @property
@@ -147,6 +154,14 @@ class LatticePlanner:
             How many cells actually changed.
         """
         changed = self._lat.set_cells(cells_blocked, cells_freed)
+        self._pending.extend(changed)
+        return len(changed)
+
+    def set_current(self, u_east, v_north) -> int:
+        """Freeze a new current into the time cost (:meth:`HeadingLattice.set_current`);
+        the cells whose move costs changed re-plan incrementally at the next :meth:`plan`,
+        like blocked cells. Returns how many cells changed."""
+        changed = self._lat.set_current(u_east, v_north)
         self._pending.extend(changed)
         return len(changed)
 
@@ -179,10 +194,12 @@ class LatticePlanner:
             )
         cost, ids, expanded = self._search(sid)
         if not math.isfinite(cost):
+            reason = self._current_reason(sid) if self._lat.cost == "time" else None
             return Plan(
                 expanded=expanded,
                 seconds=time.process_time() - t0,
-                reason=(
+                reason=reason
+                or (
                     f"no path: goal ({gx}, {gy}, {gk}) cannot be reached from start "
                     f"({sx}, {sy}, {sk}) on this lattice (every route is blocked or too "
                     "shallow, or the arrival heading cannot be met)"
@@ -200,11 +217,41 @@ class LatticePlanner:
         return Plan(
             states=st,
             waypoints=self._lat.waypoints(st),
-            cost=float(cost),
+            cost=float(cost) / self._lat.cost_speed if self._lat.cost == "time" else float(cost),
             expanded=int(expanded),
             seconds=time.process_time() - t0,
             algorithm=self.algorithm,
         )
+
+    def _current_reason(self, start_id: int) -> str | None:
+        """Why the time cost has no path where the distance cost has one: the first move of
+        the distance-optimal path the current makes illegal (it is at least as fast as the
+        vehicle there, module docstring of :mod:`~mtvsim.planning.lattice`); None if the
+        distance cost has no path either."""
+        dist = self._lat.distance_copy()
+        g = np.full(dist.n_states, np.inf)
+        closed = np.zeros(dist.n_states, dtype=np.uint8)
+        args = (dist.raw_mask, dist.move_factor, dist.run, dist.nx, dist.ny, dist.cell_m)
+        self._k.astar_search(*args, g, closed, start_id, self._goal_id)
+        if not closed[start_id]:
+            return None
+        ids, n = self._k.lat_extract_min_succ(*args, g, start_id, self._goal_id, dist.n_states)
+        st = dist.expand(ids[: max(n, 0)])
+        for (ax, ay, _), (bx, by, bk) in itertools.pairwise(st):
+            if math.isfinite(self._lat.move_cost(int(ax), int(ay), int(bk))):
+                continue
+            mf = self._lat.move_factor
+            ix, iy = (int(ax), int(ay)) if math.isinf(mf[ay, ax, bk]) else (int(bx), int(by))
+            ue, vn = self._lat.current_at(ix, iy)
+            e, nn = self._lat.cell_center(ix, iy)
+            toward = math.degrees(math.atan2(ue, vn)) % 360.0
+            kn = mps_to_knots(math.hypot(ue, vn))
+            return (
+                f"no path: the current at {e:.0f} m E, {nn:.0f} m N ({kn:.2f}"
+                f" kn toward {toward:.0f} deg) exceeds the vehicle's speed "
+                f"({mps_to_knots(self._lat.speed_mps):.2f} kn): it cannot make headway there"
+            )
+        return None
 
     # ------------------------------------------------------------------ subclass hook
     def _search(self, start_id: int) -> tuple[float, np.ndarray | None, int]:

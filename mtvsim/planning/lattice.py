@@ -12,12 +12,28 @@ States
 
 Moves
     A *move* from cell ``c`` in direction ``k′`` goes to ``c + d(k′)``. It is legal iff its
-    source and target cells are traversable and, for a diagonal move, both ``c + (dx, 0)``
-    and ``c + (0, dy)`` are traversable too. Its cost [m] is
-    ``cell_m · |d(k′)| · (cost_factor[a] + cost_factor[b]) / 2`` for source ``a`` and target
-    ``b``, with ``cost_factor >= 1`` per cell (for the shore penalty,
-    :func:`shore_cost_factor`, ``1 + shore_penalty · f(depth)``; exactly 1 when the penalty
-    is 0, so that the cost is the step length, 50 m or 70.71 m on a 50 m grid).
+    source and target cells are traversable, for a diagonal move both ``c + (dx, 0)`` and
+    ``c + (0, dy)`` are traversable too, and its cost is finite. Its cost is
+    ``cell_m · |d(k′)| · (F[a, k′] + F[b, k′]) / 2`` for source ``a`` and target ``b``: half
+    the move is flown in each cell. ``F`` is the *move factor* (:attr:`HeadingLattice.
+    move_factor`, ``F >= 1`` or inf), set by the planner's cost (``planner.cost``):
+
+    * ``distance`` (default): ``F[c, k′] = cost_factor[c]``, the per-cell cost factor
+      ``>= 1`` (for the shore penalty, :func:`shore_cost_factor`, ``1 + shore_penalty ·
+      f(depth)``; exactly 1 when the penalty is 0, so that the cost is the step length, 50 m
+      or 70.71 m on a 50 m grid). Costs are metres.
+    * ``time`` (:meth:`HeadingLattice.use_time_cost`): with water speed ``V`` [m/s], a bound
+      ``C`` on the current's speed [m/s] and the current ``c`` at the cell centre (frozen
+      when it was set, :meth:`HeadingLattice.set_current`),
+      ``F[c, k′] = cost_factor[c] · (V + C) / g(c, k′)``, where ``g`` is the ground speed
+      along the unit move direction ``u = d(k′)/|d(k′)|`` of a vehicle that crabs into the
+      current: ``g = c·u + sqrt(V² − (c × u)²)``; ``F = inf`` (the move is illegal in either
+      cell) where the root is imaginary (the cross current exceeds ``V``) or ``g <= 0`` (no
+      headway). ``F`` is floored at ``cost_factor``, a floor that is never active while
+      ``|c| <= C``. The kernels' costs are then *reference metres*, the time [s] the move
+      takes times ``V + C``; the planners report ``cost / (V + C)`` seconds
+      (:attr:`HeadingLattice.cost_speed`). With no current (``C = 0``) ``F = cost_factor``
+      exactly, so the time cost is the distance cost divided by ``V``.
 
 Transitions (the edges the planners search)
     From ``(c, k)`` there are three, one per new heading ``k′ ∈ {k−1, k, k+1} mod 8``:
@@ -50,8 +66,11 @@ and the straight one ``(c − d(k), k)`` has its own; the kernels exploit this.
 
 The heuristic is the octile distance between the two cells × cell size (heading ignored),
 scaled by ``1 − 1e-12`` so that floating-point rounding can never make it exceed a true cost.
-It is admissible and consistent because every transition costs at least ``cell·|d|`` per
-move and spans at least the octile distance between its end cells.
+It is admissible and consistent because ``F >= 1``, so every transition costs at least
+``cell·|d|`` per move and spans at least the octile distance between its end cells; with
+the time cost this is the distance over ``V + C`` in seconds, the fastest any move can be
+flown. A changed current changes ``F`` of the cells it touches; the planners pass those
+cells on as edge-cost changes, exactly like blocked or freed cells.
 """
 
 from __future__ import annotations
@@ -67,14 +86,17 @@ from numba import njit
 from mtvsim.core.errors import InputError
 
 __all__ = [
+    "COSTS",
     "DX",
     "DY",
     "HEADINGS",
     "STEP",
     "TURN_MODELS",
     "HeadingLattice",
+    "ground_speed",
     "hold_moves",
     "shore_cost_factor",
+    "time_move_factor",
     "turn_radius_m",
 ]
 
@@ -91,13 +113,17 @@ DY.flags.writeable = False
 STEP.flags.writeable = False
 
 _SQRT2 = math.sqrt(2.0)
+_MANY_CELLS = 256  # more changed cells than this: find the affected states by mask shifts
 _H_SCALE = 1.0 - 1e-12
 
 
 # ---------------------------------------------------------------------------- kernels
 @njit(cache=True)
 def lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp):
-    """Cost [m] of the move from cell ``(ix, iy)`` with new heading ``kp``; inf if illegal."""
+    """Cost of the move from cell ``(ix, iy)`` with new heading ``kp``; inf if illegal.
+
+    ``cf[iy, ix, k′]`` is the lattice's move factor (:attr:`HeadingLattice.move_factor`).
+    """
     if ix < 0 or ix >= nx or iy < 0 or iy >= ny:
         return np.inf
     dx = DX[kp]
@@ -111,7 +137,7 @@ def lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp):
     if dx != 0 and dy != 0:
         if mask[iy, jx] == 0 or mask[jy, ix] == 0:
             return np.inf
-    return cell * STEP[kp] * (0.5 * (cf[iy, ix] + cf[jy, jx]))
+    return cell * STEP[kp] * (0.5 * (cf[iy, ix, kp] + cf[jy, jx, kp]))
 
 
 @njit(cache=True)
@@ -348,6 +374,62 @@ def shore_cost_factor(
     return 1.0 + p * f
 
 
+COSTS = ("distance", "time")
+"""``planner.cost`` values; the first is the default."""
+
+
+def ground_speed(u_east, v_north, speed_mps: float) -> np.ndarray:
+    """Ground speed [m/s] along each lattice direction of a vehicle crabbing into a current.
+
+    ``g = c·u + sqrt(V² − (c × u)²)`` for the unit direction ``u = d(k)/|d(k)|``; NaN where
+    the root is imaginary (the cross current exceeds ``V``). A ``g <= 0`` means no headway.
+
+    Parameters
+    ----------
+    u_east, v_north : array_like, shape (ny, nx)
+        Current toward east and north [m/s], map frame.
+    speed_mps : float
+        Water speed ``V`` [m/s], ``> 0``.
+
+    Returns
+    -------
+    ndarray, shape (ny, nx, 8), float64.
+    """
+    ue = np.asarray(u_east, dtype=np.float64)[..., None]
+    vn = np.asarray(v_north, dtype=np.float64)[..., None]
+    ux = DX / STEP
+    uy = DY / STEP
+    along = ue * ux + vn * uy
+    cross = ue * uy - vn * ux
+    v = float(speed_mps)
+    with np.errstate(invalid="ignore"):
+        return along + np.sqrt(v * v - cross * cross)
+
+
+def time_move_factor(cost_factor, u_east, v_north, speed_mps, bound_mps) -> np.ndarray:
+    """The time cost's move factor ``F = cost_factor · (V + C) / g`` (module docstring).
+
+    Parameters
+    ----------
+    cost_factor : ndarray, shape (ny, nx)
+        Per-cell cost factor ``>= 1``.
+    u_east, v_north : array_like, shape (ny, nx)
+        Current at the cell centres [m/s].
+    speed_mps, bound_mps : float
+        Water speed ``V`` and the bound ``C`` on the current's speed [m/s].
+
+    Returns
+    -------
+    ndarray, shape (ny, nx, 8), C order: ``>= cost_factor``, inf where no headway.
+    """
+    g = ground_speed(u_east, v_north, speed_mps)
+    cf = np.asarray(cost_factor, dtype=np.float64)[..., None]
+    vref = float(speed_mps) + float(bound_mps)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.where(g > 0.0, cf * (vref / g), np.inf)
+    return np.ascontiguousarray(np.maximum(f, cf))
+
+
 def _cell_list(cells: Iterable, what: str, nx: int, ny: int) -> list[tuple[int, int]]:
     out = []
     for c in cells:
@@ -423,6 +505,10 @@ class HeadingLattice:
                 raise InputError("lattice.cost_factor: every value must be finite and >= 1")
         cf.flags.writeable = False
         self._cf = cf
+        # distance cost: F[c, k'] = cost_factor[c], a read-only view (no memory per direction)
+        self._mf = np.broadcast_to(cf[:, :, None], (ny, nx, HEADINGS))
+        self._speed = 0.0  # time cost: water speed V [m/s] (0 = distance cost)
+        self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
         self._cell = cell
         self._radius = float(turn_radius_m)
         self._run = hold_moves(self._radius, cell)
@@ -470,6 +556,11 @@ class HeadingLattice:
         new = object.__new__(HeadingLattice)
         new._mask = self._mask.copy()
         new._cf = self._cf
+        new._mf = self._mf if self._speed == 0.0 else self._mf.copy()
+        new._speed = self._speed
+        new._bound = self._bound
+        if self._speed != 0.0:
+            new._current = self._current
         new._cell = self._cell
         new._radius = self._radius
         new._run = self._run
@@ -505,6 +596,90 @@ class HeadingLattice:
     def cost_factor(self) -> np.ndarray:
         """Per-cell cost factor ``[ny, nx]`` (read-only, ``>= 1``)."""
         return self._cf
+
+    @property
+    def move_factor(self) -> np.ndarray:
+        """``F[iy, ix, k′]``: the kernels' move factor (module docstring), ``[ny, nx, 8]``
+        (do not modify; :meth:`set_current` changes it)."""
+        return self._mf
+
+    @property
+    def cost(self) -> str:
+        """``"distance"`` or ``"time"`` (:meth:`use_time_cost`)."""
+        return "distance" if self._speed == 0.0 else "time"
+
+    @property
+    def cost_speed(self) -> float:
+        """``V + C`` [m/s] with the time cost (kernel cost / this = seconds); 1 with the
+        distance cost (kernel cost = metres)."""
+        return 1.0 if self._speed == 0.0 else self._speed + self._bound
+
+    @property
+    def speed_mps(self) -> float:
+        """Water speed ``V`` [m/s] of the time cost (0 with the distance cost)."""
+        return self._speed
+
+    @property
+    def current_bound_mps(self) -> float:
+        """Bound ``C`` on the current's speed [m/s] of the time cost (0 with distance)."""
+        return self._bound
+
+    def use_time_cost(self, speed_mps: float, current_bound_mps: float) -> None:
+        """Switch to the time cost (module docstring), with no current until
+        :meth:`set_current`. Call before a planner copies the lattice.
+
+        Parameters
+        ----------
+        speed_mps : float
+            The vehicle's water speed ``V`` [m/s], ``> 0``.
+        current_bound_mps : float
+            ``C >= 0`` [m/s]: no current set later may be faster (the heuristic divides the
+            distance by ``V + C``).
+        """
+        v, c = float(speed_mps), float(current_bound_mps)
+        if not (math.isfinite(v) and v > 0.0):
+            raise InputError(f"planner.cost: time needs a water speed > 0 m/s, not {speed_mps!r}")
+        if not (math.isfinite(c) and c >= 0.0):
+            raise InputError(f"planner.cost: current bound {current_bound_mps!r} must be >= 0 m/s")
+        self._speed, self._bound = v, c
+        zero = np.zeros((self.ny, self.nx))
+        self._current = (zero, zero)
+        self._mf = time_move_factor(self._cf, zero, zero, v, c)
+
+    def set_current(self, u_east, v_north) -> list[tuple[int, int]]:
+        """Freeze the current ``(u_east, v_north)`` [m/s] at the cell centres (arrays
+        ``[ny, nx]``) into the time cost's move factor; returns the cells whose factor changed
+        (to pass to the planners as edge-cost changes, :meth:`LatticePlanner.set_current`).
+        Speeds above the bound ``C`` count as ``C`` in the factor's floor (module docstring).
+        """
+        if self._speed == 0.0:
+            raise InputError("planner.cost: set_current needs the time cost (use_time_cost)")
+        ue = np.asarray(u_east, dtype=np.float64)
+        vn = np.asarray(v_north, dtype=np.float64)
+        if ue.shape != (self.ny, self.nx) or vn.shape != ue.shape:
+            raise InputError(
+                f"current: shape {ue.shape}/{vn.shape} does not match the map {(self.ny, self.nx)}"
+            )
+        if not (np.isfinite(ue).all() and np.isfinite(vn).all()):
+            raise InputError("current: the current at the cell centres must be finite")
+        new = time_move_factor(self._cf, ue, vn, self._speed, self._bound)
+        self._current = (ue.copy(), vn.copy())
+        changed = (new != self._mf).any(axis=2)
+        self._mf[...] = new
+        iy, ix = np.nonzero(changed)
+        return list(zip(ix.tolist(), iy.tolist(), strict=True))
+
+    def current_at(self, ix: int, iy: int) -> tuple[float, float]:
+        """The frozen current ``(u_east, v_north)`` [m/s] at a cell (time cost only)."""
+        ue, vn = self._current
+        return float(ue[iy, ix]), float(vn[iy, ix])
+
+    def distance_copy(self) -> HeadingLattice:
+        """A copy with the distance cost (same mask, cost factor and turn model)."""
+        new = self.copy()
+        new._mf = np.broadcast_to(self._cf[:, :, None], self._mf.shape)
+        new._speed = new._bound = 0.0
+        return new
 
     @property
     def turn_radius_m(self) -> float:
@@ -578,14 +753,14 @@ class HeadingLattice:
         """Cost [m] of the move from cell ``(ix, iy)`` in direction ``k_new``; inf if illegal."""
         return float(
             lat_move_cost.py_func(
-                self._mask, self._cf, self.nx, self.ny, self._cell, int(ix), int(iy), int(k_new)
+                self._mask, self._mf, self.nx, self.ny, self._cell, int(ix), int(iy), int(k_new)
             )
         )
 
     def run_cost(self, ix: int, iy: int, k_new: int, n: int) -> float:
         """Cost [m] of ``n`` moves from cell ``(ix, iy)`` in direction ``k_new``; inf if any
         is illegal."""
-        args = (self._mask, self._cf, self.nx, self.ny, self._cell)
+        args = (self._mask, self._mf, self.nx, self.ny, self._cell)
         return float(lat_run_cost.py_func(*args, int(ix), int(iy), int(k_new), int(n)))
 
     def steps(self, k: int, k_new: int) -> int:
@@ -635,10 +810,29 @@ class HeadingLattice:
 
     def affected_states_of(self, cells: Iterable[tuple[int, int]]) -> np.ndarray:
         """Sorted unique flat ids affected by changing any of ``cells``."""
+        cells = list(cells)
+        if len(cells) > _MANY_CELLS:
+            changed = np.zeros((self.ny, self.nx), dtype=bool)
+            for ix, iy in cells:
+                changed[iy, ix] = True
+            return self._affected_by_mask(changed)
         parts = [self.affected_states(ix, iy) for ix, iy in cells]
         if not parts:
             return np.empty(0, dtype=np.int64)
         return np.unique(np.concatenate(parts))
+
+    def _affected_by_mask(self, changed: np.ndarray) -> np.ndarray:
+        """:meth:`affected_states_of` for a ``[ny, nx]`` mask of changed cells, by shifting
+        the mask once per offset row (the same set; for a current that changes everywhere)."""
+        ny, nx = self.ny, self.nx
+        out = np.zeros((ny, nx, HEADINGS), dtype=bool)
+        for ox, oy, k in _affected_offsets(tuple(int(v) for v in self._run)):
+            # the state at cell (x, y) is affected by a changed cell (x − ox, y − oy)
+            ys, yd = slice(max(0, -oy), ny - max(0, oy)), slice(max(0, oy), ny + min(0, oy))
+            xs, xd = slice(max(0, -ox), nx - max(0, ox)), slice(max(0, ox), nx + min(0, ox))
+            if ys.start < ys.stop and xs.start < xs.stop:
+                out[yd, xd, k] |= changed[ys, xs]
+        return np.flatnonzero(out).astype(np.int64)
 
     def set_cells(
         self, cells_blocked: Iterable = (), cells_freed: Iterable = ()

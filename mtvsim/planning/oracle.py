@@ -1,8 +1,9 @@
 """The lattice as an explicit scipy CSR graph: the Dijkstra oracle for tests and benches.
 
 Builds every legal move of a :class:`~mtvsim.planning.lattice.HeadingLattice` with the same
-cost expression as the search kernels (``cell·|d|·(0.5·(cf[a] + cf[b]))``, so the costs are
-bit-identical) and runs :func:`scipy.sparse.csgraph.dijkstra`. Memory is what the incremental
+cost expression as the search kernels (``cell·|d|·(0.5·(F[a, k′] + F[b, k′]))`` with the
+lattice's move factor ``F``, so the costs are bit-identical, for the distance and the time
+cost alike) and runs :func:`scipy.sparse.csgraph.dijkstra`. Memory is what the incremental
 planners avoid: about 3 edges per state, 12 bytes each, plus the construction arrays.
 """
 
@@ -24,14 +25,15 @@ __all__ = [
 
 
 def move_cost_table(lat: HeadingLattice) -> np.ndarray:
-    """``W[iy, ix, k′]``: cost [m] of the move from cell (ix, iy) in direction k′ (inf: illegal)."""
+    """``W[iy, ix, k′]``: kernel cost of the move from cell (ix, iy) in direction k′ (inf:
+    illegal) — metres with the distance cost, reference metres with the time cost
+    (:attr:`HeadingLattice.cost_speed`)."""
     m = lat.raw_mask.astype(bool)
-    cf = lat.cost_factor
+    mf = lat.move_factor
     ny, nx = m.shape
     pad = np.zeros((ny + 2, nx + 2), dtype=bool)
     pad[1:-1, 1:-1] = m
-    padcf = np.ones((ny + 2, nx + 2))
-    padcf[1:-1, 1:-1] = cf
+    padf = np.ones((ny + 2, nx + 2))
     w = np.full((ny, nx, HEADINGS), np.inf)
     for kp in range(HEADINGS):
         dx, dy = int(DX[kp]), int(DY[kp])
@@ -42,8 +44,9 @@ def move_cost_table(lat: HeadingLattice) -> np.ndarray:
         ok = m & sh(pad, dx, dy)
         if dx and dy:
             ok &= sh(pad, dx, 0) & sh(pad, 0, dy)
-        cost = lat.cell_m * STEP[kp] * (0.5 * (cf + sh(padcf, dx, dy)))
-        w[:, :, kp] = np.where(ok, cost, np.inf)
+        padf[1:-1, 1:-1] = mf[:, :, kp]
+        cost = lat.cell_m * STEP[kp] * (0.5 * (mf[:, :, kp] + sh(padf, dx, dy)))
+        w[:, :, kp] = np.where(ok & np.isfinite(cost), cost, np.inf)
     return w
 
 

@@ -761,6 +761,11 @@ class PlannerSettings(_Model):
     min_turn_radius_m: float | None = None
     """Minimum turn radius the plans allow [m]; default null = each leg's speed over the
     autopilot's yaw-rate limit (``V / r_max``)."""
+    cost: Literal["distance", "time"] = "distance"
+    """What a plan minimises: ``distance`` (default, path length [m], times the shore
+    penalty) or ``time`` [s]: each lattice move at the ground speed the vehicle makes along it
+    in the current at its cells (frozen at planning time, refreshed by the periodic re-plan;
+    a move with no headway against the current is not legal; :mod:`mtvsim.planning.lattice`)."""
 
     @property
     def period_s(self) -> float:

@@ -94,6 +94,7 @@ __all__ = [
     "TURN_MODELS",
     "HeadingLattice",
     "ground_speed",
+    "ground_turn_radii",
     "hold_moves",
     "shore_cost_factor",
     "time_move_factor",
@@ -430,6 +431,45 @@ def time_move_factor(cost_factor, u_east, v_north, speed_mps, bound_mps) -> np.n
     return np.ascontiguousarray(np.maximum(f, cf))
 
 
+def ground_turn_radii(
+    turn_radius_m: float, speed_mps: float, current_en=None, bound_mps: float = 0.0
+) -> np.ndarray:
+    """Turn radius over the ground [m] of each lattice direction, for the time cost's runs.
+
+    A vehicle turning at yaw rate ``r = V / R`` in a current ``c`` flies a circle of radius
+    ``R`` in the water, but over the ground its track bends with curvature
+    ``κ = r·(V² + g·(c·u) − |c|²) / g³`` where its track points along ``u`` at ground speed
+    ``g`` (:func:`ground_speed`); ``R_g = 1 / κ`` is ``R·(1 + c/V)²`` going with the current
+    and ``R·(1 − c/V)²`` against it. For a uniform ``current_en`` the radius is found per
+    direction; otherwise, for a bound ``C`` on the current, ``R·(1 + C/V)²`` in every
+    direction. Directions without headway keep ``R`` (no move is legal there anyway).
+
+    Parameters
+    ----------
+    turn_radius_m : float
+        Turn radius in the water ``R = V / r`` [m].
+    speed_mps : float
+        Water speed ``V`` [m/s].
+    current_en : (float, float) or None
+        A uniform current ``(u_east, v_north)`` [m/s].
+    bound_mps : float
+        Bound ``C`` on the current's speed [m/s] (used when ``current_en`` is None).
+
+    Returns
+    -------
+    ndarray[8] float64.
+    """
+    r_m, v = float(turn_radius_m), float(speed_mps)
+    if current_en is None:
+        return np.full(HEADINGS, r_m * (1.0 + float(bound_mps) / v) ** 2)
+    ue, vn = (float(x) for x in current_en)
+    g = ground_speed(np.array([[ue]]), np.array([[vn]]), v)[0, 0]
+    along = ue * DX / STEP + vn * DY / STEP
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rg = r_m * g**3 / (v * (v * v + g * along - (ue * ue + vn * vn)))
+    return np.where(np.isfinite(rg) & (g > 0.0) & (rg > 0.0), rg, r_m)
+
+
 def _cell_list(cells: Iterable, what: str, nx: int, ny: int) -> list[tuple[int, int]]:
     out = []
     for c in cells:
@@ -512,6 +552,7 @@ class HeadingLattice:
         self._cell = cell
         self._radius = float(turn_radius_m)
         self._run = hold_moves(self._radius, cell)
+        self._radii = np.full(HEADINGS, self._radius)  # per heading; the time cost's differ
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -563,6 +604,7 @@ class HeadingLattice:
             new._current = self._current
         new._cell = self._cell
         new._radius = self._radius
+        new._radii = self._radii
         new._run = self._run
         return new
 
@@ -624,9 +666,14 @@ class HeadingLattice:
         """Bound ``C`` on the current's speed [m/s] of the time cost (0 with distance)."""
         return self._bound
 
-    def use_time_cost(self, speed_mps: float, current_bound_mps: float) -> None:
+    def use_time_cost(self, speed_mps: float, current_bound_mps: float, uniform_en=None) -> None:
         """Switch to the time cost (module docstring), with no current until
         :meth:`set_current`. Call before a planner copies the lattice.
+
+        With a turn radius, the runs are made for the turn radius over the ground
+        (:func:`ground_turn_radii`): ``run[k′]`` from the largest radius of the directions
+        ``k′ − 1 .. k′ + 1`` a turn onto ``k′`` and the next one away from it sweep, so that
+        the vehicle can fly the path's corners with the current as well as against it.
 
         Parameters
         ----------
@@ -635,6 +682,9 @@ class HeadingLattice:
         current_bound_mps : float
             ``C >= 0`` [m/s]: no current set later may be faster (the heuristic divides the
             distance by ``V + C``).
+        uniform_en : (float, float) or None
+            The current ``(u_east, v_north)`` [m/s] when it is uniform and steady (the runs
+            then follow it per direction; otherwise they are made for ``C`` every way).
         """
         v, c = float(speed_mps), float(current_bound_mps)
         if not (math.isfinite(v) and v > 0.0):
@@ -642,6 +692,13 @@ class HeadingLattice:
         if not (math.isfinite(c) and c >= 0.0):
             raise InputError(f"planner.cost: current bound {current_bound_mps!r} must be >= 0 m/s")
         self._speed, self._bound = v, c
+        if self._radius > 0.0:
+            rg = ground_turn_radii(self._radius, v, uniform_en, c)
+            self._radii = np.maximum(np.maximum(rg, np.roll(rg, 1)), np.roll(rg, -1))
+            need = _FILLET * self._radii / (self._cell * STEP)
+            run = np.maximum(1, np.ceil(need - 1e-9)).astype(np.int64)
+            run.flags.writeable = False
+            self._run = run
         zero = np.zeros((self.ny, self.nx))
         self._current = (zero, zero)
         self._mf = time_move_factor(self._cf, zero, zero, v, c)
@@ -699,7 +756,7 @@ class HeadingLattice:
         The planners start wherever they are asked to; a caller planning from a vehicle
         whose recent track is unknown starts them this many cells ahead (see the runner).
         """
-        need = 0.5 * _FILLET * self._radius / (self._cell * STEP)
+        need = 0.5 * _FILLET * self._radii / (self._cell * STEP)
         return np.maximum(0, np.ceil(need - 1e-9)).astype(np.int64)
 
     @property

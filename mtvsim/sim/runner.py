@@ -220,6 +220,7 @@ class _MissionRun:
         if decision is not None:
             self._decide(decision)
         if "planner" in due and self.step > 0:
+            self._refresh_current()
             self._replan("periodic")
         if "mpc" in due:
             self._guidance_and_mpc()
@@ -247,7 +248,9 @@ class _MissionRun:
     # -- legs and plans -----------------------------------------------------------------------
     def _start_leg(self) -> None:
         leg = self.leg
-        self.leg_planner = make_planner(self.s.algorithm, self.s.lattice(leg), leg.goal_state)
+        self.leg_planner = make_planner(
+            self.s.algorithm, self.s.lattice(leg, self.t), leg.goal_state
+        )
         self.judge = ArrivalJudge(leg)
         self.active_planner = self.leg_planner
         self.s.strategy.reset()
@@ -386,6 +389,18 @@ class _MissionRun:
         self._update_planners(blocked, freed)
         return self._make_plan(kind)
 
+    def _refresh_current(self) -> None:
+        """``planner.cost: time``: freeze the current of now into the leg's and the active
+        planner's costs (passed on as edge-cost changes, like blocked cells)."""
+        if self.s.cell_currents is None:
+            return
+        ue, vn = self.s.cell_currents.at(self.t)
+        for p in {
+            id(self.leg_planner): self.leg_planner,
+            id(self.active_planner): self.active_planner,
+        }.values():
+            p.set_current(ue, vn)
+
     def _update_planners(self, blocked, freed) -> None:
         """Pass belief changes to the leg's planner and, if another, the alternate's."""
         planners = [self.leg_planner]
@@ -411,7 +426,7 @@ class _MissionRun:
         before = None if self.plan is None else self.plan.cost
         if d.kind == "alternate":
             self.active_planner = make_planner(
-                self.s.algorithm, self.s.lattice(self.leg), d.goal_state
+                self.s.algorithm, self.s.lattice(self.leg, self.t), d.goal_state
             )
         elif d.kind == "final":
             self.active_planner = self.leg_planner
@@ -511,7 +526,9 @@ class _MissionRun:
             self.rec.event(t_skip, "tma:skipped", why)
         if leg is None:
             return
-        self.active_planner = make_planner(self.s.algorithm, self.s.lattice(), leg.goal_state)
+        self.active_planner = make_planner(
+            self.s.algorithm, self.s.lattice(None, self.t), leg.goal_state
+        )
         detail = (
             f"contact {leg.contact}: {leg.side} to {np.degrees(leg.course_rad):.0f} deg for "
             f"{leg.duration_s:g} s, +{leg.added_m:.0f} m"

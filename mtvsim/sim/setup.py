@@ -18,6 +18,7 @@ from mtvsim.core.units import mps_to_knots
 from mtvsim.io.mission import VEHICLE_MODELS, check_against_map, resolve_geographic
 from mtvsim.io.yamlfile import YamlError, check_yaml_file
 from mtvsim.planning import HeadingLattice, shore_cost_factor
+from mtvsim.planning.current_cost import CellCurrents
 from mtvsim.planning.lattice import turn_radius_m
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
@@ -122,14 +123,28 @@ class Stack:
     """A non-uniform :class:`~mtvsim.world.current.CurrentField` (``current.model: tidal`` or
     ``gridded``), evaluated at the vehicle every base step; None for a uniform current
     (``current_ned``)."""
+    cell_currents: CellCurrents | None = None
+    """``planner.cost: time``: the current at the cell centres the planners freeze (None:
+    ``planner.cost: distance``)."""
+    current_bound_mps: float = 0.0
+    """``planner.cost: time``: the largest current speed at the cell centres over the run
+    [m/s] (the heuristic's ``C``)."""
 
-    def lattice(self, leg: Leg | None = None) -> HeadingLattice:
+    def lattice(self, leg: Leg | None = None, t_s: float = 0.0) -> HeadingLattice:
         """A lattice over the current belief (for a new leg's or an alternate planner), built
-        for the leg's turn radius (``Leg.turn_radius_m``; none given = the paper's lattice)."""
+        for the leg's turn radius (``Leg.turn_radius_m``; none given = the paper's lattice);
+        with ``planner.cost: time`` for the leg's speed (none given: the first leg's) and the
+        current at ``t_s`` [s]."""
         radius = 0.0 if leg is None else leg.turn_radius_m
-        return HeadingLattice(
+        lat = HeadingLattice(
             self.belief.traversable, self.grid.cell_m, self.cost_factor, turn_radius_m=radius
         )
+        if self.cell_currents is not None:
+            speed = (self.legs[0] if leg is None else leg).speed_mps
+            uniform = None if self.current_field is not None else self.current_ned[1::-1]
+            lat.use_time_cost(speed, self.current_bound_mps, uniform)
+            lat.set_current(*self.cell_currents.at(t_s))
+        return lat
 
 
 # The components' names for the mission's keys, so that their messages name the file's.
@@ -347,6 +362,11 @@ def _build_stack(mission, seed: int) -> Stack:
     )
     mpc_cfg = mpc_settings(mission, vehicle)
     predictor = make_predictor(mission.mpc.prediction, vehicle, mpc_cfg.dt_s, mpc_cfg.n_samples)
+    cells = None
+    if p.cost == "time":
+        cells = CellCurrents(
+            field, grid.nx, grid.ny, grid.cell_m, uniform_en=(current[1], current[0])
+        )
     cm = mission.mpc.current_model
     mpc_current = {"measured": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned
@@ -393,6 +413,8 @@ def _build_stack(mission, seed: int) -> Stack:
         start_en_heading=(start.east_m, start.north_m, start.heading_rad),
         tma=build_tma(mission, seed),
         current_field=field,
+        cell_currents=cells,
+        current_bound_mps=0.0 if cells is None else cells.speed_bound(mission.time_limit_s),
     )
 
 

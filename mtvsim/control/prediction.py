@@ -18,6 +18,18 @@ is at ``k·dt``.
     The real 6-DOF vehicle + autopilot closed loop at the base step, through
     :meth:`mtvsim.vehicle.Vehicle.simulate_outputs` (the same numbers as
     ``simulate_batch``, one compiled call, east/north/yaw kept only), as the paper did.
+
+Current along the path (``mpc.current_model: field``)
+    With :meth:`PlanarPredictor.use_field` / :meth:`FullPredictor.use_field` a predictor
+    knows the current field ``field(t, east, north) -> (u_east, v_north)`` [m/s] and the
+    time ``t0`` [s] of the prediction's start. The rollouts are first made in the current
+    ``current_ned`` given to ``predict`` (the one at the vehicle), then the field is read
+    along the *first* rollout's path (the MPC's nominal one) at each sample's position and
+    time, ``t0 + k·dt``, and the prediction is made again in that current: ``planar`` adds it
+    to the ground velocity sample by sample (so every rollout sees the same current sequence
+    and the model stays affine in ``u``); ``full`` takes one current vector for its whole
+    horizon (:meth:`~mtvsim.vehicle.Vehicle.simulate_outputs`), so it flies in the mean of
+    the field along that path. Without a field both are exactly as above.
 """
 
 from __future__ import annotations
@@ -196,7 +208,31 @@ def _water_velocity_body(x0: np.ndarray, ix, current_ned: np.ndarray) -> tuple[f
     return ur, vr
 
 
-class PlanarPredictor:
+def _path_current(field, t0_s: float, dt_s: float, en: np.ndarray) -> np.ndarray:
+    """The field ``(u_east, v_north)`` [m/s] along one predicted path ``en[n, 2]`` at
+    ``t0 + k·dt``, ``k = 1…n`` (the current at each output sample): ``[n, 2]``."""
+    n = en.shape[0]
+    out = np.empty((n, 2))
+    for k in range(n):
+        ue, vn = field(t0_s + (k + 1) * dt_s, float(en[k, 0]), float(en[k, 1]))
+        out[k] = (float(ue), float(vn))
+    return out
+
+
+class _FieldUser:
+    """The ``use_field`` part the two predictors share."""
+
+    _field = None
+    _t0_s = 0.0
+
+    def use_field(self, field, t0_s: float = 0.0) -> None:
+        """Predict in ``field`` along the path (module docstring) from time ``t0_s`` [s];
+        ``None`` = the single current given to ``predict``."""
+        self._field = field
+        self._t0_s = float(t0_s)
+
+
+class PlanarPredictor(_FieldUser):
     """Reduced nonlinear model: linear closed-loop yaw response + nonlinear kinematics.
 
     All rollouts and samples are computed at once: the yaw states are one matrix product with
@@ -286,11 +322,21 @@ class PlanarPredictor:
         half = 0.5 * self.dt_s
         east = float(x0[ix.east]) + np.cumsum(half * (ve[:, :-1] + ve[:, 1:]), axis=1)
         north = float(x0[ix.north]) + np.cumsum(half * (vn[:, :-1] + vn[:, 1:]), axis=1)
-        return Prediction(en=np.stack([east, north], axis=-1), heading=psi)
+        en = np.stack([east, north], axis=-1)
+        if self._field is not None:
+            # the field along the nominal path, sample by sample, replaces the current
+            # at the vehicle in samples 1..n (sample 0 is the vehicle's own)
+            along = _path_current(self._field, self._t0_s, self.dt_s, en[0])
+            ve[:, 1:] += along[None, :, 0] - cur[1]
+            vn[:, 1:] += along[None, :, 1] - cur[0]
+            east = float(x0[ix.east]) + np.cumsum(half * (ve[:, :-1] + ve[:, 1:]), axis=1)
+            north = float(x0[ix.north]) + np.cumsum(half * (vn[:, :-1] + vn[:, 1:]), axis=1)
+            en = np.stack([east, north], axis=-1)
+        return Prediction(en=en, heading=psi)
 
 
 # ---------------------------------------------------------------------------- full model
-class FullPredictor:
+class FullPredictor(_FieldUser):
     """The 6-DOF vehicle + autopilot, rolled out with ``Vehicle.simulate_outputs``.
 
     Inputs at the 2 Hz samples are held over the base steps they cover (base step
@@ -344,17 +390,18 @@ class FullPredictor:
         speed = float(x0[ix.u]) if speed_cmd_mps is None else float(speed_cmd_mps)
         depth = float(x0[ix.down]) if depth_cmd_m is None else float(depth_cmd_m)
         keys = ("east", "north", "yaw")
+        sim = (np.asarray(x0, dtype=float), u, k_of_step, speed, depth)
+        cols = tuple(getattr(ix, key) for key in keys)
         # xb[:, j] holds (east, north, yaw) after j + 1 base steps, at time (j + 1)·base_dt.
-        xb = self.vehicle.simulate_outputs(
-            np.asarray(x0, dtype=float),
-            u,
-            k_of_step,
-            speed,
-            depth,
-            cur,
-            self.base_dt_s,
-            tuple(getattr(ix, key) for key in keys),
-        )
+        xb = self.vehicle.simulate_outputs(*sim, cur, self.base_dt_s, cols)
+        if self._field is not None:
+            # one current for every rollout: the mean of the field along the nominal path
+            step = max(1, round(self.dt_s / self.base_dt_s))
+            path = xb[0, step - 1 :: step]
+            along = _path_current(self._field, self._t0_s, step * self.base_dt_s, path)
+            mean = along.mean(axis=0)
+            cur = np.array([mean[1], mean[0], cur[2]])
+            xb = self.vehicle.simulate_outputs(*sim, cur, self.base_dt_s, cols)
         t_out = self.dt_s * np.arange(1, n + 1)
         pos = t_out / self.base_dt_s - 1.0  # fractional index into xb
         j0 = np.clip(np.floor(pos).astype(int), 0, n_steps - 1)

@@ -812,9 +812,11 @@ class MPCSettings(_Model):
     the controller's value (``terminal_heading_weight``)."""
     max_yaw_rate_deg_s: float | None = None
     """Yaw-rate command limit [deg/s]; default null = the vehicle's limit."""
-    current_model: Literal["measured", "none", "given"] = "measured"
-    """Current used in prediction: ``measured`` (default, the true current, as the paper),
-    ``none``, or ``given`` (then ``current_given`` is required)."""
+    current_model: Literal["measured", "none", "given", "field"] = "measured"
+    """Current used in prediction: ``measured`` (default, the true current at the vehicle,
+    held over the horizon, as the paper), ``none``, ``given`` (then ``current_given`` is
+    required), or ``field``: the mission's current field along the predicted path and time
+    (:mod:`mtvsim.control.prediction`; with a uniform current the same as ``measured``)."""
     current_given: CurrentSettings | None = None
     """``{speed_knots, toward_deg}`` assumed when ``current_model: given``; default null."""
     contact_margin_m: float | None = None

@@ -556,6 +556,9 @@ class _MissionRun:
         field = self.s.current_field
         if field is not None and self.est is None and self.s.current_model == "measured":
             current = self._current_at_vehicle(self.t, self.x)  # the true current, here
+        if self.s.current_model == "field":  # the field along the predicted path
+            current = self._current_at_vehicle(self.t, self.x)
+            self.s.mpc.predictor.use_field(field, self.t)
         traj = self.guidance.update(pos)
         # The reference moves at the ground speed the vehicle makes along it in the current the
         # MPC assumes; at the water speed it would run away from (or lag) the vehicle.

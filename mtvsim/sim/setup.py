@@ -368,7 +368,7 @@ def _build_stack(mission, seed: int) -> Stack:
             field, grid.nx, grid.ny, grid.cell_m, uniform_en=(current[1], current[0])
         )
     cm = mission.mpc.current_model
-    mpc_current = {"measured": current, "none": np.zeros(3)}.get(
+    mpc_current = {"measured": current, "field": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned
     )
     return Stack(

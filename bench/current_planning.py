@@ -1,0 +1,143 @@
+"""Closed loop, side by side: ``planner.cost: distance`` against ``planner.cost: time``.
+
+Cases, each flown with both costs in this one run (same seed, same everything else):
+
+* ``bay-flood`` / ``bay-ebb``: ``missions/bay_east_passage.yaml`` on the real bay with the
+  tidal field (NOAA's CATS pattern scaled by the Quonset Point prediction), started 40 min
+  before the peak flood / peak ebb nearest 2026-06-01 18:00 UTC (found here from the
+  harmonic prediction, so the mission flies through the peak).
+* ``jet``: a synthetic strong-flow case on the bundled ``narragansett`` map: a gridded NetCDF
+  current (written here) flowing south at 1 m/s (1.9 kn) everywhere except a northward jet of
+  up to +1 m/s along x = 600 m, 1.0 / 0.8 / 1.0 times that at 0 / 1 / 2 h (so the periodic
+  re-plan has a changing field to refresh); the leg runs north up the West Passage.
+
+Table: arrival time of each leg [s], status, the least water under the keel [m] and planner
+CPU [s]. The time-cost plan should arrive sooner wherever the flow is not uniform, and no
+run may ground. Wall times are not compared (the machine is shared).
+
+Run: ``python bench/current_planning.py [--only CASE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from mtvsim.io.mission import parse_mission
+from mtvsim.sim.runner import run_mission
+from mtvsim.world.tide import quonset_point
+
+ROOT = Path(__file__).resolve().parents[1]
+LEAD_S = 2400.0  # start this long before the peak (the bay mission takes about 80 min)
+
+JET = """\
+mission: jet
+bathymetry: narragansett
+vehicle: {model: mtv, speed_knots: 5, depth_ft: 20}
+start: {east_m: 1200, north_m: 300, heading_deg: 0}
+legs:
+  - {name: north, east_m: 1200, north_m: 4500, heading_deg: 0}
+planner: {min_depth_m: 8}
+time_limit_s: 5000
+seed: 1
+"""
+
+
+def peak_utc(kind: str, around: datetime) -> datetime:
+    """Time of the strongest flood (``kind = "flood"``) or ebb within 13 h of ``around``
+    (the Quonset Point prediction, 1 min steps)."""
+    pred = quonset_point().predict(around)
+    t = np.arange(-13 * 3600.0, 13 * 3600.0, 60.0)
+    a = np.asarray(pred.along_flood_knots(t))
+    i = int(np.argmax(a) if kind == "flood" else np.argmin(a))
+    return around + timedelta(seconds=float(t[i]))
+
+
+def write_jet_current(path: Path) -> None:
+    """The jet's gridded current on (time, y, x) map metres (covers the 5 km map)."""
+    import xarray as xr
+
+    x = np.linspace(-100.0, 5100.0, 105)
+    y = np.linspace(-100.0, 5100.0, 105)
+    v_x = -1.0 + 2.0 * np.exp(-(((x - 600.0) / 250.0) ** 2))
+    scale = np.array([1.0, 0.8, 1.0])
+    v = scale[:, None, None] * np.broadcast_to(v_x, (len(y), len(x)))[None]
+    u = np.zeros_like(v)
+    time = np.datetime64("2026-06-01T00:00:00") + np.array([0, 3600, 7200], "timedelta64[s]")
+    ds = xr.Dataset(
+        {"u": (("time", "y", "x"), u), "v": (("time", "y", "x"), v)},
+        coords={"time": time, "x": x, "y": y},
+    )
+    ds.to_netcdf(path, engine="h5netcdf")
+
+
+def cases(tmp: Path) -> dict[str, dict]:
+    bay = yaml.safe_load((ROOT / "missions/bay_east_passage.yaml").read_text())
+    around = datetime(2026, 6, 1, 18, 0, tzinfo=UTC)
+    out = {}
+    for kind in ("flood", "ebb"):
+        start = peak_utc(kind, around) - timedelta(seconds=LEAD_S)
+        m = dict(bay, mission=f"bay-{kind}")
+        m["current"] = {"model": "tidal", "start_utc": start.strftime("%Y-%m-%dT%H:%M:%SZ")}
+        out[f"bay-{kind}"] = m
+    nc = tmp / "jet.nc"
+    write_jet_current(nc)
+    jet = yaml.safe_load(JET)
+    jet["current"] = {"model": "gridded", "file": str(nc), "start_utc": "2026-06-01T00:00:00Z"}
+    out["jet"] = jet
+    return out
+
+
+def fly(data: dict, cost: str, tmp: Path):
+    m = dict(data)
+    m["planner"] = dict(m.get("planner") or {}, cost=cost)
+    mission = parse_mission(yaml.safe_dump(m, sort_keys=False), base_dir=ROOT / "missions")
+    return run_mission(mission, tmp / f"{m['mission']}-{cost}.h5")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", choices=["bay-flood", "bay-ebb", "jet"], default=None)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        all_cases = cases(tmp)
+        rows = []
+        for name, data in all_cases.items():
+            if args.only and name != args.only:
+                continue
+            start = (data.get("current") or {}).get("start_utc", "")
+            for cost in ("distance", "time"):
+                s = fly(data, cost, tmp)
+                legs = " ".join(
+                    f"{leg.name}={leg.time_s:.0f}" if leg.reached else f"{leg.name}=-"
+                    for leg in s.legs
+                )
+                rows.append((name, start, cost, s, legs))
+                print(f"  flown {name} {cost}: {s.status} {legs}", flush=True)
+    print()
+    head = f"{'case':10} {'start_utc':21} {'cost':8} {'status':9} {'arrive [s]':>10} "
+    print(head + f"{'min keel [m]':>12} {'plan cpu [s]':>12}  legs [s]")
+    for name, start, cost, s, legs in rows:
+        arrive = s.legs[-1].time_s if s.legs and s.legs[-1].reached else float("nan")
+        print(
+            f"{name:10} {start:21} {cost:8} {s.status:9} {arrive:10.1f} "
+            f"{s.min_water_under_keel_m:12.2f} {s.planner_cpu_s:12.2f}  {legs}"
+        )
+    by = {(r[0], r[2]): r[3] for r in rows}
+    print()
+    for name in dict.fromkeys(r[0] for r in rows):
+        a, b = by.get((name, "distance")), by.get((name, "time"))
+        if a and b and a.legs[-1].reached and b.legs[-1].reached:
+            ta, tb = a.legs[-1].time_s, b.legs[-1].time_s
+            pct = 100 * (ta - tb) / ta
+            print(f"{name}: time cost arrives {ta - tb:+.1f} s sooner ({pct:+.1f} %)")
+
+
+if __name__ == "__main__":
+    main()

@@ -80,6 +80,7 @@ DIMENSIONS = {
     "pose": "east, north, heading",
     "iy": "grid row (north index)",
     "ix": "grid column (east index)",
+    "arrow": "current-field arrow index (a sparse sample of the map's water cells)",
 }
 """Second dimensions of 2-D columns: name → meaning. Each is stored in its group as an index
 coordinate (0, 1, ...) and an HDF5 dimension scale, as netCDF-4 does."""
@@ -201,6 +202,9 @@ MISSION_ARRAYS: dict[str, ArraySpec] = {
     "environment/bathymetry": ArraySpec("m", _MAP, ("iy", "ix")),
     "environment/true_bathymetry": ArraySpec("m", _MAP, ("iy", "ix")),
     "environment/min_depth_m": ArraySpec("m"),
+    # a non-uniform current field sampled at the run's mid-time (attribute t_s) for the map
+    "environment/current_field/en": ArraySpec("m", _MAP, ("arrow", "en")),
+    "environment/current_field/uv": ArraySpec("m/s", _MAP, ("arrow", "en")),
     "mission/leg_names": ArraySpec("", None, ("leg",)),
     "mission/leg_speed": ArraySpec("m/s", None, ("leg",)),
     "mission/leg_points": ArraySpec("m", _MAP, ("leg", "en")),

@@ -14,7 +14,7 @@ from numba import njit
 
 from mtvsim.planning.base import LatticePlanner
 from mtvsim.planning.heap import heap_new, heap_pop, heap_push
-from mtvsim.planning.lattice import lat_h, lat_pred_costs
+from mtvsim.planning.lattice import lat_h, lat_pred, lat_pred_costs
 
 __all__ = ["AStarPlanner"]
 
@@ -39,17 +39,10 @@ def astar_search(mask, cf, run, nx, ny, cell, g, closed, start, goal):
         k = u & 7
         b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
         for j in range(3):
-            kprev = (k + 7 + j) & 7
-            if kprev == k:
-                if b1 < 0:
-                    continue
-                s = b1 + kprev
-                v = g[u] + c1
-            else:
-                if bn < 0:
-                    continue
-                s = bn + kprev
-                v = g[u] + cn
+            s, c = lat_pred(k, j, b1, c1, bn, cn)
+            if s < 0:
+                continue
+            v = g[u] + c
             if closed[s] == 0 and v < g[s]:
                 g[s] = v
                 hk1, hk2, hid, hn = heap_push(

@@ -24,7 +24,7 @@ from numba import njit
 
 from mtvsim.planning.base import LatticePlanner
 from mtvsim.planning.heap import heap_pop, heap_push
-from mtvsim.planning.lattice import DX, DY, lat_run_cost, lat_succ
+from mtvsim.planning.lattice import DX, DY, ids_append, lat_run_cost, lat_succ
 
 __all__ = ["DStarPlanner"]
 
@@ -71,13 +71,66 @@ def dstar_pred_cell(run, nx, ny, ix, iy, k, kprev):
 
 
 @njit(cache=True)
-def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn):
-    """Stentz's PROCESS-STATE. Returns ``(hk1, hk2, hid, hn, processed)``."""
+def dstar_drop_stale(kk, t, hk1, hk2, hid, hn):
+    """Pop stale OPEN entries until the top is current (OPEN with its key); the new size."""
     while hn > 0:
         x = hid[0]
         if t[x] == 1 and hk1[0] == kk[x]:
             break
         hn = heap_pop(hk1, hk2, hid, hn)
+    return hn
+
+
+@njit(cache=True)
+def dstar_lower_through_succ(mask, cf, run, nx, ny, cell, h, t, b, x, k_old):
+    """RAISE, first part: try to lower ``h(X)`` through successors already at or below
+    ``k_old``."""
+    for j in range(3):
+        y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
+        if y >= 0:
+            if t[y] != 0 and h[y] <= k_old and h[x] > h[y] + cost:
+                b[x] = y
+                h[x] = h[y] + cost
+
+
+@njit(cache=True)
+def dstar_to_pred(h, kk, t, b, hk1, hk2, hid, hn, x, y, pcost, lower):
+    """Propagate to predecessor ``Y`` of ``X`` (arc ``Y → X`` at ``pcost``): LOWER — ``Y``
+    takes the cost through ``X`` if it is better or ``b(Y) = X``; RAISE — the same for
+    ``b(Y) = X``, and ``X`` goes back on OPEN if it could lower another ``Y``."""
+    hn_y = h[x] + pcost
+    if t[y] == 0:
+        if pcost < np.inf:
+            b[y] = x
+            hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
+    elif b[y] == x and h[y] != hn_y:
+        b[y] = x
+        hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
+    elif b[y] != x and h[y] > hn_y:
+        if lower:
+            b[y] = x
+            hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
+        else:
+            hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, x, h[x])
+    return hk1, hk2, hid, hn
+
+
+@njit(cache=True)
+def dstar_reopen_succ(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, x, k_old):
+    """RAISE, last part: a CLOSED successor ``Y`` above ``k_old`` that could lower ``X``
+    goes back on OPEN."""
+    for j in range(3):
+        y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
+        if y >= 0:
+            if b[y] != x and h[x] > h[y] + cost and t[y] == 2 and h[y] > k_old:
+                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, h[y])
+    return hk1, hk2, hid, hn
+
+
+@njit(cache=True)
+def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn):
+    """Stentz's PROCESS-STATE. Returns ``(hk1, hk2, hid, hn, processed)``."""
+    hn = dstar_drop_stale(kk, t, hk1, hk2, hid, hn)
     if hn == 0:
         return hk1, hk2, hid, hn, False
     x = hid[0]
@@ -89,13 +142,7 @@ def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid,
     iy = c // nx
     ix = c - iy * nx
     if k_old < h[x]:
-        # RAISE: try to lower h(X) through successors already at or below k_old.
-        for j in range(3):
-            y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
-            if y >= 0:
-                if t[y] != 0 and h[y] <= k_old and h[x] > h[y] + cost:
-                    b[x] = y
-                    h[x] = h[y] + cost
+        dstar_lower_through_succ(mask, cf, run, nx, ny, cell, h, t, b, x, k_old)
     lower = k_old == h[x]
     for j in range(3):
         # Predecessor Y of X (arc Y -> X): straight from c - d(k), turning from c - run·d(k).
@@ -105,33 +152,13 @@ def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid,
             continue
         py = pc // nx
         pcost = lat_run_cost(mask, cf, nx, ny, cell, pc - py * nx, py, kx, n)
-        hn_y = h[x] + pcost
-        y = pc * 8 + kprev
-        if lower:
-            # LOWER: Y takes the cost through X if it is better or b(Y) = X.
-            if t[y] == 0:
-                if pcost < np.inf:
-                    b[y] = x
-                    hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-            elif (b[y] == x and h[y] != hn_y) or (b[y] != x and h[y] > hn_y):
-                b[y] = x
-                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-        else:
-            if t[y] == 0:
-                if pcost < np.inf:
-                    b[y] = x
-                    hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-            elif b[y] == x and h[y] != hn_y:
-                b[y] = x
-                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-            elif b[y] != x and h[y] > hn_y:
-                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, x, h[x])
+        hk1, hk2, hid, hn = dstar_to_pred(
+            h, kk, t, b, hk1, hk2, hid, hn, x, pc * 8 + kprev, pcost, lower
+        )
     if not lower:
-        for j in range(3):
-            y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
-            if y >= 0:
-                if b[y] != x and h[x] > h[y] + cost and t[y] == 2 and h[y] > k_old:
-                    hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, h[y])
+        hk1, hk2, hid, hn = dstar_reopen_succ(
+            mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, x, k_old
+        )
     return hk1, hk2, hid, hn, True
 
 
@@ -140,11 +167,7 @@ def dstar_run(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, start
     """PROCESS-STATE until the start is CLOSED with ``k_min >= h(start)`` or OPEN is empty."""
     expanded = 0
     while True:
-        while hn > 0:
-            x = hid[0]
-            if t[x] == 1 and hk1[0] == kk[x]:
-                break
-            hn = heap_pop(hk1, hk2, hid, hn)
+        hn = dstar_drop_stale(kk, t, hk1, hk2, hid, hn)
         if hn == 0:
             break
         if t[start] == 2 and hk1[0] >= h[start]:
@@ -191,12 +214,7 @@ def dstar_follow(mask, cf, run, nx, ny, cell, b, start, goal, max_len):
         nxt = b[s]
         if nxt < 0 or n >= max_len:
             return out, -1
-        if n >= out.shape[0]:
-            bigger = np.empty(2 * out.shape[0], np.int64)
-            bigger[:n] = out[:n]
-            out = bigger
-        out[n] = nxt
-        n += 1
+        out, n = ids_append(out, n, nxt)
         s = nxt
     return out, n
 

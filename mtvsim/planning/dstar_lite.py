@@ -22,8 +22,8 @@ import numpy as np
 from numba import njit
 
 from mtvsim.planning.base import LatticePlanner
-from mtvsim.planning.heap import heap_pop, heap_push
-from mtvsim.planning.lattice import lat_h, lat_pred_costs, lat_succ
+from mtvsim.planning.heap import heap_pop, heap_push, key_less
+from mtvsim.planning.lattice import lat_best_succ, lat_h, lat_pred, lat_pred_costs
 
 __all__ = ["DStarLitePlanner"]
 
@@ -39,14 +39,7 @@ def dsl_calculate_key(g, rhs, s, start, km, nx, cell):
 @njit(cache=True)
 def dsl_min_succ(mask, cf, run, nx, ny, cell, g, s):
     """``min over successors s′ of c(s, s′) + g(s′)`` [m] (inf if none)."""
-    best = np.inf
-    for j in range(3):
-        t, cost = lat_succ(mask, cf, run, nx, ny, cell, s, j)
-        if t >= 0:
-            v = cost + g[t]
-            if v < best:
-                best = v
-    return best
+    return lat_best_succ(mask, cf, run, nx, ny, cell, g, s)[0]
 
 
 @njit(cache=True)
@@ -62,81 +55,90 @@ def dsl_update_vertex(g, rhs, in_open, hk1, hk2, hid, hn, u, start, km, nx, cell
 
 
 @njit(cache=True)
+def dsl_drop_stale(g, rhs, in_open, hk1, hk2, hid, hn):
+    """Pop stale heap entries until the top is a current member of ``U``; the new size."""
+    while hn > 0:
+        u = hid[0]
+        if in_open[u] != 0 and hk2[0] == min(g[u], rhs[u]):
+            break
+        hn = heap_pop(hk1, hk2, hid, hn)
+    return hn
+
+
+@njit(cache=True)
+def dsl_lower(mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km):
+    """Overconsistent ``u`` (``g > rhs``): ``g = rhs``, out of ``U``, and its predecessors
+    ``s`` get ``rhs(s) = min(rhs(s), c(s, u) + g(u))``."""
+    k = u & 7
+    # Predecessors of (c, k): (c - d(k), k) at cost c1 and the two turning ones
+    # (c - run[k]·d(k), k ± 1) at cost cn (see lat_pred_costs).
+    b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
+    g[u] = rhs[u]
+    hn = heap_pop(hk1, hk2, hid, hn)
+    in_open[u] = 0
+    for j in range(3):
+        s, c = lat_pred(k, j, b1, c1, bn, cn)
+        if s < 0 or s == goal:
+            continue
+        v = c + g[u]
+        if v < rhs[s]:
+            rhs[s] = v
+            hk1, hk2, hid, hn = dsl_update_vertex(
+                g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
+            )
+    return hk1, hk2, hid, hn
+
+
+@njit(cache=True)
+def dsl_raise(mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km):
+    """Underconsistent ``u``: ``g = inf``; predecessors whose ``rhs`` came through ``u`` get
+    it recomputed, and ``u`` itself is updated (no self-loops on the lattice)."""
+    k = u & 7
+    b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
+    g_old = g[u]
+    g[u] = np.inf
+    hn = heap_pop(hk1, hk2, hid, hn)  # u's entry; update_vertex(u) below re-inserts
+    for j in range(3):
+        s, c = lat_pred(k, j, b1, c1, bn, cn)
+        if s < 0 or s == goal:
+            continue
+        if rhs[s] == c + g_old:
+            rhs[s] = dsl_min_succ(mask, cf, run, nx, ny, cell, g, s)
+            hk1, hk2, hid, hn = dsl_update_vertex(
+                g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
+            )
+    return dsl_update_vertex(g, rhs, in_open, hk1, hk2, hid, hn, u, start, km, nx, cell)
+
+
+@njit(cache=True)
 def dsl_compute_shortest_path(
     mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, km
 ):
     """The paper's ComputeShortestPath (optimized). Returns ``(hk1, hk2, hid, hn, expanded)``."""
     expanded = 0
     while True:
-        # Drop stale entries so that the top is a current member of U.
-        while hn > 0:
-            u = hid[0]
-            if in_open[u] != 0 and hk2[0] == min(g[u], rhs[u]):
-                break
-            hn = heap_pop(hk1, hk2, hid, hn)
-        ks1, ks2 = dsl_calculate_key(g, rhs, start, start, km, nx, cell)
+        hn = dsl_drop_stale(g, rhs, in_open, hk1, hk2, hid, hn)
         if hn == 0:
             break  # U empty: TopKey = [inf; inf]; everything reachable is consistent
+        ks1, ks2 = dsl_calculate_key(g, rhs, start, start, km, nx, cell)
         top1 = hk1[0]
         top2 = hk2[0]
-        if not ((top1 < ks1 or (top1 == ks1 and top2 < ks2)) or rhs[start] > g[start]):
+        if not (key_less(top1, top2, ks1, ks2) or rhs[start] > g[start]):
             break
         u = hid[0]
         kn1, kn2 = dsl_calculate_key(g, rhs, u, start, km, nx, cell)
-        if top1 < kn1 or (top1 == kn1 and top2 < kn2):
+        if key_less(top1, top2, kn1, kn2):
             hn = heap_pop(hk1, hk2, hid, hn)
             hk1, hk2, hid, hn = heap_push(hk1, hk2, hid, hn, kn1, kn2, u)
             continue
-        k = u & 7
-        # Predecessors of (c, k): (c - d(k), k) at cost c1 and the two turning ones
-        # (c - run[k]·d(k), k ± 1) at cost cn (see lat_pred_costs).
-        b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
         expanded += 1
         if g[u] > rhs[u]:
-            g[u] = rhs[u]
-            hn = heap_pop(hk1, hk2, hid, hn)
-            in_open[u] = 0
-            for j in range(3):
-                kprev = (k + 7 + j) & 7
-                if kprev == k:
-                    if b1 < 0:
-                        continue
-                    s = b1 + kprev
-                    v = c1 + g[u]
-                else:
-                    if bn < 0:
-                        continue
-                    s = bn + kprev
-                    v = cn + g[u]
-                if s != goal and v < rhs[s]:
-                    rhs[s] = v
-                    hk1, hk2, hid, hn = dsl_update_vertex(
-                        g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
-                    )
+            hk1, hk2, hid, hn = dsl_lower(
+                mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km
+            )
         else:
-            g_old = g[u]
-            g[u] = np.inf
-            hn = heap_pop(hk1, hk2, hid, hn)  # u's entry; update_vertex(u) below re-inserts
-            for j in range(3):
-                kprev = (k + 7 + j) & 7
-                if kprev == k:
-                    if b1 < 0:
-                        continue
-                    s = b1 + kprev
-                    v = c1 + g_old
-                else:
-                    if bn < 0:
-                        continue
-                    s = bn + kprev
-                    v = cn + g_old
-                if s != goal and rhs[s] == v:
-                    rhs[s] = dsl_min_succ(mask, cf, run, nx, ny, cell, g, s)
-                    hk1, hk2, hid, hn = dsl_update_vertex(
-                        g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
-                    )
-            # u itself (no self-loops on the lattice, so its rhs stands)
-            hk1, hk2, hid, hn = dsl_update_vertex(
-                g, rhs, in_open, hk1, hk2, hid, hn, u, start, km, nx, cell
+            hk1, hk2, hid, hn = dsl_raise(
+                mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km
             )
     return hk1, hk2, hid, hn, expanded
 

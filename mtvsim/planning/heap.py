@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["heap_new", "heap_pop", "heap_push"]
+__all__ = ["heap_move", "heap_new", "heap_pop", "heap_push", "key_less"]
 
 
 @njit(cache=True)
@@ -23,6 +23,20 @@ def heap_new(capacity):
     """Empty heap arrays ``(key1[float64], key2[float64], state[int64])`` of a capacity."""
     cap = max(16, capacity)
     return np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int64)
+
+
+@njit(cache=True)
+def key_less(a1, a2, b1, b2):
+    """Lexicographic ``(a1, a2) < (b1, b2)``."""
+    return a1 < b1 or (a1 == b1 and a2 < b2)
+
+
+@njit(cache=True)
+def heap_move(hk1, hk2, hid, dst, src):
+    """Copy entry ``src`` to slot ``dst``."""
+    hk1[dst] = hk1[src]
+    hk2[dst] = hk2[src]
+    hid[dst] = hid[src]
 
 
 @njit(cache=True)
@@ -40,13 +54,10 @@ def heap_push(hk1, hk2, hid, n, k1, k2, s):
     i = n
     while i > 0:
         p = (i - 1) >> 1
-        if k1 < hk1[p] or (k1 == hk1[p] and k2 < hk2[p]):
-            hk1[i] = hk1[p]
-            hk2[i] = hk2[p]
-            hid[i] = hid[p]
-            i = p
-        else:
+        if not key_less(k1, k2, hk1[p], hk2[p]):
             break
+        heap_move(hk1, hk2, hid, i, p)
+        i = p
     hk1[i] = k1
     hk2[i] = k2
     hid[i] = s
@@ -68,15 +79,12 @@ def heap_pop(hk1, hk2, hid, n):
         if c >= n:
             break
         r = c + 1
-        if r < n and (hk1[r] < hk1[c] or (hk1[r] == hk1[c] and hk2[r] < hk2[c])):
+        if r < n and key_less(hk1[r], hk2[r], hk1[c], hk2[c]):
             c = r
-        if hk1[c] < k1 or (hk1[c] == k1 and hk2[c] < k2):
-            hk1[i] = hk1[c]
-            hk2[i] = hk2[c]
-            hid[i] = hid[c]
-            i = c
-        else:
+        if not key_less(hk1[c], hk2[c], k1, k2):
             break
+        heap_move(hk1, hk2, hid, i, c)
+        i = c
     hk1[i] = k1
     hk2[i] = k2
     hid[i] = s

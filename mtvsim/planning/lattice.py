@@ -219,11 +219,53 @@ def lat_h(cell, nx, a, b):
 
 
 @njit(cache=True)
+def lat_pred(k, j, b1, c1, bn, cn):
+    """Predecessor ``j`` (heading ``k − 1 + j``) of a state with heading ``k``, from
+    :func:`lat_pred_costs`' ``(b1, c1, bn, cn)``: ``(id, cost)``, ``(-1, inf)`` if none."""
+    kprev = (k + 7 + j) & 7
+    if kprev == k:
+        if b1 < 0:
+            return -1, np.inf
+        return b1 + kprev, c1
+    if bn < 0:
+        return -1, np.inf
+    return bn + kprev, cn
+
+
+@njit(cache=True)
+def lat_best_succ(mask, cf, run, nx, ny, cell, g, s):
+    """``(min over successors s′ of c(s, s′) + g(s′), the s′ attaining it)``; ``(inf, -1)``
+    if ``s`` has no successor with a finite value (ties: the first, ``j = 0..2``)."""
+    best = np.inf
+    best_t = -1
+    for j in range(3):
+        t, cost = lat_succ(mask, cf, run, nx, ny, cell, s, j)
+        if t >= 0:
+            v = cost + g[t]
+            if v < best:
+                best = v
+                best_t = t
+    return best, best_t
+
+
+@njit(cache=True)
+def ids_append(out, n, v):
+    """Append ``v`` to the first ``n`` entries of the int64 array ``out`` (doubled when
+    full); returns ``(out, n + 1)``."""
+    if n >= out.shape[0]:
+        bigger = np.empty(2 * out.shape[0], np.int64)
+        bigger[:n] = out[:n]
+        out = bigger
+    out[n] = v
+    return out, n + 1
+
+
+@njit(cache=True)
 def lat_extract_min_succ(mask, cf, run, nx, ny, cell, g, start, goal, max_len):
     """Walk from ``start`` to ``goal`` always taking the successor minimising ``c + g``.
 
-    ``g`` is the cost-to-goal [m]. Returns ``(ids, n)``; ``n = -1`` if the walk gets stuck
-    or exceeds ``max_len`` states.
+    ``g`` is the cost-to-goal. Returns ``(ids, n)``; ``n = -1`` if the walk gets stuck or
+    exceeds ``max_len`` states.
     """
     out = np.empty(64, np.int64)
     out[0] = start
@@ -232,25 +274,20 @@ def lat_extract_min_succ(mask, cf, run, nx, ny, cell, g, start, goal, max_len):
     while s != goal:
         if n >= max_len:
             return out, -1
-        best = np.inf
-        best_t = -1
-        for j in range(3):
-            t, cost = lat_succ(mask, cf, run, nx, ny, cell, s, j)
-            if t >= 0:
-                v = cost + g[t]
-                if v < best:
-                    best = v
-                    best_t = t
+        best_t = lat_best_succ(mask, cf, run, nx, ny, cell, g, s)[1]
         if best_t < 0:
             return out, -1
-        if n >= out.shape[0]:
-            bigger = np.empty(2 * out.shape[0], np.int64)
-            bigger[:n] = out[:n]
-            out = bigger
-        out[n] = best_t
-        n += 1
+        out, n = ids_append(out, n, best_t)
         s = best_t
     return out, n
+
+
+def shift_slices(ox: int, oy: int, nx: int, ny: int) -> tuple[slice, slice, slice, slice]:
+    """``(ys, xs, yd, xd)``: ``a[yd, xd]`` and ``b[ys, xs]`` pair cell ``(x, y)`` of ``a``
+    with cell ``(x − ox, y − oy)`` of ``b`` (both ``[ny, nx]``), where both are on the map."""
+    ys, yd = slice(max(0, -oy), ny - max(0, oy)), slice(max(0, oy), ny + min(0, oy))
+    xs, xd = slice(max(0, -ox), nx - max(0, ox)), slice(max(0, ox), nx + min(0, ox))
+    return ys, xs, yd, xd
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -885,8 +922,7 @@ class HeadingLattice:
         out = np.zeros((ny, nx, HEADINGS), dtype=bool)
         for ox, oy, k in _affected_offsets(tuple(int(v) for v in self._run)):
             # the state at cell (x, y) is affected by a changed cell (x − ox, y − oy)
-            ys, yd = slice(max(0, -oy), ny - max(0, oy)), slice(max(0, oy), ny + min(0, oy))
-            xs, xd = slice(max(0, -ox), nx - max(0, ox)), slice(max(0, ox), nx + min(0, ox))
+            ys, xs, yd, xd = shift_slices(int(ox), int(oy), nx, ny)
             if ys.start < ys.stop and xs.start < xs.stop:
                 out[yd, xd, k] |= changed[ys, xs]
         return np.flatnonzero(out).astype(np.int64)

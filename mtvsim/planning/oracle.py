@@ -13,7 +13,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from mtvsim.planning.lattice import DX, DY, HEADINGS, STEP, HeadingLattice
+from mtvsim.planning.lattice import DX, DY, HEADINGS, STEP, HeadingLattice, shift_slices
 
 __all__ = [
     "dijkstra_cost",
@@ -63,13 +63,9 @@ def run_cost_table(lat: HeadingLattice, w: np.ndarray | None = None) -> np.ndarr
         for i in range(int(lat.run[kp])):
             # cost of the i-th move, which starts at c + i·d(k′) (inf off the map)
             shifted = np.full((ny, nx), np.inf)
-            ox, oy = i * dx, i * dy
-            ys = slice(max(0, -oy), ny - max(0, oy))
-            xs = slice(max(0, -ox), nx - max(0, ox))
-            ys2 = slice(max(0, oy), ny + min(0, oy))
-            xs2 = slice(max(0, ox), nx + min(0, ox))
+            ys, xs, yd, xd = shift_slices(i * dx, i * dy, nx, ny)
             if ys.start < ys.stop and xs.start < xs.stop:
-                shifted[ys, xs] = w[ys2, xs2, kp]
+                shifted[ys, xs] = w[yd, xd, kp]
             total = total + shifted
         out[:, :, kp] = total
     return out
@@ -77,10 +73,20 @@ def run_cost_table(lat: HeadingLattice, w: np.ndarray | None = None) -> np.ndarr
 
 def _general_csr(lat: HeadingLattice, reverse: bool) -> csr_matrix:
     """Any ``run``: every state's three transitions enumerated (see the lattice docstring)."""
-    ny, nx = lat.ny, lat.nx
     n = lat.n_states
     w = move_cost_table(lat)
-    wr = run_cost_table(lat, w)
+    data, indices = _successors(lat, w, run_cost_table(lat, w))
+    ok = np.isfinite(data)
+    rows = np.repeat(np.arange(n), 3).reshape(n, 3)[ok]
+    g = csr_matrix((data[ok], (rows, indices[ok])), shape=(n, n))
+    return g.T.tocsr() if reverse else g
+
+
+def _successors(lat: HeadingLattice, w: np.ndarray, wr: np.ndarray):
+    """``(cost[n, 3], target[n, 3])`` of every state's three transitions (j = −1, 0, +1):
+    keeping the heading costs ``w`` (one move), turning onto ``k′`` costs ``wr`` (the run);
+    targets off the map have an infinite cost (the callers drop them)."""
+    ny, nx = lat.ny, lat.nx
     cells = np.arange(nx * ny, dtype=np.int64).reshape(ny, nx)
     data = np.empty((ny, nx, HEADINGS, 3))
     indices = np.empty((ny, nx, HEADINGS, 3), dtype=np.int64)
@@ -90,13 +96,8 @@ def _general_csr(lat: HeadingLattice, reverse: bool) -> csr_matrix:
             steps = 1 if kp == k else int(lat.run[kp])
             data[:, :, k, j + 1] = (w if kp == k else wr)[:, :, kp]
             off = steps * (int(DY[kp]) * nx + int(DX[kp]))
-            # targets off the map have an infinite cost and are dropped below
             indices[:, :, k, j + 1] = np.clip(cells + off, 0, nx * ny - 1) * HEADINGS + kp
-    data = data.reshape(n, 3)
-    ok = np.isfinite(data)
-    rows = np.repeat(np.arange(n), 3).reshape(n, 3)[ok]
-    g = csr_matrix((data[ok], (rows, indices.reshape(n, 3)[ok])), shape=(n, n))
-    return g.T.tocsr() if reverse else g
+    return data.reshape(-1, 3), indices.reshape(-1, 3)
 
 
 def lattice_csr(lat: HeadingLattice, *, reverse: bool = False) -> csr_matrix:
@@ -120,13 +121,9 @@ def lattice_csr(lat: HeadingLattice, *, reverse: bool = False) -> csr_matrix:
         cost = np.full((ny, nx, HEADINGS), np.inf)
         src = np.zeros((ny, nx, HEADINGS), dtype=np.int64)
         for kp in range(HEADINGS):
-            dx, dy = int(DX[kp]), int(DY[kp])
-            ys = slice(max(0, dy), ny + min(0, dy))
-            xs = slice(max(0, dx), nx + min(0, dx))
-            ys0 = slice(max(0, -dy), ny - max(0, dy))
-            xs0 = slice(max(0, -dx), nx - max(0, dx))
-            cost[ys, xs, kp] = w[ys0, xs0, kp]
-            src[ys, xs, kp] = cells[ys0, xs0]
+            ys, xs, yd, xd = shift_slices(int(DX[kp]), int(DY[kp]), nx, ny)
+            cost[yd, xd, kp] = w[ys, xs, kp]
+            src[yd, xd, kp] = cells[ys, xs]
         cost = cost.reshape(n)
         src = src.reshape(n)
         ok = np.isfinite(cost)
@@ -141,20 +138,12 @@ def lattice_csr(lat: HeadingLattice, *, reverse: bool = False) -> csr_matrix:
             indices[:, j + 1] = base + (kp + j) % HEADINGS
         data = np.repeat(cost[tk], 3)
         return csr_matrix((data, indices.reshape(-1), indptr), shape=(n, n))
-    cells = np.arange(nx * ny, dtype=np.int64).reshape(ny, nx)
-    # Row s = (c, k) has the successors (c + d(k'), k') for k' = k-1..k+1.
-    data = np.empty((ny, nx, HEADINGS, 3))
-    indices = np.empty((ny, nx, HEADINGS, 3), dtype=np.int64)
-    for k in range(HEADINGS):
-        for j in (-1, 0, 1):
-            kp = (k + j) % HEADINGS
-            data[:, :, k, j + 1] = w[:, :, kp]
-            indices[:, :, k, j + 1] = (cells + int(DY[kp]) * nx + int(DX[kp])) * HEADINGS + kp
-    data = data.reshape(n, 3)
+    # Row s = (c, k) has the successors (c + d(k'), k') for k' = k-1..k+1 (run = 1).
+    data, indices = _successors(lat, w, w)
     ok = np.isfinite(data)
     indptr = np.zeros(n + 1, dtype=idx_type)
     np.cumsum(ok.sum(axis=1), out=indptr[1:])
-    return csr_matrix((data[ok], indices.reshape(n, 3)[ok].astype(idx_type), indptr), shape=(n, n))
+    return csr_matrix((data[ok], indices[ok].astype(idx_type), indptr), shape=(n, n))
 
 
 def dijkstra_to_goal(lat: HeadingLattice, goal, graph: csr_matrix | None = None) -> np.ndarray:

@@ -23,6 +23,7 @@ from matplotlib.colors import Normalize
 from matplotlib.legend_handler import HandlerBase
 from matplotlib.patches import Circle, Rectangle, Wedge
 
+from mtvsim.core.units import KNOT_MPS as KNOT
 from mtvsim.plot.tables import planner_rows
 
 __all__ = [
@@ -35,6 +36,7 @@ __all__ = [
     "GradientLineHandler",
     "draw_contacts",
     "draw_current",
+    "draw_current_field",
     "draw_detections",
     "draw_legs",
     "draw_no_go",
@@ -71,6 +73,7 @@ PLAN_LABELS = {
 
 CONTACT_COLOR = "#a50026"
 NO_GO_COLOR = "#ff3d00"
+CURRENT_COLOR = "#1b7f74"
 _HALO = [pe.withStroke(linewidth=3.2, foreground="white")]
 _DARK_HALO = [pe.withStroke(linewidth=2.6, foreground="black", alpha=0.6)]
 
@@ -406,8 +409,59 @@ def draw_no_go(ax, log, *, label: bool = True) -> list:
     return [cs]
 
 
+_KEY_KNOTS = (0.05, 0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0)
+
+
+def draw_current_field(ax, log) -> list:
+    """Arrows of a non-uniform current field at the run's mid-time (``environment/
+    current_field``): length proportional to speed, a key arrow in knots; [] if not logged."""
+    if not log.has("environment/current_field/en"):
+        return []
+    en = np.asarray(log.array("environment/current_field/en"), dtype=float).reshape(-1, 2)
+    uv = np.asarray(log.array("environment/current_field/uv"), dtype=float).reshape(-1, 2) / KNOT
+    t_s = float(log.dataset_attrs("environment/current_field/en").get("t_s", np.nan))
+    speed = np.hypot(uv[:, 0], uv[:, 1])
+    keep = speed > 1e-3  # no dots where the field is zero (outside the tidal mesh, land)
+    if not keep.any():
+        return []
+    xs = np.unique(en[:, 0])
+    spacing = float(np.diff(xs).min()) if xs.size > 1 else 500.0
+    top = float(np.percentile(speed[keep], 95))
+    key = next((k for k in _KEY_KNOTS if k >= 0.5 * top), _KEY_KNOTS[-1])
+    q = ax.quiver(
+        en[keep, 0],
+        en[keep, 1],
+        uv[keep, 0],
+        uv[keep, 1],
+        color=CURRENT_COLOR,
+        alpha=0.9,
+        angles="xy",
+        scale_units="xy",
+        scale=key / (0.8 * spacing),  # the key's speed spans 0.8 arrow spacings
+        width=0.0035,
+        zorder=3,
+        label=f"current at t = {t_s:.0f} s (mid-run)",
+        gid="current-field",
+    )
+    ax.quiverkey(
+        q,
+        0.86,
+        1.015,
+        key,
+        f"{key:g} kn",
+        labelpos="E",
+        coordinates="axes",
+        fontproperties={"size": 8},
+    )
+    return [q]
+
+
 def draw_current(ax, log, *, n: int = 5) -> list:
-    """Arrows of the (uniform) current at its last logged value, on an ``n × n`` grid."""
+    """Arrows of the current: a logged non-uniform field (:func:`draw_current_field`), else
+    the (uniform) current at its last logged value, on an ``n × n`` grid."""
+    field = draw_current_field(ax, log)
+    if field:
+        return field
     if not log.has("environment/current/t") or len(log.array("environment/current/t")) == 0:
         return []
     cn = float(log.array("environment/current/north")[-1])

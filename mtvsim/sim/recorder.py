@@ -113,6 +113,13 @@ class Recorder:
             log.declare("navigation", axis=3, filter_state_index=N_STATE)
 
     # -- per event ----------------------------------------------------------------------------
+    def current_field(self, t_s: float, en: np.ndarray, uv: np.ndarray) -> None:
+        """A non-uniform current field at time ``t_s`` [s]: ``uv[i]`` (east, north) [m/s]
+        at the map points ``en[i]`` [m] (for the map's arrows)."""
+        attrs = {"t_s": float(t_s)}
+        self._array("environment/current_field/en", np.asarray(en, float), attrs=attrs)
+        self._array("environment/current_field/uv", np.asarray(uv, float), attrs=attrs)
+
     def event(self, t: float, kind: str, detail: str = "") -> None:
         self.log.event(t, kind, detail)
 

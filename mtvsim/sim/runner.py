@@ -208,6 +208,7 @@ class _MissionRun:
             self.rec.event(self.t, "failed", str(f))
             return self.summary("failed", str(f))
         finally:
+            self._log_current_field()
             self.rec.flush()
 
     def _events(self) -> None:
@@ -388,6 +389,21 @@ class _MissionRun:
         )
         self._update_planners(blocked, freed)
         return self._make_plan(kind)
+
+    def _log_current_field(self) -> None:
+        """A non-uniform field's current at the run's mid-time on about 16 × 16 water
+        cells, for the map's arrows."""
+        field, g = self.s.current_field, self.s.grid
+        if field is None:
+            return
+        step = max(1, round(max(g.nx, g.ny) / 16))
+        iy, ix = np.mgrid[step // 2 : g.ny : step, step // 2 : g.nx : step]
+        d = np.asarray(g.depth_m)[iy, ix]
+        wet = np.isfinite(d) & (d > 0.0)
+        en = np.column_stack([(ix[wet] + 0.5) * g.cell_m, (iy[wet] + 0.5) * g.cell_m])
+        t_mid = 0.5 * self.t
+        ue, vn = field(t_mid, en[:, 0], en[:, 1])
+        self.rec.current_field(t_mid, en, np.column_stack([ue, vn]))
 
     def _refresh_current(self) -> None:
         """``planner.cost: time``: freeze the current of now into the leg's and the active

@@ -64,6 +64,17 @@ def check_plan(lat: HeadingLattice, plan, start, goal, ref: float) -> None:
     np.testing.assert_allclose(w[:, 2], s[:, 2] * math.pi / 4)
 
 
+def oracle_cost(truth: HeadingLattice, start, goal, graph=None) -> float:
+    """Dijkstra's optimal cost from ``start`` to ``goal`` on ``truth`` (0 when they are the
+    same traversable state, inf when either cell is not traversable)."""
+    ok = truth.traversable(*start[:2]) and truth.traversable(*goal[:2])
+    if not ok:
+        return math.inf
+    if start == goal:
+        return 0.0
+    return dijkstra_cost(truth, start, goal, graph)
+
+
 def check_turn_rule(states: np.ndarray, run: np.ndarray) -> None:
     """After a heading change to k′, the path keeps k′ for at least run[k′] cells (to the end
     of the path too); the path's first heading is free."""
@@ -190,11 +201,7 @@ def check_scenario(scenario) -> None:
     truth = lat.copy()
     planners = [make_planner(a, lat, goal) for a in ALGORITHMS]
     for i in range(len(events) + 1):
-        ref = dijkstra_cost(truth, start, goal)
-        if start == goal and truth.traversable(start[0], start[1]):
-            ref = 0.0
-        if not truth.traversable(start[0], start[1]) or not truth.traversable(goal[0], goal[1]):
-            ref = math.inf
+        ref = oracle_cost(truth, start, goal)
         plans = [p.plan(start) for p in planners]
         check_dstar_lite_keys(planners[0])
         for plan in plans:
@@ -234,11 +241,7 @@ def test_every_state_cost_matches_dijkstra_after_changes(nx, ny, seed):
         graph = lattice_csr(truth)
         for _ in range(4):
             start = (int(rng.integers(nx)), int(rng.integers(ny)), int(rng.integers(8)))
-            ref = dijkstra_cost(truth, start, goal, graph)
-            if start == goal and truth.traversable(*start[:2]):
-                ref = 0.0
-            if not truth.traversable(*start[:2]) or not truth.traversable(*goal[:2]):
-                ref = math.inf
+            ref = oracle_cost(truth, start, goal, graph)
             check_plan(truth, p.plan(start), start, goal, ref)
             check_plan(truth, q.plan(start), start, goal, ref)
         cells = [(int(rng.integers(nx)), int(rng.integers(ny))) for _ in range(3)]
@@ -317,10 +320,7 @@ def test_seeded_stress_larger_maps(algorithm, radius_m):
         truth = lat.copy()
         for _ in range(8):
             plan = p.plan(start)
-            ok = truth.traversable(*start[:2]) and truth.traversable(*goal[:2])
-            ref = dijkstra_cost(truth, start, goal) if ok else math.inf
-            if start == goal and ok:
-                ref = 0.0
+            ref = oracle_cost(truth, start, goal)
             check_plan(truth, plan, start, goal, ref)
             if plan.cost is not None and len(plan.states) > 2:
                 i = int(rng.integers(1, min(4, len(plan.states))))

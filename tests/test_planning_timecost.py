@@ -20,11 +20,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from test_planning_property import RADII_CELLS, check_dstar_lite_keys, check_plan, event_cells
+from test_planning_property import (
+    RADII_CELLS,
+    check_dstar_lite_keys,
+    check_plan,
+    event_cells,
+    oracle_cost,
+)
 
 from mtvsim.planning import ALGORITHMS, HeadingLattice, make_planner
 from mtvsim.planning.lattice import DX, DY, STEP, ground_speed
-from mtvsim.planning.oracle import dijkstra_cost
 
 
 def random_current(rng: np.random.Generator, kind: str, shape, vmax: float):
@@ -73,10 +78,7 @@ def check_time_scenario(scenario) -> None:
     planners = [make_planner(a, lat, goal) for a in ALGORITHMS]
     vref = truth.cost_speed
     for i in range(len(events) + 1):
-        ok = truth.traversable(*start[:2]) and truth.traversable(*goal[:2])
-        ref = dijkstra_cost(truth, start, goal) if ok else math.inf
-        if start == goal and ok:
-            ref = 0.0
+        ref = oracle_cost(truth, start, goal)
         plans = [p.plan(start) for p in planners]
         check_dstar_lite_keys(planners[0])
         for plan in plans:

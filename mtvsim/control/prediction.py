@@ -219,11 +219,12 @@ def _path_current(field, t0_s: float, dt_s: float, en: np.ndarray) -> np.ndarray
     return out
 
 
-class _FieldUser:
-    """The ``use_field`` part the two predictors share."""
+class _PredictorBase:
+    """What the two predictors share: the :class:`Predictor` calls and ``use_field``."""
 
     _field = None
     _t0_s = 0.0
+    ix = None
 
     def use_field(self, field, t0_s: float = 0.0) -> None:
         """Predict in ``field`` along the path (module docstring) from time ``t0_s`` [s];
@@ -231,8 +232,31 @@ class _FieldUser:
         self._field = field
         self._t0_s = float(t0_s)
 
+    def yaw_rate_of(self, x0: np.ndarray) -> float:
+        """Yaw rate [rad/s] of the vehicle state."""
+        return float(x0[self.ix.r])
 
-class PlanarPredictor(_FieldUser):
+    def predict(
+        self,
+        x0: np.ndarray,
+        u: np.ndarray,
+        u_prev: float = 0.0,
+        current_ned: np.ndarray | None = None,
+        speed_cmd_mps: float | None = None,
+        depth_cmd_m: float | None = None,
+    ) -> Prediction:
+        """Roll out yaw-rate inputs ``u[m, n]`` [rad/s] from the vehicle state ``x0`` in the
+        current ``current_ned`` (NED [m/s], default none; along the path with
+        :meth:`use_field`); see :class:`Prediction` and the model's ``_predict``."""
+        u = np.atleast_2d(np.asarray(u, dtype=float))
+        cur = np.zeros(3) if current_ned is None else np.asarray(current_ned, dtype=float)
+        return self._predict(x0, u, cur, speed_cmd_mps, depth_cmd_m)
+
+    def _predict(self, x0, u, cur, speed_cmd_mps, depth_cmd_m) -> Prediction:
+        raise NotImplementedError
+
+
+class PlanarPredictor(_PredictorBase):
     """Reduced nonlinear model: linear closed-loop yaw response + nonlinear kinematics.
 
     All rollouts and samples are computed at once: the yaw states are one matrix product with
@@ -281,19 +305,7 @@ class PlanarPredictor(_FieldUser):
         self._cache[n] = (phi, gam)
         return phi, gam
 
-    def yaw_rate_of(self, x0: np.ndarray) -> float:
-        """Yaw rate [rad/s] of the vehicle state."""
-        return float(x0[self.ix.r])
-
-    def predict(
-        self,
-        x0: np.ndarray,
-        u: np.ndarray,
-        u_prev: float = 0.0,
-        current_ned: np.ndarray | None = None,
-        speed_cmd_mps: float | None = None,
-        depth_cmd_m: float | None = None,
-    ) -> Prediction:
+    def _predict(self, x0, u, cur, speed_cmd_mps, depth_cmd_m) -> Prediction:
         """Roll out yaw-rate inputs ``u[m, n]`` [rad/s]; see :class:`Prediction`.
 
         Inputs are not clipped (the MPC's QP bounds them): the model stays linear in ``u`` so
@@ -303,9 +315,7 @@ class PlanarPredictor(_FieldUser):
         water speed is held at its measured value).
         """
         ix = self.ix
-        u = np.atleast_2d(np.asarray(u, dtype=float))
         m, n = u.shape
-        cur = np.zeros(3) if current_ned is None else np.asarray(current_ned, dtype=float)
         phi, gam = self._matrices(n)
         psi0 = float(x0[ix.yaw])
         ur, vr0 = _water_velocity_body(x0, ix, cur)
@@ -336,7 +346,7 @@ class PlanarPredictor(_FieldUser):
 
 
 # ---------------------------------------------------------------------------- full model
-class FullPredictor(_FieldUser):
+class FullPredictor(_PredictorBase):
     """The 6-DOF vehicle + autopilot, rolled out with ``Vehicle.simulate_outputs``.
 
     Inputs at the 2 Hz samples are held over the base steps they cover (base step
@@ -365,24 +375,10 @@ class FullPredictor(_FieldUser):
         self.dt_s = float(dt_s)
         self.base_dt_s = float(base_dt_s)
 
-    def yaw_rate_of(self, x0: np.ndarray) -> float:
-        """Yaw rate [rad/s] of the vehicle state."""
-        return float(x0[self.ix.r])
-
-    def predict(
-        self,
-        x0: np.ndarray,
-        u: np.ndarray,
-        u_prev: float = 0.0,
-        current_ned: np.ndarray | None = None,
-        speed_cmd_mps: float | None = None,
-        depth_cmd_m: float | None = None,
-    ) -> Prediction:
+    def _predict(self, x0, u, cur, speed_cmd_mps, depth_cmd_m) -> Prediction:
         """Roll out yaw-rate inputs ``u[m, n]`` [rad/s] through the 6-DOF closed loop."""
         ix = self.ix
-        u = np.atleast_2d(np.asarray(u, dtype=float))
         n = u.shape[1]
-        cur = np.zeros(3) if current_ned is None else np.asarray(current_ned, dtype=float)
         horizon = n * self.dt_s
         n_steps = int(np.ceil(horizon / self.base_dt_s - 1e-9))
         t_steps = self.base_dt_s * np.arange(n_steps)  # start time of each base step

@@ -203,8 +203,8 @@ MISSION_ARRAYS: dict[str, ArraySpec] = {
     "environment/true_bathymetry": ArraySpec("m", _MAP, ("iy", "ix")),
     "environment/min_depth_m": ArraySpec("m"),
     # a non-uniform current field sampled at the run's mid-time (attribute t_s) for the map
-    "environment/current_field/en": ArraySpec("m", _MAP, ("arrow", "en")),
-    "environment/current_field/uv": ArraySpec("m/s", _MAP, ("arrow", "en")),
+    "environment/current_field/position": ArraySpec("m", _MAP, ("arrow", "en")),
+    "environment/current_field/velocity": ArraySpec("m/s", _MAP, ("arrow", "en")),
     "mission/leg_names": ArraySpec("", None, ("leg",)),
     "mission/leg_speed": ArraySpec("m/s", None, ("leg",)),
     "mission/leg_points": ArraySpec("m", _MAP, ("leg", "en")),

@@ -3,6 +3,8 @@
 Each planner searches from the goal towards the vehicle (costs are cost-to-goal [m]); the
 search kernels are numba functions over flat arrays (state id ``(iy·nx + ix)·8 + k``). The
 ``backend="python"`` option runs the very same kernel code un-jitted (see :func:`kernels`).
+The small helpers the search kernels are split into are compiled ``inline="always"``, so the
+split costs no calls (nor reference counting of the arrays they pass back).
 """
 
 from __future__ import annotations
@@ -254,6 +256,10 @@ class LatticePlanner:
         return None
 
     # ------------------------------------------------------------------ subclass hook
+    def _kernel_args(self) -> tuple:
+        """``(mask, move factor, run, nx, ny, cell_m)``: the lattice as the kernels take it."""
+        return (*self._args, self._lat.cell_m)
+
     def _search(self, start_id: int) -> tuple[float, np.ndarray | None, int]:
         """Return ``(cost [m] or inf, path ids or None, states expanded)``."""
         raise NotImplementedError

@@ -70,7 +70,7 @@ def dstar_pred_cell(run, nx, ny, ix, iy, k, kprev):
     return py * nx + px, n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dstar_drop_stale(kk, t, hk1, hk2, hid, hn):
     """Pop stale OPEN entries until the top is current (OPEN with its key); the new size."""
     while hn > 0:
@@ -81,7 +81,7 @@ def dstar_drop_stale(kk, t, hk1, hk2, hid, hn):
     return hn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dstar_lower_through_succ(mask, cf, run, nx, ny, cell, h, t, b, x, k_old):
     """RAISE, first part: try to lower ``h(X)`` through successors already at or below
     ``k_old``."""
@@ -93,7 +93,7 @@ def dstar_lower_through_succ(mask, cf, run, nx, ny, cell, h, t, b, x, k_old):
                 h[x] = h[y] + cost
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dstar_to_pred(h, kk, t, b, hk1, hk2, hid, hn, x, y, pcost, lower):
     """Propagate to predecessor ``Y`` of ``X`` (arc ``Y → X`` at ``pcost``): LOWER — ``Y``
     takes the cost through ``X`` if it is better or ``b(Y) = X``; RAISE — the same for
@@ -115,7 +115,7 @@ def dstar_to_pred(h, kk, t, b, hk1, hk2, hid, hn, x, y, pcost, lower):
     return hk1, hk2, hid, hn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dstar_reopen_succ(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, x, k_old):
     """RAISE, last part: a CLOSED successor ``Y`` above ``k_old`` that could lower ``X``
     goes back on OPEN."""
@@ -244,9 +244,7 @@ class DStarPlanner(LatticePlanner):
         self._pending.clear()
 
     def _search(self, start_id: int):
-        K = self._k
-        mask, cf, run, nx, ny = self._args
-        cell = self._lat.cell_m
+        K, (mask, cf, run, nx, ny, cell) = self._k, self._kernel_args()
         if self._h is None:
             self._initialize()
         elif self._pending:

@@ -54,7 +54,7 @@ def dsl_update_vertex(g, rhs, in_open, hk1, hk2, hid, hn, u, start, km, nx, cell
     return hk1, hk2, hid, hn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dsl_drop_stale(g, rhs, in_open, hk1, hk2, hid, hn):
     """Pop stale heap entries until the top is a current member of ``U``; the new size."""
     while hn > 0:
@@ -65,7 +65,7 @@ def dsl_drop_stale(g, rhs, in_open, hk1, hk2, hid, hn):
     return hn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dsl_lower(mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km):
     """Overconsistent ``u`` (``g > rhs``): ``g = rhs``, out of ``U``, and its predecessors
     ``s`` get ``rhs(s) = min(rhs(s), c(s, u) + g(u))``."""
@@ -89,7 +89,7 @@ def dsl_lower(mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u
     return hk1, hk2, hid, hn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dsl_raise(mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km):
     """Underconsistent ``u``: ``g = inf``; predecessors whose ``rhs`` came through ``u`` get
     it recomputed, and ``u`` itself is updated (no self-loops on the lattice)."""
@@ -196,9 +196,7 @@ class DStarLitePlanner(LatticePlanner):
         self._pending.clear()
 
     def _search(self, start_id: int):
-        K = self._k
-        mask, cf, run, nx, ny = self._args
-        cell = self._lat.cell_m
+        K, (mask, cf, run, nx, ny, cell) = self._k, self._kernel_args()
         if self._g is None:
             self._initialize(start_id)
         else:

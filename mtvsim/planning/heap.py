@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["heap_move", "heap_new", "heap_pop", "heap_push", "key_less"]
+__all__ = ["heap_move", "heap_new", "heap_pop", "heap_push", "heap_set", "key_less"]
 
 
 @njit(cache=True)
@@ -25,18 +25,26 @@ def heap_new(capacity):
     return np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int64)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def key_less(a1, a2, b1, b2):
     """Lexicographic ``(a1, a2) < (b1, b2)``."""
     return a1 < b1 or (a1 == b1 and a2 < b2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_move(hk1, hk2, hid, dst, src):
     """Copy entry ``src`` to slot ``dst``."""
     hk1[dst] = hk1[src]
     hk2[dst] = hk2[src]
     hid[dst] = hid[src]
+
+
+@njit(cache=True, inline="always")
+def heap_set(hk1, hk2, hid, i, k1, k2, s):
+    """Write entry ``(k1, k2, s)`` to slot ``i``."""
+    hk1[i] = k1
+    hk2[i] = k2
+    hid[i] = s
 
 
 @njit(cache=True)
@@ -58,9 +66,7 @@ def heap_push(hk1, hk2, hid, n, k1, k2, s):
             break
         heap_move(hk1, hk2, hid, i, p)
         i = p
-    hk1[i] = k1
-    hk2[i] = k2
-    hid[i] = s
+    heap_set(hk1, hk2, hid, i, k1, k2, s)
     return hk1, hk2, hid, n + 1
 
 
@@ -85,7 +91,5 @@ def heap_pop(hk1, hk2, hid, n):
             break
         heap_move(hk1, hk2, hid, i, c)
         i = c
-    hk1[i] = k1
-    hk2[i] = k2
-    hid[i] = s
+    heap_set(hk1, hk2, hid, i, k1, k2, s)
     return n

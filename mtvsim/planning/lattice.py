@@ -218,7 +218,7 @@ def lat_h(cell, nx, a, b):
     return cell * (_SQRT2 * mn + (mx - mn)) * _H_SCALE
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lat_pred(k, j, b1, c1, bn, cn):
     """Predecessor ``j`` (heading ``k − 1 + j``) of a state with heading ``k``, from
     :func:`lat_pred_costs`' ``(b1, c1, bn, cn)``: ``(id, cost)``, ``(-1, inf)`` if none."""
@@ -232,7 +232,7 @@ def lat_pred(k, j, b1, c1, bn, cn):
     return bn + kprev, cn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lat_best_succ(mask, cf, run, nx, ny, cell, g, s):
     """``(min over successors s′ of c(s, s′) + g(s′), the s′ attaining it)``; ``(inf, -1)``
     if ``s`` has no successor with a finite value (ties: the first, ``j = 0..2``)."""
@@ -248,7 +248,7 @@ def lat_best_succ(mask, cf, run, nx, ny, cell, g, s):
     return best, best_t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ids_append(out, n, v):
     """Append ``v`` to the first ``n`` entries of the int64 array ``out`` (doubled when
     full); returns ``(out, n + 1)``."""

@@ -36,6 +36,7 @@ from mtvsim.plot.run_map import (
     draw_no_go,
     draw_plans,
     draw_track,
+    sonar_wedge,
     time_norm,
 )
 
@@ -191,22 +192,9 @@ def _live_sonar(ax, log: LogReader, t: float) -> list:
     fov = float(log.attrs.get("sonar_fov_rad", 0.0))
     if i < 0 or rng <= 0 or fov <= 0:
         return []
-    from matplotlib.patches import Wedge
-
-    mid = 90.0 - np.rad2deg(float(log.array("sonar/heading")[i]))
-    half = np.rad2deg(fov) / 2
-    w = Wedge(
-        (float(log.array("sonar/east")[i]), float(log.array("sonar/north")[i])),
-        rng,
-        mid - half,
-        mid + half,
-        facecolor=(1.0, 1.0, 1.0, 0.18),
-        edgecolor=(0.1, 0.1, 0.1, 0.6),
-        lw=0.7,
-        ls=(0, (2, 2)),
-        zorder=3,
-        gid="sonar-footprint",
-    )
+    east, north = float(log.array("sonar/east")[i]), float(log.array("sonar/north")[i])
+    heading = float(log.array("sonar/heading")[i])
+    w = sonar_wedge(east, north, heading, rng, fov, face=0.18, edge=0.6, lw=0.7)
     ax.add_patch(w)
     return [w]
 

@@ -44,6 +44,7 @@ __all__ = [
     "draw_sonar_footprints",
     "draw_track",
     "find_events",
+    "sonar_wedge",
     "time_norm",
 ]
 
@@ -135,20 +136,31 @@ def draw_track(ax, log, t_max, norm: Normalize, *, lw: float = 2.2) -> list:
     lc.set_gid("track")
     lc.set_label("_track")  # the map's legend draws it with GradientLineHandler
     ax.add_collection(lc)
-    (end,) = ax.plot(
-        e[-1],
-        n[-1],
-        marker=(3, 0, -np.rad2deg(yaw[-1])),
-        color="k",
-        mec="white",
-        mew=1.0,
-        ms=10,
-        zorder=8,
-        ls="none",
-        label="vehicle (last position)",
-        gid="vehicle",
-    )
+    marker = (3, 0, -np.rad2deg(yaw[-1]))
+    end = _point(ax, e[-1], n[-1], marker, 10, 1.0, 8, "vehicle (last position)", "vehicle")
     return [lc, end]
+
+
+def _point(ax, e, n, marker, ms: float, mew: float, zorder: float, label: str, gid: str):
+    """One black, white-edged marker at map point ``(e, n)`` [m] (start, vehicle)."""
+    (p,) = ax.plot(
+        e, n, marker=marker, color="k", mec="white", mew=mew, ms=ms, zorder=zorder, ls="none",
+        label=label, gid=gid,
+    )  # fmt: skip
+    return p
+
+
+def sonar_wedge(e, n, heading_rad, rng, fov, *, face: float, edge: float, lw: float, label=None):
+    """The sonar's field of view as a dashed wedge: apex at map point ``(e, n)`` [m],
+    centred on the compass ``heading_rad``, radius ``rng`` [m], opening ``fov`` [rad];
+    ``face``/``edge`` are the white fill's and the dark edge's opacities."""
+    mid = 90.0 - np.rad2deg(heading_rad)  # compass → matplotlib's angle
+    half = np.rad2deg(fov) / 2
+    return Wedge(
+        (e, n), rng, mid - half, mid + half, facecolor=(1.0, 1.0, 1.0, face),
+        edgecolor=(0.1, 0.1, 0.1, edge), lw=lw, ls=(0, (2, 2)), zorder=3, gid="sonar-footprint",
+        label=label,
+    )  # fmt: skip
 
 
 def draw_plans(ax, log, t_max) -> list:
@@ -192,20 +204,7 @@ def draw_legs(ax, log, *, arrow_m: float = 180.0, labels: bool = True) -> list:
     that they read on deep (dark) water."""
     artists = []
     start = log.array("mission/start")
-    (s,) = ax.plot(
-        start[0],
-        start[1],
-        marker="s",
-        color="k",
-        mec="white",
-        mew=1.2,
-        ms=8,
-        zorder=9,
-        ls="none",
-        label="start",
-        gid="start",
-    )
-    artists.append(s)
+    artists.append(_point(ax, start[0], start[1], "s", 8, 1.2, 9, "start", "start"))
     names = log.array("mission/leg_names")
     pts = log.array("mission/leg_points")
     hdg = log.array("mission/leg_headings")
@@ -332,23 +331,10 @@ def draw_sonar_footprints(
         return []
     hits = hits[np.unique(np.linspace(0, len(hits) - 1, min(max_wedges, len(hits))).astype(int))]
     e, n, h = log.array("sonar/east"), log.array("sonar/north"), log.array("sonar/heading")
-    half = np.rad2deg(fov) / 2
     artists = []
     for k, i in enumerate(hits):
-        heading_math = 90.0 - np.rad2deg(h[i])  # compass → matplotlib's angle
-        w = Wedge(
-            (e[i], n[i]),
-            rng,
-            heading_math - half,
-            heading_math + half,
-            facecolor=(1.0, 1.0, 1.0, 0.10),
-            edgecolor=(0.1, 0.1, 0.1, 0.55),
-            lw=0.6,
-            ls=(0, (2, 2)),
-            zorder=3,
-            gid="sonar-footprint",
-            label="sonar view (new detections)" if k == 0 else None,
-        )
+        label = "sonar view (new detections)" if k == 0 else None
+        w = sonar_wedge(e[i], n[i], h[i], rng, fov, face=0.10, edge=0.55, lw=0.6, label=label)
         ax.add_patch(w)
         artists.append(w)
     return artists
@@ -415,11 +401,14 @@ _KEY_KNOTS = (0.05, 0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0)
 def draw_current_field(ax, log) -> list:
     """Arrows of a non-uniform current field at the run's mid-time (``environment/
     current_field``): length proportional to speed, a key arrow in knots; [] if not logged."""
-    if not log.has("environment/current_field/en"):
+    if not log.has("environment/current_field/position"):
         return []
-    en = np.asarray(log.array("environment/current_field/en"), dtype=float).reshape(-1, 2)
-    uv = np.asarray(log.array("environment/current_field/uv"), dtype=float).reshape(-1, 2) / KNOT
-    t_s = float(log.dataset_attrs("environment/current_field/en").get("t_s", np.nan))
+    en = np.asarray(log.array("environment/current_field/position"), dtype=float).reshape(-1, 2)
+    uv = (
+        np.asarray(log.array("environment/current_field/velocity"), dtype=float).reshape(-1, 2)
+        / KNOT
+    )
+    t_s = float(log.dataset_attrs("environment/current_field/position").get("t_s", np.nan))
     speed = np.hypot(uv[:, 0], uv[:, 1])
     keep = speed > 1e-3  # no dots where the field is zero (outside the tidal mesh, land)
     if not keep.any():
@@ -443,16 +432,9 @@ def draw_current_field(ax, log) -> list:
         label=f"current at t = {t_s:.0f} s (mid-run)",
         gid="current-field",
     )
-    ax.quiverkey(
-        q,
-        0.86,
-        1.015,
-        key,
-        f"{key:g} kn",
-        labelpos="E",
-        coordinates="axes",
-        fontproperties={"size": 8},
-    )
+    # the key inside the map's top-left corner (above the axes it hit the graticule labels)
+    font = {"size": 8}
+    ax.quiverkey(q, 0.05, 0.97, key, f"{key:g} kn", labelpos="E", fontproperties=font, zorder=9)
     return [q]
 
 

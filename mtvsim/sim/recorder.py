@@ -117,8 +117,8 @@ class Recorder:
         """A non-uniform current field at time ``t_s`` [s]: ``uv[i]`` (east, north) [m/s]
         at the map points ``en[i]`` [m] (for the map's arrows)."""
         attrs = {"t_s": float(t_s)}
-        self._array("environment/current_field/en", np.asarray(en, float), attrs=attrs)
-        self._array("environment/current_field/uv", np.asarray(uv, float), attrs=attrs)
+        self._array("environment/current_field/position", np.asarray(en, float), attrs=attrs)
+        self._array("environment/current_field/velocity", np.asarray(uv, float), attrs=attrs)
 
     def event(self, t: float, kind: str, detail: str = "") -> None:
         self.log.event(t, kind, detail)

@@ -94,37 +94,33 @@ def dstar_lower_through_succ(mask, cf, run, nx, ny, cell, h, t, b, x, k_old):
 
 
 @njit(cache=True, inline="always")
-def dstar_to_pred(h, kk, t, b, hk1, hk2, hid, hn, x, y, pcost, lower):
-    """Propagate to predecessor ``Y`` of ``X`` (arc ``Y → X`` at ``pcost``): LOWER — ``Y``
-    takes the cost through ``X`` if it is better or ``b(Y) = X``; RAISE — the same for
-    ``b(Y) = X``, and ``X`` goes back on OPEN if it could lower another ``Y``."""
+def dstar_pred_insert(h, t, b, x, y, pcost, lower):
+    """What PROCESS-STATE inserts for predecessor ``Y`` of ``X`` (arc ``Y → X`` at
+    ``pcost``): ``(state, h_new)``, or ``(-1, 0)`` for nothing; sets ``b(Y)`` when ``Y``
+    takes its cost through ``X``. LOWER: ``Y`` does so if that is better or ``b(Y) = X``;
+    RAISE: the same for ``b(Y) = X``, and ``X`` goes back on OPEN if it could lower another
+    ``Y``. (The caller inserts, so that no heap arrays pass through here.)"""
     hn_y = h[x] + pcost
     if t[y] == 0:
         if pcost < np.inf:
             b[y] = x
-            hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
+            return y, hn_y
     elif b[y] == x and h[y] != hn_y:
         b[y] = x
-        hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
+        return y, hn_y
     elif b[y] != x and h[y] > hn_y:
         if lower:
             b[y] = x
-            hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-        else:
-            hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, x, h[x])
-    return hk1, hk2, hid, hn
+            return y, hn_y
+        return x, h[x]
+    return -1, 0.0
 
 
 @njit(cache=True, inline="always")
-def dstar_reopen_succ(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, x, k_old):
-    """RAISE, last part: a CLOSED successor ``Y`` above ``k_old`` that could lower ``X``
-    goes back on OPEN."""
-    for j in range(3):
-        y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
-        if y >= 0:
-            if b[y] != x and h[x] > h[y] + cost and t[y] == 2 and h[y] > k_old:
-                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, h[y])
-    return hk1, hk2, hid, hn
+def dstar_reopens(h, t, b, x, y, cost, k_old):
+    """RAISE, last part: whether the CLOSED successor ``Y`` (arc ``X → Y`` at ``cost``), above
+    ``k_old``, could lower ``X`` and so goes back on OPEN."""
+    return b[y] != x and h[x] > h[y] + cost and t[y] == 2 and h[y] > k_old
 
 
 @njit(cache=True)
@@ -152,13 +148,14 @@ def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid,
             continue
         py = pc // nx
         pcost = lat_run_cost(mask, cf, nx, ny, cell, pc - py * nx, py, kx, n)
-        hk1, hk2, hid, hn = dstar_to_pred(
-            h, kk, t, b, hk1, hk2, hid, hn, x, pc * 8 + kprev, pcost, lower
-        )
+        z, hz = dstar_pred_insert(h, t, b, x, pc * 8 + kprev, pcost, lower)
+        if z >= 0:
+            hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, z, hz)
     if not lower:
-        hk1, hk2, hid, hn = dstar_reopen_succ(
-            mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, x, k_old
-        )
+        for j in range(3):
+            y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
+            if y >= 0 and dstar_reopens(h, t, b, x, y, cost, k_old):
+                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, h[y])
     return hk1, hk2, hid, hn, True
 
 

@@ -65,51 +65,6 @@ def dsl_drop_stale(g, rhs, in_open, hk1, hk2, hid, hn):
     return hn
 
 
-@njit(cache=True, inline="always")
-def dsl_lower(mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km):
-    """Overconsistent ``u`` (``g > rhs``): ``g = rhs``, out of ``U``, and its predecessors
-    ``s`` get ``rhs(s) = min(rhs(s), c(s, u) + g(u))``."""
-    k = u & 7
-    # Predecessors of (c, k): (c - d(k), k) at cost c1 and the two turning ones
-    # (c - run[k]·d(k), k ± 1) at cost cn (see lat_pred_costs).
-    b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
-    g[u] = rhs[u]
-    hn = heap_pop(hk1, hk2, hid, hn)
-    in_open[u] = 0
-    for j in range(3):
-        s, c = lat_pred(k, j, b1, c1, bn, cn)
-        if s < 0 or s == goal:
-            continue
-        v = c + g[u]
-        if v < rhs[s]:
-            rhs[s] = v
-            hk1, hk2, hid, hn = dsl_update_vertex(
-                g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
-            )
-    return hk1, hk2, hid, hn
-
-
-@njit(cache=True, inline="always")
-def dsl_raise(mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km):
-    """Underconsistent ``u``: ``g = inf``; predecessors whose ``rhs`` came through ``u`` get
-    it recomputed, and ``u`` itself is updated (no self-loops on the lattice)."""
-    k = u & 7
-    b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
-    g_old = g[u]
-    g[u] = np.inf
-    hn = heap_pop(hk1, hk2, hid, hn)  # u's entry; update_vertex(u) below re-inserts
-    for j in range(3):
-        s, c = lat_pred(k, j, b1, c1, bn, cn)
-        if s < 0 or s == goal:
-            continue
-        if rhs[s] == c + g_old:
-            rhs[s] = dsl_min_succ(mask, cf, run, nx, ny, cell, g, s)
-            hk1, hk2, hid, hn = dsl_update_vertex(
-                g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
-            )
-    return dsl_update_vertex(g, rhs, in_open, hk1, hk2, hid, hn, u, start, km, nx, cell)
-
-
 @njit(cache=True)
 def dsl_compute_shortest_path(
     mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, start, goal, km
@@ -132,13 +87,34 @@ def dsl_compute_shortest_path(
             hk1, hk2, hid, hn = heap_push(hk1, hk2, hid, hn, kn1, kn2, u)
             continue
         expanded += 1
-        if g[u] > rhs[u]:
-            hk1, hk2, hid, hn = dsl_lower(
-                mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km
+        k = u & 7
+        # Predecessors of (c, k): (c - d(k), k) at cost c1 and the two turning ones
+        # (c - run[k]·d(k), k ± 1) at cost cn (see lat_pred_costs).
+        b1, c1, bn, cn = lat_pred_costs(mask, cf, run, nx, ny, cell, u)
+        lower = g[u] > rhs[u]  # overconsistent: g = rhs; else underconsistent: g = inf
+        g_old = g[u]
+        g[u] = rhs[u] if lower else np.inf
+        hn = heap_pop(hk1, hk2, hid, hn)  # u's entry; a raised u is re-inserted below
+        if lower:
+            in_open[u] = 0
+        for j in range(3):
+            s, c = lat_pred(k, j, b1, c1, bn, cn)
+            if s < 0 or s == goal:
+                continue
+            if lower:  # rhs(s) = min(rhs(s), c(s, u) + g(u))
+                if not c + g[u] < rhs[s]:
+                    continue
+                rhs[s] = c + g[u]
+            else:  # an rhs(s) that came through u is recomputed
+                if rhs[s] != c + g_old:
+                    continue
+                rhs[s] = dsl_min_succ(mask, cf, run, nx, ny, cell, g, s)
+            hk1, hk2, hid, hn = dsl_update_vertex(
+                g, rhs, in_open, hk1, hk2, hid, hn, s, start, km, nx, cell
             )
-        else:
-            hk1, hk2, hid, hn = dsl_raise(
-                mask, cf, run, nx, ny, cell, g, rhs, in_open, hk1, hk2, hid, hn, u, start, goal, km
+        if not lower:  # u itself (no self-loops on the lattice, so its rhs stands)
+            hk1, hk2, hid, hn = dsl_update_vertex(
+                g, rhs, in_open, hk1, hk2, hid, hn, u, start, km, nx, cell
             )
     return hk1, hk2, hid, hn, expanded
 

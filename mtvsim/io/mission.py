@@ -795,6 +795,11 @@ class PlannerSection(_Model):
     min_turn_radius_m: float | None = None
     """Minimum turn radius the plans allow [m]; default null = each leg's speed over the
     autopilot's yaw-rate limit (``V / r_max``)."""
+    cost: Literal["distance", "time"] = "distance"
+    """What a plan minimises: ``distance`` (default, path length [m], times the shore
+    penalty) or ``time`` [s]: each lattice move at the ground speed the vehicle makes along it
+    in the current at its cells (frozen at planning time, refreshed by the periodic re-plan;
+    a move with no headway against the current is not legal; :mod:`mtvsim.planning.lattice`)."""
     risk: RiskSection = Field(default_factory=RiskSection)
     """Off by default; see :class:`RiskSection`."""
 
@@ -843,9 +848,11 @@ class MPCSection(_Model):
     the controller's value (``terminal_heading_weight``)."""
     max_yaw_rate_deg_s: float | None = None
     """Yaw-rate command limit [deg/s]; default null = the vehicle's limit."""
-    current_model: Literal["measured", "none", "given"] = "measured"
-    """Current used in prediction: ``measured`` (default, the true current, as the paper),
-    ``none``, or ``given`` (then ``current_given`` is required)."""
+    current_model: Literal["measured", "none", "given", "field"] = "measured"
+    """Current used in prediction: ``measured`` (default, the true current at the vehicle,
+    held over the horizon, as the paper), ``none``, ``given`` (then ``current_given`` is
+    required), or ``field``: the mission's current field along the predicted path and time
+    (:mod:`mtvsim.control.prediction`; with a uniform current the same as ``measured``)."""
     current_given: CurrentSection | None = None
     """``{speed_knots, toward_deg}`` assumed when ``current_model: given``; default null."""
     contact_margin_m: float | None = None

@@ -24,7 +24,7 @@ from numba import njit
 
 from mtvsim.planning.base import LatticePlanner
 from mtvsim.planning.heap import heap_pop, heap_push
-from mtvsim.planning.lattice import DX, DY, lat_run_cost, lat_succ
+from mtvsim.planning.lattice import DX, DY, ids_append, lat_run_cost, lat_succ
 
 __all__ = ["DStarPlanner"]
 
@@ -70,14 +70,63 @@ def dstar_pred_cell(run, nx, ny, ix, iy, k, kprev):
     return py * nx + px, n
 
 
-@njit(cache=True)
-def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn):
-    """Stentz's PROCESS-STATE. Returns ``(hk1, hk2, hid, hn, processed)``."""
+@njit(cache=True, inline="always")
+def dstar_drop_stale(kk, t, hk1, hk2, hid, hn):
+    """Pop stale OPEN entries until the top is current (OPEN with its key); the new size."""
     while hn > 0:
         x = hid[0]
         if t[x] == 1 and hk1[0] == kk[x]:
             break
         hn = heap_pop(hk1, hk2, hid, hn)
+    return hn
+
+
+@njit(cache=True, inline="always")
+def dstar_lower_through_succ(mask, cf, run, nx, ny, cell, h, t, b, x, k_old):
+    """RAISE, first part: try to lower ``h(X)`` through successors already at or below
+    ``k_old``."""
+    for j in range(3):
+        y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
+        if y >= 0:
+            if t[y] != 0 and h[y] <= k_old and h[x] > h[y] + cost:
+                b[x] = y
+                h[x] = h[y] + cost
+
+
+@njit(cache=True, inline="always")
+def dstar_pred_insert(h, t, b, x, y, pcost, lower):
+    """What PROCESS-STATE inserts for predecessor ``Y`` of ``X`` (arc ``Y → X`` at
+    ``pcost``): ``(state, h_new)``, or ``(-1, 0)`` for nothing; sets ``b(Y)`` when ``Y``
+    takes its cost through ``X``. LOWER: ``Y`` does so if that is better or ``b(Y) = X``;
+    RAISE: the same for ``b(Y) = X``, and ``X`` goes back on OPEN if it could lower another
+    ``Y``. (The caller inserts, so that no heap arrays pass through here.)"""
+    hn_y = h[x] + pcost
+    if t[y] == 0:
+        if pcost < np.inf:
+            b[y] = x
+            return y, hn_y
+    elif b[y] == x and h[y] != hn_y:
+        b[y] = x
+        return y, hn_y
+    elif b[y] != x and h[y] > hn_y:
+        if lower:
+            b[y] = x
+            return y, hn_y
+        return x, h[x]
+    return -1, 0.0
+
+
+@njit(cache=True, inline="always")
+def dstar_reopens(h, t, b, x, y, cost, k_old):
+    """RAISE, last part: whether the CLOSED successor ``Y`` (arc ``X → Y`` at ``cost``), above
+    ``k_old``, could lower ``X`` and so goes back on OPEN."""
+    return b[y] != x and h[x] > h[y] + cost and t[y] == 2 and h[y] > k_old
+
+
+@njit(cache=True)
+def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn):
+    """Stentz's PROCESS-STATE. Returns ``(hk1, hk2, hid, hn, processed)``."""
+    hn = dstar_drop_stale(kk, t, hk1, hk2, hid, hn)
     if hn == 0:
         return hk1, hk2, hid, hn, False
     x = hid[0]
@@ -89,13 +138,7 @@ def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid,
     iy = c // nx
     ix = c - iy * nx
     if k_old < h[x]:
-        # RAISE: try to lower h(X) through successors already at or below k_old.
-        for j in range(3):
-            y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
-            if y >= 0:
-                if t[y] != 0 and h[y] <= k_old and h[x] > h[y] + cost:
-                    b[x] = y
-                    h[x] = h[y] + cost
+        dstar_lower_through_succ(mask, cf, run, nx, ny, cell, h, t, b, x, k_old)
     lower = k_old == h[x]
     for j in range(3):
         # Predecessor Y of X (arc Y -> X): straight from c - d(k), turning from c - run·d(k).
@@ -105,33 +148,14 @@ def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid,
             continue
         py = pc // nx
         pcost = lat_run_cost(mask, cf, nx, ny, cell, pc - py * nx, py, kx, n)
-        hn_y = h[x] + pcost
-        y = pc * 8 + kprev
-        if lower:
-            # LOWER: Y takes the cost through X if it is better or b(Y) = X.
-            if t[y] == 0:
-                if pcost < np.inf:
-                    b[y] = x
-                    hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-            elif (b[y] == x and h[y] != hn_y) or (b[y] != x and h[y] > hn_y):
-                b[y] = x
-                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-        else:
-            if t[y] == 0:
-                if pcost < np.inf:
-                    b[y] = x
-                    hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-            elif b[y] == x and h[y] != hn_y:
-                b[y] = x
-                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, hn_y)
-            elif b[y] != x and h[y] > hn_y:
-                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, x, h[x])
+        z, hz = dstar_pred_insert(h, t, b, x, pc * 8 + kprev, pcost, lower)
+        if z >= 0:
+            hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, z, hz)
     if not lower:
         for j in range(3):
             y, cost = lat_succ(mask, cf, run, nx, ny, cell, x, j)
-            if y >= 0:
-                if b[y] != x and h[x] > h[y] + cost and t[y] == 2 and h[y] > k_old:
-                    hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, h[y])
+            if y >= 0 and dstar_reopens(h, t, b, x, y, cost, k_old):
+                hk1, hk2, hid, hn = dstar_insert(h, kk, t, hk1, hk2, hid, hn, y, h[y])
     return hk1, hk2, hid, hn, True
 
 
@@ -140,11 +164,7 @@ def dstar_run(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn, start
     """PROCESS-STATE until the start is CLOSED with ``k_min >= h(start)`` or OPEN is empty."""
     expanded = 0
     while True:
-        while hn > 0:
-            x = hid[0]
-            if t[x] == 1 and hk1[0] == kk[x]:
-                break
-            hn = heap_pop(hk1, hk2, hid, hn)
+        hn = dstar_drop_stale(kk, t, hk1, hk2, hid, hn)
         if hn == 0:
             break
         if t[start] == 2 and hk1[0] >= h[start]:
@@ -191,12 +211,7 @@ def dstar_follow(mask, cf, run, nx, ny, cell, b, start, goal, max_len):
         nxt = b[s]
         if nxt < 0 or n >= max_len:
             return out, -1
-        if n >= out.shape[0]:
-            bigger = np.empty(2 * out.shape[0], np.int64)
-            bigger[:n] = out[:n]
-            out = bigger
-        out[n] = nxt
-        n += 1
+        out, n = ids_append(out, n, nxt)
         s = nxt
     return out, n
 
@@ -226,9 +241,7 @@ class DStarPlanner(LatticePlanner):
         self._pending.clear()
 
     def _search(self, start_id: int):
-        K = self._k
-        mask, cf, run, nx, ny = self._args
-        cell = self._lat.cell_m
+        K, (mask, cf, run, nx, ny, cell) = self._k, self._kernel_args()
         if self._h is None:
             self._initialize()
         elif self._pending:

@@ -12,12 +12,28 @@ States
 
 Moves
     A *move* from cell ``c`` in direction ``k′`` goes to ``c + d(k′)``. It is legal iff its
-    source and target cells are traversable and, for a diagonal move, both ``c + (dx, 0)``
-    and ``c + (0, dy)`` are traversable too. Its cost [m] is
-    ``cell_m · |d(k′)| · (cost_factor[a] + cost_factor[b]) / 2`` for source ``a`` and target
-    ``b``, with ``cost_factor >= 1`` per cell (for the shore penalty,
-    :func:`shore_cost_factor`, ``1 + shore_penalty · f(depth)``; exactly 1 when the penalty
-    is 0, so that the cost is the step length, 50 m or 70.71 m on a 50 m grid).
+    source and target cells are traversable, for a diagonal move both ``c + (dx, 0)`` and
+    ``c + (0, dy)`` are traversable too, and its cost is finite. Its cost is
+    ``cell_m · |d(k′)| · (F[a, k′] + F[b, k′]) / 2`` for source ``a`` and target ``b``: half
+    the move is flown in each cell. ``F`` is the *move factor* (:attr:`HeadingLattice.
+    move_factor`, ``F >= 1`` or inf), set by the planner's cost (``planner.cost``):
+
+    * ``distance`` (default): ``F[c, k′] = cost_factor[c]``, the per-cell cost factor
+      ``>= 1`` (for the shore penalty, :func:`shore_cost_factor`, ``1 + shore_penalty ·
+      f(depth)``; exactly 1 when the penalty is 0, so that the cost is the step length, 50 m
+      or 70.71 m on a 50 m grid). Costs are metres.
+    * ``time`` (:meth:`HeadingLattice.use_time_cost`): with water speed ``V`` [m/s], a bound
+      ``C`` on the current's speed [m/s] and the current ``c`` at the cell centre (frozen
+      when it was set, :meth:`HeadingLattice.set_current`),
+      ``F[c, k′] = cost_factor[c] · (V + C) / g(c, k′)``, where ``g`` is the ground speed
+      along the unit move direction ``u = d(k′)/|d(k′)|`` of a vehicle that crabs into the
+      current: ``g = c·u + sqrt(V² − (c × u)²)``; ``F = inf`` (the move is illegal in either
+      cell) where the root is imaginary (the cross current exceeds ``V``) or ``g <= 0`` (no
+      headway). ``F`` is floored at ``cost_factor``, a floor that is never active while
+      ``|c| <= C``. The kernels' costs are then *reference metres*, the time [s] the move
+      takes times ``V + C``; the planners report ``cost / (V + C)`` seconds
+      (:attr:`HeadingLattice.cost_speed`). With no current (``C = 0``) ``F = cost_factor``
+      exactly, so the time cost is the distance cost divided by ``V``.
 
 Transitions (the edges the planners search)
     From ``(c, k)`` there are three, one per new heading ``k′ ∈ {k−1, k, k+1} mod 8``:
@@ -50,8 +66,11 @@ and the straight one ``(c − d(k), k)`` has its own; the kernels exploit this.
 
 The heuristic is the octile distance between the two cells × cell size (heading ignored),
 scaled by ``1 − 1e-12`` so that floating-point rounding can never make it exceed a true cost.
-It is admissible and consistent because every transition costs at least ``cell·|d|`` per
-move and spans at least the octile distance between its end cells.
+It is admissible and consistent because ``F >= 1``, so every transition costs at least
+``cell·|d|`` per move and spans at least the octile distance between its end cells; with
+the time cost this is the distance over ``V + C`` in seconds, the fastest any move can be
+flown. A changed current changes ``F`` of the cells it touches; the planners pass those
+cells on as edge-cost changes, exactly like blocked or freed cells.
 """
 
 from __future__ import annotations
@@ -67,14 +86,18 @@ from numba import njit
 from mtvsim.core.errors import InputError
 
 __all__ = [
+    "COSTS",
     "DX",
     "DY",
     "HEADINGS",
     "STEP",
     "TURN_MODELS",
     "HeadingLattice",
+    "ground_speed",
+    "ground_turn_radii",
     "hold_moves",
     "shore_cost_factor",
+    "time_move_factor",
     "turn_radius_m",
 ]
 
@@ -91,13 +114,17 @@ DY.flags.writeable = False
 STEP.flags.writeable = False
 
 _SQRT2 = math.sqrt(2.0)
+_MANY_CELLS = 256  # more changed cells than this: find the affected states by mask shifts
 _H_SCALE = 1.0 - 1e-12
 
 
 # ---------------------------------------------------------------------------- kernels
 @njit(cache=True)
 def lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp):
-    """Cost [m] of the move from cell ``(ix, iy)`` with new heading ``kp``; inf if illegal."""
+    """Cost of the move from cell ``(ix, iy)`` with new heading ``kp``; inf if illegal.
+
+    ``cf[iy, ix, k′]`` is the lattice's move factor (:attr:`HeadingLattice.move_factor`).
+    """
     if ix < 0 or ix >= nx or iy < 0 or iy >= ny:
         return np.inf
     dx = DX[kp]
@@ -111,7 +138,7 @@ def lat_move_cost(mask, cf, nx, ny, cell, ix, iy, kp):
     if dx != 0 and dy != 0:
         if mask[iy, jx] == 0 or mask[jy, ix] == 0:
             return np.inf
-    return cell * STEP[kp] * (0.5 * (cf[iy, ix] + cf[jy, jx]))
+    return cell * STEP[kp] * (0.5 * (cf[iy, ix, kp] + cf[jy, jx, kp]))
 
 
 @njit(cache=True)
@@ -191,12 +218,54 @@ def lat_h(cell, nx, a, b):
     return cell * (_SQRT2 * mn + (mx - mn)) * _H_SCALE
 
 
+@njit(cache=True, inline="always")
+def lat_pred(k, j, b1, c1, bn, cn):
+    """Predecessor ``j`` (heading ``k − 1 + j``) of a state with heading ``k``, from
+    :func:`lat_pred_costs`' ``(b1, c1, bn, cn)``: ``(id, cost)``, ``(-1, inf)`` if none."""
+    kprev = (k + 7 + j) & 7
+    if kprev == k:
+        if b1 < 0:
+            return -1, np.inf
+        return b1 + kprev, c1
+    if bn < 0:
+        return -1, np.inf
+    return bn + kprev, cn
+
+
+@njit(cache=True, inline="always")
+def lat_best_succ(mask, cf, run, nx, ny, cell, g, s):
+    """``(min over successors s′ of c(s, s′) + g(s′), the s′ attaining it)``; ``(inf, -1)``
+    if ``s`` has no successor with a finite value (ties: the first, ``j = 0..2``)."""
+    best = np.inf
+    best_t = -1
+    for j in range(3):
+        t, cost = lat_succ(mask, cf, run, nx, ny, cell, s, j)
+        if t >= 0:
+            v = cost + g[t]
+            if v < best:
+                best = v
+                best_t = t
+    return best, best_t
+
+
+@njit(cache=True, inline="always")
+def ids_append(out, n, v):
+    """Append ``v`` to the first ``n`` entries of the int64 array ``out`` (doubled when
+    full); returns ``(out, n + 1)``."""
+    if n >= out.shape[0]:
+        bigger = np.empty(2 * out.shape[0], np.int64)
+        bigger[:n] = out[:n]
+        out = bigger
+    out[n] = v
+    return out, n + 1
+
+
 @njit(cache=True)
 def lat_extract_min_succ(mask, cf, run, nx, ny, cell, g, start, goal, max_len):
     """Walk from ``start`` to ``goal`` always taking the successor minimising ``c + g``.
 
-    ``g`` is the cost-to-goal [m]. Returns ``(ids, n)``; ``n = -1`` if the walk gets stuck
-    or exceeds ``max_len`` states.
+    ``g`` is the cost-to-goal. Returns ``(ids, n)``; ``n = -1`` if the walk gets stuck or
+    exceeds ``max_len`` states.
     """
     out = np.empty(64, np.int64)
     out[0] = start
@@ -205,25 +274,20 @@ def lat_extract_min_succ(mask, cf, run, nx, ny, cell, g, start, goal, max_len):
     while s != goal:
         if n >= max_len:
             return out, -1
-        best = np.inf
-        best_t = -1
-        for j in range(3):
-            t, cost = lat_succ(mask, cf, run, nx, ny, cell, s, j)
-            if t >= 0:
-                v = cost + g[t]
-                if v < best:
-                    best = v
-                    best_t = t
+        best_t = lat_best_succ(mask, cf, run, nx, ny, cell, g, s)[1]
         if best_t < 0:
             return out, -1
-        if n >= out.shape[0]:
-            bigger = np.empty(2 * out.shape[0], np.int64)
-            bigger[:n] = out[:n]
-            out = bigger
-        out[n] = best_t
-        n += 1
+        out, n = ids_append(out, n, best_t)
         s = best_t
     return out, n
+
+
+def shift_slices(ox: int, oy: int, nx: int, ny: int) -> tuple[slice, slice, slice, slice]:
+    """``(ys, xs, yd, xd)``: ``a[yd, xd]`` and ``b[ys, xs]`` pair cell ``(x, y)`` of ``a``
+    with cell ``(x − ox, y − oy)`` of ``b`` (both ``[ny, nx]``), where both are on the map."""
+    ys, yd = slice(max(0, -oy), ny - max(0, oy)), slice(max(0, oy), ny + min(0, oy))
+    xs, xd = slice(max(0, -ox), nx - max(0, ox)), slice(max(0, ox), nx + min(0, ox))
+    return ys, xs, yd, xd
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -348,6 +412,101 @@ def shore_cost_factor(
     return 1.0 + p * f
 
 
+COSTS = ("distance", "time")
+"""``planner.cost`` values; the first is the default."""
+
+
+def ground_speed(u_east, v_north, speed_mps: float) -> np.ndarray:
+    """Ground speed [m/s] along each lattice direction of a vehicle crabbing into a current.
+
+    ``g = c·u + sqrt(V² − (c × u)²)`` for the unit direction ``u = d(k)/|d(k)|``; NaN where
+    the root is imaginary (the cross current exceeds ``V``). A ``g <= 0`` means no headway.
+
+    Parameters
+    ----------
+    u_east, v_north : array_like, shape (ny, nx)
+        Current toward east and north [m/s], map frame.
+    speed_mps : float
+        Water speed ``V`` [m/s], ``> 0``.
+
+    Returns
+    -------
+    ndarray, shape (ny, nx, 8), float64.
+    """
+    ue = np.asarray(u_east, dtype=np.float64)[..., None]
+    vn = np.asarray(v_north, dtype=np.float64)[..., None]
+    ux = DX / STEP
+    uy = DY / STEP
+    along = ue * ux + vn * uy
+    cross = ue * uy - vn * ux
+    v = float(speed_mps)
+    with np.errstate(invalid="ignore"):
+        return along + np.sqrt(v * v - cross * cross)
+
+
+def time_move_factor(cost_factor, u_east, v_north, speed_mps, bound_mps) -> np.ndarray:
+    """The time cost's move factor ``F = cost_factor · (V + C) / g`` (module docstring).
+
+    Parameters
+    ----------
+    cost_factor : ndarray, shape (ny, nx)
+        Per-cell cost factor ``>= 1``.
+    u_east, v_north : array_like, shape (ny, nx)
+        Current at the cell centres [m/s].
+    speed_mps, bound_mps : float
+        Water speed ``V`` and the bound ``C`` on the current's speed [m/s].
+
+    Returns
+    -------
+    ndarray, shape (ny, nx, 8), C order: ``>= cost_factor``, inf where no headway.
+    """
+    g = ground_speed(u_east, v_north, speed_mps)
+    cf = np.asarray(cost_factor, dtype=np.float64)[..., None]
+    vref = float(speed_mps) + float(bound_mps)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.where(g > 0.0, cf * (vref / g), np.inf)
+    return np.ascontiguousarray(np.maximum(f, cf))
+
+
+def ground_turn_radii(
+    turn_radius_m: float, speed_mps: float, current_en=None, bound_mps: float = 0.0
+) -> np.ndarray:
+    """Turn radius over the ground [m] of each lattice direction, for the time cost's runs.
+
+    A vehicle turning at yaw rate ``r = V / R`` in a current ``c`` flies a circle of radius
+    ``R`` in the water, but over the ground its track bends with curvature
+    ``κ = r·(V² + g·(c·u) − |c|²) / g³`` where its track points along ``u`` at ground speed
+    ``g`` (:func:`ground_speed`); ``R_g = 1 / κ`` is ``R·(1 + c/V)²`` going with the current
+    and ``R·(1 − c/V)²`` against it. For a uniform ``current_en`` the radius is found per
+    direction; otherwise, for a bound ``C`` on the current, ``R·(1 + C/V)²`` in every
+    direction. Directions without headway keep ``R`` (no move is legal there anyway).
+
+    Parameters
+    ----------
+    turn_radius_m : float
+        Turn radius in the water ``R = V / r`` [m].
+    speed_mps : float
+        Water speed ``V`` [m/s].
+    current_en : (float, float) or None
+        A uniform current ``(u_east, v_north)`` [m/s].
+    bound_mps : float
+        Bound ``C`` on the current's speed [m/s] (used when ``current_en`` is None).
+
+    Returns
+    -------
+    ndarray[8] float64.
+    """
+    r_m, v = float(turn_radius_m), float(speed_mps)
+    if current_en is None:
+        return np.full(HEADINGS, r_m * (1.0 + float(bound_mps) / v) ** 2)
+    ue, vn = (float(x) for x in current_en)
+    g = ground_speed(np.array([[ue]]), np.array([[vn]]), v)[0, 0]
+    along = ue * DX / STEP + vn * DY / STEP
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rg = r_m * g**3 / (v * (v * v + g * along - (ue * ue + vn * vn)))
+    return np.where(np.isfinite(rg) & (g > 0.0) & (rg > 0.0), rg, r_m)
+
+
 def _cell_list(cells: Iterable, what: str, nx: int, ny: int) -> list[tuple[int, int]]:
     out = []
     for c in cells:
@@ -423,9 +582,14 @@ class HeadingLattice:
                 raise InputError("lattice.cost_factor: every value must be finite and >= 1")
         cf.flags.writeable = False
         self._cf = cf
+        # distance cost: F[c, k'] = cost_factor[c], a read-only view (no memory per direction)
+        self._mf = np.broadcast_to(cf[:, :, None], (ny, nx, HEADINGS))
+        self._speed = 0.0  # time cost: water speed V [m/s] (0 = distance cost)
+        self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
         self._cell = cell
         self._radius = float(turn_radius_m)
         self._run = hold_moves(self._radius, cell)
+        self._radii = np.full(HEADINGS, self._radius)  # per heading; the time cost's differ
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -470,8 +634,14 @@ class HeadingLattice:
         new = object.__new__(HeadingLattice)
         new._mask = self._mask.copy()
         new._cf = self._cf
+        new._mf = self._mf if self._speed == 0.0 else self._mf.copy()
+        new._speed = self._speed
+        new._bound = self._bound
+        if self._speed != 0.0:
+            new._current = self._current
         new._cell = self._cell
         new._radius = self._radius
+        new._radii = self._radii
         new._run = self._run
         return new
 
@@ -507,6 +677,105 @@ class HeadingLattice:
         return self._cf
 
     @property
+    def move_factor(self) -> np.ndarray:
+        """``F[iy, ix, k′]``: the kernels' move factor (module docstring), ``[ny, nx, 8]``
+        (do not modify; :meth:`set_current` changes it)."""
+        return self._mf
+
+    @property
+    def cost(self) -> str:
+        """``"distance"`` or ``"time"`` (:meth:`use_time_cost`)."""
+        return "distance" if self._speed == 0.0 else "time"
+
+    @property
+    def cost_speed(self) -> float:
+        """``V + C`` [m/s] with the time cost (kernel cost / this = seconds); 1 with the
+        distance cost (kernel cost = metres)."""
+        return 1.0 if self._speed == 0.0 else self._speed + self._bound
+
+    @property
+    def speed_mps(self) -> float:
+        """Water speed ``V`` [m/s] of the time cost (0 with the distance cost)."""
+        return self._speed
+
+    @property
+    def current_bound_mps(self) -> float:
+        """Bound ``C`` on the current's speed [m/s] of the time cost (0 with distance)."""
+        return self._bound
+
+    def use_time_cost(self, speed_mps: float, current_bound_mps: float, uniform_en=None) -> None:
+        """Switch to the time cost (module docstring), with no current until
+        :meth:`set_current`. Call before a planner copies the lattice.
+
+        With a turn radius, the runs are made for the turn radius over the ground
+        (:func:`ground_turn_radii`): ``run[k′]`` from the largest radius of the directions
+        ``k′ − 1 .. k′ + 1`` a turn onto ``k′`` and the next one away from it sweep, so that
+        the vehicle can fly the path's corners with the current as well as against it.
+
+        Parameters
+        ----------
+        speed_mps : float
+            The vehicle's water speed ``V`` [m/s], ``> 0``.
+        current_bound_mps : float
+            ``C >= 0`` [m/s]: no current set later may be faster (the heuristic divides the
+            distance by ``V + C``).
+        uniform_en : (float, float) or None
+            The current ``(u_east, v_north)`` [m/s] when it is uniform and steady (the runs
+            then follow it per direction; otherwise they are made for ``C`` every way).
+        """
+        v, c = float(speed_mps), float(current_bound_mps)
+        if not (math.isfinite(v) and v > 0.0):
+            raise InputError(f"planner.cost: time needs a water speed > 0 m/s, not {speed_mps!r}")
+        if not (math.isfinite(c) and c >= 0.0):
+            raise InputError(f"planner.cost: current bound {current_bound_mps!r} must be >= 0 m/s")
+        self._speed, self._bound = v, c
+        if self._radius > 0.0:
+            rg = ground_turn_radii(self._radius, v, uniform_en, c)
+            self._radii = np.maximum(np.maximum(rg, np.roll(rg, 1)), np.roll(rg, -1))
+            need = _FILLET * self._radii / (self._cell * STEP)
+            run = np.maximum(1, np.ceil(need - 1e-9)).astype(np.int64)
+            run.flags.writeable = False
+            self._run = run
+        zero = np.zeros((self.ny, self.nx))
+        self._current = (zero, zero)
+        self._mf = time_move_factor(self._cf, zero, zero, v, c)
+
+    def set_current(self, u_east, v_north) -> list[tuple[int, int]]:
+        """Freeze the current ``(u_east, v_north)`` [m/s] at the cell centres (arrays
+        ``[ny, nx]``) into the time cost's move factor; returns the cells whose factor changed
+        (to pass to the planners as edge-cost changes, :meth:`LatticePlanner.set_current`).
+        Speeds above the bound ``C`` count as ``C`` in the factor's floor (module docstring).
+        """
+        if self._speed == 0.0:
+            raise InputError("planner.cost: set_current needs the time cost (use_time_cost)")
+        ue = np.asarray(u_east, dtype=np.float64)
+        vn = np.asarray(v_north, dtype=np.float64)
+        if ue.shape != (self.ny, self.nx) or vn.shape != ue.shape:
+            raise InputError(
+                f"current: shape {ue.shape}/{vn.shape} does not match the map {(self.ny, self.nx)}"
+            )
+        if not (np.isfinite(ue).all() and np.isfinite(vn).all()):
+            raise InputError("current: the current at the cell centres must be finite")
+        new = time_move_factor(self._cf, ue, vn, self._speed, self._bound)
+        self._current = (ue.copy(), vn.copy())
+        changed = (new != self._mf).any(axis=2)
+        self._mf[...] = new
+        iy, ix = np.nonzero(changed)
+        return list(zip(ix.tolist(), iy.tolist(), strict=True))
+
+    def current_at(self, ix: int, iy: int) -> tuple[float, float]:
+        """The frozen current ``(u_east, v_north)`` [m/s] at a cell (time cost only)."""
+        ue, vn = self._current
+        return float(ue[iy, ix]), float(vn[iy, ix])
+
+    def distance_copy(self) -> HeadingLattice:
+        """A copy with the distance cost (same mask, cost factor and turn model)."""
+        new = self.copy()
+        new._mf = np.broadcast_to(self._cf[:, :, None], self._mf.shape)
+        new._speed = new._bound = 0.0
+        return new
+
+    @property
     def turn_radius_m(self) -> float:
         """Minimum turn radius the lattice was built for [m] (0 = the paper's lattice)."""
         return self._radius
@@ -524,7 +793,7 @@ class HeadingLattice:
         The planners start wherever they are asked to; a caller planning from a vehicle
         whose recent track is unknown starts them this many cells ahead (see the runner).
         """
-        need = 0.5 * _FILLET * self._radius / (self._cell * STEP)
+        need = 0.5 * _FILLET * self._radii / (self._cell * STEP)
         return np.maximum(0, np.ceil(need - 1e-9)).astype(np.int64)
 
     @property
@@ -578,14 +847,14 @@ class HeadingLattice:
         """Cost [m] of the move from cell ``(ix, iy)`` in direction ``k_new``; inf if illegal."""
         return float(
             lat_move_cost.py_func(
-                self._mask, self._cf, self.nx, self.ny, self._cell, int(ix), int(iy), int(k_new)
+                self._mask, self._mf, self.nx, self.ny, self._cell, int(ix), int(iy), int(k_new)
             )
         )
 
     def run_cost(self, ix: int, iy: int, k_new: int, n: int) -> float:
         """Cost [m] of ``n`` moves from cell ``(ix, iy)`` in direction ``k_new``; inf if any
         is illegal."""
-        args = (self._mask, self._cf, self.nx, self.ny, self._cell)
+        args = (self._mask, self._mf, self.nx, self.ny, self._cell)
         return float(lat_run_cost.py_func(*args, int(ix), int(iy), int(k_new), int(n)))
 
     def steps(self, k: int, k_new: int) -> int:
@@ -635,10 +904,28 @@ class HeadingLattice:
 
     def affected_states_of(self, cells: Iterable[tuple[int, int]]) -> np.ndarray:
         """Sorted unique flat ids affected by changing any of ``cells``."""
+        cells = list(cells)
+        if len(cells) > _MANY_CELLS:
+            changed = np.zeros((self.ny, self.nx), dtype=bool)
+            for ix, iy in cells:
+                changed[iy, ix] = True
+            return self._affected_by_mask(changed)
         parts = [self.affected_states(ix, iy) for ix, iy in cells]
         if not parts:
             return np.empty(0, dtype=np.int64)
         return np.unique(np.concatenate(parts))
+
+    def _affected_by_mask(self, changed: np.ndarray) -> np.ndarray:
+        """:meth:`affected_states_of` for a ``[ny, nx]`` mask of changed cells, by shifting
+        the mask once per offset row (the same set; for a current that changes everywhere)."""
+        ny, nx = self.ny, self.nx
+        out = np.zeros((ny, nx, HEADINGS), dtype=bool)
+        for ox, oy, k in _affected_offsets(tuple(int(v) for v in self._run)):
+            # the state at cell (x, y) is affected by a changed cell (x − ox, y − oy)
+            ys, xs, yd, xd = shift_slices(int(ox), int(oy), nx, ny)
+            if ys.start < ys.stop and xs.start < xs.stop:
+                out[yd, xd, k] |= changed[ys, xs]
+        return np.flatnonzero(out).astype(np.int64)
 
     def set_cells(
         self, cells_blocked: Iterable = (), cells_freed: Iterable = ()
@@ -669,6 +956,12 @@ class HeadingLattice:
         iy, ix = np.nonzero(cf != self._cf)
         cf.flags.writeable = False
         self._cf = cf
+        # the move factor follows the cost factor (a view with the distance cost, the time
+        # cost's factor for the frozen current otherwise)
+        if self._speed == 0.0:
+            self._mf = np.broadcast_to(cf[:, :, None], self._mf.shape)
+        else:
+            self._mf = time_move_factor(cf, *self._current, self._speed, self._bound)
         return [(int(a), int(b)) for a, b in zip(ix, iy, strict=True)]
 
     # ------------------------------------------------------------------ geometry

@@ -15,6 +15,7 @@ import numpy as np
 
 from mtvsim.control import LaguerreMPC
 from mtvsim.planning import HeadingLattice
+from mtvsim.planning.current_cost import CellCurrents
 from mtvsim.planning.strategy import ReplanStrategy
 from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.tracking import Tracker
@@ -22,7 +23,28 @@ from mtvsim.sim.legs import Leg
 from mtvsim.sim.tma import TMA
 from mtvsim.world.bathymetry import BathymetryGrid
 
-__all__ = ["Onboard"]
+__all__ = ["Onboard", "TimeCost"]
+
+
+@dataclass(frozen=True)
+class TimeCost:
+    """``planner.cost: time``: the planner's forecast of the current and its bound.
+
+    Attributes
+    ----------
+    cells : CellCurrents
+        The current at the cell centres at a time, which the planners freeze.
+    bound_mps : float
+        The largest current speed at the cell centres over the run [m/s] (the heuristic's
+        ``C``).
+    uniform_en : (float, float) or None
+        ``(u_east, v_north)`` [m/s] of a uniform, steady current (the lattice's turn runs then
+        follow it per direction); None for a field.
+    """
+
+    cells: CellCurrents
+    bound_mps: float
+    uniform_en: tuple[float, float] | None
 
 
 @dataclass
@@ -55,6 +77,11 @@ class Onboard:
         M-of-N confirmation of sonar reports before the tracker and belief see them.
     tma : mtvsim.sim.tma.TMA or None
         Bearings-only estimates and the TMA policy (None: passive sonar off).
+    time_cost : TimeCost or None
+        The current the planners' time cost uses (None: ``planner.cost: distance``).
+    current_field : CurrentField or None
+        The field the MPC predicts in with ``mpc.current_model: field`` (a forecast the
+        vehicle carries, like its chart).
     """
 
     chart: BathymetryGrid
@@ -72,10 +99,30 @@ class Onboard:
     """The risk bound (:class:`~mtvsim.planning.risk_setup.RiskConfig`, ``planner.risk``);
     None when off."""
 
-    def lattice(self, leg: Leg | None = None) -> HeadingLattice:
+    time_cost: TimeCost | None = None
+    current_field: Any = None
+
+    def lattice(self, leg: Leg | None = None, t_s: float = 0.0, speed_mps: float = 0.0):
         """A lattice over the current belief (for a new leg's or an alternate planner), built
-        for the leg's turn radius (``Leg.turn_radius_m``; none given = the paper's lattice)."""
+        for the leg's turn radius (``Leg.turn_radius_m``; none given = the paper's lattice);
+        with ``planner.cost: time`` for the leg's speed (none given: ``speed_mps``) and the
+        current at ``t_s`` [s]."""
         radius = 0.0 if leg is None else leg.turn_radius_m
-        return HeadingLattice(
+        lat = HeadingLattice(
             self.belief.traversable, self.chart.cell_m, self.cost_factor, turn_radius_m=radius
         )
+        tc = self.time_cost
+        if tc is not None:
+            speed = speed_mps if leg is None else leg.speed_mps
+            lat.use_time_cost(speed, tc.bound_mps, tc.uniform_en)
+            lat.set_current(*tc.cells.at(t_s))
+        return lat
+
+    def refresh_current(self, t_s: float, planners) -> None:
+        """``planner.cost: time``: freeze the current of ``t_s`` [s] into each planner's
+        costs (passed on as edge-cost changes, like blocked cells)."""
+        if self.time_cost is None:
+            return
+        ue, vn = self.time_cost.cells.at(t_s)
+        for p in planners:
+            p.set_current(ue, vn)

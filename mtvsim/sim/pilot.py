@@ -143,6 +143,7 @@ class Pilot:
         self.est = estimate
         self.t = 0.0
         self.leg: Leg = legs[0]
+        self.first_speed_mps = legs[0].speed_mps  # a TMA leg's lattice speed (time cost)
         self.command = np.array([0.0, legs[0].speed_mps, depth_m])
         """``(yaw rate [rad/s], speed [m/s], depth [m])`` for the autopilot."""
         self.plan = None
@@ -170,7 +171,9 @@ class Pilot:
         self.t = t
         self.leg = leg
         ob = self.onboard
-        self.leg_planner = make_risk_planner(ob.algorithm, ob.lattice(leg), leg.goal_state, ob.risk)
+        self.leg_planner = make_risk_planner(
+            ob.algorithm, ob.lattice(leg, t), leg.goal_state, ob.risk
+        )
         self.active_planner = self.leg_planner
         ob.strategy.reset()
         self.guidance.set_degree(leg.spline_degree)
@@ -207,6 +210,8 @@ class Pilot:
     def periodic(self, t: float) -> None:
         """The planner's periodic re-plan from the vehicle's state."""
         self.t = t
+        planners = {id(p): p for p in (self.leg_planner, self.active_planner)}
+        self.onboard.refresh_current(t, planners.values())
         self._replan("periodic")
 
     # -- poses --------------------------------------------------------------------------------
@@ -391,7 +396,9 @@ class Pilot:
         before = None if self.plan is None else self.plan.cost
         ob = self.onboard
         if d.kind == "alternate":
-            self.active_planner = make_planner(ob.algorithm, ob.lattice(self.leg), d.goal_state)
+            self.active_planner = make_planner(
+                ob.algorithm, ob.lattice(self.leg, self.t), d.goal_state
+            )
         elif d.kind == "final":
             self.active_planner = self.leg_planner
         self._replan(d.kind)
@@ -464,7 +471,9 @@ class Pilot:
 
     def _fly_tma_leg(self, leg) -> None:
         ob = self.onboard
-        self.active_planner = make_planner(ob.algorithm, ob.lattice(), leg.goal_state)
+        self.active_planner = make_planner(
+            ob.algorithm, ob.lattice(None, self.t, self.first_speed_mps), leg.goal_state
+        )
         detail = (
             f"contact {leg.contact}: {leg.side} to {np.degrees(leg.course_rad):.0f} deg for "
             f"{leg.duration_s:g} s, +{leg.added_m:.0f} m"
@@ -489,6 +498,10 @@ class Pilot:
         cfg = ob.mpc.settings
         # "measured": the navigator's estimate of the current (the truth with the ideal one).
         current = self.est.current_ned if ob.current_model == "measured" else ob.mpc_current_ned
+        if ob.current_field is not None:  # "field": the forecast along the predicted path
+            ue, vn = ob.current_field(t, x[IX.east], x[IX.north])
+            current = np.array([vn, ue, 0.0])
+            ob.mpc.predictor.use_field(ob.current_field, t)
         traj = self.guidance.update(pos)
         # The reference moves at the ground speed the vehicle makes along it in the current the
         # MPC assumes; at the water speed it would run away from (or lag) the vehicle.

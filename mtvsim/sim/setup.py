@@ -19,6 +19,7 @@ from mtvsim.core.units import mps_to_knots
 from mtvsim.io.mission import VEHICLE_MODELS, check_against_map, resolve_geographic
 from mtvsim.io.yamlfile import YamlError, check_yaml_file
 from mtvsim.planning import shore_cost_factor
+from mtvsim.planning.current_cost import CellCurrents
 from mtvsim.planning.lattice import turn_radius_m
 from mtvsim.planning.risk_setup import risk_config
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
@@ -28,7 +29,7 @@ from mtvsim.sensing.navsensors import BASE_STEP_S, load_navsensor_settings
 from mtvsim.sensing.sonar import Sonar, SonarSettings, SonarTruth
 from mtvsim.sensing.tracking import Tracker
 from mtvsim.sim.legs import Leg
-from mtvsim.sim.onboard import Onboard
+from mtvsim.sim.onboard import Onboard, TimeCost
 from mtvsim.sim.scheduler import Schedule
 from mtvsim.sim.tma import build_tma
 from mtvsim.sim.world import World
@@ -325,8 +326,13 @@ def _build_run(mission, seed: int) -> Run:
     predictor = make_predictor(
         mission.mpc.prediction, vehicle, mpc_cfg.dt_s, mpc_cfg.n_samples, mission.base_step_s
     )
+    cells = None
+    if p.cost == "time":
+        cells = CellCurrents(
+            field, grid.nx, grid.ny, grid.cell_m, uniform_en=(current[1], current[0])
+        )
     cm = mission.mpc.current_model
-    mpc_current = {"measured": current, "none": np.zeros(3)}.get(
+    mpc_current = {"measured": current, "field": current, "none": np.zeros(3)}.get(
         cm, mission.mpc.prediction_current_ned
     )
     legs = _legs(mission, grid, mpc_cfg.yaw_rate_max_rad_s)
@@ -341,6 +347,14 @@ def _build_run(mission, seed: int) -> Run:
         state_index=IX,
     )
     onboard.tma = build_tma(mission, seed)
+    if cells is not None:  # planner.cost: time (the planner's forecast of the current)
+        onboard.time_cost = TimeCost(
+            cells,
+            cells.speed_bound(mission.time_limit_s),
+            None if field is not None else (float(current[1]), float(current[0])),
+        )
+    if mission.mpc.current_model == "field":
+        onboard.current_field = field
     world = World(
         depth_m=np.asarray(sonar_truth.depth_m, dtype=float),
         cell_m=grid.cell_m,

@@ -3,8 +3,8 @@
 Each planner searches from the goal towards the vehicle (costs are cost-to-goal [m]); the
 search kernels are numba functions over flat arrays (state id ``(iy·nx + ix)·8 + k``). The
 ``backend="python"`` option runs the very same kernel code un-jitted (see :func:`kernels`).
-A planner's kernels are the numba functions of its own module plus those of :mod:`heap` and
-:mod:`lattice`; this module imports none of the planners (they import it).
+A planner's kernels are the numba functions of its own module plus those of :mod:`heap`,
+:mod:`lattice` and :mod:`astar_kernel`; this module imports none of the planners (they import it).
 The small helpers the search kernels are split into are compiled ``inline="always"``, so the
 split costs no calls (nor reference counting of the arrays they pass back).
 """
@@ -22,7 +22,7 @@ import numpy as np
 
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import mps_to_knots
-from mtvsim.planning import heap, lattice
+from mtvsim.planning import astar_kernel, heap, lattice
 from mtvsim.planning.lattice import HeadingLattice
 from mtvsim.planning.plan import Plan
 
@@ -45,9 +45,11 @@ def kernels(
     backend : {"numba", "python"}
         Compiled kernels or the same kernels in plain Python.
     modules : iterable of module
-        The planners' kernel modules, added to :mod:`heap` and :mod:`lattice`.
+        The planners' kernel modules, added to :mod:`heap`, :mod:`lattice` and
+        :mod:`astar_kernel` (which every planner uses, see :meth:`LatticePlanner.plan`).
     """
-    modules = (heap, lattice, *(m for m in modules if m not in (heap, lattice)))
+    base = (heap, lattice, astar_kernel)
+    modules = (*base, *(m for m in modules if m not in base))
     jitted = {
         name: obj
         for m in modules

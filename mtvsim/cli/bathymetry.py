@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from mtvsim.cli.outputs import PICTURE_SUFFIXES, check_output_file
+from mtvsim.cli.outputs import PICTURE_SUFFIXES, check_output_file, out_option
 from mtvsim.core.errors import InputError
 
 __all__ = ["bathymetry"]
@@ -77,14 +77,7 @@ def _parse_levels(text: str | None) -> tuple[float, ...] | None:
 
 @bathymetry.command()
 @click.argument("spec", metavar="FILE|NAME")
-@click.option(
-    "-o",
-    "--out",
-    "out",
-    required=True,
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="PNG (or any matplotlib format) to write.",
-)
+@out_option("PNG (or any matplotlib format) to write.", required=True)
 @click.option(
     "--contours",
     default=None,
@@ -107,14 +100,7 @@ def show(spec: str, out: Path, contours: str | None, title: str | None) -> None:
 
 @bathymetry.command(name="import")
 @click.argument("src", metavar="SRC")
-@click.option(
-    "-o",
-    "--out",
-    "out",
-    required=True,
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="Output grid: .npz (deterministic bytes) or .h5.",
-)
+@out_option("Output grid: .npz (deterministic bytes) or .h5.", required=True)
 @click.option("--cell-m", type=float, default=None, help="Cell size [m] [default: the source's].")
 @click.option(
     "--positive",

@@ -22,6 +22,7 @@ from rich.progress import (
 )
 from rich.table import Table
 
+from mtvsim.cli.outputs import out_option
 from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED, InputError
 from mtvsim.sim.campaign import (
     NONDETERMINISTIC_COLUMNS,
@@ -38,13 +39,8 @@ __all__ = ["campaign", "campaign_report", "stats_table"]
 
 @click.command()
 @click.argument("campaign_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option(
-    "-o",
-    "--out",
-    "out_dir",
-    required=True,
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Output folder: index.csv, campaign.json and runs/run_NNNN.h5.",
+@out_option(
+    "Output folder: index.csv, campaign.json and runs/run_NNNN.h5.", folder=True, required=True
 )
 @click.option("--jobs", type=int, help="Worker processes [default: the CPU count].")
 @click.option(
@@ -221,13 +217,7 @@ def _units(manifest: dict) -> dict[str, str]:
 
 @click.command("campaign-report")
 @click.argument("campaign_dir", type=click.Path(file_okay=False, path_type=Path))
-@click.option(
-    "-o",
-    "--out",
-    "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Folder for the figures [default: CAMPAIGN_DIR/report].",
-)
+@out_option("Folder for the figures [default: CAMPAIGN_DIR/report].", folder=True)
 @click.option(
     "--scatter",
     "scatters",

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import click
 
+from mtvsim.cli.outputs import out_option
 from mtvsim.core.errors import InputError
 
 __all__ = ["export"]
@@ -50,14 +51,7 @@ def _mission_name(text: str) -> str | None:
     required=True,
     help="csv (units in the column names), geojson (RFC 7946) or kml (Google Earth).",
 )
-@click.option(
-    "-o",
-    "--out",
-    "out",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="File to write (default: standard output).",
-)
+@out_option("File to write (default: standard output).")
 @click.option(
     "--include",
     default=None,

@@ -42,9 +42,25 @@ def _vehicle(name: str):
     return Vehicle(name)
 
 
-def _positive(value: float | None, option: str, unit: str) -> None:
-    if value is not None and (not math.isfinite(value) or value <= 0):
-        raise InputError(f"{option}: {value:g} {unit} must be positive")
+_UNITS = {
+    "speed_knots": "kn",
+    "rudder_deg": "deg",
+    "switch_deg": "deg",
+    "max_rudder_deg": "deg",
+    "step_deg": "deg",
+    "hold_s": "s",
+    "rpm": "rpm",
+    "duration_s": "s",
+}
+
+
+def _positive(**options: float | None) -> None:
+    """Each option given (by its parameter name) is a finite positive number, else one line
+    naming the option."""
+    for name, value in options.items():
+        if value is not None and (not math.isfinite(value) or value <= 0):
+            option = "--" + name.replace("_", "-")
+            raise InputError(f"{option}: {value:g} {_UNITS[name]} must be positive")
 
 
 def _emit(result, log: str | None, plot: str | None, as_json: bool, kind: str) -> None:
@@ -143,7 +159,7 @@ def turn_cmd(speed_knots, yaw_rate_deg_s, rudder_deg, vehicle, depth_ft, log, pl
 
     if yaw_rate_deg_s is not None and rudder_deg is not None:
         raise InputError("--yaw-rate-deg-s and --rudder-deg: give one of them, not both")
-    _positive(speed_knots, "--speed-knots", "kn")
+    _positive(speed_knots=speed_knots)
     for value, option, unit in ((yaw_rate_deg_s, "--yaw-rate-deg-s", "deg/s"),
                                 (rudder_deg, "--rudder-deg", "deg")):  # fmt: skip
         if value is not None and not math.isfinite(value):
@@ -177,9 +193,7 @@ def zigzag_cmd(speed_knots, rudder_deg, switch_deg, vehicle, depth_ft, log, plot
     """Zigzag trial (10°/10° by default): overshoot angles and period."""
     from mtvsim.sim.maneuvers import zigzag
 
-    _positive(speed_knots, "--speed-knots", "kn")
-    _positive(rudder_deg, "--rudder-deg", "deg")
-    _positive(switch_deg, "--switch-deg", "deg")
+    _positive(speed_knots=speed_knots, rudder_deg=rudder_deg, switch_deg=switch_deg)
     res = zigzag(
         _vehicle(vehicle),
         speed_knots * KNOT_MPS,
@@ -209,10 +223,8 @@ def spiral_cmd(
     rate against rudder and the width of any hysteresis loop (directional instability)."""
     from mtvsim.sim.maneuvers import spiral
 
-    _positive(speed_knots, "--speed-knots", "kn")
-    _positive(max_rudder_deg, "--max-rudder-deg", "deg")
-    _positive(step_deg, "--step-deg", "deg")
-    _positive(hold_s, "--hold-s", "s")
+    _positive(speed_knots=speed_knots, max_rudder_deg=max_rudder_deg)
+    _positive(step_deg=step_deg, hold_s=hold_s)
     res = spiral(
         _vehicle(vehicle),
         speed_knots * KNOT_MPS,
@@ -232,7 +244,7 @@ def speed_cmd(rpm, vehicle, depth_ft, log, plot, as_json):
     """Steady speed at fixed propeller speed (speed loop open): one point or a table."""
     from mtvsim.sim.maneuvers import speed_at_rpm, speed_table
 
-    _positive(rpm, "--rpm", "rpm")
+    _positive(rpm=rpm)
     veh = _vehicle(vehicle)
     if rpm is not None:
         _emit(speed_at_rpm(veh, rpm, depth_ft * FOOT_M), log, plot, as_json, "speed")
@@ -289,8 +301,7 @@ def step_cmd(speed_knots, step_deg_s, duration_s, csv_path, vehicle, depth_ft, l
     """Closed-loop yaw-rate step response: rise time, overshoot, settling time."""
     from mtvsim.sim.maneuvers import yaw_rate_step
 
-    _positive(speed_knots, "--speed-knots", "kn")
-    _positive(duration_s, "--duration-s", "s")
+    _positive(speed_knots=speed_knots, duration_s=duration_s)
     veh = _vehicle(vehicle)
     step = veh.max_yaw_rate_rad_s if step_deg_s is None else math.radians(step_deg_s)
     res = yaw_rate_step(veh, speed_knots * KNOT_MPS, step, duration_s, depth_ft * FOOT_M)

@@ -22,6 +22,7 @@ __all__ = [
     "SeedType",
     "check_output_dir",
     "check_output_file",
+    "out_option",
     "safe_file_stem",
 ]
 
@@ -29,6 +30,26 @@ PICTURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".tif", ".tiff", ".
 """Picture formats every figure command writes (matplotlib's, without a plugin)."""
 
 SEED_MAX = 2**64 - 1
+
+
+def out_option(
+    help: str,
+    *,
+    folder: bool = False,
+    required: bool = False,
+    name: str = "--out",
+    dest: str | None = None,
+):
+    """The ``-o`` option of a command that writes: a file path, or with ``folder`` a folder
+    path (``dest`` ``out``, or ``out_dir`` for a folder); check it with
+    :func:`check_output_file` or :func:`check_output_dir` before any work starts."""
+    kind = (
+        click.Path(file_okay=False, path_type=Path)
+        if folder
+        else click.Path(dir_okay=False, path_type=Path)
+    )
+    dest = dest or ("out_dir" if folder else "out")
+    return click.option("-o", name, dest, required=required, type=kind, help=help)
 
 
 class SeedType(click.ParamType):

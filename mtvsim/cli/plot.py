@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from mtvsim.cli.outputs import check_output_dir, check_output_file
+from mtvsim.cli.outputs import check_output_dir, check_output_file, out_option
 from mtvsim.core.errors import InputError
 from mtvsim.io.log import open_log
 
@@ -15,13 +15,7 @@ __all__ = ["plot"]
 
 @click.command()
 @click.argument("log_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option(
-    "-o",
-    "--out",
-    "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Folder for the PNGs [default: <log name>_plots next to the log].",
-)
+@out_option("Folder for the PNGs [default: <log name>_plots next to the log].", folder=True)
 @click.option(
     "--animate",
     "gif",

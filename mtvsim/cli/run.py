@@ -12,7 +12,7 @@ from rich.console import Console, Group
 from rich.table import Table
 from rich.text import Text
 
-from mtvsim.cli.outputs import SEED, check_output_file, safe_file_stem
+from mtvsim.cli.outputs import SEED, check_output_file, out_option, safe_file_stem
 from mtvsim.core.errors import EXIT_INTERRUPTED, EXIT_RUN_FAILED, InputError
 from mtvsim.io.log import check_not_an_input, open_log
 from mtvsim.io.mission import load_mission, parse_mission
@@ -30,12 +30,10 @@ def _default_mission():
 
 @click.command()
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False, path_type=Path))
-@click.option(
-    "-o",
-    "--log",
-    "log_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="HDF5 log to write [default: <mission name>.h5 in the current folder].",
+@out_option(
+    "HDF5 log to write [default: <mission name>.h5 in the current folder].",
+    name="--log",
+    dest="log_path",
 )
 @click.option(
     "--seed", type=SEED, help="Seed for every random draw, 0 … 2^64-1 [default: the mission's]."

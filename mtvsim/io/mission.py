@@ -111,14 +111,8 @@ _HEADING_TOL_DEG = 1e-6  # a required heading this close to a lattice heading is
 
 
 class MissionError(FileError):
-    """A mission file that cannot be used, with every problem found.
-
-    Attributes
-    ----------
-    problems : list of str
-        One line per problem, ``"<file>: <field path>: <what is wrong>; <how to fix>"``.
-        ``str(error)`` is the first problem plus ``"(and N more)"``.
-    """
+    """A mission file that cannot be used; ``problems`` has every problem found, one line
+    each, ``"<file>: <field path>: <what is wrong>; <how to fix>"``."""
 
     default_problem = "mission: invalid"
 

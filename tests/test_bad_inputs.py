@@ -252,3 +252,22 @@ def test_corrupt_vehicle_coefficient_file(tmp_path):
     path = tmp_path / "m.yaml"
     path.write_text(GOOD.replace("model: mtv", "model: boat.yaml"))
     expect_one_line(run_validate(path), "vehicle.model: ", "boat.yaml")
+
+
+def test_every_problem_of_a_coefficient_file_is_listed_with_its_key(tmp_path):
+    data_dir = Path(__file__).resolve().parents[1] / "mtvsim" / "vehicle" / "data"
+    coefficients = yaml.safe_load((data_dir / "mtv.yaml").read_text())
+    coefficients["rigid_body"]["mass_kg"] = -1.0
+    coefficients["hydrodynamic_sets"][1]["Nrrr"] = 1.0
+    (tmp_path / "boat.yaml").write_text(yaml.safe_dump(coefficients))
+    path = tmp_path / "m.yaml"
+    path.write_text(GOOD.replace("model: mtv", "model: boat.yaml"))
+    result = run_validate(path)
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    boat = str(tmp_path / "boat.yaml")
+    assert lines == [
+        f"{path}: vehicle.model: {boat}: rigid_body.mass_kg: -1 must be > 0",
+        f"{path}: vehicle.model: {boat}: hydrodynamic_sets[1].Nrrr: unknown key; did you mean"
+        " 'Nrr'?",
+    ]

@@ -20,6 +20,7 @@ from mtvsim.io.mission import (
     load_mission,
     resolve_geographic,
 )
+from mtvsim.io.validation import FileError
 from mtvsim.sensing.navsensors import load_navsensor_settings
 from mtvsim.sim.setup import load_checked_vehicle, speed_problems
 from mtvsim.vehicle import Vehicle
@@ -95,8 +96,9 @@ def _load_grid(spec: str, key: str, source: str) -> tuple[Any, list[str]]:
 def _check_vehicle(mission: Mission) -> list[str]:
     try:
         vehicle = Vehicle(load_checked_vehicle(mission.vehicle.model))
-    except InputError as exc:
-        return [f"{mission.source}: vehicle.model: {exc}"]
+    except InputError as exc:  # a coefficient file's problems, each naming file and key
+        lines = exc.problems if isinstance(exc, FileError) else [str(exc)]
+        return [f"{mission.source}: vehicle.model: {line}" for line in lines]
     return [f"{mission.source}: {p}" for p in speed_problems(mission, vehicle)]
 
 

@@ -494,6 +494,7 @@ def load_model(
     error: type[FileError] = FileError,
     top: str = "file",
     hidden: Collection[str] = (),
+    syntax_hint: str = SYNTAX_HINT,
 ) -> M:
     """Read a YAML file and validate it against its model (:func:`read_text`,
     :func:`read_mapping`, :func:`parse_model`); messages name ``path`` and the file's keys.
@@ -504,7 +505,7 @@ def load_model(
         (``error``) with every problem found, one line each.
     """
     text = read_text(path, what, error)
-    data = read_mapping(text, str(path), what, error=error)
+    data = read_mapping(text, str(path), what, error=error, syntax_hint=syntax_hint)
     return parse_model(
         model_cls, data, str(path), context=context, error=error, top=top, hidden=hidden
     )

@@ -27,7 +27,7 @@ import numpy as np
 
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import KNOT_MPS
-from mtvsim.io.validation import FileError, parse_model, read_mapping, read_text
+from mtvsim.io.validation import FileError, load_model
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.coefficient_file import (
     ADDED_MASS_NAMES,
@@ -456,10 +456,14 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
         coefficient (the message names the file and the coefficient).
     """
     path = _resolve(name_or_path)
-    what = "coefficient file"
-    text = read_text(path, what, VehicleFileError)
-    data = read_mapping(text, str(path), what, error=VehicleFileError, syntax_hint=_SYNTAX)
-    f = parse_model(VehicleFile, data, str(path), error=VehicleFileError, top="(top level)")
+    f = load_model(
+        VehicleFile,
+        path,
+        "coefficient file",
+        error=VehicleFileError,
+        top="(top level)",
+        syntax_hint="not valid YAML; fix the syntax (indentation, colons and brackets)",
+    )
     params = _params(f, path)
     try:
         np.linalg.cholesky(params.mass_matrix())
@@ -468,9 +472,6 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
             [f"{path}: rigid_body/added_mass: the mass matrix M_RB + M_A is not positive definite"]
         ) from None
     return params
-
-
-_SYNTAX = "not valid YAML; fix the syntax (indentation, colons and brackets)"
 
 
 def _params(f: VehicleFile, path: Path) -> VehicleParams:

@@ -35,15 +35,7 @@ def on_resampled_map(name: str, cell_m: float, folder: Path):
 @pytest.mark.parametrize(
     "name",
     [
-        pytest.param(
-            "four_legs_current",
-            marks=pytest.mark.xfail(
-                reason="open (issue 15): on 12.5 m cells with the stable hull and the smoothed"
-                " MPC the vehicle does not arrive at End within 7000 s (it did on the lattice"
-                " branch alone, End at 5400 s)",
-                strict=True,
-            ),
-        ),
+        "four_legs_current",
         "moving_obstacle",
     ],
 )

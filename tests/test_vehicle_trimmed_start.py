@@ -7,7 +7,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from mtvsim.io.log import open_log
 from mtvsim.io.mission import parse_mission
@@ -44,12 +43,6 @@ def test_start_in_the_current_has_no_transient(tmp_path):
     assert at_stop.sum() * 0.04 < 1.0  # was 6.5 s with the still-water trim
 
 
-@pytest.mark.xfail(
-    reason="open (issue 14): the first plan turns from the start heading 90 deg onto 135 deg,"
-    " which in the 3-kn cross current needs heading 172 deg (crab 37 deg); the planner does not"
-    " know the current, so the 82 deg turn at 1.5 deg/s leaves 35 m of cross-track at t = 60 s",
-    strict=True,
-)
 def test_first_minute_in_the_current_stays_within_10_m_of_the_plan(tmp_path):
     _, v, first = _first_minute(tmp_path)
     assert np.max(np.abs(v["cross_track"][first])) < 10.0

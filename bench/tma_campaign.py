@@ -23,13 +23,12 @@ Wall-clock figures are not tabled (the machine is shared); the whole campaign is
 2 × N runs of ~700 s simulated each; ``python bench/tma_campaign.py table`` tables the
 rows flown so far (``out/tma_campaign.jsonl``; a run there is not flown again).
 
-Measured (session 4, shared machine; 55 of the 100 geometries flown before the deadline):
-TMA legs flown in 14 of 55 (the side-clearance rule skips most collision-course legs); t20
-median 392 vs 412 s (on vs off; in the 14 with a leg 319 vs 374 s, paired −32 s); arrival
-median 1017 vs 997 s, paired cost median 0 s, 95th 256 s (162 s median where a leg was flown);
-minimum separation median 167 vs 144 m (226 vs 155 m with a leg); no grounding, no collision;
-12 (on) and 15 (off) runs fail on "no path for 300 s", the same failure with the keep-out off
-(a head-on contact's detection trail closing the route near the goal).
+Measured (session 4, all 100 geometries, 200 runs): TMA legs flown in 25 of 100 (the
+side-clearance rule skips most collision-course legs); t20 median 376 vs 388 s, 95th 520 vs
+530 s (on vs off); arrival median 1002 vs 997 s, paired cost median 0 s, 95th 236 s; minimum
+separation median 168 vs 147 m, 95th 288 vs 260 m; no grounding, no collision in either;
+24 (on) and 26 (off) runs do not complete, nearly all on "no path for 300 s" (a head-on
+contact's detection trail closing the route near the goal; the same with the policy off).
 """
 
 from __future__ import annotations

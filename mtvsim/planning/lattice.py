@@ -444,6 +444,12 @@ def ground_speed(u_east, v_north, speed_mps: float) -> np.ndarray:
         return along + np.sqrt(v * v - cross * cross)
 
 
+def _distance_move_factor(cost_factor: np.ndarray) -> np.ndarray:
+    """The distance cost's move factor ``F[iy, ix, k′] = cost_factor[iy, ix]``: a read-only
+    broadcast view, no memory per direction."""
+    return np.broadcast_to(cost_factor[:, :, None], (*cost_factor.shape, HEADINGS))
+
+
 def time_move_factor(cost_factor, u_east, v_north, speed_mps, bound_mps) -> np.ndarray:
     """The time cost's move factor ``F = cost_factor · (V + C) / g`` (module docstring).
 
@@ -583,7 +589,7 @@ class HeadingLattice:
         cf.flags.writeable = False
         self._cf = cf
         # distance cost: F[c, k'] = cost_factor[c], a read-only view (no memory per direction)
-        self._mf = np.broadcast_to(cf[:, :, None], (ny, nx, HEADINGS))
+        self._mf = _distance_move_factor(cf)
         self._speed = 0.0  # time cost: water speed V [m/s] (0 = distance cost)
         self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
         self._cell = cell
@@ -771,7 +777,7 @@ class HeadingLattice:
     def distance_copy(self) -> HeadingLattice:
         """A copy with the distance cost (same mask, cost factor and turn model)."""
         new = self.copy()
-        new._mf = np.broadcast_to(self._cf[:, :, None], self._mf.shape)
+        new._mf = _distance_move_factor(self._cf)
         new._speed = new._bound = 0.0
         return new
 
@@ -959,7 +965,7 @@ class HeadingLattice:
         # the move factor follows the cost factor (a view with the distance cost, the time
         # cost's factor for the frozen current otherwise)
         if self._speed == 0.0:
-            self._mf = np.broadcast_to(cf[:, :, None], self._mf.shape)
+            self._mf = _distance_move_factor(cf)
         else:
             self._mf = time_move_factor(cf, *self._current, self._speed, self._bound)
         return [(int(a), int(b)) for a, b in zip(ix, iy, strict=True)]

@@ -39,6 +39,7 @@ from mtvsim.sim.onboard import Onboard
 from mtvsim.sim.perception import ScanResult
 from mtvsim.sim.tma import tma_contacts
 from mtvsim.vehicle import IX, Vehicle
+from mtvsim.world.current import current_ned_at
 
 __all__ = ["Journal", "NoPath", "Pilot", "Steering"]
 
@@ -499,8 +500,7 @@ class Pilot:
         # "measured": the navigator's estimate of the current (the truth with the ideal one).
         current = self.est.current_ned if ob.current_model == "measured" else ob.mpc_current_ned
         if ob.current_field is not None:  # "field": the forecast along the predicted path
-            ue, vn = ob.current_field(t, x[IX.east], x[IX.north])
-            current = np.array([vn, ue, 0.0])
+            current = current_ned_at(ob.current_field, t, x[IX.east], x[IX.north])
             ob.mpc.predictor.use_field(ob.current_field, t)
         traj = self.guidance.update(pos)
         # The reference moves at the ground speed the vehicle makes along it in the current the

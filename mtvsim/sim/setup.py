@@ -36,6 +36,7 @@ from mtvsim.sim.world import World
 from mtvsim.vehicle import IX, Vehicle, load_vehicle
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
+from mtvsim.world.current import current_ned_at
 
 __all__ = [
     "Run",
@@ -288,8 +289,7 @@ def _build_run(mission, seed: int) -> Run:
     field = current_field(mission, grid)
     current = mission.current.velocity_ned
     if field is not None:  # the field's value where and when the run starts
-        ue, vn = field(0.0, mission.start.east_m, mission.start.north_m)
-        current = np.array([vn, ue, 0.0])
+        current = current_ned_at(field, 0.0, mission.start.east_m, mission.start.north_m)
     # Trimmed in the mission's current: the run starts in steady flight, moving with the water.
     x0 = vehicle.initial_state(
         start.north_m,

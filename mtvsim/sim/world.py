@@ -18,6 +18,7 @@ from mtvsim.core.angles import wrap_2pi
 from mtvsim.sensing.sonar import Sonar, SonarScan, SonarTruth
 from mtvsim.vehicle import IX
 from mtvsim.world.contacts import ContactSet
+from mtvsim.world.current import current_ned_at
 
 __all__ = ["World"]
 
@@ -63,8 +64,7 @@ class World:
         """The true current (north, east, down) [m/s] at vehicle state ``x`` and time ``t``."""
         if self.current_field is None:
             return self.current_ned
-        ue, vn = self.current_field(t, x[IX.east], x[IX.north])
-        return np.array([vn, ue, 0.0])
+        return current_ned_at(self.current_field, t, x[IX.east], x[IX.north])
 
     def water_depth(self, east, north) -> np.ndarray:
         """True water depth under each position [m] (NaN on land, -inf off the map)."""

@@ -40,6 +40,7 @@ __all__ = [
     "TidalCurrent",
     "TriangleFinder",
     "UniformCurrent",
+    "current_ned_at",
     "read_cats_pattern",
 ]
 
@@ -52,6 +53,13 @@ class CurrentField(Protocol):
     """``field(t, east, north) -> (u_east, v_north)`` [m/s], map frame, ``t`` [s] from start."""
 
     def __call__(self, t: float, east: Any, north: Any) -> tuple[Any, Any]: ...
+
+
+def current_ned_at(field: CurrentField, t: float, east: float, north: float) -> np.ndarray:
+    """The current of ``field`` at one point, as the vehicle's ``(north, east, down)`` vector
+    [m/s] (a field gives map-frame ``(u_east, v_north)``; currents have no vertical part)."""
+    ue, vn = field(t, east, north)
+    return np.array([vn, ue, 0.0])
 
 
 class UniformCurrent:

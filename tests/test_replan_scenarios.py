@@ -38,6 +38,7 @@ class Flown:
         sonar = r.table("sonar")
         self.t = sonar["t"]
         self.vehicle_en = np.stack([sonar["east"], sonar["north"]], axis=1)
+        self.heading = np.asarray(sonar["heading"], dtype=float)
         track = r.table("contacts/track")  # truth, logged at the end of each step chunk
         self.contact_en = np.stack(
             [np.interp(self.t, track["t"], track[k][:, 0]) for k in ("east", "north")], axis=1
@@ -146,23 +147,70 @@ def test_fig10_several_plans_and_clear_of_the_contact(fig10):
     assert s["min_contact_separation_m"] > margin
 
 
+def _self_crossing(en: np.ndarray) -> bool:
+    """Whether the polyline ``en`` [n, 2] crosses itself (segments not sharing a point)."""
+    a, b = en[:-1], en[1:]
+    for i in range(len(a) - 2):
+        p, r = a[i], b[i] - a[i]
+        q, s = a[i + 2 :], b[i + 2 :] - a[i + 2 :]
+        den = r[0] * s[:, 1] - r[1] * s[:, 0]
+        ok = np.abs(den) > 1e-12
+        qp = q - p
+        t = np.where(ok, (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / np.where(ok, den, 1), -1)
+        u = np.where(ok, (qp[:, 0] * r[1] - qp[:, 1] * r[0]) / np.where(ok, den, 1), -1)
+        if np.any(ok & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)):
+            return True
+    return False
+
+
+def test_self_crossing_oracle():
+    # The helper above sees a loop and does not see a turn (so its verdict can fail).
+    ang = np.linspace(0.0, 2.2 * np.pi, 200)
+    loop = np.stack([np.sin(ang) * 100 + ang * 10, np.cos(ang) * 100], axis=1)
+    turn = loop[:60]
+    assert _self_crossing(loop) and not _self_crossing(turn)
+
+
 @pytest.mark.xfail(
-    reason="open (issue 15): with the turn-radius lattice, the stable hull and the smoothed MPC"
-    " together, moving_obstacle passes in front of the contact after 15 simple re-plans and"
-    " never plans an alternate behind it (the paper's Fig. 10 goes behind)",
+    reason="open (issue 15): after the first (front) re-plan at 341 s the vehicle heads"
+    " north-east 3 cells west of the contact's blocked predicted sweep; every later block"
+    " asks for an alternate, but the point behind the contact is 99 deg to starboard (not"
+    " ahead) and the lattice has no loop-free route to any cell behind it round the sweep,"
+    " so every alternate is refused and the vehicle passes in front (the paper's Fig. 10"
+    " goes behind)",
     strict=True,
 )
 def test_fig10_front_then_behind(fig10):
     f = fig10
-    kinds = [e[1] for e in f.strategy()]
+    ev = f.strategy()
+    kinds = [e[1] for e in ev]
     assert "alternate" in kinds
     # Where each strategy plan crosses the 2500 m meridian (column 50), relative to the
     # contact at that time: first in front (north), later behind (south).
     sides = []
-    for t, kind, _, _ in f.strategy():
+    for t, kind, _, _ in ev:
         states = f.plan_after(kind, t)
         rows = _crossing_rows(states, 50)
         if len(rows):
             c = f.contact_at(t)
             sides.append("front" if rows.min() * CELL > c[1] else "behind")
     assert sides[0] == "front" and "behind" in sides[1:]
+    # The alternate point is behind the contact (south of the northbound contact) and on the
+    # vehicle's side of its track (west of the meridian), and it is reached: the final plan
+    # follows within 120 s, without a loop (less than a full turn of heading, no crossing of
+    # its own track) and clear of the contact (radius + the belief margin, centre to centre).
+    i = kinds.index("alternate")
+    t_alt = ev[i][0]
+    goal = f.plan_after("alternate", t_alt)[-1]
+    c = f.contact_at(t_alt)
+    assert (goal[1] + 0.5) * CELL < c[1] - f.radius
+    assert (goal[0] + 0.5) * CELL < c[0] + 0.5 * CELL
+    finals = [e for e in ev[i + 1 :] if e[1] == "final"]
+    assert finals and "reached the alternate point" in finals[0][3]
+    t_fin = finals[0][0]
+    assert t_fin - t_alt <= 120.0
+    seg = (f.t >= t_alt) & (f.t <= t_fin)
+    turned = np.abs(np.diff(np.unwrap(f.heading[seg]))).sum()
+    assert turned < 2.0 * np.pi
+    assert not _self_crossing(f.vehicle_en[seg])
+    assert f.centre_distance().min() >= f.radius + f.mission.sonar.inflate_m

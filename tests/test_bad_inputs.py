@@ -7,61 +7,28 @@ traceback. The good mission flies the bundled Narragansett-style map.
 from __future__ import annotations
 
 import re
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from click.testing import CliRunner
+from helpers import CONTACT_C1, DELETE, GOOD_ONE_LEG, invoke, one_line
+from helpers import edited as edited_text
 
-from mtvsim.cli.main import cli
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 
-GOOD = """\
-mission: good
-bathymetry: narragansett
-vehicle: {model: mtv, speed_knots: 5, depth_ft: 20}
-start: {east_m: 1300, north_m: 3000, heading_deg: 180}
-legs:
-  - {name: A, east_m: 800, north_m: 1500, heading_deg: 180}
-  - {name: B, east_m: 2600, north_m: 300, heading_deg: 90}
-contacts:
-  - {name: c1, east_m: 2500, north_m: 1000, course_deg: 0, speed_knots: 2}
-"""
+GOOD = GOOD_ONE_LEG + "  - {name: B, east_m: 2600, north_m: 300, heading_deg: 90}\n" + CONTACT_C1
 
 LAND = (1850, 2700)  # on Conanicut (NaN cell)
 SHALLOW = (1625, 2725)  # 6.1 m of water, below the 8 m minimum
 
 
 def run_validate(path: Path):
-    runner = CliRunner()
-    return runner.invoke(cli, ["validate", str(path)], catch_exceptions=False)
+    return invoke("validate", str(path))
 
 
-def edited(**changes) -> str:
-    """GOOD with dotted-path edits (``legs.1.heading_deg=100``); value None deletes a key."""
-    data = yaml.safe_load(GOOD)
-    for key, value in changes.items():
-        *path, last = key.split(".")
-        node = data
-        for part in path:
-            node = node[int(part)] if part.isdigit() else node[part]
-        if value is None:
-            del node[last]
-        else:
-            node[last] = value
-    return yaml.safe_dump(data, sort_keys=False)
-
-
-def expect_one_line(result, *needles: str) -> str:
-    assert result.exit_code == 2, (result.exit_code, result.output)
-    err = result.stderr
-    assert "Traceback" not in err and "Traceback" not in result.stdout
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
-    return lines[0]
+edited = partial(edited_text, GOOD)  # DELETE removes a key
 
 
 def test_the_good_mission_validates(tmp_path):
@@ -89,10 +56,10 @@ CASES = [
     ("duplicate-key", GOOD + "seed: 1\nseed: 2\n", ["key 'seed' is given twice"]),
     ("empty-file", "", ["the mission file is empty"]),
     ("top-level-list", "- bathymetry\n- legs\n", ["top level must be a mapping"]),
-    ("missing-legs", edited(legs=None), ["legs: required key is missing"]),
-    ("missing-start", edited(start=None), ["start: required key is missing"]),
-    ("missing-model", edited(**{"vehicle.model": None}), ["vehicle.model: required key"]),
-    ("missing-heading", edited(**{"legs.0.heading_deg": None}), ["legs[0].heading_deg: requ"]),
+    ("missing-legs", edited(legs=DELETE), ["legs: required key is missing"]),
+    ("missing-start", edited(start=DELETE), ["start: required key is missing"]),
+    ("missing-model", edited(**{"vehicle.model": DELETE}), ["vehicle.model: required key"]),
+    ("missing-heading", edited(**{"legs.0.heading_deg": DELETE}), ["legs[0].heading_deg: requ"]),
     ("no-legs", edited(legs=[]), ["legs: needs at least 1"]),
     ("legs-not-list", edited(legs={"east_m": 1}), ["legs: expected a list"]),
     ("leg-not-mapping", edited(legs=[5]), ["legs[0]: expected a mapping"]),
@@ -102,7 +69,7 @@ CASES = [
     ("float-seed", edited(seed=1.5), ["seed: expected a whole number"]),
     (
         "unknown-key",
-        edited(**{"legs.1.heading_dg": 90, "legs.1.heading_deg": None}),
+        edited(**{"legs.1.heading_dg": 90, "legs.1.heading_deg": DELETE}),
         ["legs[1].heading_dg: unknown key; did you mean 'heading_deg'?"],
     ),
     ("unknown-section", edited(sonarr={"range_m": 300}), ["sonarr: unknown key; did you mean"]),
@@ -175,19 +142,19 @@ CASES = [
 def test_bad_mission_is_one_line_and_exit_2(tmp_path, text, needles):
     path = tmp_path / "m.yaml"
     path.write_text(text)
-    line = expect_one_line(run_validate(path), *needles)
+    line = one_line(run_validate(path), *needles)
     assert line.startswith(str(path)), line
 
 
 def test_missing_mission_file(tmp_path):
-    line = expect_one_line(run_validate(tmp_path / "nope.yaml"), "nope.yaml", "not found")
+    line = one_line(run_validate(tmp_path / "nope.yaml"), "nope.yaml", "not found")
     assert line.startswith(str(tmp_path / "nope.yaml"))
 
 
 def test_mission_file_that_is_not_text(tmp_path):
     path = tmp_path / "m.yaml"
     path.write_bytes(b"\xff\xfe\x00\x81garbage")
-    expect_one_line(run_validate(path), "m.yaml")
+    one_line(run_validate(path), "m.yaml")
 
 
 def _mission_with_grid(tmp_path: Path, grid_name: str) -> Path:
@@ -207,7 +174,7 @@ def _mission_with_grid(tmp_path: Path, grid_name: str) -> Path:
 )
 def test_corrupt_grid_file(tmp_path, name, content):
     (tmp_path / name).write_bytes(content)
-    expect_one_line(run_validate(_mission_with_grid(tmp_path, name)), "bathymetry: ", name)
+    one_line(run_validate(_mission_with_grid(tmp_path, name)), "bathymetry: ", name)
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".asc"])
@@ -227,14 +194,14 @@ def test_nan_only_grid(tmp_path, suffix):
         rows = "\n".join(" ".join(["-9999"] * 20) for _ in range(20))
         header = "ncols 20\nnrows 20\nxllcorner 0\nyllcorner 0\ncellsize 50\n"
         (tmp_path / name).write_text(header + "NODATA_value -9999\n" + rows + "\n")
-    expect_one_line(run_validate(_mission_with_grid(tmp_path, name)), "bathymetry: ", name)
+    one_line(run_validate(_mission_with_grid(tmp_path, name)), "bathymetry: ", name)
 
 
 def test_truth_grid_of_another_size(tmp_path):
     BathymetryGrid(np.full((10, 10), 30.0), 50.0, name="small").save(tmp_path / "small.npz")
     path = tmp_path / "m.yaml"
     path.write_text(GOOD + "true_bathymetry: small.npz\n")
-    expect_one_line(run_validate(path), "true_bathymetry: its grid is 10x10")
+    one_line(run_validate(path), "true_bathymetry: its grid is 10x10")
 
 
 def test_every_problem_is_listed(tmp_path):
@@ -251,7 +218,7 @@ def test_corrupt_vehicle_coefficient_file(tmp_path):
     (tmp_path / "boat.yaml").write_text("name: boat\nmass: [not, a, number\n")
     path = tmp_path / "m.yaml"
     path.write_text(GOOD.replace("model: mtv", "model: boat.yaml"))
-    expect_one_line(run_validate(path), "vehicle.model: ", "boat.yaml")
+    one_line(run_validate(path), "vehicle.model: ", "boat.yaml")
 
 
 def test_every_problem_of_a_coefficient_file_is_listed_with_its_key(tmp_path):

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+from helpers import campaign_base
 
 from mtvsim.cli.main import cli
 from mtvsim.io.log import LogWriter
@@ -30,15 +31,7 @@ from mtvsim.sim.campaign import (
 )
 from mtvsim.sim.summary import LegResult, RunSummary
 
-BASE = {
-    "mission": "fake",
-    "bathymetry": "narragansett",
-    "vehicle": {"model": "mtv", "speed_knots": 5},
-    "start": {"east_m": 2750, "north_m": 3000, "heading_deg": 180},
-    "legs": [{"name": "A", "east_m": 2750, "north_m": 2700, "heading_deg": 180}],
-    "contacts": [{"name": "c1", "east_m": 2400, "north_m": 2850, "course_deg": 90}],
-    "time_limit_s": 300,
-}
+BASE = campaign_base("one-leg", "fake")
 
 
 def fake_run(mission, log_path, *, seed, progress=None):

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+from helpers import campaign_base
 
 from mtvsim.cli.main import cli
 from mtvsim.sim.campaign import (
@@ -26,17 +27,7 @@ from mtvsim.sim.campaign import (
     run_campaign,
 )
 
-BASE = {
-    "mission": "short-crossing",
-    "bathymetry": "narragansett",
-    "vehicle": {"model": "mtv", "speed_knots": 5},
-    "start": {"east_m": 2750, "north_m": 3000, "heading_deg": 180},
-    "legs": [{"name": "S", "east_m": 2750, "north_m": 2650, "heading_deg": 180}],
-    "contacts": [
-        {"name": "x", "east_m": 2550, "north_m": 2800, "course_deg": 90, "speed_knots": 1}
-    ],
-    "time_limit_s": 400,
-}
+BASE = campaign_base("short-crossing")
 PARAMS = {
     "course": {"path": "contacts[0].course_deg", "distribution": "uniform", "low": 70, "high": 110},
     "speed": {

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
+from helpers import campaign_base
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -19,15 +20,7 @@ from mtvsim.sim.campaign import (
     parse_path,
 )
 
-BASE = {
-    "mission": "base",
-    "bathymetry": "narragansett",
-    "vehicle": {"model": "mtv", "speed_knots": 5},
-    "start": {"east_m": 2750, "north_m": 3000, "heading_deg": 180},
-    "legs": [{"name": "A", "east_m": 2750, "north_m": 2700, "heading_deg": 180}],
-    "contacts": [{"name": "c1", "east_m": 2400, "north_m": 2850, "course_deg": 90}],
-    "time_limit_s": 300,
-}
+BASE = campaign_base("one-leg", "base")
 
 
 def campaign_text(parameters=None, **top) -> str:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+from helpers import one_line
 
 from mtvsim.cli.main import cli
 from mtvsim.core.units import KNOT_MPS
@@ -52,15 +53,6 @@ def _run(tmp_path: Path, current: dict, command: str = "run") -> object:
     return CliRunner().invoke(cli, args, catch_exceptions=False)
 
 
-def _one_line(result, *needles: str) -> str:
-    assert result.exit_code == 2, (result.exit_code, result.output)
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in result.output, result.output
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
-    return lines[0]
-
-
 @pytest.mark.parametrize("command", ["run", "validate"])
 @pytest.mark.parametrize(
     ("nc", "extra", "needles"),
@@ -76,7 +68,7 @@ def _one_line(result, *needles: str) -> str:
 def test_bad_gridded_input_one_line_exit_2(tmp_path, command, nc, extra, needles) -> None:
     path = _nc(tmp_path / "c.nc", **nc)
     result = _run(tmp_path, {"model": "gridded", "file": str(path), **extra}, command)
-    _one_line(result, *needles)
+    one_line(result, *needles)
 
 
 @pytest.mark.parametrize(
@@ -93,7 +85,7 @@ def test_bad_gridded_input_one_line_exit_2(tmp_path, command, nc, extra, needles
     ],
 )
 def test_bad_current_keys_one_line_exit_2(tmp_path, current, needles) -> None:
-    _one_line(_run(tmp_path, current), *needles)
+    one_line(_run(tmp_path, current), *needles)
 
 
 def test_uniform_keys_unchanged() -> None:

@@ -10,26 +10,19 @@ from __future__ import annotations
 
 import os
 import time
+from functools import partial
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 import yaml
-from click.testing import CliRunner
+from helpers import GOOD_ONE_LEG, invoke, one_line
+from helpers import edited as edited_text
 
-from mtvsim.cli.main import cli
 from mtvsim.io import yamlfile
 
-GOOD = """\
-mission: good
-bathymetry: narragansett
-vehicle: {model: mtv, speed_knots: 5, depth_ft: 20}
-start: {east_m: 1300, north_m: 3000, heading_deg: 180}
-legs:
-  - {name: A, east_m: 800, north_m: 1500, heading_deg: 180}
-time_limit_s: 1
-"""
+GOOD = GOOD_ONE_LEG + "time_limit_s: 1\n"
 
 # The classic "billion laughs": nine anchors of nine aliases each, 10^9 strings.
 BOMB = 'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n' + "".join(
@@ -37,39 +30,7 @@ BOMB = 'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n' + "".jo
 )
 
 
-def invoke(*args: str, cwd: Path | None = None):
-    old = Path.cwd()
-    if cwd is not None:
-        os.chdir(cwd)
-    try:
-        return CliRunner().invoke(cli, list(args))
-    finally:
-        os.chdir(old)
-
-
-def one_line(result, *needles: str) -> str:
-    """The single stderr line of a refused command (exit 2, no traceback)."""
-    crashed = result.exception is not None and not isinstance(result.exception, SystemExit)
-    assert not crashed, repr(result.exception)
-    assert result.exit_code == 2, (result.exit_code, result.output)
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert "Traceback" not in result.output
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
-    return lines[0]
-
-
-def edited(**changes) -> str:
-    """GOOD with top-level or dotted keys replaced (``sonar={...}``, ``vehicle.depth_ft=1``)."""
-    data = yaml.safe_load(GOOD)
-    for key, value in changes.items():
-        *path, last = key.split(".")
-        node = data
-        for part in path:
-            node = node[int(part)] if part.isdigit() else node[part]
-        node[last] = value
-    return yaml.safe_dump(data, sort_keys=False)
+edited = partial(edited_text, GOOD)
 
 
 def test_the_bomb_is_what_the_issue_describes():

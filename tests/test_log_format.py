@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+from helpers import TWO_LEGS_NORTH_EAST
 
 from mtvsim.cli.main import cli
 from mtvsim.io.log import SCHEMA_VERSION, LogWriter, open_log
@@ -25,14 +26,10 @@ from mtvsim.io.log_tables import DIMENSIONS, MISSION_TABLES, array_spec
 from mtvsim.io.mission import parse_mission
 from mtvsim.sim.runner import run_mission
 
-EVERYTHING = """
-mission: everything
-bathymetry: narragansett
-vehicle: {model: mtv, speed_knots: 5, depth_ft: 20}
-start: {east_m: 2600, north_m: 1000, heading_deg: 0}
-legs:
-  - {name: north, east_m: 2600, north_m: 1800, heading_deg: 0}
-  - {name: east, east_m: 3000, north_m: 2400, heading_deg: 45}
+EVERYTHING = (
+    "\nmission: everything\n"
+    + TWO_LEGS_NORTH_EAST
+    + """\
 contacts:
   - {name: far, east_m: 2400, north_m: 3400, course_deg: 90, speed_knots: 0.5, radius_m: 20}
 navigation: {estimator: ekf}
@@ -40,6 +37,7 @@ planner: {risk: {min_success_probability: 0.5}}  # so that planner/risk is writt
 time_limit_s: 900
 seed: 3
 """
+)
 
 
 @pytest.fixture(scope="module")

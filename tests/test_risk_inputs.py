@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+from helpers import one_line
 
 from mtvsim.cli.main import cli
 from mtvsim.world.bathymetry import load_bathymetry
@@ -35,16 +36,6 @@ def _mission(tmp_path: Path, **risk) -> Path:
     return p
 
 
-def _one_line(result, *needles: str) -> str:
-    assert result.exit_code == 2, (result.exit_code, result.output)
-    assert "Traceback" not in result.output
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
-    return lines[0]
-
-
 def _grid_with_sigma(tmp_path: Path, sigma: np.ndarray) -> Path:
     grid = load_bathymetry("narragansett")
     path = grid.save(tmp_path / "bay.npz")
@@ -57,24 +48,24 @@ def _grid_with_sigma(tmp_path: Path, sigma: np.ndarray) -> Path:
 @pytest.mark.parametrize("p", [1.0, -0.1, 1.5])
 def test_probability_outside_0_1_in_a_mission(tmp_path, p):
     r = CliRunner().invoke(cli, ["validate", str(_mission(tmp_path, min_success_probability=p))])
-    _one_line(r, "planner.risk.min_success_probability")
+    one_line(r, "planner.risk.min_success_probability")
 
 
 def test_negative_sigma_in_a_mission(tmp_path):
     r = CliRunner().invoke(cli, ["validate", str(_mission(tmp_path, depth_sigma_m=-0.5))])
-    _one_line(r, "planner.risk.depth_sigma_m")
+    one_line(r, "planner.risk.depth_sigma_m")
 
 
 @pytest.mark.parametrize("p", ["1", "-0.01", "nan"])
 def test_probability_outside_0_1_on_the_command_line(p):
     r = CliRunner().invoke(cli, [*PLAN, *ROUTE, "--min-success-probability", p])
-    _one_line(r, "--min-success-probability")
+    one_line(r, "--min-success-probability")
 
 
 def test_negative_sigma_on_the_command_line():
     r = CliRunner().invoke(cli, [*PLAN, *ROUTE, "--min-success-probability", "0.9",
                                  "--depth-sigma", "-1"])  # fmt: skip
-    _one_line(r, "--depth-sigma")
+    one_line(r, "--depth-sigma")
 
 
 def test_sigma_layer_of_the_wrong_shape(tmp_path):
@@ -83,10 +74,10 @@ def test_sigma_layer_of_the_wrong_shape(tmp_path):
     text = m.read_text().replace("bathymetry: narragansett", f"bathymetry: {path}")
     m.write_text(text)
     before = path.read_bytes()
-    _one_line(CliRunner().invoke(cli, ["validate", str(m)]), "depth_sigma_m", "shape (10, 10)")
+    one_line(CliRunner().invoke(cli, ["validate", str(m)]), "depth_sigma_m", "shape (10, 10)")
     args = ["plan", "--bathymetry", str(path), "--min-depth", "8", *ROUTE, "--risk-model"]
     r = CliRunner().invoke(cli, [*args, "layer", "--min-success-probability", "0.9"])
-    _one_line(r, "depth_sigma_m", "shape (10, 10)")
+    one_line(r, "depth_sigma_m", "shape (10, 10)")
     assert path.read_bytes() == before
 
 

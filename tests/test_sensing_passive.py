@@ -6,10 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from click.testing import CliRunner
+from helpers import CONTACT_C1, GOOD_ONE_LEG, edited, invoke, one_line
 from scipy import stats
 
-from mtvsim.cli.main import cli
 from mtvsim.core.angles import wrap_pi
 from mtvsim.core.errors import InputError
 from mtvsim.io.mission import MissionError, parse_mission
@@ -130,22 +129,11 @@ def test_settings_reject_nonsense(kw, needle):
 
 
 # ------------------------------------------------------------------------- mission section
-GOOD = """\
-mission: good
-bathymetry: narragansett
-vehicle: {model: mtv, speed_knots: 5, depth_ft: 20}
-start: {east_m: 1300, north_m: 3000, heading_deg: 180}
-legs:
-  - {name: A, east_m: 800, north_m: 1500, heading_deg: 180}
-contacts:
-  - {name: c1, east_m: 2500, north_m: 1000, course_deg: 0, speed_knots: 2}
-"""
+GOOD = GOOD_ONE_LEG + CONTACT_C1
 
 
 def _with(passive: dict) -> str:
-    data = yaml.safe_load(GOOD)
-    data["passive_sonar"] = passive
-    return yaml.safe_dump(data, sort_keys=False)
+    return edited(GOOD, passive_sonar=passive)
 
 
 def test_passive_section_defaults_and_si():
@@ -176,13 +164,7 @@ def test_bad_passive_section_is_one_line_and_exit_2(tmp_path, passive, needles):
     assert len(info.value.problems) == 1, info.value.problems
     path = tmp_path / "m.yaml"
     path.write_text(_with(passive))
-    result = CliRunner().invoke(cli, ["validate", str(path)], catch_exceptions=False)
-    assert result.exit_code == 2, result.output
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
-    assert lines[0].startswith(str(path))
+    assert one_line(invoke("validate", str(path)), *needles).startswith(str(path))
 
 
 def test_disabled_sections_are_not_cross_checked():

@@ -18,6 +18,7 @@ import h5py
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from helpers import TWO_LEGS_NORTH_EAST
 
 from mtvsim.cli.main import cli
 from mtvsim.io.log import open_log
@@ -26,19 +27,16 @@ from mtvsim.sim.runner import run_mission
 
 REPO = Path(__file__).resolve().parents[1]
 
-SHORT = """
-mission: short
-bathymetry: narragansett
-vehicle: {model: mtv, speed_knots: 5, depth_ft: 20}
-start: {east_m: 2600, north_m: 1000, heading_deg: 0}
-legs:
-  - {name: north, east_m: 2600, north_m: 1800, heading_deg: 0}
-  - {name: east, east_m: 3000, north_m: 2400, heading_deg: 45}
+SHORT = (
+    "\nmission: short\n"
+    + TWO_LEGS_NORTH_EAST
+    + """\
 current: {speed_knots: 1, toward_deg: 90}
 sonar: {detection_probability: 0.9}
 time_limit_s: 900
 seed: 4
 """
+)
 
 # The harbour basin is 12 m deep behind an inlet 11 m deep: with 11.5 m as the planner's
 # minimum depth the basin is water the planner may use but cannot reach.

@@ -8,11 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from click.testing import CliRunner
+from helpers import invoke, one_line
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mtvsim.cli.main import cli
 from mtvsim.core.angles import wrap_pi
 from mtvsim.io.mission import load_mission
 from mtvsim.planning.strategy import StrategySettings
@@ -404,12 +403,7 @@ def test_bad_tma_input_is_one_line_and_exit_2(tmp_path, edit, needles):
         data[section].update(keys)
     path = tmp_path / "m.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
-    result = CliRunner().invoke(cli, ["validate", str(path)], catch_exceptions=False)
-    assert result.exit_code == 2, result.output
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
+    one_line(invoke("validate", str(path)), *needles)
 
 
 # ------------------------------------------------------------------------ the bundled mission

@@ -15,23 +15,10 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
-from mtvsim.io.mission import parse_mission
+from mtvsim.sim.resampled import on_resampled_map
 from mtvsim.sim.runner import run_mission
-from mtvsim.world.bathymetry import load_bathymetry
 
 MISSIONS = Path(__file__).resolve().parents[1] / "missions"
-
-
-def on_resampled_map(name: str, cell_m: float, folder: Path):
-    """The bundled mission ``name`` on the bundled map resampled to ``cell_m`` cells."""
-    grid_path = folder / f"narragansett_{cell_m:g}m.npz"
-    if not grid_path.exists():
-        load_bathymetry("narragansett", cell_m=cell_m).save(grid_path)
-    data = yaml.safe_load((MISSIONS / f"{name}.yaml").read_text())
-    data["bathymetry"] = str(grid_path)
-    return parse_mission(yaml.safe_dump(data))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.missions.split(","):
             for cell in (float(c) for c in args.cells.split(",")):
-                mission = on_resampled_map(name, cell, Path(tmp))
+                mission = on_resampled_map(MISSIONS / f"{name}.yaml", cell, Path(tmp))
                 t0 = time.perf_counter()
                 s = run_mission(mission, Path(tmp) / f"{name}_{cell:g}.h5")
                 wall = time.perf_counter() - t0

@@ -10,25 +10,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
-import yaml
 
-from mtvsim.io.mission import parse_mission
+from mtvsim.io.mission import load_mission
+from mtvsim.sim.resampled import on_resampled_map
 from mtvsim.sim.runner import run_mission
 from mtvsim.world.bathymetry import load_bathymetry
+from mtvsim.world.importers import resample
 
 MISSIONS = Path(__file__).resolve().parents[1] / "missions"
-
-
-def on_resampled_map(name: str, cell_m: float, folder: Path):
-    """The bundled mission ``name`` on the bundled map resampled to ``cell_m`` cells."""
-    grid_path = folder / f"narragansett_{cell_m:g}m.npz"
-    if not grid_path.exists():
-        load_bathymetry("narragansett", cell_m=cell_m).save(grid_path)
-    data = yaml.safe_load((MISSIONS / f"{name}.yaml").read_text())
-    assert data["bathymetry"] == "narragansett"
-    data["bathymetry"] = str(grid_path)
-    return parse_mission(yaml.safe_dump(data))
 
 
 @pytest.mark.slow
@@ -40,10 +31,25 @@ def on_resampled_map(name: str, cell_m: float, folder: Path):
     ],
 )
 def test_mission_completes_on_12_5_m_cells(name, tmp_path):
-    mission = on_resampled_map(name, 12.5, tmp_path)
+    mission = on_resampled_map(MISSIONS / f"{name}.yaml", 12.5, tmp_path)
+    assert load_bathymetry(mission.bathymetry).cell_m == 12.5
     s = run_mission(mission, tmp_path / f"{name}.h5")
     assert s.status == "complete", s.reason
     assert all(leg.reached for leg in s.legs)
     assert s.min_water_under_keel_m > 0.0
     for leg in s.legs:
         assert abs(leg.heading_error_deg) <= 15.0, (leg.name, leg.heading_error_deg)
+
+
+def test_the_resampled_mission_is_the_mission_on_the_resampled_grid(tmp_path):
+    """Only the map changes: it is the nearest-neighbour resample, saved once and reused."""
+    path = MISSIONS / "quickstart.yaml"
+    original = load_mission(path)
+    mission = on_resampled_map(path, 25.0, tmp_path)
+    again = on_resampled_map(path, 25.0, tmp_path)
+    assert mission.bathymetry == again.bathymetry == str(tmp_path / "narragansett_25m.npz")
+    want = resample(load_bathymetry(original.bathymetry), 25.0)
+    got = load_bathymetry(mission.bathymetry)
+    assert got.cell_m == 25.0
+    np.testing.assert_array_equal(got.depth_m, want.depth_m)
+    assert mission.model_dump(exclude={"bathymetry"}) == original.model_dump(exclude={"bathymetry"})

@@ -110,22 +110,6 @@ class Run:
     settings: RunSettings
 
 
-# The components' names for the mission's keys, so that their messages name the file's.
-_FILE_KEYS = {
-    "sonar.margin_m": "sonar.inflate_m",
-    "sonar.min_depth_m": "planner.min_depth_m",
-    "mpc.period_s": "mpc.rate_hz",
-    "mpc.dt_s": "mpc.sample_hz",
-    "mpc.n_terms": "mpc.laguerre_order",
-    "mpc.position_weight": "mpc.weight_position",
-    "mpc.input_weight": "mpc.weight_input",
-    "mpc.input_rate_weight": "mpc.weight_input_rate",
-    "mpc.terminal_heading_weight": "mpc.weight_terminal_heading",
-    "mpc.obstacle_margin_m": "mpc.contact_margin_m",
-    "mpc.yaw_rate_max_rad_s": "mpc.max_yaw_rate_deg_s",
-}
-
-
 def mpc_problems(mission) -> list[str]:
     """The controller's rules on the ``mpc`` section, one line each naming the file's keys.
 
@@ -157,14 +141,6 @@ def mpc_problems(mission) -> list[str]:
     return []
 
 
-def _file_keys(exc: InputError) -> InputError:
-    text = str(exc)
-    for inner, outer in _FILE_KEYS.items():
-        if text.startswith(inner + ":"):
-            return InputError(outer + text[len(inner) :])
-    return exc
-
-
 def mpc_settings(mission, vehicle: Vehicle) -> MPCSettings:
     """The controller's settings (SI) from the mission's ``mpc`` section.
 
@@ -172,7 +148,7 @@ def mpc_settings(mission, vehicle: Vehicle) -> MPCSettings:
     ------
     InputError
         One line naming the mission file's key (:func:`mpc_problems`, then the controller's
-        own checks with its names mapped back to the file's).
+        own checks, whose ``FieldRules`` name the file's keys).
     """
     problems = mpc_problems(mission)
     if problems:
@@ -189,10 +165,7 @@ def mpc_settings(mission, vehicle: Vehicle) -> MPCSettings:
         "terminal_heading_weight": m.weight_terminal_heading,
         "obstacle_margin_m": m.contact_margin_m,
     }
-    try:
-        return _mpc_settings(m, vehicle, max_rate, tuning)
-    except InputError as exc:
-        raise _file_keys(exc) from None
+    return _mpc_settings(m, vehicle, max_rate, tuning)
 
 
 def _mpc_settings(m, vehicle: Vehicle, max_rate, tuning: dict) -> MPCSettings:
@@ -248,15 +221,9 @@ def build_run(mission, seed: int) -> Run:
 
     Random streams: ``SeedSequence(seed)`` is spawned into independent children for the
     sonar and the navigation sensors, so adding draws to one never shifts the other.
-    ``mtvsim validate`` calls this too, so that it refuses exactly what a run refuses.
+    ``mtvsim validate`` calls this too, so that it refuses exactly what a run refuses. The
+    components' own checks name the mission file's keys (``core.checks.FieldRules``).
     """
-    try:
-        return _build_run(mission, seed)
-    except InputError as exc:
-        raise _file_keys(exc) from None
-
-
-def _build_run(mission, seed: int) -> Run:
     grid = load_bathymetry(mission.bathymetry)
     truth_grid = load_bathymetry(mission.true_bathymetry) if mission.true_bathymetry else None
     if truth_grid is not None and truth_grid.shape != grid.shape:

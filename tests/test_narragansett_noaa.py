@@ -1,7 +1,8 @@
 """The bundled real bay ``narragansett-noaa``: its generator reproduces it.
 
 The generator (``tools/make_narragansett_noaa.py``) is re-run from NOAA's mesh and shoreline
-(copies in ``tools/data/noaa/``) and compared with the packaged file grid for grid, metadata
+(the mesh packaged as ``mtvsim/world/data/narragansett_tides.cur``, the shoreline in
+``tools/data/noaa/``) and compared with the packaged file grid for grid, metadata
 (georeference included) for metadata. An independent check of the interpolation: a water
 cell's depth must lie between the depths of the three nodes of the mesh triangle that holds
 its centre (found with matplotlib's trifinder on a projection made here with pyproj).
@@ -41,7 +42,7 @@ def test_cell_depths_lie_between_their_triangles_node_depths(tool, rebuilt):
     from matplotlib.tri import Triangulation
     from pyproj import Transformer
 
-    lon, lat, depth_ft, tri = tool.read_cur(tool.SOURCE_DIR / "Tides.cur")
+    lon, lat, depth_ft, tri = tool.read_cur(tool.MESH)
     assert lon.size == 1838 and tri.shape == (3009, 3)
     fwd = Transformer.from_crs("EPSG:4326", rebuilt.georef.crs_wkt, always_xy=True)
     vx, vy = fwd.transform(lon, lat)

@@ -1,10 +1,12 @@
 """Build the bundled real-bay grid ``narragansett-noaa`` from NOAA's GNOME files.
 
 Sources (public domain, NOAA Office of Response and Restoration, GNOME location file
-``narragansett_bay``; copies in ``tools/data/noaa/``):
+``narragansett_bay``; unmodified copies, see ``tools/data/noaa/README.md``):
 
 - ``Tides.cur``: the CATS tidal model's triangular mesh, 1838 vertices ``lon lat depth_ft``
-  and 3009 triangles (``Topology``: three vertex indices first on each line).
+  and 3009 triangles (``Topology``: three vertex indices first on each line). Its one copy is
+  the package's ``mtvsim/world/data/narragansett_tides.cur`` (the tidal current's pattern,
+  :mod:`mtvsim.world.current`), read from there.
 - ``NarragansettBayMap.bna``: the shoreline, 74 polygons (land and islands, plus the
   model's ``SpillableArea`` outline, which is not land).
 
@@ -38,6 +40,8 @@ from mtvsim.world.georef import Georeference, local_tmerc
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCE_DIR = ROOT / "tools" / "data" / "noaa"
+MESH = ROOT / "mtvsim" / "world" / "data" / "narragansett_tides.cur"
+"""NOAA's ``Tides.cur``, packaged for the tidal current (one copy for both uses)."""
 OUTPUT = ROOT / "mtvsim" / "world" / "data" / "narragansett_noaa.npz"
 
 CELL_M = 50.0
@@ -77,8 +81,9 @@ def read_bna(path: Path) -> list[tuple[str, np.ndarray]]:
     return out
 
 
-def build(source_dir: Path = SOURCE_DIR) -> BathymetryGrid:
-    """The grid, built from ``Tides.cur`` and ``NarragansettBayMap.bna`` in ``source_dir``."""
+def build(source_dir: Path = SOURCE_DIR, mesh: Path = MESH) -> BathymetryGrid:
+    """The grid, built from the mesh ``mesh`` (``Tides.cur``) and the shoreline
+    ``NarragansettBayMap.bna`` in ``source_dir``."""
     from matplotlib.path import Path as PolyPath
     from matplotlib.tri import LinearTriInterpolator, Triangulation
     from pyproj import Transformer
@@ -97,7 +102,7 @@ def build(source_dir: Path = SOURCE_DIR) -> BathymetryGrid:
     yc = y0 + (np.arange(ny) + 0.5) * CELL_M
     gx, gy = np.meshgrid(xc, yc)  # [iy, ix], row 0 = south
 
-    lon, lat, depth_ft, tri = read_cur(source_dir / "Tides.cur")
+    lon, lat, depth_ft, tri = read_cur(mesh)
     vx, vy = fwd.transform(lon, lat)
     interp = LinearTriInterpolator(Triangulation(vx, vy, tri), depth_ft * FOOT_M)
     depth = np.ma.filled(interp(gx, gy), np.nan).astype(np.float64)

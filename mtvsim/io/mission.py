@@ -180,9 +180,6 @@ Name = Annotated[str, BeforeValidator(_name), AfterValidator(_check_name)]
 """A name: text of 1 to :data:`MAX_NAME_CHARS` printable characters (numbers become text)."""
 PathText = Annotated[str, AfterValidator(_check_path)]
 """A bundled name or a file path: printable, at most :data:`MAX_PATH_CHARS` characters."""
-# Older aliases for a lower bound only; every number's range is a row of limits.LIMITS now.
-Positive = Annotated[float, Field(gt=0.0)]
-NonNegative = Annotated[float, Field(ge=0.0)]
 Degrees = float
 
 
@@ -623,14 +620,14 @@ class SonarSection(_Model):
     report_shoals: bool = True
     """Whether the sonar also reports water shallower than the planner's minimum depth
     (e.g. uncharted shoals), default true."""
-    confirm_scans: Annotated[int, Field(ge=1, le=8)] | None = None
+    confirm_scans: int | None = None
     """A detection blocks a cell only once the sonar has reported the cell in this many of
     its last ``confirm_window_scans`` looks (scans with the cell in view), 1..8; a cell the
     sonar then sees clear is freed when fewer reports remain in that window. Default null:
     1 when ``false_alarms_per_scan`` is 0 (every report is real: block at once, free at the
     first clear look), else 2 (a false alarm, a random cell of the footprint, is rarely
     reported twice; a contact is reported every look)."""
-    confirm_window_scans: Annotated[int, Field(ge=1, le=8)] | None = None
+    confirm_window_scans: int | None = None
     """Looks per cell the confirmation counts over, ``confirm_scans``..8. Default null:
     ``confirm_scans`` + 1 (at most 8) when ``confirm_scans`` > 1 (one missed report is
     tolerated), else 1."""
@@ -677,15 +674,15 @@ class PassiveSonarSection(_Model):
 
     enabled: bool = False
     """Whether the vehicle listens at all, default false."""
-    range_m: Positive = 6000.0
+    range_m: float = 6000.0
     """Maximum passive detection range [m], default 6000; at least ``sonar.range_m``."""
-    rate_hz: Positive = 0.5
+    rate_hz: float = 0.5
     """Bearing rate [Hz], default 0.5; at most the base rate."""
-    bearing_sigma_deg: Annotated[float, Field(gt=0.0, le=30.0)] = 1.0
+    bearing_sigma_deg: float = 1.0
     """Standard deviation of the bearing noise [deg], in (0, 30], default 1."""
-    p50_range_m: Positive = 4000.0
+    p50_range_m: float = 4000.0
     """Range [m] at which a contact is heard with probability 0.5 per listen, default 4000."""
-    p_spread_m: Positive = 500.0
+    p_spread_m: float = 500.0
     """Spread [m] of the logistic detection probability around ``p50_range_m``, default 500."""
 
     @property
@@ -708,19 +705,19 @@ class TMASection(_Model):
 
     enabled: bool = False
     """Whether the policy runs, default false; needs ``passive_sonar.enabled: true``."""
-    range_sigma_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.2
+    range_sigma_fraction: float = 0.2
     """Fly a TMA leg while the range's standard deviation exceeds this fraction of the
     estimated range, in (0, 1], default 0.2."""
-    min_hold_s: NonNegative = 120.0
+    min_hold_s: float = 120.0
     """Hold a contact on bearings this long [s] before its TMA leg (the first leg of the
     manoeuvre), default 120."""
-    turn_deg: Annotated[float, Field(ge=20.0, le=120.0)] = 60.0
+    turn_deg: float = 60.0
     """Course change of the TMA leg [deg], in [20, 120], default 60."""
-    leg_duration_s: Positive = 300.0
+    leg_duration_s: float = 300.0
     """Duration of the TMA leg [s], default 300; less than ``time_limit_s``."""
-    max_legs_per_contact: Annotated[int, Field(ge=1)] = 1
+    max_legs_per_contact: int = 1
     """TMA legs flown at most per contact, default 1."""
-    min_contact_clearance_m: NonNegative = 500.0
+    min_contact_clearance_m: float = 500.0
     """A side whose TMA leg passes within this distance [m] of the contact's estimated track
     (inflated by two sigma towards own-ship) is not flown; if both sides are, the leg is
     skipped and the log's events say why. Default 500; 0 turns the rule off."""
@@ -732,12 +729,12 @@ class TMASection(_Model):
     ``keep_out_radius_m`` + ``keep_out_sigma`` × its largest position sigma, which the planner
     sees as a predicted sweep and the MPC as a keep-out contact, until the active sonar
     tracks the contact (``mtvsim.sim.tma.tma_keep_out``)."""
-    keep_out_radius_m: Positive = 50.0
+    keep_out_radius_m: float = 50.0
     """The contact's assumed radius [m] in the passive picture (bearings give no size),
     default 50."""
-    keep_out_sigma: Annotated[float, Field(ge=0.0, le=5.0)] = 2.0
+    keep_out_sigma: float = 2.0
     """Growth of the keep-out radius, in position standard deviations, in [0, 5], default 2."""
-    keep_out_max_sigma_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.15
+    keep_out_max_sigma_fraction: float = 0.15
     """An estimate joins the picture once its range sigma is at most this fraction of its
     range (a vaguer one's disc would cover the bearing line and close narrow water), and
     leaves it above twice the fraction; in (0, 1], default 0.15."""

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mtvsim.control.clearance import cell_clearance, contact_clearance, nearest_blocked_cells
+from mtvsim.control.clearance import NearestBlocked, cell_clearance, contact_clearance
 from mtvsim.control.evasion import choose_manoeuvre, manoeuvre_inputs
 from mtvsim.control.laguerre import make_basis
 from mtvsim.control.prediction import Predictor
@@ -190,7 +190,7 @@ class LaguerreMPC:
         self.u_prev: float | None = None
         self._alpha_prev: np.ndarray | None = None
         self._u_plan: np.ndarray | None = None  # the last answer's input over the horizon
-        self._mask_cache: tuple[np.ndarray, np.ndarray] | None = None
+        self._mask_cache: tuple[np.ndarray, NearestBlocked] | None = None
         self._manoeuvres = manoeuvre_inputs(u_max, n, settings.dt_s)
 
     @property
@@ -566,7 +566,10 @@ class LaguerreMPC:
         if mask.ndim != 2 or cell <= 0:
             raise InputError("mpc.environment.traversable: need a 2-D bool array and cell_m > 0")
         if self._mask_cache is None or not np.array_equal(self._mask_cache[0], mask):
-            self._mask_cache = (mask.copy(), nearest_blocked_cells(mask))
+            # The nearest blocked cells are computed only around the cells asked for (the
+            # same answer as the whole map's, in a window the size of the horizon's reach).
+            last = None if self._mask_cache is None else self._mask_cache[1]
+            self._mask_cache = (mask.copy(), NearestBlocked(mask).keep_window(last))
         nrm, gap = cell_clearance(y_nom, self._mask_cache[1], cell)
         k = np.arange(y_nom.shape[0])
         need = s.cell_margin_m

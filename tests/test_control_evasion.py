@@ -167,30 +167,41 @@ def test_mpc_flies_a_turn_when_the_soft_answer_runs_into_a_contact(cruising_stat
     ny=st.integers(1, 60),
     nx=st.integers(1, 60),
     density=st.floats(0.0, 0.3),
-    slack=st.integers(0, 6),
     seed=st.integers(0, 10_000),
 )
-def test_windowed_nearest_blocked_equals_the_whole_map_cell_for_cell(ny, nx, density, slack, seed):
-    # The windowed lookup must return scipy's whole-map answer itself, ties included (the
-    # MPC's normals follow the cell returned), over a run of queries that wander and whose
-    # windows grow, on maps with many equally near blocked cells.
+def test_incremental_nearest_blocked_equals_the_whole_map_cell_for_cell(ny, nx, density, seed):
+    # The incremental lookup must return scipy's whole-map answer itself, ties included (the
+    # MPC's normals follow the cell returned), over a run of maps that gain and lose blocked
+    # discs (detections) and sometimes free a cell of the shore, on maps with many equally
+    # near blocked cells, queried where a horizon would ask.
     rng = np.random.default_rng(seed)
     mask = rng.random((ny, nx)) >= density
     if rng.random() < 0.3:  # blocked cells on a lattice: many exact ties
         mask[:] = True
         step = int(rng.integers(2, 6))
         mask[::step, ::step] = rng.random(mask[::step, ::step].shape) > 0.5
-    whole = nearest_blocked_cells(mask)
-    nearest = NearestBlocked(mask, slack=slack)
+    shore = mask.copy()
+    nearest = NearestBlocked(mask)
+    yy, xx = np.mgrid[:ny, :nx]
     for _ in range(6):
-        cy, cx = rng.integers(0, ny + 2), rng.integers(0, nx + 2)
-        k = int(rng.integers(1, 40))
-        ys = np.clip(cy + rng.integers(-6, 7, k), 0, ny + 1)
-        xs = np.clip(cx + rng.integers(-6, 7, k), 0, nx + 1)
-        got_y, got_x = nearest.at(ys, xs)
-        np.testing.assert_array_equal(got_y, whole[0][ys, xs])
-        np.testing.assert_array_equal(got_x, whole[1][ys, xs])
-    pts = rng.uniform(-60.0, 50.0 * max(nx, ny) + 60.0, (50, 2))
-    windowed, whole_map = cell_clearance(pts, nearest, 50.0), cell_clearance(pts, whole, 50.0)
-    for a, b in zip(windowed, whole_map, strict=True):
-        np.testing.assert_array_equal(a, b)
+        whole = nearest_blocked_cells(mask)
+        for _ in range(2):
+            cy, cx = rng.integers(0, ny + 2), rng.integers(0, nx + 2)
+            k = int(rng.integers(1, 40))
+            ys = np.clip(cy + rng.integers(-6, 7, k), 0, ny + 1)
+            xs = np.clip(cx + rng.integers(-6, 7, k), 0, nx + 1)
+            got_y, got_x = nearest.at(ys, xs)
+            np.testing.assert_array_equal(got_y, whole[0][ys, xs])
+            np.testing.assert_array_equal(got_x, whole[1][ys, xs])
+        pts = rng.uniform(-60.0, 50.0 * max(nx, ny) + 60.0, (50, 2))
+        windowed, whole_map = cell_clearance(pts, nearest, 50.0), cell_clearance(pts, whole, 50.0)
+        for a, b in zip(windowed, whole_map, strict=True):
+            np.testing.assert_array_equal(a, b)
+        # The next map: the shore, a few discs of detections, now and then a shore cell freed.
+        mask = shore.copy()
+        for _ in range(int(rng.integers(0, 4))):
+            r = rng.uniform(0.0, 3.0)
+            mask &= (yy - rng.uniform(0, ny)) ** 2 + (xx - rng.uniform(0, nx)) ** 2 > r * r
+        if rng.random() < 0.3:
+            shore[rng.integers(0, ny), rng.integers(0, nx)] = True
+        nearest.update(mask)

@@ -29,105 +29,111 @@ def nearest_blocked_cells(traversable: np.ndarray) -> np.ndarray:
 
 
 class NearestBlocked:
-    """:func:`nearest_blocked_cells` of one map, computed only in a window around the cells
-    asked for: the same ``(iy, ix)`` cell for cell, at a cost that grows with the window and
-    not with the map.
+    """:func:`nearest_blocked_cells` of a map that changes a little at a time, the same
+    ``(iy, ix)`` cell for cell, computed where asked and from what changed.
 
     Why it is the same answer: scipy's feature transform returns, of the blocked cells, the
-    one that is least in the order (squared distance, column, row) — a rule that depends
-    only on the cells' offsets from the one asked about, so it holds in a window too. A
-    window's answer at distance ``d`` is kept only where every cell outside the window is
-    farther than ``d``; elsewhere the window grows until that holds (at most the padded map,
-    which the ring of blocked cells always answers).
+    one least in the order (squared distance, column, row), and the least of a union is the
+    least of the least of each part. The blocked cells are split into a *base* (blocked in
+    every map seen since it was made: the charted shore and the map's edge), whose whole-map
+    transform is made once, and the few cells blocked on top of it (detections and their
+    margins), whose transform is made in a window holding every such cell that could be
+    nearer than the base's answer. The base is re-made, from the cells still blocked, only
+    when one of its cells is freed.
 
     Parameters
     ----------
     traversable : ndarray[ny, nx] bool
-        True = traversable (not copied: do not change it while this object is in use).
-    slack : int
-        Cells added on every side of a new window, so that the next steps' queries, a few
-        cells further on, fall inside it.
+        True = traversable.
     """
 
-    def __init__(self, traversable: np.ndarray, slack: int = 16) -> None:
-        self._padded = np.pad(np.asarray(traversable, dtype=bool), 1, constant_values=False)
-        self.shape = self._padded.shape
-        self._slack = int(slack)
-        self._window: tuple[int, int, int, int] | None = None  # y0, y1, x0, x1 (exclusive)
-        self._idx: np.ndarray | None = None  # [2, y1-y0, x1-x0], padded-map indices
+    def __init__(self, traversable: np.ndarray) -> None:
+        self._base: np.ndarray | None = None  # padded bool, True = blocked in the base
+        self._base_idx: np.ndarray | None = None  # [2, ny+2, nx+2] nearest base cell
+        self.update(traversable)
 
-    def keep_window(self, other: NearestBlocked | None) -> NearestBlocked:
-        """Start from ``other``'s window (the last map's) for the first query; returns self."""
-        if other is not None and other._window is not None and other.shape == self.shape:
-            self._compute(other._window)
-        return self
+    def update(self, traversable: np.ndarray) -> None:
+        """Take a new map (same shape; ``True`` = traversable)."""
+        blocked = ~np.pad(np.asarray(traversable, dtype=bool), 1, constant_values=False)
+        if self._base is None or self._base.shape != blocked.shape:
+            self._set_base(blocked)
+        elif np.any(self._base & ~blocked):  # a base cell was freed: re-make the base
+            self._set_base(self._base & blocked)
+        self.shape = blocked.shape
+        self._extra = blocked & ~self._base  # blocked on top of the base
+        self._has_extra = bool(self._extra.any())
+        self._window: tuple[int, int, int, int] | None = None
+        self._window_idx: np.ndarray | None = None  # nearest extra cell in the window
+
+    def _set_base(self, blocked: np.ndarray) -> None:
+        self._base = blocked
+        self._base_idx = distance_transform_edt(
+            ~blocked, return_distances=False, return_indices=True
+        )
 
     def at(self, ys: np.ndarray, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The nearest blocked cell ``(iy, ix)`` of each padded-map cell ``(ys, xs)``
         (int arrays of one shape, inside the padded map)."""
         ys = np.asarray(ys, dtype=np.intp)
         xs = np.asarray(xs, dtype=np.intp)
-        if self._window is None:
-            lo_y, hi_y, lo_x, hi_x = int(ys.min()), int(ys.max()), int(xs.min()), int(xs.max())
-            s = 2 * self._slack
-            self._compute((lo_y - s, hi_y + 1 + s, lo_x - s, hi_x + 1 + s))
-        for _ in range(3):
-            cy, cx, bound = self._lookup(ys, xs)
-            miss = bound is not None
-            if not miss:
-                return cy, cx
-            self._compute(self._grown(ys, xs, bound))
-        raise AssertionError("the padded map always answers")  # pragma: no cover
+        by = self._base_idx[0][ys, xs]
+        bx = self._base_idx[1][ys, xs]
+        if not self._has_extra or ys.size == 0:
+            return by, bx
+        d2 = (by - ys) ** 2 + (bx - xs) ** 2
+        window = self._extra_window(ys, xs, d2)
+        if window is None:
+            return by, bx
+        y0, _, x0, _ = window
+        ey = self._window_idx[0][ys - y0, xs - x0]
+        ex = self._window_idx[1][ys - y0, xs - x0]
+        e2 = (ey - ys) ** 2 + (ex - xs) ** 2
+        # The least in (squared distance, column, row) of the two answers.
+        extra = (e2 < d2) | ((e2 == d2) & ((ex < bx) | ((ex == bx) & (ey < by))))
+        return np.where(extra, ey, by), np.where(extra, ex, bx)
 
-    def _lookup(self, ys, xs):
-        """The window's answer, and (if some cell is not proven) an upper bound [cells] on
-        each cell's distance to its nearest blocked cell (None when every cell is proven)."""
-        y0, y1, x0, x1 = self._window
+    def _extra_window(self, ys, xs, d2):
+        """The window (and its transform of the extra cells) that holds every query and
+        every extra cell as near to some query as that query's base answer; None when no
+        extra cell is that near."""
         ny, nx = self.shape
-        inside = (ys >= y0) & (ys < y1) & (xs >= x0) & (xs < x1)
-        yy = np.clip(ys, y0, y1 - 1) - y0
-        xx = np.clip(xs, x0, x1 - 1) - x0
-        cy = self._idx[0][yy, xx]
-        cx = self._idx[1][yy, xx]
-        d2 = (cy - ys) ** 2 + (cx - xs) ** 2
-        # Distance to the nearest cell outside the window (infinite on a side at the map's
-        # edge): the answer is proven where it is farther than the answer's own distance.
-        big = np.iinfo(np.intp).max // 4
-        reach = np.minimum(
-            np.minimum(ys - y0 + 1 if y0 > 0 else big, y1 - ys if y1 < ny else big),
-            np.minimum(xs - x0 + 1 if x0 > 0 else big, x1 - xs if x1 < nx else big),
+        r = int(np.ceil(np.sqrt(float(d2.max()))))
+        q = (int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1)
+        box = (max(q[0] - r, 0), min(q[1] + r, ny), max(q[2] - r, 0), min(q[3] + r, nx))
+        near = self._extra[box[0] : box[1], box[2] : box[3]]
+        rows = np.flatnonzero(near.any(axis=1))
+        if rows.size == 0:
+            return None
+        cols = np.flatnonzero(near.any(axis=0))
+        need = (
+            min(q[0], box[0] + int(rows[0])),
+            max(q[1], box[0] + int(rows[-1]) + 1),
+            min(q[2], box[2] + int(cols[0])),
+            max(q[3], box[2] + int(cols[-1]) + 1),
         )
-        ok = inside & (cy >= 0) & (d2 < reach.astype(float) ** 2)
-        if np.all(ok):
-            return cy, cx, None
-        ring = np.minimum(np.minimum(ys, ny - 1 - ys), np.minimum(xs, nx - 1 - xs))
-        bound = np.where(inside & (cy >= 0), np.sqrt(d2), ring).astype(float)
-        return cy, cx, np.minimum(bound, ring)
+        w = self._window
+        if not (w and w[0] <= need[0] and w[1] >= need[1] and w[2] <= need[2] and w[3] >= need[3]):
+            # Some slack round the queries: the next steps' horizon, a few cells on, fits.
+            slack = _WINDOW_SLACK
+            w = (
+                max(min(need[0], q[0] - slack), 0),
+                min(max(need[1], q[1] + slack), ny),
+                max(min(need[2], q[2] - slack), 0),
+                min(max(need[3], q[3] + slack), nx),
+            )
+            idx = distance_transform_edt(
+                ~self._extra[w[0] : w[1], w[2] : w[3]],
+                return_distances=False,
+                return_indices=True,
+            )
+            idx[0] += w[0]
+            idx[1] += w[2]
+            self._window, self._window_idx = w, idx
+        return self._window
 
-    def _grown(self, ys, xs, bound):
-        """A window holding, round each cell, every cell within its distance bound."""
-        r = np.ceil(bound).astype(np.intp) + 1 + self._slack
-        return (
-            int((ys - r).min()),
-            int((ys + r).max()) + 1,
-            int((xs - r).min()),
-            int((xs + r).max()) + 1,
-        )
 
-    def _compute(self, window) -> None:
-        ny, nx = self.shape
-        y0, y1, x0, x1 = window
-        y0, x0 = max(y0, 0), max(x0, 0)
-        y1, x1 = min(y1, ny), min(x1, nx)
-        crop = self._padded[y0:y1, x0:x1]
-        if crop.all():  # no blocked cell in the window: nothing to answer from
-            y0, y1, x0, x1 = 0, ny, 0, nx
-            crop = self._padded
-        idx = distance_transform_edt(crop, return_distances=False, return_indices=True)
-        idx[0] += y0
-        idx[1] += x0
-        self._window = (y0, y1, x0, x1)
-        self._idx = idx
+_WINDOW_SLACK = 16
+"""Cells added round the queries when a window of extra cells is made."""
 
 
 def cell_clearance(

@@ -566,10 +566,13 @@ class LaguerreMPC:
         if mask.ndim != 2 or cell <= 0:
             raise InputError("mpc.environment.traversable: need a 2-D bool array and cell_m > 0")
         if self._mask_cache is None or not np.array_equal(self._mask_cache[0], mask):
-            # The nearest blocked cells are computed only around the cells asked for (the
-            # same answer as the whole map's, in a window the size of the horizon's reach).
-            last = None if self._mask_cache is None else self._mask_cache[1]
-            self._mask_cache = (mask.copy(), NearestBlocked(mask).keep_window(last))
+            # The nearest blocked cells follow the map's changes (detections) without a
+            # whole-map transform each time (the same answer, cell for cell).
+            if self._mask_cache is None:
+                self._mask_cache = (mask.copy(), NearestBlocked(mask))
+            else:
+                self._mask_cache[1].update(mask)
+                self._mask_cache = (mask.copy(), self._mask_cache[1])
         nrm, gap = cell_clearance(y_nom, self._mask_cache[1], cell)
         k = np.arange(y_nom.shape[0])
         need = s.cell_margin_m

@@ -33,6 +33,69 @@ _TABLE_PER_SPAN = 256
 """Arc-length table resolution: parameter samples per knot span."""
 
 
+class _Evaluator:
+    """A scipy ``BSpline`` or ``PPoly`` evaluated by the same compiled routine its
+    ``__call__`` ends in, without the call's per-call checks and conversions (several times
+    the routine's own cost on the few points guidance asks for): the same numbers, bit for
+    bit. Falls back to the public call when scipy's private routine is not there or does
+    not give the public call's answer on a probe.
+    """
+
+    def __init__(self, spline: BSpline | CubicHermiteSpline) -> None:
+        self._spline = spline
+        self._fast = None
+        self._tail = spline.c.shape[1:] if isinstance(spline, BSpline) else spline.c.shape[2:]
+        try:
+            if isinstance(spline, BSpline):
+                from scipy.interpolate import _dierckx
+
+                t = np.ascontiguousarray(spline.t, dtype=float)
+                c = np.ascontiguousarray(spline.c, dtype=float).reshape(spline.c.shape[0], -1)
+                k, ext = int(spline.k), bool(spline.extrapolate)
+
+                def fast(x):
+                    return _dierckx.evaluate_spline(t, c, k, x, 0, ext)
+
+            else:
+                from scipy.interpolate import _ppoly
+
+                c = np.ascontiguousarray(spline.c, dtype=float)
+                c = c.reshape(c.shape[0], c.shape[1], -1)
+                xb = np.ascontiguousarray(spline.x, dtype=float)
+                ext = bool(spline.extrapolate)
+
+                def fast(x):
+                    out = np.empty((x.size, c.shape[2]))
+                    _ppoly.evaluate(c, xb, x, 0, ext, out)
+                    return out
+
+            probe = np.linspace(-0.1, 1.1, 7)
+            if np.array_equal(self._call(fast, probe), spline(probe), equal_nan=True):
+                self._fast = fast
+        except Exception:  # scipy's internals moved: the public call is always right
+            self._fast = None
+
+    def _call(self, fast, x):
+        if type(x) is np.ndarray and x.ndim == 1 and x.dtype == float and x.flags.c_contiguous:
+            return fast(x).reshape((x.size, *self._tail))  # guidance's usual call
+        x = np.asarray(x, dtype=float)
+        out = fast(np.ascontiguousarray(x.ravel()))
+        return out.reshape(x.shape + self._tail)
+
+    def __getattr__(self, name: str):
+        return getattr(self._spline, name)  # the rest is the spline's (derivative, t, c, …)
+
+    def __call__(self, x) -> np.ndarray:
+        if self._fast is None:
+            return self._spline(x)
+        return self._call(self._fast, x)
+
+
+def _clip01(u: np.ndarray) -> np.ndarray:
+    """``np.clip(u, 0, 1)`` (the same numbers) without its Python-level dispatch."""
+    return np.minimum(np.maximum(u, 0.0), 1.0)
+
+
 def clamped_uniform_knots(n_ctrl: int, degree: int) -> np.ndarray:
     """Clamped (open uniform) knot vector on ``[0, 1]`` for ``n_ctrl`` control points.
 
@@ -216,9 +279,10 @@ class ReferenceTrajectory(ArcLengthPath):
         self.degree = int(degree)
         self.points_en = pts
         self.knots = clamped_uniform_knots(pts.shape[0], self.degree)
-        self._spline = BSpline(self.knots, pts, self.degree, extrapolate=False)
-        self._dspline = self._spline.derivative(1)
-        self._ddspline = self._spline.derivative(2) if self.degree >= 2 else None
+        spline = BSpline(self.knots, pts, self.degree, extrapolate=False)
+        self._spline = _Evaluator(spline)
+        self._dspline = _Evaluator(spline.derivative(1))
+        self._ddspline = _Evaluator(spline.derivative(2)) if self.degree >= 2 else None
         n_spans = pts.shape[0] - self.degree
         # A whole number of table intervals per knot span, so knots fall on table nodes.
         per_span = max(_TABLE_PER_SPAN, -(-1024 // n_spans))
@@ -237,7 +301,7 @@ class ReferenceTrajectory(ArcLengthPath):
             h = np.diff(self._u)
             seg = h / 6.0 * (speed[:-1] + 4.0 * speed_m + speed[1:])
             self._s = np.concatenate([[0.0], np.cumsum(seg)])
-            self._s_of_u = CubicHermiteSpline(self._u, self._s, speed)
+            self._s_of_u = _Evaluator(CubicHermiteSpline(self._u, self._s, speed))
         self.length_m = float(self._s[-1])
         if self.length_m < 1e-6:
             raise InputError("guidance.points_en: the control points are all at one place")
@@ -253,7 +317,7 @@ class ReferenceTrajectory(ArcLengthPath):
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, u: float | np.ndarray) -> np.ndarray:
         """Curve point(s) ``(east, north)`` [m] at spline parameter(s) ``u`` in ``[0, 1]``."""
-        return self._spline(np.clip(np.asarray(u, dtype=float), 0.0, 1.0))
+        return self._spline(_clip01(np.asarray(u, dtype=float)))
 
     def _u_of_s(self, s: np.ndarray) -> np.ndarray:
         """Curve parameter for arc lengths ``s`` inside ``[0, length]``."""
@@ -264,8 +328,11 @@ class ReferenceTrajectory(ArcLengthPath):
         for _ in range(2):
             speed = np.hypot(*self._dspline(u).T)
             ok = speed > 1e-9
-            u = np.where(ok, u + (s - self._s_of_u(u)) / np.where(ok, speed, 1.0), u)
-            u = np.clip(u, 0.0, 1.0)
+            if ok.all():  # the usual case, the same numbers without the guards
+                u = u + (s - self._s_of_u(u)) / speed
+            else:
+                u = np.where(ok, u + (s - self._s_of_u(u)) / np.where(ok, speed, 1.0), u)
+            u = _clip01(u)
         return u
 
     def point_at(self, s_m: float | np.ndarray) -> np.ndarray:
@@ -274,26 +341,31 @@ class ReferenceTrajectory(ArcLengthPath):
         Returns ndarray[..., 2].
         """
         s = np.atleast_1d(np.asarray(s_m, dtype=float))
-        out = np.empty((s.size, 2))
         inside = (s >= 0.0) & (s <= self.length_m)
-        if np.any(inside):
+        if inside.all():
+            return self._spline(self._u_of_s(s)).reshape((*np.shape(s_m), 2))
+        out = np.empty((s.size, 2))
+        if inside.any():
             out[inside] = self._spline(self._u_of_s(s[inside]))
         after = s > self.length_m
-        if np.any(after):
+        if after.any():
             out[after] = self.points_en[-1] + (s[after] - self.length_m)[:, None] * self._end_dir
         before = s < 0.0
-        if np.any(before):
+        if before.any():
             out[before] = self.points_en[0] + s[before][:, None] * self._start_dir
         return out.reshape((*np.shape(s_m), 2))
 
     def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
         """Compass heading [rad] of the curve's tangent at arc length ``s_m`` [m]."""
         s = np.atleast_1d(np.asarray(s_m, dtype=float))
-        d = np.empty((s.size, 2))
         inside = (s >= 0.0) & (s <= self.length_m)
-        d[inside] = self._dspline(self._u_of_s(s[inside]))
-        d[s > self.length_m] = self._end_dir
-        d[s < 0.0] = self._start_dir
+        if inside.all():
+            d = self._dspline(self._u_of_s(s))
+        else:
+            d = np.empty((s.size, 2))
+            d[inside] = self._dspline(self._u_of_s(s[inside]))
+            d[s > self.length_m] = self._end_dir
+            d[s < 0.0] = self._start_dir
         h = np.arctan2(d[:, 0], d[:, 1])
         return h.reshape(np.shape(s_m))
 

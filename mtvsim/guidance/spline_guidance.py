@@ -96,7 +96,7 @@ class SplineGuidance:
             current is not None
             and not self._stale
             and current.points_en.shape == pts.shape
-            and np.allclose(current.points_en, pts, rtol=0.0, atol=1e-9)
+            and bool((np.abs(current.points_en - pts) <= 1e-9).all())  # np.allclose, atol
         ):
             return current
         new = ReferenceTrajectory(pts, self.degree)

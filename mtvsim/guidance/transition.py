@@ -40,7 +40,7 @@ def smootherstep(x: np.ndarray) -> np.ndarray:
 
     Zero first and second derivatives at both ends.
     """
-    x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+    x = np.minimum(np.maximum(np.asarray(x, dtype=float), 0.0), 1.0)  # np.clip, faster
     return x * x * x * (10.0 + x * (6.0 * x - 15.0))
 
 
@@ -139,7 +139,7 @@ class BlendedReference(ArcLengthPath):
         w = self.weight(s)
         out = np.asarray(self.new.point_at(s), dtype=float).reshape(s.size, 2)
         part = w < 1.0
-        if np.any(part):
+        if part.any():
             p_old = np.asarray(self.old.point_at(s[part] + self.old_offset_m)).reshape(-1, 2)
             out[part] = (1.0 - w[part])[:, None] * p_old + w[part][:, None] * out[part]
         return out.reshape((*np.shape(s_m), 2))
@@ -147,9 +147,11 @@ class BlendedReference(ArcLengthPath):
     def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
         """Compass heading [rad] of the tangent at arc length ``s_m`` [m]."""
         s = np.atleast_1d(np.asarray(s_m, dtype=float))
-        h = np.asarray(self.new.heading_at(s), dtype=float).reshape(s.size)
         inside = self.weight(s) < 1.0
-        if np.any(inside):
+        h = np.empty(s.size)
+        if not inside.all():  # the new spline's own tangent where the passage is over
+            h[~inside] = np.asarray(self.new.heading_at(s[~inside]), dtype=float).reshape(-1)
+        if inside.any():
             # Both ends of every difference in one evaluation (each point is computed element
             # by element, so this is the same as two calls; it halves the recursion's calls).
             si = s[inside]

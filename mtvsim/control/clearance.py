@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
-__all__ = ["cell_clearance", "contact_clearance", "nearest_blocked_cells"]
+__all__ = ["NearestBlocked", "cell_clearance", "contact_clearance", "nearest_blocked_cells"]
 
 _FACES = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
 _RING = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (row, column) steps
@@ -28,8 +28,116 @@ def nearest_blocked_cells(traversable: np.ndarray) -> np.ndarray:
     return idx
 
 
+class NearestBlocked:
+    """:func:`nearest_blocked_cells` of a map that changes a little at a time, the same
+    ``(iy, ix)`` cell for cell, computed where asked and from what changed.
+
+    Why it is the same answer: scipy's feature transform returns, of the blocked cells, the
+    one least in the order (squared distance, column, row), and the least of a union is the
+    least of the least of each part. The blocked cells are split into a *base* (blocked in
+    every map seen since it was made: the charted shore and the map's edge), whose whole-map
+    transform is made once, and the few cells blocked on top of it (detections and their
+    margins), whose transform is made in a window holding every such cell that could be
+    nearer than the base's answer. The base is re-made, from the cells still blocked, only
+    when one of its cells is freed.
+
+    Parameters
+    ----------
+    traversable : ndarray[ny, nx] bool
+        True = traversable.
+    """
+
+    def __init__(self, traversable: np.ndarray) -> None:
+        self._base: np.ndarray | None = None  # padded bool, True = blocked in the base
+        self._base_idx: np.ndarray | None = None  # [2, ny+2, nx+2] nearest base cell
+        self.update(traversable)
+
+    def update(self, traversable: np.ndarray) -> None:
+        """Take a new map (same shape; ``True`` = traversable)."""
+        blocked = ~np.pad(np.asarray(traversable, dtype=bool), 1, constant_values=False)
+        if self._base is None or self._base.shape != blocked.shape:
+            self._set_base(blocked)
+        elif np.any(self._base & ~blocked):  # a base cell was freed: re-make the base
+            self._set_base(self._base & blocked)
+        self.shape = blocked.shape
+        self._extra = blocked & ~self._base  # blocked on top of the base
+        self._has_extra = bool(self._extra.any())
+        self._window: tuple[int, int, int, int] | None = None
+        self._window_idx: np.ndarray | None = None  # nearest extra cell in the window
+
+    def _set_base(self, blocked: np.ndarray) -> None:
+        self._base = blocked
+        self._base_idx = distance_transform_edt(
+            ~blocked, return_distances=False, return_indices=True
+        )
+
+    def at(self, ys: np.ndarray, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The nearest blocked cell ``(iy, ix)`` of each padded-map cell ``(ys, xs)``
+        (int arrays of one shape, inside the padded map)."""
+        ys = np.asarray(ys, dtype=np.intp)
+        xs = np.asarray(xs, dtype=np.intp)
+        by = self._base_idx[0][ys, xs]
+        bx = self._base_idx[1][ys, xs]
+        if not self._has_extra or ys.size == 0:
+            return by, bx
+        d2 = (by - ys) ** 2 + (bx - xs) ** 2
+        window = self._extra_window(ys, xs, d2)
+        if window is None:
+            return by, bx
+        y0, _, x0, _ = window
+        ey = self._window_idx[0][ys - y0, xs - x0]
+        ex = self._window_idx[1][ys - y0, xs - x0]
+        e2 = (ey - ys) ** 2 + (ex - xs) ** 2
+        # The least in (squared distance, column, row) of the two answers.
+        extra = (e2 < d2) | ((e2 == d2) & ((ex < bx) | ((ex == bx) & (ey < by))))
+        return np.where(extra, ey, by), np.where(extra, ex, bx)
+
+    def _extra_window(self, ys, xs, d2):
+        """The window (and its transform of the extra cells) that holds every query and
+        every extra cell as near to some query as that query's base answer; None when no
+        extra cell is that near."""
+        ny, nx = self.shape
+        r = int(np.ceil(np.sqrt(float(d2.max()))))
+        q = (int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1)
+        box = (max(q[0] - r, 0), min(q[1] + r, ny), max(q[2] - r, 0), min(q[3] + r, nx))
+        near = self._extra[box[0] : box[1], box[2] : box[3]]
+        rows = np.flatnonzero(near.any(axis=1))
+        if rows.size == 0:
+            return None
+        cols = np.flatnonzero(near.any(axis=0))
+        need = (
+            min(q[0], box[0] + int(rows[0])),
+            max(q[1], box[0] + int(rows[-1]) + 1),
+            min(q[2], box[2] + int(cols[0])),
+            max(q[3], box[2] + int(cols[-1]) + 1),
+        )
+        w = self._window
+        if not (w and w[0] <= need[0] and w[1] >= need[1] and w[2] <= need[2] and w[3] >= need[3]):
+            # Some slack round the queries: the next steps' horizon, a few cells on, fits.
+            slack = _WINDOW_SLACK
+            w = (
+                max(min(need[0], q[0] - slack), 0),
+                min(max(need[1], q[1] + slack), ny),
+                max(min(need[2], q[2] - slack), 0),
+                min(max(need[3], q[3] + slack), nx),
+            )
+            idx = distance_transform_edt(
+                ~self._extra[w[0] : w[1], w[2] : w[3]],
+                return_distances=False,
+                return_indices=True,
+            )
+            idx[0] += w[0]
+            idx[1] += w[2]
+            self._window, self._window_idx = w, idx
+        return self._window
+
+
+_WINDOW_SLACK = 16
+"""Cells added round the queries when a window of extra cells is made."""
+
+
 def cell_clearance(
-    points_en: np.ndarray, nearest_blocked: np.ndarray, cell_m: float
+    points_en: np.ndarray, nearest_blocked: np.ndarray | NearestBlocked, cell_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Clearance of points from their nearest blocked cell, the map's edge counting as one.
 
@@ -37,8 +145,8 @@ def cell_clearance(
     ----------
     points_en : ndarray[k, 2]
         Positions (east, north) [m].
-    nearest_blocked : ndarray[2, ny+2, nx+2] int
-        From :func:`nearest_blocked_cells`.
+    nearest_blocked : ndarray[2, ny+2, nx+2] int or NearestBlocked
+        From :func:`nearest_blocked_cells`, or the same answer computed where asked.
     cell_m : float
         Cell size [m].
 
@@ -52,7 +160,7 @@ def cell_clearance(
         off the map, minus the distance to the map.
     """
     p = np.asarray(points_en, dtype=float).reshape(-1, 2)
-    ny, nx = nearest_blocked.shape[1] - 2, nearest_blocked.shape[2] - 2
+    ny, nx = nearest_blocked.shape[-2] - 2, nearest_blocked.shape[-1] - 2
     size = np.array([nx * cell_m, ny * cell_m])
     normal = np.zeros_like(p)
     gap = np.zeros(p.shape[0])
@@ -73,8 +181,12 @@ def cell_clearance(
     # Exact whenever a blocked cell is within one cell; never below the true clearance.
     ys = np.clip(iy[:, None] + _RING[None, :, 0], 0, ny + 1)
     xs = np.clip(ix[:, None] + _RING[None, :, 1], 0, nx + 1)
-    cand_y = nearest_blocked[0][ys, xs] - 1
-    cand_x = nearest_blocked[1][ys, xs] - 1
+    if isinstance(nearest_blocked, NearestBlocked):
+        cand_y, cand_x = nearest_blocked.at(ys, xs)
+        cand_y, cand_x = cand_y - 1, cand_x - 1
+    else:
+        cand_y = nearest_blocked[0][ys, xs] - 1
+        cand_x = nearest_blocked[1][ys, xs] - 1
     lo9 = np.stack([cand_x * cell_m, cand_y * cell_m], axis=-1).astype(float)  # [j, 9, 2]
     d9 = p[on][:, None, :] - np.clip(p[on][:, None, :], lo9, lo9 + cell_m)
     best = np.argmin(np.hypot(d9[..., 0], d9[..., 1]), axis=1)

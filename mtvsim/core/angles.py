@@ -44,7 +44,12 @@ def wrap_2pi(angle: float | np.ndarray) -> float | np.ndarray:
 def heading_to_index(heading_rad: float, headings: int = 8) -> int:
     """Nearest lattice heading index for a compass heading [rad] (ties round half to even)."""
     step = 2.0 * np.pi / headings
-    return int(np.round(float(wrap_2pi(heading_rad)) / step)) % headings
+    # wrap_2pi and np.round in scalar arithmetic (float % is numpy's remainder, round() rounds
+    # half to even as np.round does): the same index without numpy's per-call overhead.
+    w = float(heading_rad) % (2.0 * math.pi)
+    if w >= 2.0 * math.pi:
+        w = 0.0
+    return round(w / step) % headings
 
 
 def index_to_heading(k: int, headings: int = 8) -> float:

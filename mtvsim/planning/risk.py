@@ -52,7 +52,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage, special, stats
+from scipy import ndimage, special
 
 from mtvsim.core.errors import InputError
 
@@ -282,6 +282,8 @@ def contact_risk(
     t = _arrival_time_s(shape, cell_m, start_cell, speed_mps)
     ce = (np.arange(nx)[None, :] + 0.5) * cell_m
     cn = (np.arange(ny)[:, None] + 0.5) * cell_m
+    from scipy import stats  # on first use: importing scipy.stats is 0.3 s of every start-up
+
     safe = np.ones(shape)
     for c in contacts:
         x = np.asarray(c.state, dtype=np.float64)

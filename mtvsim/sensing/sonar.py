@@ -48,6 +48,7 @@ __all__ = [
     "SonarScan",
     "SonarSettings",
     "SonarTruth",
+    "footprint_numpy",
     "line_of_sight",
     "truth_blocked_mask",
 ]
@@ -423,6 +424,54 @@ def line_of_sight(
     return out
 
 
+def footprint_numpy(
+    settings: SonarSettings, position_en: np.ndarray, heading_rad: float, grid: GridLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`Sonar.footprint` in numpy over the sector's bounding box: the reference the
+    compiled disc loop is tested against."""
+    s = settings
+    c = float(grid.cell_m)
+    p = np.asarray(position_en, dtype=float)
+    lo = np.maximum(np.floor((p - s.range_m) / c).astype(int), 0)
+    hi = np.minimum(np.floor((p + s.range_m) / c).astype(int), [grid.nx - 1, grid.ny - 1])
+    if np.any(hi < lo):
+        e = np.zeros(0, dtype=np.int64)
+        return e, e
+    gy, gx = np.mgrid[lo[1] : hi[1] + 1, lo[0] : hi[0] + 1]
+    ix, iy = gx.ravel(), gy.ravel()
+    de = (ix + 0.5) * c - p[0]
+    dn = (iy + 0.5) * c - p[1]
+    inside = de * de + dn * dn <= s.range_m * s.range_m
+    if s.fov_rad < 2 * np.pi:
+        off = np.abs(wrap_pi(np.arctan2(de, dn) - heading_rad))
+        inside &= off <= 0.5 * s.fov_rad
+    return ix[inside].astype(np.int64), iy[inside].astype(np.int64)
+
+
+@njit(cache=True)
+def _disc_cells_nb(e, n, range_m, cell, nx, ny, ix, iy, de, dn):
+    """The map cells whose centre lies within ``range_m`` [m] of ``(e, n)`` [m], in
+    ``(iy, ix)`` order, written into ``ix, iy`` with their offsets ``de, dn`` [m] from the
+    point (the same arithmetic as :func:`footprint_numpy`); returns how many."""
+    lo_x = max(int(np.floor((e - range_m) / cell)), 0)
+    lo_y = max(int(np.floor((n - range_m) / cell)), 0)
+    hi_x = min(int(np.floor((e + range_m) / cell)), nx - 1)
+    hi_y = min(int(np.floor((n + range_m) / cell)), ny - 1)
+    r2 = range_m * range_m
+    k = 0
+    for y in range(lo_y, hi_y + 1):
+        dy = (y + 0.5) * cell - n
+        for x in range(lo_x, hi_x + 1):
+            dx = (x + 0.5) * cell - e
+            if dx * dx + dy * dy <= r2:
+                ix[k] = x
+                iy[k] = y
+                de[k] = dx
+                dn[k] = dy
+                k += 1
+    return k
+
+
 class Sonar:
     """A forward-looking sonar with the given settings; it owns no time and no state.
 
@@ -444,24 +493,28 @@ class Sonar:
         self, position_en: np.ndarray, heading_rad: float, grid: GridLike
     ) -> tuple[np.ndarray, np.ndarray]:
         """Cells of the sector (before shadowing), as int arrays ``(ix, iy)`` in ``(iy, ix)``
-        order: cell centre within ``range_m`` [m] and within ``±fov/2`` of the heading [rad]."""
+        order: cell centre within ``range_m`` [m] and within ``±fov/2`` of the heading [rad].
+
+        The disc's cells come from a compiled loop (:func:`_disc_cells_nb`); the bearing test
+        stays in numpy, whose ``arctan2`` differs from the C library's in the last bit on
+        this machine's vector units, so the sector's edge is numpy's, as in
+        :func:`footprint_numpy`."""
         s = self.settings
         c = float(grid.cell_m)
-        p = np.asarray(position_en, dtype=float)
-        lo = np.maximum(np.floor((p - s.range_m) / c).astype(int), 0)
-        hi = np.minimum(np.floor((p + s.range_m) / c).astype(int), [grid.nx - 1, grid.ny - 1])
-        if np.any(hi < lo):
-            e = np.zeros(0, dtype=np.int64)
-            return e, e
-        gy, gx = np.mgrid[lo[1] : hi[1] + 1, lo[0] : hi[0] + 1]
-        ix, iy = gx.ravel(), gy.ravel()
-        de = (ix + 0.5) * c - p[0]
-        dn = (iy + 0.5) * c - p[1]
-        inside = de * de + dn * dn <= s.range_m * s.range_m
+        side = 2 * int(s.range_m / c) + 4  # at least the disc's bounding box, in cells
+        n_box = min(side, int(grid.nx)) * min(side, int(grid.ny))
+        ix = np.empty(n_box, dtype=np.int64)
+        iy = np.empty(n_box, dtype=np.int64)
+        de = np.empty(n_box)
+        dn = np.empty(n_box)
+        e, n = float(position_en[0]), float(position_en[1])
+        k = _disc_cells_nb(e, n, float(s.range_m), c, int(grid.nx), int(grid.ny), ix, iy, de, dn)
+        ix, iy = ix[:k], iy[:k]
         if s.fov_rad < 2 * np.pi:
-            off = np.abs(wrap_pi(np.arctan2(de, dn) - heading_rad))
-            inside &= off <= 0.5 * s.fov_rad
-        return ix[inside].astype(np.int64), iy[inside].astype(np.int64)
+            off = np.abs(wrap_pi(np.arctan2(de[:k], dn[:k]) - heading_rad))
+            inside = off <= 0.5 * s.fov_rad
+            return ix[inside], iy[inside]
+        return ix, iy
 
     def scan(
         self,

@@ -220,6 +220,8 @@ class Tracker:
         """Blobs → tracks, nearest (gate-normalised) pair first: ``{track id: blob indices}``
         and the set of blob indices used."""
         s = self.settings
+        if not blobs or not self._tracks:  # nothing to pair (most scans see nothing)
+            return {}, set()
         ids = sorted(self._tracks)
         pred = np.array([self._tracks[k].predict(t) for k in ids]).reshape(-1, 2)
         cent = np.array([b[1] for b in blobs]).reshape(-1, 2)

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from mtvsim.io.log_tables import PLAN_KINDS
 
@@ -182,20 +183,20 @@ class TrackStats:
             return
         self._ref = traj
         s = np.linspace(0.0, traj.length_m, max(16, int(traj.length_m / 10.0)))
-        self._ref_pts = np.asarray(traj.point_at(s), dtype=float)
+        self._ref_pts = np.ascontiguousarray(traj.point_at(s), dtype=float)
 
     def cross_track(self, east, north) -> np.ndarray:
         """Distance from each position to the reference curve [m] (NaN before the first)."""
         if self._ref_pts is None:
             return np.full(len(east), np.nan)
-        a, b = self._ref_pts[:-1], self._ref_pts[1:]
-        ab = b - a
-        p = np.stack([east, north], axis=1)[:, None, :]
-        w = np.clip(
-            np.einsum("ijk,jk->ij", p - a, ab) / np.maximum(np.sum(ab * ab, 1), 1e-12), 0.0, 1.0
+        out = np.empty(len(east))
+        _cross_track_nb(
+            np.ascontiguousarray(east, dtype=float),
+            np.ascontiguousarray(north, dtype=float),
+            self._ref_pts,
+            out,
         )
-        closest = a + w[..., None] * ab
-        return np.min(np.linalg.norm(p - closest, axis=2), axis=1)
+        return out
 
     def add(self, east, north, cross, keel, sep) -> None:
         pe = east if self._last is None else np.concatenate([[self._last[0]], east])
@@ -215,3 +216,46 @@ class TrackStats:
     @property
     def cross_track_rms(self) -> float:
         return float(np.sqrt(self._sq / self._n)) if self._n else 0.0
+
+
+def cross_track_numpy(east, north, ref_pts: np.ndarray) -> np.ndarray:
+    """Distance from each position ``(east, north)`` [m] to the polyline ``ref_pts[m, 2]`` [m]
+    (the nearest point of its nearest segment), in numpy: the reference
+    :func:`_cross_track_nb` is tested against."""
+    a, b = ref_pts[:-1], ref_pts[1:]
+    ab = b - a
+    p = np.stack([east, north], axis=1)[:, None, :]
+    w = np.clip(
+        np.einsum("ijk,jk->ij", p - a, ab) / np.maximum(np.sum(ab * ab, 1), 1e-12), 0.0, 1.0
+    )
+    closest = a + w[..., None] * ab
+    return np.min(np.linalg.norm(p - closest, axis=2), axis=1)
+
+
+@njit(cache=True)
+def _cross_track_nb(east, north, ref_pts, out):
+    """:func:`cross_track_numpy` compiled, into ``out``: the same operations in the same
+    order per segment (so the same numbers), without the ``[n, m, 2]`` temporaries (a run
+    asks every event, 25 positions against a few hundred segments)."""
+    m = ref_pts.shape[0] - 1
+    for i in range(east.shape[0]):
+        px = east[i]
+        py = north[i]
+        best = np.inf
+        for j in range(m):
+            ax = ref_pts[j, 0]
+            ay = ref_pts[j, 1]
+            abx = ref_pts[j + 1, 0] - ax
+            aby = ref_pts[j + 1, 1] - ay
+            w = ((px - ax) * abx + (py - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
+            w = min(max(w, 0.0), 1.0)
+            dx = px - (ax + w * abx)
+            dy = py - (ay + w * aby)
+            d2 = dx * dx + dy * dy
+            if not d2 >= best:  # NaN propagates, as np.min does
+                best = d2
+                if math.isnan(d2):
+                    break
+        # sqrt is correctly rounded, hence monotonic: the root of the least square is the
+        # least of the roots.
+        out[i] = math.sqrt(best)

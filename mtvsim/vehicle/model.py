@@ -15,7 +15,7 @@ import numpy as np
 
 from mtvsim.core.errors import InputError, RunFailed
 from mtvsim.core.rates import BASE_STEP_S
-from mtvsim.core.rotations import rotation_zyx
+from mtvsim.core.rotations import rotation_zyx, rotation_zyx_nb
 from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import feedforward_rps
 from mtvsim.vehicle.coefficients import VehicleParams, load_vehicle, pack
@@ -116,6 +116,12 @@ class Vehicle:
     def velocity_ned(x: np.ndarray) -> np.ndarray:
         """Velocity over ground in NED (north, east, down) [m/s]."""
         x = np.asarray(x, dtype=float)
+        if x.ndim == 1:
+            # One state (the pilot and the runner ask at every event): the rotation's entries
+            # from the same expression on scalars, without rotation_zyx's broadcasting (the
+            # same numbers at a tenth of the cost).
+            e = rotation_zyx_nb.py_func(x[IX.roll], x[IX.pitch], x[IX.yaw])
+            return np.array(e).reshape(3, 3) @ x[0:3]
         R = rotation_zyx(x[IX.roll], x[IX.pitch], x[IX.yaw])
         return R @ x[0:3]
 

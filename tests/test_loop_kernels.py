@@ -1,0 +1,111 @@
+"""The run loop's compiled and scalar fast paths equal the straightforward numpy code they
+replace, bit for bit (the golden logs must not change): the sonar's disc of cells, the
+cross-track distance to the reference polyline, the lattice heading index and the velocity
+over ground of one state."""
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mtvsim.core.angles import heading_to_index, wrap_2pi
+from mtvsim.core.rotations import rotation_zyx
+from mtvsim.sensing.sonar import Sonar, SonarSettings, footprint_numpy
+from mtvsim.sim.summary import TrackStats, cross_track_numpy
+from mtvsim.vehicle import IX, NX, Vehicle
+from mtvsim.world.bathymetry import BathymetryGrid
+
+angles = st.floats(-50.0, 50.0, allow_nan=False) | st.sampled_from(
+    [0.0, -0.0, math.pi, -math.pi, 2 * math.pi, -2 * math.pi, 1e-300, -1e-17, math.pi / 8]
+)
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    nx=st.integers(2, 50),
+    ny=st.integers(2, 50),
+    cell=st.sampled_from([1.0, 7.3, 12.5, 50.0]),
+    range_cells=st.floats(0.05, 20.0),
+    fov_deg=st.floats(1.0, 360.0) | st.just(360.0),
+    fe=st.floats(-0.5, 1.5),
+    fn=st.floats(-0.5, 1.5),
+    snap=st.booleans(),
+    heading=angles,
+)
+def test_sonar_footprint_equals_the_numpy_sector(
+    nx, ny, cell, range_cells, fov_deg, fe, fn, snap, heading
+):
+    """The compiled disc plus numpy's bearing test gives the numpy sector's cells in the same
+    order, on and off the map, with viewpoints on cell edges and centres (ties of the range
+    test) when ``snap``."""
+    grid = BathymetryGrid(np.full((ny, nx), 20.0), cell, name="t")
+    s = SonarSettings(range_m=range_cells * cell, fov_rad=np.deg2rad(fov_deg))
+    p = np.array([fe * nx * cell, fn * ny * cell])
+    if snap:
+        p = np.round(p / cell * 2.0) / 2.0 * cell
+    ix, iy = Sonar(s).footprint(p, heading, grid)
+    rx, ry = footprint_numpy(s, p, heading, grid)
+    assert ix.dtype == rx.dtype == np.int64 and iy.dtype == ry.dtype == np.int64
+    np.testing.assert_array_equal(ix, rx)
+    np.testing.assert_array_equal(iy, ry)
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    m=st.integers(2, 200),
+    n=st.integers(1, 40),
+    scale=st.sampled_from([1e-3, 1.0, 10.0, 1e3]),
+    repeat=st.booleans(),
+)
+def test_cross_track_equals_the_numpy_distance(seed, m, n, scale, repeat):
+    """The compiled point-to-polyline distance equals the numpy broadcast one exactly, also
+    with zero-length segments (a repeated point) and positions on the polyline's points."""
+    rng = np.random.default_rng(seed)
+    ref = np.cumsum(rng.normal(0.0, 10.0, (m, 2)), axis=0) * scale
+    if repeat:
+        ref[rng.integers(1, m)] = ref[rng.integers(0, m)]
+    e = rng.normal(0.0, 100.0, n) * scale
+    nn = rng.normal(0.0, 100.0, n) * scale
+    k = rng.integers(0, n)
+    e[k], nn[k] = ref[rng.integers(0, m)]
+    stats = TrackStats()
+    stats._ref_pts = np.ascontiguousarray(ref)
+    np.testing.assert_array_equal(stats.cross_track(e, nn), cross_track_numpy(e, nn, ref))
+
+
+def test_cross_track_keeps_nan_positions_nan():
+    ref = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]])
+    stats = TrackStats()
+    stats._ref_pts = ref
+    e, n = np.array([50.0, np.nan, 120.0]), np.array([3.0, 0.0, np.nan])
+    np.testing.assert_array_equal(stats.cross_track(e, n), cross_track_numpy(e, n, ref))
+
+
+@settings(max_examples=500)
+@given(heading=angles, headings=st.sampled_from([4, 8, 16]))
+def test_heading_index_equals_numpy_wrap_and_round(heading, headings):
+    step = 2.0 * np.pi / headings
+    expected = int(np.round(float(wrap_2pi(heading)) / step)) % headings
+    assert heading_to_index(heading, headings) == expected
+
+
+@settings(max_examples=300)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    roll=angles,
+    pitch=st.floats(-1.4, 1.4),
+    yaw=angles,
+    slow=st.booleans(),
+)
+def test_velocity_over_ground_of_one_state_equals_the_broadcast_rotation(
+    seed, roll, pitch, yaw, slow
+):
+    x = np.random.default_rng(seed).normal(0.0, 0.05 if slow else 2.0, NX)
+    x[IX.roll], x[IX.pitch], x[IX.yaw] = roll, pitch, yaw
+    v = rotation_zyx(x[IX.roll], x[IX.pitch], x[IX.yaw]) @ x[0:3]
+    np.testing.assert_array_equal(Vehicle.velocity_ned(x), v)
+    cog = Vehicle.course_over_ground(x, yaw_below_mps=0.1)
+    expected = float(x[IX.yaw]) if float(np.hypot(v[0], v[1])) <= 0.1 else np.arctan2(v[1], v[0])
+    assert cog == float(expected)

@@ -27,6 +27,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
+from numba import njit
 
 from mtvsim.core.errors import InputError
 
@@ -172,83 +173,191 @@ class BeliefMap:
             Only the cells whose believed traversability changed, sorted by ``(iy, ix)``.
         """
         ny, nx = self.shape
-        dt = self._detected_t.reshape(-1)  # views: writes go to the 2-D arrays
-        pred = self._predicted.reshape(-1)
-        candidates = []  # flat cells whose layer value may have changed
-        if forget_cells is not None:
-            fc = _cells_to_flat(forget_cells, nx, ny)
-            dt[fc] = np.nan
-            candidates.append(fc)
+        none = _NO_CELLS
+        fc = none if forget_cells is None else _cells_to_flat(forget_cells, nx, ny)
+        seen = det = none
         if scan is not None:
             seen = _cells_to_flat(_scan_cells(scan, "in_view"), nx, ny)
             det = _cells_to_flat(_scan_cells(scan, "detected"), nx, ny)
-            dt[seen] = np.nan  # seen: clear unless detected below
-            # Detections on a-priori blocked cells (charted land) add nothing and are not
-            # inflated: the margin is for contacts and uncharted shoals.
-            det = det[self._prior.reshape(-1)[det]]
-            dt[det] = float(scan.t_s)
-            candidates += [seen, det]
-            if self.memory_s is not None:
-                held = np.union1d(self._det_flat, det)
-                with np.errstate(invalid="ignore"):
-                    old = held[float(scan.t_s) - dt[held] > self.memory_s]
-                dt[old] = np.nan
-                candidates.append(old)
-        if forget_cells is not None or scan is not None:
-            held = np.union1d(self._det_flat, det) if scan is not None else self._det_flat
-            self._det_flat = held[~np.isnan(dt[held])]
-        if predicted_cells is not None:
-            pc = np.unique(_cells_to_flat(predicted_cells, nx, ny))
-            pred[self._pred_flat] = False
-            pred[pc] = True
-            candidates += [self._pred_flat, pc]
-            self._pred_flat = pc
-        touched = self._fold_layer_changes(candidates)
-        kc = (
-            _cells_to_flat(keep_clear, nx, ny)
-            if keep_clear is not None
-            else np.zeros(0, dtype=np.int64)
+        pc = none if predicted_cells is None else _cells_to_flat(predicted_cells, nx, ny)
+        kc = none if keep_clear is None else _cells_to_flat(keep_clear, nx, ny)
+        memory = -1.0 if self.memory_s is None else float(self.memory_s)
+        det_flat, pred_flat, blocked, freed, changed = _apply_nb(
+            self._detected_t.reshape(-1),  # views: writes go to the 2-D arrays
+            self._predicted.reshape(-1),
+            self._layer.reshape(-1),
+            self._cover.reshape(-1),
+            self._traversable.reshape(-1),
+            self._prior.reshape(-1),
+            self._offsets[0],
+            self._offsets[1],
+            nx,
+            ny,
+            forget_cells is not None,
+            fc,
+            scan is not None,
+            seen,
+            det,
+            0.0 if scan is None else float(scan.t_s),
+            memory,
+            self._det_flat,
+            predicted_cells is not None,
+            pc,
+            self._pred_flat,
+            kc,
+            self._kept_flat,
         )
-        # Only cells whose inflated layer changed, or that are (or were) kept clear, can change.
-        cells = np.unique(np.concatenate([touched, self._kept_flat, kc]))
-        self._kept_flat = kc
-        exempt = np.isin(cells, kc, assume_unique=False)
-        new = self._prior.reshape(-1)[cells] & ~((self._cover.reshape(-1)[cells] > 0) & ~exempt)
-        trav = self._traversable.reshape(-1)
-        old = trav[cells]
-        trav[cells] = new
-        if np.any(old != new):
+        self._det_flat, self._pred_flat, self._kept_flat = det_flat, pred_flat, kc
+        if changed:
             self._snapshot = None
-        return _flat_to_cells(cells[old & ~new], nx), _flat_to_cells(cells[new & ~old], nx)
+        return _flat_to_cells(blocked, nx), _flat_to_cells(freed, nx)
 
-    def _fold_layer_changes(self, candidates: list[np.ndarray]) -> np.ndarray:
-        """Update the layer and its inflation counts at the candidate cells; return the flat
-        cells whose inflated value (``cover > 0``) may have changed."""
-        if not candidates:
-            return np.zeros(0, dtype=np.int64)
-        ny, nx = self.shape
-        cand = np.concatenate(candidates)  # may repeat cells: only the changed ones are sorted
-        layer = self._layer.reshape(-1)
-        dt = self._detected_t.reshape(-1)
-        pred = self._predicted.reshape(-1)
-        now = ~np.isnan(dt[cand]) | pred[cand]
-        changed = np.unique(cand[now != layer[cand]])
-        if changed.size == 0:
-            return changed
-        now = ~np.isnan(dt[changed]) | pred[changed]
-        layer[changed] = now
-        sign = np.where(now, 1, -1).astype(np.int32)
-        cy, cx = np.divmod(changed, nx)
-        ty = cy[:, None] + self._offsets[0][None, :]
-        tx = cx[:, None] + self._offsets[1][None, :]
-        ok = (ty >= 0) & (ty < ny) & (tx >= 0) & (tx < nx)
-        flat = (ty * nx + tx)[ok]
-        weight = np.broadcast_to(sign[:, None], ok.shape)[ok]
-        cover = self._cover.reshape(-1)
-        before = cover[flat] > 0
-        np.add.at(cover, flat, weight)
-        # Only cells whose count crossed zero changed their inflated value.
-        return np.unique(flat[before != (cover[flat] > 0)])
+
+_NO_CELLS = np.zeros(0, dtype=np.int64)  # never written (every write goes to its cells)
+
+
+@njit(cache=True)
+def _apply_nb(
+    dt,
+    pred,
+    layer,
+    cover,
+    trav,
+    prior,
+    off_y,
+    off_x,
+    nx,
+    ny,
+    has_forget,
+    forget,
+    has_scan,
+    seen,
+    det,
+    t,
+    memory,
+    det_flat,
+    has_pred,
+    pc,
+    pred_flat,
+    kc,
+    kept_flat,
+):
+    """:meth:`BeliefMap.apply` on the flat layers, in place (one compiled call: an update
+    that changes nothing costs microseconds, not numpy's per-call overhead).
+
+    Returns the new detected and predicted flat cells (sorted), the flat cells blocked and
+    freed (sorted) and whether the traversable mask changed. ``memory < 0``: no memory.
+    """
+    parts = []  # flat cells whose layer value may have changed
+    if has_forget:
+        for c in forget:
+            dt[c] = np.nan
+        parts.append(forget)
+    held = det_flat
+    if has_scan:
+        for c in seen:
+            dt[c] = np.nan  # seen: clear unless detected below
+        # Detections on a-priori blocked cells (charted land) add nothing and are not
+        # inflated: the margin is for contacts and uncharted shoals.
+        det = det[prior[det]]
+        for c in det:
+            dt[c] = t
+        parts.append(seen)
+        parts.append(det)
+        held = np.unique(np.concatenate((det_flat, det)))
+        if memory >= 0.0:
+            old = held[t - dt[held] > memory]
+            for c in old:
+                dt[c] = np.nan
+            parts.append(old)
+    if has_forget or has_scan:
+        det_flat = held[~np.isnan(dt[held])]
+    if has_pred:
+        pcu = np.unique(pc)
+        for c in pred_flat:
+            pred[c] = False
+        for c in pcu:
+            pred[c] = True
+        parts.append(pred_flat)
+        parts.append(pcu)
+        pred_flat = pcu
+    touched = _fold_layer_changes_nb(parts, dt, pred, layer, cover, off_y, off_x, nx, ny)
+    # Only cells whose inflated layer changed, or that are (or were) kept clear, can change.
+    cells = np.unique(np.concatenate((touched, kept_flat, kc)))
+    n_blocked = 0
+    n_freed = 0
+    was = np.empty(cells.size, dtype=np.bool_)
+    for k in range(cells.size):
+        c = cells[k]
+        exempt = False
+        for j in range(kc.size):
+            if kc[j] == c:
+                exempt = True
+        now = prior[c] and not (cover[c] > 0 and not exempt)
+        was[k] = trav[c]
+        trav[c] = now
+        n_blocked += was[k] and not now
+        n_freed += now and not was[k]
+    blocked = np.empty(n_blocked, dtype=np.int64)
+    freed = np.empty(n_freed, dtype=np.int64)
+    i = 0
+    j = 0
+    for k in range(cells.size):
+        c = cells[k]
+        if was[k] and not trav[c]:
+            blocked[i] = c
+            i += 1
+        elif trav[c] and not was[k]:
+            freed[j] = c
+            j += 1
+    return det_flat, pred_flat, blocked, freed, n_blocked + n_freed > 0
+
+
+@njit(cache=True)
+def _fold_layer_changes_nb(parts, dt, pred, layer, cover, off_y, off_x, nx, ny):
+    """Update the layer and its inflation counts at the candidate cells (``parts``, may
+    repeat cells); return the flat cells whose inflated value (``cover > 0``) changed."""
+    n = 0
+    for a in parts:
+        n += a.size
+    changed = np.empty(n, dtype=np.int64)
+    m = 0
+    for a in parts:
+        for c in a:
+            if (not np.isnan(dt[c]) or pred[c]) != layer[c]:
+                changed[m] = c
+                m += 1
+    changed = np.unique(changed[:m])
+    if changed.size == 0:
+        return changed
+    k = off_y.size
+    flat = np.empty(changed.size * k, dtype=np.int64)
+    weight = np.empty(changed.size * k, dtype=np.int32)
+    q = 0
+    for c in changed:
+        now = not np.isnan(dt[c]) or pred[c]
+        layer[c] = now
+        cy, cx = c // nx, c % nx
+        for o in range(k):
+            ty, tx = cy + off_y[o], cx + off_x[o]
+            if 0 <= ty < ny and 0 <= tx < nx:
+                flat[q] = ty * nx + tx
+                weight[q] = 1 if now else -1
+                q += 1
+    flat = flat[:q]
+    before = np.empty(q, dtype=np.bool_)
+    for i in range(q):
+        before[i] = cover[flat[i]] > 0
+    for i in range(q):
+        cover[flat[i]] += weight[i]
+    out = np.empty(q, dtype=np.int64)
+    r = 0
+    for i in range(q):
+        if before[i] != (cover[flat[i]] > 0):
+            out[r] = flat[i]
+            r += 1
+    # Only cells whose count crossed zero changed their inflated value.
+    return np.unique(out[:r])
 
 
 class DetectionConfirmation:
@@ -353,21 +462,29 @@ def _scan_cells(scan, which: str):
 
 def _cells_to_flat(cells, nx: int, ny: int) -> np.ndarray:
     """Flat indices ``iy * nx + ix`` of the cells on the map (off-map cells dropped)."""
-    ix, iy = _cells_to_index(cells, nx, ny)
-    return iy * nx + ix
-
-
-def _flat_to_cells(flat: np.ndarray, nx: int) -> list[Cell]:
-    """``(ix, iy)`` of sorted flat indices: sorted by ``(iy, ix)``."""
-    iy, ix = np.divmod(flat, nx)
-    return list(zip(ix.tolist(), iy.tolist(), strict=True))
-
-
-def _cells_to_index(cells: Iterable[Cell], nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(ix, iy)`` index arrays of the cells on the map (off-map cells dropped)."""
     if isinstance(cells, np.ndarray):
         a = cells.astype(np.int64, copy=False).reshape(-1, 2)
     else:
         a = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
-    ok = (a[:, 0] >= 0) & (a[:, 0] < nx) & (a[:, 1] >= 0) & (a[:, 1] < ny)
-    return a[ok, 0], a[ok, 1]
+    return _flat_on_map_nb(a, nx, ny)
+
+
+@njit(cache=True)
+def _flat_on_map_nb(a, nx, ny):
+    """Flat indices of the rows ``(ix, iy)`` of ``a`` that lie on the map, in order."""
+    out = np.empty(a.shape[0], dtype=np.int64)
+    k = 0
+    for i in range(a.shape[0]):
+        ix, iy = a[i, 0], a[i, 1]
+        if 0 <= ix < nx and 0 <= iy < ny:
+            out[k] = iy * nx + ix
+            k += 1
+    return out[:k]
+
+
+def _flat_to_cells(flat: np.ndarray, nx: int) -> list[Cell]:
+    """``(ix, iy)`` of sorted flat indices: sorted by ``(iy, ix)``."""
+    if flat.size == 0:  # most updates change nothing
+        return []
+    iy, ix = np.divmod(flat, nx)
+    return list(zip(ix.tolist(), iy.tolist(), strict=True))

@@ -109,3 +109,55 @@ def test_velocity_over_ground_of_one_state_equals_the_broadcast_rotation(
     cog = Vehicle.course_over_ground(x, yaw_below_mps=0.1)
     expected = float(x[IX.yaw]) if float(np.hypot(v[0], v[1])) <= 0.1 else np.arctan2(v[1], v[0])
     assert cog == float(expected)
+
+
+def _water_depth_numpy(depth_m, cell_m, east, north):
+    ny, nx = depth_m.shape
+    with np.errstate(invalid="ignore"):  # NaN positions cast to some integer off the map
+        ix = np.floor(east / cell_m).astype(int)
+        iy = np.floor(north / cell_m).astype(int)
+    on = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    depth = np.full(len(east), -np.inf)
+    depth[on] = depth_m[iy[on], ix[on]]
+    return depth
+
+
+def _keel_numpy(depth, down, clearance_m):
+    on_map = np.isfinite(depth) | np.isnan(depth)
+    depth = np.where(np.isnan(depth), -np.inf, depth)
+    return depth - (down + clearance_m), on_map
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    nx=st.integers(1, 30),
+    ny=st.integers(1, 30),
+    n=st.integers(1, 40),
+    cell=st.sampled_from([1.0, 12.5, 50.0]),
+    edges=st.booleans(),
+)
+def test_water_depth_and_keel_equal_the_numpy_lookup(seed, nx, ny, n, cell, edges):
+    """The runner's compiled depth lookup and keel clearance equal the numpy ones on and off
+    the map, on cell edges, on land (NaN) and at NaN or infinite positions."""
+    from mtvsim.sim.runner import _keel
+    from mtvsim.sim.world import World
+
+    rng = np.random.default_rng(seed)
+    depth_m = rng.uniform(-5.0, 30.0, (ny, nx))
+    depth_m[rng.random((ny, nx)) < 0.2] = np.nan
+    east = rng.uniform(-2.0 * cell, (nx + 2) * cell, n)
+    north = rng.uniform(-2.0 * cell, (ny + 2) * cell, n)
+    if edges:
+        east, north = np.round(east / cell) * cell, np.round(north / cell) * cell
+    east[rng.random(n) < 0.1] = np.nan
+    north[rng.random(n) < 0.1] = rng.choice([np.inf, -np.inf, -0.0])
+    world = World.__new__(World)
+    world.depth_m, world.cell_m = depth_m, cell
+    depth = world.water_depth(east, north)
+    np.testing.assert_array_equal(depth, _water_depth_numpy(depth_m, cell, east, north))
+    down = rng.uniform(0.0, 10.0, n)
+    keel, on_map = _keel(depth, down, 0.5)
+    want_keel, want_on = _keel_numpy(depth, down, 0.5)
+    np.testing.assert_array_equal(keel, want_keel)
+    np.testing.assert_array_equal(on_map, want_on)

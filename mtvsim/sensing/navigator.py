@@ -169,6 +169,8 @@ class Navigator:
 
     filtered = False
     """True when there is a filter whose state and covariance are worth logging."""
+    _uses_rows = False
+    """True when :meth:`_chunk` reads every base step's truth rows (a filter does)."""
 
     def __init__(
         self,
@@ -266,9 +268,13 @@ class Navigator:
                 f"Navigator.update: chunk starts at t = {t_start:g} s but the last one ended at"
                 f" {step0 * self.dt:g} s; chunks must follow each other at every base step"
             )
-        nav = self._nav(X, c)
-        rows = np.vstack([self._last[None, :], nav])
-        self._last = nav[-1].copy()
+        if self._uses_rows:
+            nav = self._nav(X, c)
+            rows = np.vstack([self._last[None, :], nav])
+            self._last = nav[-1].copy()
+        else:  # the estimate is the truth: only the last row is needed (the same numbers)
+            rows = None
+            self._last = self._nav(X[-1], c)[0]
         self._step = step0 + n
         self._current = c.copy()
         wd = np.broadcast_to(np.asarray(water_depth_m, float), (n,))
@@ -280,12 +286,15 @@ class Navigator:
 
     def _chunk(self, step0, rows, wd, c, t_end, truth_end) -> NavEstimate:
         """The estimate at the end of a chunk (``rows``: the truth navigation rows from the
-        last step on); the pass-through gives the truth."""
-        return self._truth_estimate(t_end, truth_end, c)
+        last step on, None unless :attr:`_uses_rows`); the pass-through gives the truth."""
+        return self._truth_estimate(t_end, truth_end, c, self._last)
 
-    def _truth_estimate(self, t: float, truth: np.ndarray, c: np.ndarray) -> NavEstimate:
+    def _truth_estimate(
+        self, t: float, truth: np.ndarray, c: np.ndarray, nav_row: np.ndarray | None = None
+    ) -> NavEstimate:
+        """The truth as the estimate; ``nav_row``: ``truth``'s navigation row if known."""
         fs = np.zeros(N_STATE)
-        fs[:9] = self._nav(truth, c)[0]
+        fs[:9] = self._nav(truth, c)[0] if nav_row is None else nav_row
         fs[S_CUR : S_CUR + 2] = c[:2]
         return NavEstimate(
             t_s=t,
@@ -341,6 +350,7 @@ class EkfNavigator(Navigator):
     """
 
     filtered = True
+    _uses_rows = True
 
     def __init__(
         self,

@@ -19,12 +19,14 @@ judged on the truth.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from mtvsim.io.log import LogWriter
 from mtvsim.io.log_tables import PLAN_KINDS
@@ -334,7 +336,8 @@ class _Loop:
         current = self.world.current_at(self.t, X[-1])
         est = nav.update(t0, X, self.dt, depth, current_ned=current)
         self.pilot.navigated(est)
-        self.rec.navigation(self.t, self.x, est, nav.truth_filter_state())
+        if nav.filtered:  # the log keeps the filter beside the truth; nothing otherwise
+            self.rec.navigation(self.t, self.x, est, nav.truth_filter_state())
 
     # -- judged on the truth ------------------------------------------------------------------
     def _safety(self, t, X, keel, on_map, sep) -> None:
@@ -379,6 +382,9 @@ class _Loop:
         on the final approach. The vehicle judges its position from its own estimate; the
         course and yaw errors are the truth's.
         """
+        if not self.pilot.on_final_approach():  # most events: nothing to judge
+            self.judge.reset()
+            return False
         est = X + self.pilot.est.offset
         t = self.t - (len(X) - 1 - np.arange(len(X))) * self.dt
         start = 0
@@ -477,6 +483,19 @@ class _Loop:
 def _keel(depth: np.ndarray, down: np.ndarray, clearance_m: float) -> tuple[np.ndarray, np.ndarray]:
     """Water under the keel [m] (land counts as −∞) from the true water ``depth`` [m] (NaN on
     land, −∞ off the map), and whether each point is on the map."""
-    on_map = np.isfinite(depth) | np.isnan(depth)
-    depth = np.where(np.isnan(depth), -np.inf, depth)
-    return depth - (down + clearance_m), on_map
+    keel = np.empty(depth.shape[0])
+    on_map = np.empty(depth.shape[0], dtype=np.bool_)
+    _keel_nb(depth, np.ascontiguousarray(down), float(clearance_m), keel, on_map)
+    return keel, on_map
+
+
+@njit(cache=True)
+def _keel_nb(depth, down, clearance_m, keel, on_map):
+    """:func:`_keel` into ``keel`` and ``on_map``, compiled (one call per event instead of
+    five numpy ones)."""
+    for i in range(depth.shape[0]):
+        d = depth[i]
+        on_map[i] = not math.isinf(d)
+        if math.isnan(d):
+            d = -math.inf
+        keel[i] = d - (down[i] + clearance_m)

@@ -204,10 +204,15 @@ class TrackStats:
         self.path_length += float(np.sum(np.hypot(np.diff(pe), np.diff(pn))))
         self._last = (float(east[-1]), float(north[-1]))
         ok = np.isfinite(cross)
-        self._sq += float(np.sum(cross[ok] ** 2))
-        self._n += int(np.count_nonzero(ok))
-        if ok.any():
-            self.max_cross = max(self.max_cross, float(np.max(cross[ok])))
+        if ok.all():  # the usual chunk: the same sums without the masked copies
+            self._sq += float(np.sum(cross**2))
+            self._n += cross.shape[0]
+            self.max_cross = max(self.max_cross, float(np.max(cross)))
+        else:
+            self._sq += float(np.sum(cross[ok] ** 2))
+            self._n += int(np.count_nonzero(ok))
+            if ok.any():
+                self.max_cross = max(self.max_cross, float(np.max(cross[ok])))
         self.min_keel = min(self.min_keel, float(np.min(keel)))
         if sep is not None:
             s = float(np.min(sep))

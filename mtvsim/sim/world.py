@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from mtvsim.core.angles import wrap_2pi
 from mtvsim.sensing.sonar import Sonar, SonarScan, SonarTruth
@@ -68,13 +69,12 @@ class World:
 
     def water_depth(self, east, north) -> np.ndarray:
         """True water depth under each position [m] (NaN on land, -inf off the map)."""
-        ny, nx = self.depth_m.shape
-        ix = np.floor(east / self.cell_m).astype(int)
-        iy = np.floor(north / self.cell_m).astype(int)
-        on = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-        depth = np.full(len(east), -np.inf)
-        depth[on] = self.depth_m[iy[on], ix[on]]
-        return depth
+        east = np.ascontiguousarray(east, dtype=float)
+        out = np.empty(east.shape[0])
+        _water_depth_nb(
+            self.depth_m, float(self.cell_m), east, np.ascontiguousarray(north, dtype=float), out
+        )
+        return out
 
     def separations(self, t, east, north) -> np.ndarray | None:
         """Distance from each position to the nearest contact footprint's edge [m] (None
@@ -119,6 +119,20 @@ class World:
             cells_false_alarm=_shift(raw.cells_false_alarm, dx, dy, nx, ny),
             cells_missed=_shift(raw.cells_missed, dx, dy, nx, ny),
         )
+
+
+@njit(cache=True)
+def _water_depth_nb(depth_m, cell_m, east, north, out):
+    """``depth_m[iy, ix]`` of the cell under each position, -inf off the map (compiled: the
+    runner asks every event). A cell index is the floor of position over cell size."""
+    ny, nx = depth_m.shape
+    for i in range(east.shape[0]):
+        fx = np.floor(east[i] / cell_m)
+        fy = np.floor(north[i] / cell_m)
+        if 0.0 <= fx < nx and 0.0 <= fy < ny:
+            out[i] = depth_m[int(fy), int(fx)]
+        else:  # off the map (NaN positions too)
+            out[i] = -np.inf
 
 
 def _shift(cells, dx: int, dy: int, nx: int, ny: int) -> frozenset:

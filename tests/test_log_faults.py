@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -198,10 +199,163 @@ def test_enospc_from_hdf5_itself_raises_disk_full_once_and_keeps_the_last_flush(
     with pytest.raises(LogDiskFull, match="disk full"):
         w.append("vehicle", t=np.arange(10.0, 20.0))
     w.append("vehicle", t=np.arange(3.0))  # later writes are skipped, not raised again
+    w.attrs["summary"] = "{}"
     w.finish("complete")
     with open_log(path) as log:
-        assert log.status in ("running", "failed")
+        assert (log.status, log.reason) == ("failed", "disk full")
         np.testing.assert_array_equal(log.table("vehicle")["t"], np.arange(10.0))
+
+
+# Each kind of write the log makes, and the call through which it reaches HDF5; a fault is
+# injected there once the first vehicle rows are on disk (a new dataset: the first one the
+# run writes, the map; the close: at the end). Numeric
+# rows go through HDF5's low-level H5Dwrite (``ds.id.write``, a Cython type that cannot be
+# patched): through the writer's one function that calls it.
+_WRITE_POINTS = {
+    "dataset append": (logmod, "_put"),
+    "string append": (h5py.Dataset, "__setitem__"),
+    "flush": (h5py.File, "flush"),
+    "attribute": (h5py.AttributeManager, "__setitem__"),
+    "status attribute": (h5py.AttributeManager, "modify"),
+    "new dataset": (h5py.Group, "create_dataset"),
+    "close": (h5py.File, "close"),
+}
+
+
+class _Fault:
+    """Raises ``error`` from the chosen h5py call, once, after the first vehicle flush."""
+
+    def __init__(self, error: OSError) -> None:
+        self.error, self.armed, self.fired = error, False, False
+
+    def maybe(self) -> None:
+        if self.armed and not self.fired:
+            self.fired = True
+            raise self.error
+
+
+def _inject(monkeypatch, point: str, error: OSError) -> _Fault:
+    fault = _Fault(error)
+    real_write, real_array = logmod.LogWriter._write, logmod.LogWriter.array
+
+    def write(self, blocks):  # armed once rows of /vehicle are on disk
+        real_write(self, blocks)
+        fault.armed = fault.armed or self._flushed.get("vehicle", 0) > 0
+
+    def array(self, *args, **kwargs):  # the run's whole datasets are written before flying
+        fault.armed = fault.armed or point == "new dataset"
+        real_array(self, *args, **kwargs)
+
+    monkeypatch.setattr(logmod.LogWriter, "_write", write)
+    monkeypatch.setattr(logmod.LogWriter, "array", array)
+    cls, name = _WRITE_POINTS[point]
+    real = getattr(cls, name)
+
+    def failing(*args, **kwargs):
+        if point != "string append" or args[0].dtype.kind == "O":
+            fault.maybe()
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(cls, name, failing)
+    return fault
+
+
+@pytest.mark.parametrize("point", list(_WRITE_POINTS))
+@pytest.mark.parametrize("code", [errno.ENOSPC, errno.EIO])
+def test_a_failed_write_at_any_write_point_ends_the_run_failed_in_one_line(
+    tmp_path, monkeypatch, point, code
+):
+    """ENOSPC (the disk filled between the free-space check and the write) or an I/O error
+    raised by h5py at each kind of write: exit 3, one line, a log that says ``failed`` and
+    why, whose every table reads; no HDF5 write reaches the file after the fault."""
+    mission = _mission_file(tmp_path)
+    path = tmp_path / "fault.h5"
+    error = OSError(code, os.strerror(code))
+    fault = _inject(monkeypatch, point, error)
+    res = CliRunner().invoke(cli, ["run", str(mission), "-o", str(path), "--quiet"])
+    monkeypatch.undo()
+    assert fault.fired, f"the fault was never reached: {res.output}"
+    assert res.exit_code == 3, res.output
+    err = res.stderr.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in res.output, err
+    reason = "disk full" if code == errno.ENOSPC else os.strerror(code)
+    assert reason in err and str(path) in err
+    doc = _info(path)
+    assert doc["status"] == "failed" and reason in doc["reason"], doc
+    _read_every_table(path)
+    with open_log(path) as log:
+        if point not in ("close", "new dataset"):  # (the close fails at the end, and the
+            assert log.rows("vehicle") > 0  # whole datasets are written before the first row)
+        assert log.describe().endswith(f"status failed ({doc['reason']})")
+
+
+@pytest.mark.parametrize("code", [errno.ENOSPC, errno.EIO])
+def test_a_failed_rename_while_the_log_is_made_is_one_line_and_leaves_the_old_log(
+    tmp_path, monkeypatch, code
+):
+    """The log is made under a temporary name and renamed into place: if that fails, the
+    run stops before flying (exit 3, one line), the file already at ``-o`` is untouched and
+    no temporary file is left."""
+    mission = _mission_file(tmp_path)
+    path = tmp_path / "old.h5"
+    LogWriter(path, mission_text="the old run").finish("complete")
+    before = path.read_bytes()
+
+    def replace(src, dst):
+        raise OSError(code, os.strerror(code))
+
+    monkeypatch.setattr(logmod.os, "replace", replace)
+    res = CliRunner().invoke(cli, ["run", str(mission), "-o", str(path), "--quiet"])
+    monkeypatch.undo()
+    assert res.exit_code == 3, res.output
+    err = res.stderr.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in res.output, err
+    assert ("disk full" if code == errno.ENOSPC else os.strerror(code)) in err
+    assert path.read_bytes() == before
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".new")]
+    assert _info(path)["status"] == "complete"
+
+
+def _fly_with_a_file_size_limit(mission: str, path: str, err: str) -> None:
+    """In a forked child: once the first vehicle rows are on disk, the next free-space check
+    passes and then the file may not grow by a byte (RLIMIT_FSIZE), so that HDF5's own write
+    fails (EFBIG) exactly as on a disk that another process filled after the check."""
+    import resource
+
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    real = logmod.LogWriter._reserve
+
+    def reserve(self, nbytes):
+        real(self, nbytes)
+        if self._flushed.get("vehicle", 0) > 0:
+            size = os.path.getsize(self._disk_path)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (size, resource.RLIM_INFINITY))
+
+    logmod.LogWriter._reserve = reserve
+    sys.stderr = open(err, "w")  # the child ends with os._exit
+    res = CliRunner().invoke(cli, ["run", mission, "-o", path, "--quiet"])
+    sys.stderr.write(res.stderr)
+    sys.stderr.flush()
+    os._exit(res.exit_code)
+
+
+def test_hdf5s_own_write_failing_after_the_check_ends_the_run_failed(tmp_path):
+    """No monkeypatch inside h5py: the write fails in HDF5's file driver."""
+    mission = _mission_file(tmp_path)
+    path, err = tmp_path / "fsize.h5", tmp_path / "err.txt"
+    proc = mp.get_context("fork").Process(
+        target=_fly_with_a_file_size_limit, args=(str(mission), str(path), str(err))
+    )
+    proc.start()
+    proc.join(300)
+    assert proc.exitcode == 3, err.read_text()
+    text = err.read_text().strip()
+    assert len(text.splitlines()) == 1 and "disk full" in text, text
+    doc = _info(path)
+    assert doc["status"] == "failed" and doc["reason"] == "disk full"
+    _read_every_table(path)
+    with open_log(path) as log:
+        assert log.rows("vehicle") > 0
 
 
 def _can_mount_tmpfs() -> str | None:

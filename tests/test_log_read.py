@@ -154,23 +154,26 @@ def _with_eoa(src, dst, eoa):
     import shutil
     import struct
 
-    from mtvsim.io.log_recover import _SUPERBLOCK, lookup3
+    from mtvsim.io.log_recover import _SUPERBLOCK, _superblock, lookup3
 
     shutil.copyfile(src, dst)
-    fields = list(_SUPERBLOCK.unpack(dst.read_bytes()[: _SUPERBLOCK.size]))
+    offset, fields = _superblock(dst)
     fields[7] = eoa
     head = _SUPERBLOCK.pack(*fields)
     with dst.open("r+b") as fh:
+        fh.seek(offset)
         fh.write(head[:-4] + struct.pack("<I", lookup3(head[:-4])))
 
 
 def test_lookup3_is_the_checksum_hdf5_writes(tmp_path):
     from mtvsim.io.log_recover import _SUPERBLOCK, lookup3
+    from mtvsim.io.log_status import BLOCK
 
     for n in (3, 40, 400):
         path = tmp_path / f"l{n}.h5"
         _write(path, n, ["initial"] * (n % 7), [1.0] * (n % 7))
-        head = path.read_bytes()[: _SUPERBLOCK.size]
+        head = path.read_bytes()[BLOCK : BLOCK + _SUPERBLOCK.size]  # after the status record
+        assert head.startswith(b"\x89HDF")
         assert lookup3(head[:-4]) == _SUPERBLOCK.unpack(head)[-1]
 
 

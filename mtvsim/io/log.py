@@ -59,6 +59,8 @@ import numpy as np
 from mtvsim import __version__
 from mtvsim.core.errors import InputError, RunFailed
 from mtvsim.io.log_recover import repaired_copy, stale_eoa
+from mtvsim.io.log_status import BLOCK as STATUS_BLOCK
+from mtvsim.io.log_status import StatusRecord, read_status, write_status
 from mtvsim.io.log_tables import DIMENSIONS, LOG_TABLES
 
 __all__ = [
@@ -69,6 +71,7 @@ __all__ = [
     "LogBusy",
     "LogDiskFull",
     "LogReader",
+    "LogWriteFailed",
     "LogWriter",
     "TMATables",
     "WriterLock",
@@ -90,7 +93,7 @@ _DISK_FULL_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}
 _ERRNO_RE = re.compile(r"errno = (\d+)")
 _MARGIN_BYTES = 128 * 1024
 """Free space kept for the final status, reason and metadata when the disk fills up [bytes]."""
-_ABANDONED: list[h5py.File] = []  # files whose writes failed (see LogWriter.finish)
+_ABANDONED: list[h5py.File] = []  # files HDF5 could not let go of (see _detach)
 # HDF5 2.0 creates groups and datasets safely in SWMR mode; older libraries do not.
 _SWMR = h5py.version.hdf5_version_tuple >= (2, 0, 0)
 
@@ -99,7 +102,11 @@ class LogBusy(InputError):
     """Another process is writing the log (exit code 2: choose another ``-o`` or wait)."""
 
 
-class LogDiskFull(RunFailed):
+class LogWriteFailed(RunFailed):
+    """A write to the log failed (exit code 3): the run ends ``failed`` with the reason."""
+
+
+class LogDiskFull(LogWriteFailed):
     """The log could not grow: the disk (or the file-size limit) is full."""
 
 
@@ -109,6 +116,40 @@ def _disk_full(exc: BaseException) -> bool:
         return True
     m = _ERRNO_RE.search(str(exc))
     return bool(m and int(m.group(1)) in _DISK_FULL_ERRNOS) or "No space left" in str(exc)
+
+
+def _one_line(exc: BaseException) -> str:
+    """An error as one line of at most 300 characters (HDF5's messages span several)."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
+def _detach(file: h5py.File, fd: int) -> None:
+    """Close ``file`` without HDF5 writing another byte to it.
+
+    After a failed write HDF5 still holds dirty metadata that it would write at close (or
+    crash trying); the file on disk must stay as the last write left it. HDF5's descriptor is
+    pointed at an in-memory copy of the file (``dup2`` onto a ``memfd``), where the close
+    writes what it wants, and the copy is dropped with it.
+    """
+    try:
+        hfd = file.id.get_vfd_handle()
+        copy = os.memfd_create("mtvsim-dead-log")
+    except (AttributeError, OSError, RuntimeError, ValueError):
+        _ABANDONED.append(file)  # no memfd (not Linux): keep the handle, never close it
+        return
+    try:
+        size, done = os.fstat(fd).st_size, 0
+        while done < size and (n := os.sendfile(copy, fd, done, size - done)) > 0:
+            done += n
+        os.dup2(copy, hfd)
+    except OSError:
+        _ABANDONED.append(file)
+        return
+    finally:
+        os.close(copy)
+    with contextlib.suppress(Exception):
+        file.close()
 
 
 # --------------------------------------------------------------------------------------------
@@ -237,6 +278,10 @@ class _Table:
         self.dtypes = {name: (dtypes or {}).get(name, np.float64) for name in self.names}
         self.dims = dict(dims or {})
         self.buffered = 0
+        # The open datasets (looked up once: a dataset handle closed between flushes drops
+        # its chunk cache, so that every flush read back and re-inflated its partial chunk).
+        self.datasets: dict[str, h5py.Dataset] = {}
+        self.on_disk = 0  # rows written to the datasets
 
     def append(self, values: Mapping[str, Any]) -> None:
         if values.keys() != self.keys:
@@ -289,13 +334,18 @@ class _Table:
 
     def write(self, blocks: Mapping[str, np.ndarray]) -> None:
         """Append blocks (from :meth:`take`) to the datasets, creating them the first time."""
-        if self.names[0] not in self.group:
+        if not self.datasets:
             self.create(blocks)
+        n0 = self.on_disk
+        n1 = n0 + len(blocks[self.names[0]])
         for name in self.names:
-            ds = self.group[name]
-            n0 = ds.shape[0]
-            ds.resize(n0 + len(blocks[name]), axis=0)
-            ds[n0:] = blocks[name]
+            ds, block = self.datasets[name], blocks[name]
+            if block.dtype == object:  # text: h5py converts to variable-length strings
+                ds.resize(n1, axis=0)
+                ds[n0:n1] = block
+            else:
+                _put(ds, n0, np.ascontiguousarray(block, dtype=ds.dtype))
+        self.on_disk = n1
 
     def create(self, blocks: Mapping[str, np.ndarray]) -> None:
         """Create every column (and the table's dimension scales) shaped like ``blocks``."""
@@ -309,7 +359,7 @@ class _Table:
                 shape=(0, *tail),
                 maxshape=(None, *tail),
                 dtype=_STR if is_str else block.dtype,
-                chunks=(max(256, len(block)), *(max(1, n) for n in tail)),
+                chunks=(_chunk_rows(block), *(max(1, n) for n in tail)),
                 compression="gzip",
                 compression_opts=1,
                 shuffle=not is_str,
@@ -322,13 +372,44 @@ class _Table:
             if name == "t":
                 ds.make_scale("t")
                 scale = ds
+            self.datasets[name] = ds
         for name in self.names:
-            ds = self.group[name]
+            ds = self.datasets[name]
             if scale is not None and name != "t":
                 ds.dims[0].attach_scale(scale)
             if ds.ndim == 2:
                 dim = self.dims.get(name) or f"{name}_index"
                 ds.dims[1].attach_scale(_index_scale(self.group, dim, ds.shape[1], name))
+
+
+def _put(ds: h5py.Dataset, n0: int, block: np.ndarray) -> None:
+    """Write ``block`` (the dataset's dtype, C order) as rows ``n0 ..`` of ``ds``, grown to
+    hold them: HDF5's calls without h5py's selection machinery (which cost more than the
+    write itself for a flush's few rows of each of about 60 columns)."""
+    ds.id.set_extent((n0 + len(block), *block.shape[1:]))
+    space = ds.id.get_space()
+    space.select_hyperslab((n0, *(0,) * (block.ndim - 1)), block.shape)
+    ds.id.write(h5py.h5s.create_simple(block.shape), space, block)
+
+
+_CHUNK_BYTES = 8192
+"""Target size of a wide column's chunk [bytes] (see :func:`_chunk_rows`)."""
+
+
+def _chunk_rows(block: np.ndarray) -> int:
+    """Rows per chunk of a column: 256, or fewer (at least 16) for wide rows so that a chunk
+    holds about :data:`_CHUNK_BYTES`, or the whole first block if it is longer.
+
+    Every flush compresses and writes a column's last, partly filled chunk again (and the
+    space of the old copy is not reused): 256 rows of a 120-sample MPC prediction were
+    245 KB compressed anew every minute of simulated time for 30 new rows. Measured with
+    ``bench/log_write.py`` on ``four_legs_current``: 256 rows everywhere 46.0 MB, 32 KiB
+    chunks 26.3 MB, 8 KiB 24.7 MB and the least CPU; the values are the same.
+    """
+    row_bytes = max(1, int(np.prod(block.shape[1:], dtype=np.int64))) * (
+        64 if block.dtype == object else block.dtype.itemsize
+    )
+    return max(len(block), min(256, max(16, _CHUNK_BYTES // row_bytes)))
 
 
 def _index_scale(group: h5py.Group, dim: str, size: int, column: str) -> h5py.Dataset:
@@ -351,6 +432,40 @@ def _index_scale(group: h5py.Group, dim: str, size: int, column: str) -> h5py.Da
 
 # --------------------------------------------------------------------------------------------
 # The writer
+
+
+class _Attrs:
+    """A writer's root attributes: read as h5py's, written through the writer's guard (a
+    failed attribute write ends the log as any failed write does; after it, writes are
+    skipped)."""
+
+    def __init__(self, writer: LogWriter) -> None:
+        self._writer = writer
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        self._write(lambda attrs: attrs.__setitem__(key, value))
+
+    def modify(self, key: str, value: Any) -> None:
+        self._write(lambda attrs: attrs.modify(key, value))
+
+    def create(self, key: str, value: Any, **kwargs: Any) -> None:
+        self._write(lambda attrs: attrs.create(key, value, **kwargs))
+
+    def _write(self, do) -> None:
+        w = self._writer
+        if w._broken or w._file is None:
+            return
+        with w._guard():
+            do(w._file.attrs)
+
+    def __getitem__(self, key: str) -> Any:
+        return self._writer._file.attrs[key]
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self._writer._file.attrs.get(key, default)
+
+    def __contains__(self, key: str) -> bool:
+        return key in self._writer._file.attrs
 
 
 class LogWriter:
@@ -404,24 +519,30 @@ class LogWriter:
         self._lock = WriterLock(self.path, label or f"{kind} log {self.path.name}")
         self._tables: dict[str, _Table] = {}
         self._flush_rows = int(flush_rows)
-        self._broken: str | None = None
-        self._hard_broken: str | None = None
+        self._broken: str | None = None  # why the log stopped taking rows (None: it takes them)
+        self._done = False
+        self._flushed: dict[str, int] = {}  # rows of each table at the last complete flush
         self._file: h5py.File | None = None
+        self._fd = -1  # our own descriptor on the file, for the status record
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.new")
         self._disk_path = tmp
         try:
-            with self._guard():
-                self._file = h5py.File(tmp, "w", libver="latest", locking=False)
-                self.attrs = self._file.attrs
-                self.attrs["schema"] = SCHEMA
-                self.attrs["schema_version"] = SCHEMA_VERSION
-                self.attrs["mtvsim_version"] = __version__
-                self.attrs["kind"] = kind
-                self.attrs["seed"] = -1 if seed is None else int(seed)
-                self.attrs["created_utc"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-                self.attrs.create("status", "running", dtype=_STATUS_DTYPE)
-                self.attrs["reason"] = ""
-                self.attrs["mission"] = mission_text
+            with self._creating():
+                self._file = h5py.File(
+                    tmp, "w", libver="latest", locking=False, userblock_size=STATUS_BLOCK
+                )
+                self._fd = os.open(tmp, os.O_RDWR)
+                write_status(self._fd, StatusRecord("running"))  # allocates its space now
+                attrs = self._file.attrs
+                attrs["schema"] = SCHEMA
+                attrs["schema_version"] = SCHEMA_VERSION
+                attrs["mtvsim_version"] = __version__
+                attrs["kind"] = kind
+                attrs["seed"] = -1 if seed is None else int(seed)
+                attrs["created_utc"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+                attrs.create("status", "running", dtype=_STATUS_DTYPE)
+                attrs["reason"] = ""
+                attrs["mission"] = mission_text
                 self.declare("events")
                 if _SWMR:
                     self._file.swmr_mode = True
@@ -432,30 +553,59 @@ class LogWriter:
             if self._file is not None:
                 with contextlib.suppress(Exception):
                     self._file.close()
+            if self._fd >= 0:
+                os.close(self._fd)
             with contextlib.suppress(OSError):
                 tmp.unlink()
             self._lock.release()
             raise
 
     @contextlib.contextmanager
-    def _guard(self) -> Iterator[None]:
-        """Turn a failed write on a full disk into one :class:`LogDiskFull`.
+    def _creating(self) -> Iterator[None]:
+        """Turn a failed write while the file is made (before the run) into one error."""
+        try:
+            yield
+        except (OSError, RuntimeError) as exc:
+            what = "disk full" if _disk_full(exc) else _one_line(exc)
+            cls = LogDiskFull if what == "disk full" else LogWriteFailed
+            raise cls(
+                f"{what}: cannot create the log {self.path}; nothing was written"
+                " (a file already there is left as it was)"
+            ) from None
 
-        Only a race (another process filling the disk between :meth:`_reserve` and the write)
-        gets here: after a failed write the HDF5 library's state is not trusted any more, so
-        nothing else is written and the file is left as the last flush made it.
+    @contextlib.contextmanager
+    def _guard(self) -> Iterator[None]:
+        """Turn a failed write (a full disk, an I/O error) into one :class:`LogWriteFailed`.
+
+        A full disk is caught before the write by :meth:`_reserve`; what gets here is a race
+        (another process filling the disk between the check and the write) or an I/O error.
+        The file on disk is then as the last write left it, which SWMR's ordering keeps
+        readable; :meth:`_fail` stops HDF5 from writing anything more to it and records
+        ``failed`` in the status record, which needs no new space.
         """
         try:
             yield
         except (OSError, RuntimeError) as exc:
-            if not _disk_full(exc):
+            if self._file is None or self._broken:
                 raise
-            self._broken = self._hard_broken = "disk full"
-            raise self._disk_full_error() from None
+            raise self._fail("disk full" if _disk_full(exc) else _one_line(exc)) from None
 
-    def _disk_full_error(self) -> LogDiskFull:
-        return LogDiskFull(
-            f"disk full: {self.path} cannot grow; the log keeps what was flushed before"
+    def _fail(self, reason: str) -> LogWriteFailed:
+        """Give up the file after a failed write; the error to raise (once)."""
+        self._broken = reason
+        _detach(self._file, self._fd)
+        self._file = None
+        with contextlib.suppress(OSError):
+            write_status(self._fd, StatusRecord("failed", reason, dict(self._flushed)))
+        return self._error(reason)
+
+    def _error(self, reason: str) -> LogWriteFailed:
+        if reason == "disk full":
+            return LogDiskFull(
+                f"disk full: {self.path} cannot grow; the log keeps what was flushed before"
+            )
+        return LogWriteFailed(
+            f"log write failed: {self.path}: {reason}; the log keeps what was flushed before"
         )
 
     def _reserve(self, nbytes: int) -> None:
@@ -477,7 +627,12 @@ class LogWriter:
         room = free if soft == resource.RLIM_INFINITY else min(free, soft - size)
         if room < need:
             self._broken = "disk full"
-            raise self._disk_full_error()
+            raise self._error("disk full")
+
+    @property
+    def attrs(self) -> _Attrs:
+        """The root attributes; setting one is a guarded write (skipped once the log failed)."""
+        return _Attrs(self)
 
     # -- tables -------------------------------------------------------------------------------
     def table(
@@ -509,8 +664,10 @@ class LogWriter:
         """
         if group in self._tables:
             raise ValueError(f"log table {group!r} declared twice")
-        with self._guard():
-            g = self._file.require_group(group)
+        g = None  # a log that took its last row keeps the declaration only
+        if not self._broken:
+            with self._guard():
+                g = self._file.require_group(group)
         dtypes = {k: (_STR if v is str else v) for k, v in (dtypes or {}).items()}
         self._tables[group] = _Table(g, columns, frame, nondeterministic, dtypes, dims)
 
@@ -534,7 +691,7 @@ class LogWriter:
             dtypes={name: c.dtype for name, c in cols.items() if c.dtype is not np.float64},
             dims={name: c.dim for name, c in cols.items() if c.dim is not None},
         )
-        if not eager:
+        if not eager or self._broken:
             return
         table = self._tables[group]
         empty = {
@@ -599,7 +756,7 @@ class LogWriter:
     # -- life cycle ---------------------------------------------------------------------------
     def flush(self) -> None:
         """Write every buffered row to disk and flush the file (a crash keeps all of it)."""
-        if self._broken or self.closed:
+        if self._broken or self._done:
             return
         self._write({name: t.take() for name, t in self._tables.items()})
 
@@ -610,44 +767,58 @@ class LogWriter:
             for name, b in blocks.items():
                 self._tables[name].write(b)
             self._file.flush()
+        self._flushed = {name: t.on_disk for name, t in self._tables.items()}
 
     def finish(self, status: str, reason: str | None = None) -> None:
-        """Flush, set the final ``status`` (and ``reason``), close the file, drop the lock."""
+        """Flush, set the final ``status`` (and ``reason``), close the file, drop the lock.
+
+        Raises
+        ------
+        LogWriteFailed
+            A write of the last rows, of the status or of the close failed (LogDiskFull for a
+            full disk): the log then says ``failed`` with that reason, through its status
+            record, and keeps what the last complete flush wrote.
+        """
         if status not in STATUSES[1:]:
             raise ValueError(f"final status must be one of {STATUSES[1:]}, not {status!r}")
-        if self.closed:
+        if self._done:
             return
-        if self._hard_broken:
-            # After a failed write HDF5 can neither flush nor free this file (it crashes):
-            # keep the handle for the life of the process; the disk has the last flush.
-            _ABANDONED.append(self._file)
-            self._file = None
-            self._lock.release()
-            return
+        pending: LogWriteFailed | None = None
         try:
-            if self._broken:
-                status, reason = "failed", self._broken
-            else:
-                with contextlib.suppress(LogDiskFull):
+            if not self._broken:
+                try:
                     self.flush()
-            with contextlib.suppress(Exception):
-                # In place (fixed size): possible even when the disk is full.
-                self.attrs.modify("status", np.array(status, dtype=_STATUS_DTYPE))
-                self._file.flush()
-            with contextlib.suppress(Exception):
-                self.attrs["reason"] = reason or ""
-            with contextlib.suppress(Exception):
-                self._file.close()
+                except LogWriteFailed as exc:  # this failure is news to the caller
+                    pending = exc
+            if self._file is not None:  # HDF5 is sound (perhaps stopped by the margin)
+                if self._broken:
+                    status, reason = "failed", self._broken
+                try:
+                    with self._guard():
+                        # In place (fixed size): possible even when the disk is full.
+                        self._file.attrs.modify("status", np.array(status, dtype=_STATUS_DTYPE))
+                        self._file.attrs["reason"] = reason or ""
+                        self._file.close()
+                except LogWriteFailed as exc:
+                    pending = pending or exc
+                else:
+                    self._file = None
+                    with contextlib.suppress(OSError):
+                        write_status(self._fd, StatusRecord(status, reason or ""))
         finally:
-            if self._file.id.valid:  # a close that failed (full disk): drop the handle
-                with contextlib.suppress(Exception):
-                    self._file.id.close()
+            self._done = True
+            if self._file is not None:  # an error that is not a write's: let HDF5 go
+                _detach(self._file, self._fd)
+                self._file = None
+            os.close(self._fd)
             self._lock.release()
+        if pending is not None:
+            raise pending
 
     @property
     def closed(self) -> bool:
-        """True once :meth:`finish` has closed the file."""
-        return self._file is None or not self._file.id.valid
+        """True once :meth:`finish` has run (the file is closed and the lock dropped)."""
+        return self._done
 
     def __enter__(self) -> LogWriter:
         return self
@@ -659,8 +830,8 @@ class LogWriter:
             self.finish("complete")
         elif issubclass(exc_type, KeyboardInterrupt):
             self.finish("interrupted", "interrupted by the user (SIGINT)")
-        elif issubclass(exc_type, LogDiskFull):
-            self.finish("failed", "disk full")
+        elif issubclass(exc_type, LogWriteFailed):
+            self.finish("failed", self._broken or str(exc))
         else:
             self.finish("failed", f"{exc_type.__name__}: {exc}")
 
@@ -682,6 +853,10 @@ class LogReader:
             raise InputError(f"{self.path}: no such log file; give the path of a .h5 run log")
         disk = self.path
         self._cleanup = None
+        record = read_status(self.path)
+        # The writer's own record of how the run ended (a failed write could not reach the
+        # attribute); "running" there says nothing the attribute does not.
+        self._final = record if record is not None and record.status != "running" else None
         with contextlib.suppress(OSError):
             if stale_eoa(self.path):  # a killed writer's superblock: read a repaired copy
                 disk = repaired_copy(self.path)
@@ -701,13 +876,26 @@ class LogReader:
 
     @property
     def attrs(self) -> dict[str, Any]:
-        """Root attributes as plain Python values."""
-        return {k: _plain(v) for k, v in self._file.attrs.items()}
+        """Root attributes as plain Python values (``status`` and ``reason`` as the log's
+        status record says, where it says more: see :mod:`mtvsim.io.log_status`)."""
+        out = {k: _plain(v) for k, v in self._file.attrs.items()}
+        if self._final is not None:
+            out["status"], out["reason"] = self._final.status, self._final.reason
+        return out
 
     @property
     def status(self) -> str:
         """``running`` (the writer never finished), ``complete``, ``failed`` or ``interrupted``."""
+        if self._final is not None:
+            return self._final.status
         return str(_plain(self._file.attrs.get("status", "running")))
+
+    @property
+    def reason(self) -> str:
+        """Why the run ended so (``""`` when it need not say)."""
+        if self._final is not None:
+            return self._final.reason
+        return str(_plain(self._file.attrs.get("reason", "")) or "")
 
     @property
     def kind(self) -> str:
@@ -751,13 +939,19 @@ class LogReader:
                 " or was killed before its first flush)"
             ),
         }.get(kind, f"an mtvsim log of kind {kind!r}")
-        reason = str(_plain(self._file.attrs.get("reason", "")) or "")
+        reason = self.reason
         return f"{self.path}: {what}, status {self.status}" + (f" ({reason})" if reason else "")
 
     def rows(self, group: str) -> int:
         """Rows of the table ``group`` on disk (0 if it has none)."""
         ds = self._file.get(f"{group}/t")
-        return int(ds.shape[0]) if isinstance(ds, h5py.Dataset) else 0
+        return min(int(ds.shape[0]), self._whole(group)) if isinstance(ds, h5py.Dataset) else 0
+
+    def _whole(self, group: str) -> int:
+        """Rows of ``group`` the last complete flush wrote, after a failed write (a bound)."""
+        if self._final is None or group.strip("/") not in self._final.rows:
+            return 2**62
+        return self._final.rows[group.strip("/")]
 
     def groups(self) -> list[str]:
         """Top-level group names."""
@@ -772,7 +966,8 @@ class LogReader:
 
         ``columns`` names the ones to read (default all). A table's columns have equal length
         on disk after a clean finish; in the log of a killed run they are cut to the shortest
-        column of the table, so every row returned is whole.
+        column of the table, and after a failed write to the rows of the last complete flush,
+        so every row returned is whole.
         """
         g = self._file[group]
         wanted = None if columns is None else set(columns)
@@ -783,7 +978,7 @@ class LogReader:
         }
         out = {name: _read(ds) for name, ds in sets.items() if wanted is None or name in wanted}
         if "t" in sets:
-            n = min(ds.shape[0] for ds in sets.values())
+            n = min(self._whole(group), *(ds.shape[0] for ds in sets.values()))
             out = {k: v[:n] for k, v in out.items()}
         return out
 

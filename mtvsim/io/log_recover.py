@@ -10,7 +10,8 @@ EOA to the file's size, with the superblock's checksum recomputed, so that the w
 readable again. The user's file is never written.
 
 Only superblocks of version 2 and 3 (``libver="latest"``, as every mtvsim log has) with
-8-byte addresses and no user block are handled; anything else is left as it is.
+8-byte addresses are handled, after a user block or none (the status record of
+:mod:`mtvsim.io.log_status` is one); anything else is left as it is.
 """
 
 from __future__ import annotations
@@ -79,25 +80,36 @@ def lookup3(data: bytes, initval: int = 0) -> int:
     return c
 
 
-def _superblock(path: Path) -> tuple | None:
+_OFFSETS = (0, 512, 1024, 2048, 4096, 8192, 16384, 32768, 65536)
+"""Where HDF5 looks for the superblock: at 0 or after a user block of 512 · 2^k bytes."""
+
+
+def _superblock(path: Path) -> tuple[int, list] | None:
+    """The superblock's offset in the file and its fields (None if not one we handle)."""
     with path.open("rb") as fh:
-        head = fh.read(_SUPERBLOCK.size)
-    if len(head) < _SUPERBLOCK.size:
+        for offset in _OFFSETS:
+            fh.seek(offset)
+            head = fh.read(_SUPERBLOCK.size)
+            if len(head) < _SUPERBLOCK.size:
+                return None
+            if head.startswith(_SIGNATURE):
+                break
+        else:
+            return None
+    fields = list(_SUPERBLOCK.unpack(head))
+    if fields[1] not in (2, 3) or fields[2:4] != [8, 8]:
         return None
-    fields = _SUPERBLOCK.unpack(head)
-    if fields[0] != _SIGNATURE or fields[1] not in (2, 3) or fields[2:4] != (8, 8):
+    if lookup3(head[:-4]) != fields[-1] or fields[5] != offset:  # base address: the offset
         return None
-    if lookup3(head[:-4]) != fields[-1] or fields[5] != 0:
-        return None
-    return fields
+    return offset, fields
 
 
 def stale_eoa(path: str | Path) -> bool:
     """True when the file's superblock says it ends before the file does (a writer killed
     between writing data and the superblock that covers it)."""
     path = Path(path)
-    fields = _superblock(path)
-    return fields is not None and fields[7] < path.stat().st_size
+    found = _superblock(path)
+    return found is not None and found[1][7] < path.stat().st_size  # EOA: absolute
 
 
 def repaired_copy(path: str | Path) -> Path:
@@ -107,10 +119,11 @@ def repaired_copy(path: str | Path) -> Path:
     folder = Path(tempfile.mkdtemp(prefix="mtvsim-log-"))
     copy = folder / path.name
     shutil.copyfile(path, copy)
-    fields = list(_superblock(copy))
+    offset, fields = _superblock(copy)
     fields[7] = copy.stat().st_size
     head = _SUPERBLOCK.pack(*fields)
     head = head[:-4] + struct.pack("<I", lookup3(head[:-4]))
     with copy.open("r+b") as fh:
+        fh.seek(offset)
         fh.write(head)
     return copy

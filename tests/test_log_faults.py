@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import h5py
@@ -393,6 +394,104 @@ def test_a_real_full_disk_on_a_small_tmpfs(tmp_path):
     assert doc["status"] == "failed" and doc["reason"] == "disk full"
 
 
+# A run whose disk another process fills right after a free-space check passed: the driver
+# runs `mtvsim run` in this process, with the check wrapped so that its AFTER-th pass once
+# vehicle rows are on disk asks the filler (a separate process) to fill the file system and
+# waits until it has; the log's next write then meets a full disk inside HDF5.
+_RACE_DRIVER = """
+import subprocess, sys
+from mtvsim.cli.main import cli
+from mtvsim.io import log as logmod
+
+mnt, mission, after, note = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+filler = subprocess.Popen(
+    [sys.executable, sys.argv[5], mnt], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+)
+real, passes = logmod.LogWriter._reserve, []
+
+
+def reserve(self, nbytes):
+    real(self, nbytes)
+    if self._flushed.get("vehicle", 0) > 0:
+        passes.append(nbytes)
+        if len(passes) == after:
+            filler.stdin.write("fill\\n")
+            filler.stdin.flush()
+            with open(note, "w") as fh:
+                fh.write(filler.stdout.readline())
+
+
+logmod.LogWriter._reserve = reserve
+try:
+    cli.main(["run", mission, "-o", mnt + "/x.h5", "--quiet"], prog_name="mtvsim")
+except SystemExit as exc:
+    code = exc.code
+filler.stdin.close()
+filler.wait()
+sys.exit(code)
+"""
+_FILLER = """
+import os, sys
+
+mnt = sys.argv[1]
+sys.stdin.readline()
+fd = os.open(os.path.join(mnt, "filler"), os.O_WRONLY | os.O_CREAT, 0o644)
+try:
+    while True:
+        os.write(fd, bytes(4096))
+except OSError as exc:
+    st = os.statvfs(mnt)
+    print(f"filled: {exc.strerror}, {st.f_bavail * st.f_frsize} bytes free", flush=True)
+sys.stdin.read()  # keeps the file system full until the run is over
+"""
+_READ_ALL = """
+import json, sys
+from mtvsim.io.log import open_log
+
+with open_log(sys.argv[1]) as log:
+    for ds in log.datasets():
+        log.array(ds)
+    rows = {g: len(next(iter(log.table(g).values()), [])) for g in ("vehicle", "events")}
+print(json.dumps(rows))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("after", [1, 3])
+def test_a_disk_filled_by_another_process_right_after_the_check(tmp_path, after):
+    """On a real tmpfs: the filler fills it between the check and the write (deterministic:
+    on the AFTER-th check once rows are on disk) → exit 3, one line "disk full", a log
+    whose status says ``failed`` and whose every dataset reads, read on the full disk."""
+    why = _can_mount_tmpfs()
+    if why:
+        pytest.skip(why)
+    mission = _mission_file(tmp_path)
+    mnt = tmp_path / "mnt"
+    mnt.mkdir()
+    for name, text in (("driver", _RACE_DRIVER), ("filler", _FILLER), ("read", _READ_ALL)):
+        (tmp_path / f"{name}.py").write_text(text)
+    py, t = sys.executable, tmp_path
+    script = (
+        f"mount -t tmpfs -o size=4m tmpfs {mnt} && "
+        f"{py} {t}/driver.py {mnt} {mission} {after} {t}/note {t}/filler.py 2>{t}/err; "
+        f"echo $? > {t}/rc; "
+        f"df -k {mnt} | tail -1 > {t}/df; "
+        f"{py} -m mtvsim.cli info {mnt}/x.h5 --json > {t}/info.json 2>{t}/info.err; "
+        f"{py} {t}/read.py {mnt}/x.h5 > {t}/rows.json 2>{t}/read.err"
+    )
+    subprocess.run(["unshare", "-rm", "sh", "-c", script], check=True, timeout=600)
+    assert (t / "note").read_text().startswith("filled: No space left"), "never filled"
+    assert (t / "rc").read_text().strip() == "3", (t / "err").read_text()
+    err = (t / "err").read_text().strip()
+    assert len(err.splitlines()) == 1 and "disk full" in err, err
+    # still full when the log is read (but for the page of the lock file, removed at the end)
+    assert int((t / "df").read_text().split()[3]) <= 4
+    doc = json.loads((t / "info.json").read_text())
+    assert doc["status"] == "failed" and doc["reason"] == "disk full", doc
+    rows = json.loads((t / "rows.json").read_text())
+    assert rows["vehicle"] > 0, rows  # what was flushed before the disk filled
+
+
 # -- kills at random moments ------------------------------------------------------------------
 
 
@@ -401,14 +500,6 @@ def _fly(mission_text: str, path: str) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="issue 16: in the final CI run of session 3 (machine loaded by a 200-run"
-    " campaign beside it) 1 of 50 killed logs could not be read (HDF5: 'address of object past"
-    " end of allocation'); it passed on every other run. The reader now repairs that state (a"
-    " superblock whose end-of-allocation is behind the objects, tests/test_log_read.py); kept"
-    " non-strict until CI under load has passed it again",
-    strict=False,
-)
 def test_50_sigkills_at_random_moments_leave_logs_that_info_reads(tmp_path):
     """Each run is forked from this (warm) process, so a kill costs a fraction of a second
     instead of the 1–2 s start-up of a new ``mtvsim run``; the writer is the same code."""
@@ -433,6 +524,7 @@ def test_50_sigkills_at_random_moments_leave_logs_that_info_reads(tmp_path):
         assert doc["status"] in STATUSES
         statuses.append(doc["status"])
         _read_every_table(path)
+    print("50 SIGKILLs:", dict(Counter(statuses)))  # seen with -s
     assert "running" in statuses  # most kills land mid-flight
 
 

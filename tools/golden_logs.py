@@ -90,6 +90,7 @@ def hash_log(path: str | Path) -> dict[str, str]:
             if name == "summary":
                 value = _summary_without_clock(value)
             out[f"@{name}"] = _hash_value(value)
+        out.update(_status_record(path))
 
         def visit(name, obj):
             if "nondeterministic" in obj.attrs:
@@ -108,6 +109,17 @@ def hash_log(path: str | Path) -> dict[str, str]:
 
         f.visititems(visit)
     return out
+
+
+def _status_record(path: str | Path) -> dict[str, str]:
+    """``@status`` and ``@reason`` as the log's status record says, where it says how the
+    run ended (after a failed write the attributes could not be written: io/log_status)."""
+    from mtvsim.io.log_status import read_status
+
+    record = read_status(path)
+    if record is None or record.status == "running":
+        return {}
+    return {"@status": _hash_value(record.status), "@reason": _hash_value(record.reason)}
 
 
 def _hash_arrays(arrays: dict) -> dict[str, str]:

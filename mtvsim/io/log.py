@@ -1,6 +1,7 @@
 """HDF5 run logs, schema ``mtvsim-log`` version 2: a crash-safe incremental writer and a reader.
 
-One file per run. Root attributes hold the schema name and version, the log's ``kind``
+One file per run, after a 4 KiB user block that holds the status record (see below). Root
+attributes hold the schema name and version, the log's ``kind``
 (``mission`` or ``maneuver``), the mtvsim version, the seed, the creation time (UTC), the run
 ``status`` (``running`` → ``complete`` / ``failed`` / ``interrupted``) and the mission file
 text. Each subsystem is a group of equal-length, chunked, gzip-compressed 1-D or 2-D datasets
@@ -28,8 +29,14 @@ What survives a crash (see the README's "What mtvsim guarantees"):
   naming the first run, and the first run's file is untouched. The OS drops the lock when
   its holder dies, so a killed run never blocks the next one.
 - A log never replaces an input of its run (:class:`InputError` before anything is opened).
-- A full disk raises :class:`LogDiskFull` ("disk full") once; the writer stops writing, marks
-  the file ``failed`` if it still can, and what was flushed before stays readable.
+- A full disk raises :class:`LogDiskFull` ("disk full") once, any other failed write
+  :class:`LogWriteFailed` (exit code 3 both): the writer checks the free space before each
+  write and stops while a margin remains (the file is then closed as usual, ``failed``);
+  a write that fails anyway (another process filled the disk after the check, an I/O error)
+  leaves the file as that write found it, HDF5 is detached from it (:func:`_detach`) and
+  the status record at the start of the file (:mod:`mtvsim.io.log_status`, allocated at
+  creation and overwritten in place, so it needs no new space) says ``failed``, the reason
+  and the rows of the last complete flush, which the reader keeps.
 
 Datasets whose values depend on the machine rather than on the mission and seed (CPU times)
 carry the attribute ``nondeterministic = "wall-clock"``; everything else is reproducible.

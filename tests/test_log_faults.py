@@ -207,6 +207,37 @@ def test_enospc_from_hdf5_itself_raises_disk_full_once_and_keeps_the_last_flush(
         np.testing.assert_array_equal(log.table("vehicle")["t"], np.arange(10.0))
 
 
+def test_a_close_that_fails_after_the_margin_stopped_the_log_still_says_failed(
+    tmp_path, monkeypatch
+):
+    """The free-space check stopped the log (the file is sound), then even the close that
+    writes the status meets a full disk: the status record still says failed."""
+    path = tmp_path / "margin.h5"
+    w = LogWriter(path, flush_rows=10)
+    w.table("vehicle", {"t": "s"})
+    w.append("vehicle", t=np.arange(10.0))
+
+    class Full:
+        f_bavail, f_frsize = 1, 4096
+
+    monkeypatch.setattr(logmod.os, "statvfs", lambda p: Full())
+    with pytest.raises(LogDiskFull):
+        w.append("vehicle", t=np.arange(10.0, 20.0))
+    real_close = h5py.File.close
+
+    def close(self):
+        monkeypatch.setattr(h5py.File, "close", real_close)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(h5py.File, "close", close)
+    with pytest.raises(LogDiskFull):
+        w.finish("complete")
+    monkeypatch.undo()
+    with open_log(path) as log:
+        assert (log.status, log.reason) == ("failed", "disk full")
+        np.testing.assert_array_equal(log.table("vehicle")["t"], np.arange(10.0))
+
+
 # Each kind of write the log makes, and the call through which it reaches HDF5; a fault is
 # injected there once the first vehicle rows are on disk (a new dataset: the first one the
 # run writes, the map; the close: at the end). Numeric

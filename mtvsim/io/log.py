@@ -573,7 +573,10 @@ class LogWriter:
         try:
             yield
         except (OSError, RuntimeError) as exc:
-            what = "disk full" if _disk_full(exc) else _one_line(exc)
+            if isinstance(exc, LogWriteFailed):  # (from a table made in the new file)
+                what = self._broken or str(exc)
+            else:
+                what = "disk full" if _disk_full(exc) else _one_line(exc)
             cls = LogDiskFull if what == "disk full" else LogWriteFailed
             raise cls(
                 f"{what}: cannot create the log {self.path}; nothing was written"
@@ -593,9 +596,11 @@ class LogWriter:
         try:
             yield
         except (OSError, RuntimeError) as exc:
-            if self._file is None or self._broken:
+            if self._file is None or isinstance(exc, LogWriteFailed):
                 raise
-            raise self._fail("disk full" if _disk_full(exc) else _one_line(exc)) from None
+            # (a log already stopped by the margin check keeps that reason)
+            reason = self._broken or ("disk full" if _disk_full(exc) else _one_line(exc))
+            raise self._fail(reason) from None
 
     def _fail(self, reason: str) -> LogWriteFailed:
         """Give up the file after a failed write; the error to raise (once)."""

@@ -155,6 +155,8 @@ LIMITS: dict[str, Range] = {
     "UnchartedShoal.lon": _LON,
     "UnchartedShoal.radius_m": _pos(100_000.0, "m"),  # may cover the whole map, not overflow
     "UnchartedShoal.depth_m": _nonneg(11_000.0, "m"),
+    "TrueDepthDraw.seed": Range(0, 2**64 - 1),  # numpy's SeedSequence
+    "TrueDepthDraw.correlation_m": _nonneg(100_000.0, "m"),
     # sonar
     "SonarSection.range_m": _pos(10_000.0, "m"),  # forward-looking sonars see hundreds of m
     "SonarSection.fov_deg": Range(0.0, 360.0, lo_open=True, unit="deg"),

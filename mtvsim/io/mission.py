@@ -82,6 +82,7 @@ __all__ = [
     "SonarSection",
     "Start",
     "TMASection",
+    "TrueDepthDraw",
     "UnchartedShoal",
     "VehicleSection",
     "check_against_map",
@@ -605,6 +606,27 @@ class UnchartedShoal(_Positioned):
     """Required. True water depth over the shoal [m], positive down (0 = dries)."""
 
 
+class TrueDepthDraw(_Model):
+    """``true_depth_draw``: the world's true depths drawn around the chart (Monte Carlo of
+    risk-bounded planning, :mod:`mtvsim.world.depth_draw`).
+
+    Truth = chart + σ·z in every water cell: ``σ`` [m] is the per-cell standard deviation
+    the planner believes (``planner.risk``'s ``model``, ``depth_sigma_m``,
+    ``sigma_growth_m_per_km``, read even when its bound is 0), ``z`` a zero-mean Gaussian
+    field of unit variance per cell whose correlation between cells ``r`` metres apart is
+    ``exp(−r² / (4 ℓ²))``, ``ℓ = correlation_m``. Only the world (grounding, sonar, the
+    contacts' water) sees the draw; the vehicle's chart stays ``bathymetry``. Land stays land, a
+    drawn depth below 0 m dries (0 m); ``uncharted_shoals`` apply on top. Not with
+    ``true_bathymetry``."""
+
+    seed: int = 0
+    """Seed of the draw (``numpy.random.default_rng(seed)``), independent of the mission's
+    ``seed``; same seed, same truth. Default 0."""
+    correlation_m: float = 0.0
+    """Correlation length ``ℓ`` of the depth error [m] (the Gaussian smoothing kernel's
+    standard deviation); default 0 = independent cells."""
+
+
 class SonarSection(_Model):
     """``sonar``: the forward-looking obstacle sonar."""
 
@@ -1043,6 +1065,9 @@ class Mission(_Model):
     """The truth grid the world uses (grounding, sonar); default null = ``bathymetry``."""
     uncharted_shoals: list[UnchartedShoal] = Field(default_factory=list)
     """Shallow spots in the truth that the map lacks; default none."""
+    true_depth_draw: TrueDepthDraw | None = None
+    """Draw the truth around the chart from the planner's depth sigma; default null = off.
+    See :class:`TrueDepthDraw`."""
     vehicle: VehicleSection
     """Required (at least ``model``). See :class:`VehicleSection`."""
     start: Start
@@ -1136,6 +1161,13 @@ class Mission(_Model):
                     "tma.leg_duration_s",
                     f"{tma.leg_duration_s:g} s is not shorter than time_limit_s"
                     f" ({self.time_limit_s:g} s); use a shorter TMA leg or a longer time limit",
+                )
+            )
+        if self.true_depth_draw is not None and self.true_bathymetry is not None:
+            found.append(
+                (
+                    "true_depth_draw",
+                    "a drawn truth and a true_bathymetry grid exclude each other; remove one",
                 )
             )
         need = self.vehicle.depth_m + self.vehicle.keel_clearance_m

@@ -30,6 +30,7 @@ __all__ = [
     "make_risk_planner",
     "refresh_contact_risk",
     "risk_config",
+    "risk_sigma",
 ]
 
 
@@ -68,18 +69,25 @@ def risk_config(grid, settings, min_depth_m: float, bathymetry: str | None = Non
     p = check_probability(settings.min_success_probability)
     if p == 0.0:
         return None
+    sigma = risk_sigma(grid, settings, bathymetry)
+    risk = probability_to_risk(depth_risk(grid.depth_m, sigma, min_depth_m))
+    return RiskConfig(p, risk, sigma)
+
+
+def risk_sigma(grid, settings, bathymetry: str | None = None) -> np.ndarray:
+    """The per-cell depth standard deviation [m] ``(ny, nx)`` that ``planner.risk``'s
+    ``model``, ``depth_sigma_m`` and ``sigma_growth_m_per_km`` give on ``grid`` (whatever its
+    bound): what the planner believes, and what ``true_depth_draw`` draws the truth from."""
     layer = None
     if bathymetry is not None and Path(str(bathymetry)).suffix in (".npz", ".h5", ".hdf5"):
         layer = bathymetry
-    sigma = depth_sigma(
+    return depth_sigma(
         grid,
         settings.model,
         settings.depth_sigma_m,
         settings.sigma_growth_m_per_km,
         layer_path=layer,
     )
-    risk = probability_to_risk(depth_risk(grid.depth_m, sigma, min_depth_m))
-    return RiskConfig(p, risk, sigma)
 
 
 def make_risk_planner(algorithm: str, lattice, goal, risk: RiskConfig | None = None):

@@ -21,7 +21,7 @@ from mtvsim.io.yamlfile import YamlError, check_yaml_file
 from mtvsim.planning import shore_cost_factor
 from mtvsim.planning.current_cost import CellCurrents
 from mtvsim.planning.lattice import turn_radius_m
-from mtvsim.planning.risk_setup import risk_config
+from mtvsim.planning.risk_setup import risk_config, risk_sigma
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.navigator import ESTIMATORS, EkfNavigator, IdealNavigator, Navigator
@@ -37,12 +37,14 @@ from mtvsim.vehicle import IX, Vehicle, load_vehicle
 from mtvsim.world.bathymetry import BathymetryGrid, load_bathymetry
 from mtvsim.world.contacts import ContactSet
 from mtvsim.world.current import current_ned_at
+from mtvsim.world.depth_draw import draw_depths
 
 __all__ = [
     "Run",
     "RunSettings",
     "build_run",
     "current_field",
+    "drawn_truth",
     "load_checked_vehicle",
     "make_navigator",
     "mpc_problems",
@@ -259,6 +261,8 @@ def build_run(mission, seed: int) -> Run:
 def _build_run(mission, seed: int) -> Run:
     grid = load_bathymetry(mission.bathymetry)
     truth_grid = load_bathymetry(mission.true_bathymetry) if mission.true_bathymetry else None
+    if mission.true_depth_draw is not None:
+        truth_grid = drawn_truth(mission, grid)
     if truth_grid is not None and truth_grid.shape != grid.shape:
         raise InputError(
             f"true_bathymetry: shape {truth_grid.shape} differs from the map's {grid.shape}; "
@@ -375,6 +379,25 @@ def _build_run(mission, seed: int) -> Run:
         time_limit_s=mission.time_limit_s,
     )
     return Run(world, onboard, navigator, vehicle, x0, settings)
+
+
+def drawn_truth(mission, grid: BathymetryGrid) -> BathymetryGrid:
+    """The world's true depths of a mission with ``true_depth_draw``: the chart ``grid``
+    plus the planner's per-cell sigma (:func:`~mtvsim.planning.risk_setup.risk_sigma`) times
+    a unit-variance Gaussian field of correlation length ``correlation_m`` [m]
+    (:func:`~mtvsim.world.depth_draw.draw_depths`), drawn from the section's own seed; a
+    drawn depth below 0 m is 0 (dry), land stays NaN."""
+    d = mission.true_depth_draw
+    sigma = risk_sigma(grid, mission.planner.risk, mission.bathymetry)
+    depth = draw_depths(
+        grid.depth_m,
+        sigma,
+        np.random.default_rng(d.seed),
+        correlation_cells=d.correlation_m / grid.cell_m,
+    )[0]
+    # A drawn bottom above the surface dries (depth 0): the grid holds no negative depths.
+    depth = np.where(np.isnan(depth), np.nan, np.maximum(depth, 0.0))
+    return BathymetryGrid(depth, grid.cell_m, f"{grid.name}-draw{d.seed}", {})
 
 
 def _onboard(mission, grid: BathymetryGrid, prior, vehicle: Vehicle, mpc_cfg, predictor) -> Onboard:

@@ -26,7 +26,9 @@ above; in block form (``path: contacts[0].course_deg`` on its own line) it need 
 Values are in the mission file's units (the key says which). Grid parameters form the full
 factorial design (the last listed varies fastest); run ``i`` takes combination
 ``i mod n_combinations`` and ``runs`` (default: the number of combinations) must be a multiple
-of it.
+of it. ``distribution: paired_seed`` (a whole-number key such as ``true_depth_draw.seed``)
+gives one seed per replicate ``i // n_combinations``, the same under every combination, so
+the grid's settings are compared on the same draws (``missions/campaigns/risk_mc.yaml``).
 
 Reproducibility: run ``i`` owns ``numpy.random.SeedSequence(seed).spawn(runs)[i]``; its first
 child draws the parameters (in the order listed), its second gives the run's seed (one uint32).

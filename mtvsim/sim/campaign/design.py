@@ -2,7 +2,9 @@
 
 Run ``i`` owns ``numpy.random.SeedSequence(seed).spawn(runs)[i]``; its first child draws the
 parameters (in the order listed), its second gives the run's seed (one uint32). Grid
-parameters form the full factorial design; run ``i`` takes combination ``i mod n``.
+parameters form the full factorial design; run ``i`` takes combination ``i mod n``. A
+``paired_seed`` parameter is one value per replicate ``i // n``, shared by the combinations
+(:class:`~mtvsim.sim.campaign.schema.PairedSeed`).
 """
 
 from __future__ import annotations
@@ -123,7 +125,12 @@ class Campaign:
             data = copy.deepcopy(self.base)
             values: dict[str, Any] = {}
             for name, p in self.parameters.items():
-                value = p.draw(rng) if p.random else copy.deepcopy(next(combo))
+                if p.paired:  # one value per replicate, the same under every combination
+                    value = p.seed_for(self.seed, name, index // len(combos))
+                elif p.random:
+                    value = p.draw(rng)
+                else:
+                    value = copy.deepcopy(next(combo))
                 value = _finish_value(value, p)
                 values[name] = value
                 set_path(data, self._paths[name], value)

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import copy
+import hashlib
 import math
 import re
 import typing
@@ -28,13 +29,14 @@ __all__ = [
     "Choice",
     "Grid",
     "Normal",
+    "PairedSeed",
     "Uniform",
     "load_campaign",
     "parse_campaign",
 ]
 
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_DISTRIBUTIONS = ("uniform", "normal", "choice", "grid")
+_DISTRIBUTIONS = ("uniform", "normal", "choice", "grid", "paired_seed")
 """Tags of the parameters' union: pydantic's location parts, not the file's keys."""
 
 
@@ -69,6 +71,9 @@ class _Parameter(_Model):
 
     random: ClassVar[bool] = True
     """Whether the parameter is drawn at random (False for grids)."""
+    paired: ClassVar[bool] = False
+    """Whether the value is one per replicate, shared by the grid's combinations
+    (:class:`PairedSeed`)."""
 
     def draw(self, rng: np.random.Generator) -> Any:  # pragma: no cover - overridden
         raise NotImplementedError
@@ -149,7 +154,28 @@ class Grid(_Parameter):
     random: ClassVar[bool] = False
 
 
-Parameter = Annotated[Uniform | Normal | Choice | Grid, Field(discriminator="distribution")]
+class PairedSeed(_Parameter):
+    """``distribution: paired_seed``: a whole-number seed (uint32) per *replicate*, i.e. per
+    ``run // n_combinations``: every grid combination of a replicate gets the same value, so
+    a grid of settings is compared on the same draws (paired), e.g. one
+    ``true_depth_draw.seed`` per drawn bay under every ``planner.risk`` bound. The value is
+    ``SeedSequence([seed, tag(name)], spawn_key=(replicate,))``'s first uint32: it depends on
+    the campaign's seed, the parameter's name and the replicate only."""
+
+    distribution: Literal["paired_seed"]
+
+    paired: ClassVar[bool] = True
+
+    def seed_for(self, campaign_seed: int, name: str, replicate: int) -> int:
+        """The value of replicate ``replicate`` (see the class docstring)."""
+        tag = int.from_bytes(hashlib.sha256(name.encode()).digest()[:4], "little")
+        ss = np.random.SeedSequence([int(campaign_seed), tag], spawn_key=(int(replicate),))
+        return int(ss.generate_state(1, np.uint32)[0])
+
+
+Parameter = Annotated[
+    Uniform | Normal | Choice | Grid | PairedSeed, Field(discriminator="distribution")
+]
 
 
 class CampaignFile(_Model):
@@ -232,6 +258,9 @@ _KIND_WORDS = {
 def _value_problem(p: Any, leaf: Any) -> str | None:
     """What is wrong with drawing ``p``'s values for a key of schema type ``leaf`` (None: ok)."""
     kind = leaf_kind(leaf)
+    if p.paired and kind != "integer":
+        what = _KIND_WORDS.get(kind, "not a whole number")
+        return f": {p.path} takes {what}; distribution: paired_seed gives whole-number seeds"
     if p.random and isinstance(p, Uniform | Normal) and kind != "number":
         what = _KIND_WORDS.get(kind, "not a single number")
         return f": {p.path} takes {what}; use distribution: choice or grid for it"

@@ -2,10 +2,11 @@
 
 A 1.6 km × 1.2 km patch of 20 m water (25 m cells, 64 × 48) crossed north–south by a
 100 m wide ridge (4 cells, east 750–850 m) whose charted depth is 8.6 m on the centre line
-``north = 600 m`` and grows by 1 m per 100 m away from it (capped at the 20 m of the
+``north = 600 m`` and grows by 2 m per 100 m away from it (capped at the 20 m of the
 surroundings). With the mission's 8 m need (6.1 m operating depth + 1.9 m keel clearance)
 and a 1 m depth sigma, a cell of the ridge is unsafe with probability Φ((8 − d̂)/1 m): 0.27
-on the centre line, 0.023 at 140 m off it, 0.0026 at 220 m, 0.0003 at 290 m. The shortest
+on the centre line (cell centres 12.5 m off it), 0.023 at 70 m off it, 0.0026 at 110 m,
+0.0003 at 145 m. The shortest
 route (west → east along ``north = 600``) crosses the ridge where it is shallowest; a
 risk-bounded one crosses farther off, the further the higher the required probability.
 
@@ -26,7 +27,7 @@ DEEP_M = 20.0
 RIDGE_EAST_M = (750.0, 850.0)
 CREST_NORTH_M = 600.0
 CREST_DEPTH_M = 8.6
-RISE_M_PER_M = 0.01  # 1 m deeper per 100 m off the crest line
+RISE_M_PER_M = 0.02  # 2 m deeper per 100 m off the crest line
 
 OUT = Path(__file__).resolve().parents[1] / "missions" / "risk" / "risk_ridge.npz"
 

@@ -16,6 +16,15 @@ lower bay (NOAA mesh), Castle Hill → Newport Bridge, sigma 1.5 m at a mesh nod
 6 m per km away from it (the depths are interpolated between nodes 0.5–1 km apart).
 
 Run: ``python bench/risk_campaign.py [--runs 1000] [--sigma 0.5] [--corr 2]``.
+
+Closed loop (``--from-campaign DIR``): the table of a finished ``mtvsim campaign`` over drawn
+truths (``missions/campaigns/risk_mc.yaml``: the full vehicle, guidance, MPC and periodic
+re-plans flying ``missions/risk/ridge_crossing.yaml`` on 200 drawn bottoms under each bound):
+groundings per bound with their Clopper–Pearson interval against ``1 − P``, and the paired
+count against the distance-only bound 0 on the same draws::
+
+    mtvsim campaign missions/campaigns/risk_mc.yaml -o /tmp/risk_mc --jobs 2
+    python bench/risk_campaign.py --from-campaign /tmp/risk_mc
 """
 
 from __future__ import annotations
@@ -155,6 +164,56 @@ def flown(runs: int, sigma: float, corr: float, seed: int, p: float) -> tuple[in
     return runs, counts[0], counts[1]
 
 
+def campaign_table(folder, bound: str = "bound", draw: str = "draw") -> list[str]:
+    """The Markdown table of a risk campaign's ``index.csv`` (module docstring): one row per
+    value of the ``bound`` parameter; draws are paired through the ``draw`` parameter."""
+    import csv
+    from pathlib import Path
+
+    with open(Path(folder) / "index.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    by: dict[float, dict[str, dict]] = {}
+    for r in rows:
+        by.setdefault(float(r[bound]), {})[r[draw]] = r
+
+    def aground(r: dict) -> bool:
+        return "grounding" in (r.get("reason") or "")
+
+    base = by.get(0.0, {})
+    out = [
+        "| bound P | runs | groundings | rate [95 % CI] | 1 − P | within | other failures | "
+        "mean path [m] | mean predicted P (flown) | paired with distance-only: "
+        "only it grounds / only this grounds / both |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for p in sorted(by):
+        runs = by[p]
+        n = len(runs)
+        k = sum(aground(r) for r in runs.values())
+        other = sum(r["status"] != "complete" and not aground(r) for r in runs.values())
+        lo, hi = clopper_pearson(k, n)
+        lengths = [float(r["path_length_m"]) for r in runs.values() if r["status"] == "complete"]
+        preds = [
+            float(r["predicted_success_probability"])
+            for r in runs.values()
+            if r.get("predicted_success_probability") not in (None, "")
+        ]
+        common = [d for d in runs if d in base]
+        only_base = sum(aground(base[d]) and not aground(runs[d]) for d in common)
+        only_this = sum(aground(runs[d]) and not aground(base[d]) for d in common)
+        both = sum(aground(runs[d]) and aground(base[d]) for d in common)
+        bound_text = "0 (distance-only)" if p == 0.0 else f"{p:g}"
+        within = "-" if p == 0.0 else ("yes" if lo <= 1.0 - p else "NO")
+        out.append(
+            f"| {bound_text} | {n} | {k} | {k / max(n, 1):.4f} [{lo:.4f}, {hi:.4f}] | "
+            f"{1.0 - p:.3f} | {within} | {other} | "
+            f"{np.mean(lengths) if lengths else float('nan'):.0f} | "
+            f"{np.mean(preds) if preds else float('nan'):.5f} | "
+            f"{'-' if p == 0.0 else f'{only_base} / {only_this} / {both} of {len(common)}'} |"
+        )
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=1000, help="draws per setting (>= 200)")
@@ -166,7 +225,14 @@ def main(argv: list[str] | None = None) -> int:
         "--flown", type=int, default=0, metavar="N",
         help="also fly N closed-loop missions per plan on drawn truths (slow: ~15 s each)",
     )  # fmt: skip
+    ap.add_argument(
+        "--from-campaign", metavar="DIR",
+        help="print the closed-loop table of a finished risk campaign (mtvsim campaign -o DIR)",
+    )  # fmt: skip
     a = ap.parse_args(argv)
+    if a.from_campaign:
+        print("\n".join(campaign_table(a.from_campaign)))
+        return 0
     if a.flown:
         n, k, kb = flown(a.flown, a.sigma, a.corr, a.seed, 0.99)
         print(f"closed loop, synthetic, P = 0.99: {k}/{n} grounded; distance-only {kb}/{n}")

@@ -3,7 +3,7 @@
 - :func:`mtvsim.world.depth_draw.draw_depths` against its documented law: every cell
   ``N(d̂, σ²)``, correlation ``exp(−r² / (4ℓ²))`` between cells ``r`` apart, land kept.
 - A small campaign through ``mtvsim campaign`` (20 drawn bottoms × 2 bounds, each run cut to
-  30 s of flight): the truths differ between draws, are the same under both bounds for one
+  10 s of flight, so each ends "failed" at its time limit): the truths differ between draws, are the same under both bounds for one
   draw, are reproducible from the logged mission, the closed loop judged its water under the
   keel on the drawn truth, and the onboard chart (and the logged map) is the charted file.
 """
@@ -49,10 +49,75 @@ def test_draws_have_the_documented_marginals_and_correlation(ell):
         assert c == pytest.approx(want, abs=0.03)
 
 
-def _campaign(folder: Path, draws: int) -> Path:
+def _base() -> dict:
     base = yaml.safe_load((ROOT / "missions" / "risk" / "ridge_crossing.yaml").read_text())
     base["bathymetry"] = str(CHART)
-    base["time_limit_s"] = 30  # the truth is what is tested, not the crossing
+    return base
+
+
+def _one_line(result, *needles: str) -> None:
+    assert result.exit_code == 2, (result.exit_code, result.output)
+    assert "Traceback" not in result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+
+
+@pytest.mark.parametrize(
+    ("draw", "needles"),
+    [
+        ({"correlation_m": -25}, ("true_depth_draw.correlation_m", "-25")),
+        ({"correlation_m": 1e9}, ("true_depth_draw.correlation_m",)),
+        ({"seed": -1}, ("true_depth_draw.seed",)),
+        ({"seed": 1.5}, ("true_depth_draw.seed",)),
+        ({"sigma_m": 1}, ("true_depth_draw.sigma_m",)),
+    ],
+)
+def test_a_bad_true_depth_draw_is_one_line_exit_2(tmp_path, draw, needles):
+    m = _base()
+    m["true_depth_draw"] = {"seed": 0, **draw}
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(m, sort_keys=False))
+    _one_line(CliRunner().invoke(cli, ["validate", str(path)]), *needles)
+
+
+def test_a_drawn_truth_and_a_truth_grid_exclude_each_other(tmp_path):
+    m = _base()
+    m["true_bathymetry"] = str(CHART)
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(m, sort_keys=False))
+    _one_line(CliRunner().invoke(cli, ["validate", str(path)]), "true_depth_draw", "remove one")
+
+
+def test_paired_seed_on_a_key_that_is_not_a_whole_number_is_one_line_exit_2(tmp_path):
+    doc = {
+        "mission": _base(),
+        "runs": 4,
+        "seed": 1,
+        "parameters": {"d": {"path": "planner.min_depth_m", "distribution": "paired_seed"}},
+    }
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    _one_line(CliRunner().invoke(cli, ["validate", str(path)]), "parameters.d", "paired_seed")
+
+
+def test_the_bundled_risk_campaign_pairs_its_draws():
+    from mtvsim.sim.campaign import load_campaign
+
+    c = load_campaign(ROOT / "missions" / "campaigns" / "risk_mc.yaml")
+    specs = [c.spec(i) for i in range(12)]
+    for s in specs:
+        mate = specs[(s.index // 4) * 4]
+        assert s.values["draw"] == mate.values["draw"]  # one bottom under the four bounds
+        assert s.values["bound"] == [0.0, 0.9, 0.99, 0.999][s.index % 4]
+    assert len({s.values["draw"] for s in specs}) == 3
+    assert c.spec(5) == specs[5]  # from the file alone
+
+
+def _campaign(folder: Path, draws: int) -> Path:
+    base = _base()
+    base["time_limit_s"] = 10  # the truth is what is tested, not the crossing
     doc = {
         "campaign": "risk-small",
         "mission": base,
@@ -81,9 +146,10 @@ def test_a_campaign_draws_one_truth_per_draw_shared_by_the_bounds(tmp_path):
         cli,
         ["campaign", str(_campaign(tmp_path, draws)), "-o", str(out), "--jobs", "2", "--quiet"],
     )
-    assert r.exit_code == 0, r.output
+    assert r.exit_code == 3, r.output  # every run stops at its 10 s time limit
     rows = sorted(read_index(out), key=lambda row: int(row["run"]))
     assert len(rows) == 2 * draws
+    assert all(row["reason"].startswith("time limit: 10 s") for row in rows)
     chart = load_bathymetry(CHART)
     truths: dict[int, list[np.ndarray]] = {}
     for row in rows:

@@ -3,9 +3,10 @@
 - :func:`mtvsim.world.depth_draw.draw_depths` against its documented law: every cell
   ``N(d̂, σ²)``, correlation ``exp(−r² / (4ℓ²))`` between cells ``r`` apart, land kept.
 - A small campaign through ``mtvsim campaign`` (20 drawn bottoms × 2 bounds, each run cut to
-  10 s of flight, so each ends "failed" at its time limit): the truths differ between draws, are the same under both bounds for one
-  draw, are reproducible from the logged mission, the closed loop judged its water under the
-  keel on the drawn truth, and the onboard chart (and the logged map) is the charted file.
+  10 s of flight, so each ends "failed" at its time limit): the truths differ between draws,
+  are the same under both bounds for one draw, are reproducible from the logged mission, the
+  closed loop judged its water under the keel on the drawn truth, and the onboard chart (and
+  the logged map) is the charted file.
 """
 
 from __future__ import annotations

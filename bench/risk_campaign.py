@@ -164,6 +164,43 @@ def flown(runs: int, sigma: float, corr: float, seed: int, p: float) -> tuple[in
     return runs, counts[0], counts[1]
 
 
+def _aground(r: dict) -> bool:
+    return "grounding" in (r.get("reason") or "")
+
+
+def _mean(values: list[float]) -> float:
+    return float(np.mean(values)) if values else float("nan")
+
+
+def _bound_row(p: float, runs: dict[str, dict], base: dict[str, dict]) -> str:
+    """One row of :func:`campaign_table`: bound ``p``'s runs by draw, ``base`` bound 0's."""
+    n = len(runs)
+    k = sum(_aground(r) for r in runs.values())
+    other = sum(r["status"] != "complete" and not _aground(r) for r in runs.values())
+    lo, hi = clopper_pearson(k, n)
+    length = _mean([float(r["path_length_m"]) for r in runs.values() if r["status"] == "complete"])
+    pred = _mean(
+        [
+            float(r["predicted_success_probability"])
+            for r in runs.values()
+            if r.get("predicted_success_probability") not in (None, "")
+        ]
+    )
+    if p == 0.0:
+        name, within, paired = "0 (distance-only)", "-", "-"
+    else:
+        common = [d for d in runs if d in base]
+        only_base = sum(_aground(base[d]) and not _aground(runs[d]) for d in common)
+        only_this = sum(_aground(runs[d]) and not _aground(base[d]) for d in common)
+        both = sum(_aground(runs[d]) and _aground(base[d]) for d in common)
+        name, within = f"{p:g}", ("yes" if lo <= 1.0 - p else "NO")
+        paired = f"{only_base} / {only_this} / {both} of {len(common)}"
+    return (
+        f"| {name} | {n} | {k} | {k / max(n, 1):.4f} [{lo:.4f}, {hi:.4f}] | {1.0 - p:.3f} | "
+        f"{within} | {other} | {length:.0f} | {pred:.5f} | {paired} |"
+    )
+
+
 def campaign_table(folder, bound: str = "bound", draw: str = "draw") -> list[str]:
     """The Markdown table of a risk campaign's ``index.csv`` (module docstring): one row per
     value of the ``bound`` parameter; draws are paired through the ``draw`` parameter."""
@@ -175,43 +212,14 @@ def campaign_table(folder, bound: str = "bound", draw: str = "draw") -> list[str
     by: dict[float, dict[str, dict]] = {}
     for r in rows:
         by.setdefault(float(r[bound]), {})[r[draw]] = r
-
-    def aground(r: dict) -> bool:
-        return "grounding" in (r.get("reason") or "")
-
     base = by.get(0.0, {})
-    out = [
+    return [
         "| bound P | runs | groundings | rate [95 % CI] | 1 − P | within | other failures | "
         "mean path [m] | mean predicted P (flown) | paired with distance-only: "
         "only it grounds / only this grounds / both |",
         "|---|---|---|---|---|---|---|---|---|---|",
+        *(_bound_row(p, by[p], base) for p in sorted(by)),
     ]
-    for p in sorted(by):
-        runs = by[p]
-        n = len(runs)
-        k = sum(aground(r) for r in runs.values())
-        other = sum(r["status"] != "complete" and not aground(r) for r in runs.values())
-        lo, hi = clopper_pearson(k, n)
-        lengths = [float(r["path_length_m"]) for r in runs.values() if r["status"] == "complete"]
-        preds = [
-            float(r["predicted_success_probability"])
-            for r in runs.values()
-            if r.get("predicted_success_probability") not in (None, "")
-        ]
-        common = [d for d in runs if d in base]
-        only_base = sum(aground(base[d]) and not aground(runs[d]) for d in common)
-        only_this = sum(aground(runs[d]) and not aground(base[d]) for d in common)
-        both = sum(aground(runs[d]) and aground(base[d]) for d in common)
-        bound_text = "0 (distance-only)" if p == 0.0 else f"{p:g}"
-        within = "-" if p == 0.0 else ("yes" if lo <= 1.0 - p else "NO")
-        out.append(
-            f"| {bound_text} | {n} | {k} | {k / max(n, 1):.4f} [{lo:.4f}, {hi:.4f}] | "
-            f"{1.0 - p:.3f} | {within} | {other} | "
-            f"{np.mean(lengths) if lengths else float('nan'):.0f} | "
-            f"{np.mean(preds) if preds else float('nan'):.5f} | "
-            f"{'-' if p == 0.0 else f'{only_base} / {only_this} / {both} of {len(common)}'} |"
-        )
-    return out
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,14 +22,19 @@ from __future__ import annotations
 
 import argparse
 import tempfile
+import time
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from mtvsim.io.log import open_log
+from mtvsim.io.log_read import read_planner_rows
 from mtvsim.io.mission import parse_mission
+from mtvsim.planning.current_cost import path_time_s
 from mtvsim.sim.runner import run_mission
+from mtvsim.sim.setup import build_run
 from mtvsim.world.tide import quonset_point
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -93,50 +98,108 @@ def cases(tmp: Path) -> dict[str, dict]:
     return out
 
 
-def fly(data: dict, cost: str, tmp: Path):
+VARIANTS = {
+    "distance": {"cost": "distance"},
+    "time eps=0": {"cost": "time", "current_tolerance": 0.0},
+    "time": {"cost": "time"},
+    "time+arrival": {"cost": "time", "current_time": "arrival"},
+}
+"""The planner settings flown per case: the distance cost; the time cost with every current
+change passed on (``current_tolerance: 0``, the old behaviour), with the default change
+tolerance (1 %), and with each cell's current at its forecast arrival."""
+
+
+def fly(data: dict, variant: str, tmp: Path):
+    """Fly the case with a :data:`VARIANTS` planner: ``(summary, process CPU [s],
+    predicted-vs-flown rows)``."""
     m = dict(data)
-    m["planner"] = dict(m.get("planner") or {}, cost=cost)
+    m["planner"] = dict(m.get("planner") or {}, **VARIANTS[variant])
     mission = parse_mission(yaml.safe_dump(m, sort_keys=False), base_dir=ROOT / "missions")
-    return run_mission(mission, tmp / f"{m['mission']}-{cost}.h5")
+    log = tmp / f"{m['mission']}-{variant.replace(' ', '_')}.h5"
+    c0 = time.process_time()
+    s = run_mission(mission, log)
+    cpu = time.process_time() - c0
+    return s, cpu, predicted_vs_flown(mission, log, s)
+
+
+def predicted_vs_flown(mission, log: Path, s) -> list[tuple]:
+    """Per leg: ``(leg, frozen [s], time-dependent [s], flown [s], plan turns)``.
+
+    The leg's initial plan timed two ways (:func:`~mtvsim.planning.current_cost.path_time_s`):
+    in the field frozen at the time it was made (what ``cost: time`` minimises), and in the
+    field as it is when the vehicle reaches each cell; flown = the leg's arrival minus the
+    time of its initial plan.
+    """
+    run = build_run(mission, mission.seed)
+    field, cell = run.world.current_field, run.world.cell_m
+    legs = run.settings.legs
+
+    def at(t, ix, iy):
+        if field is None:  # uniform: the world's NED current
+            return float(run.world.current_ned[1]), float(run.world.current_ned[0])
+        ue, vn = field(t, (ix + 0.5) * cell, (iy + 0.5) * cell)
+        return float(ue), float(vn)
+
+    out = []
+    with open_log(log) as lg:
+        rows = [r for r in read_planner_rows(lg) if r["kind"] == "initial"]
+        for r, leg, res in zip(rows, legs, s.legs, strict=False):
+            st = lg.plan_arrays(r["plan"])[0]
+            t0, v = r["t_s"], leg.speed_mps
+            frozen = path_time_s(st, cell, v, lambda _t, ix, iy, t0=t0: at(t0, ix, iy), t0)
+            live = path_time_s(st, cell, v, at, t0)
+            flown = (res.time_s - t0) if res.reached else float("nan")
+            turns = int(np.count_nonzero(np.diff(st[:, 2]) != 0))
+            out.append((leg.name, frozen, live, flown, turns))
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", choices=["bay-flood", "bay-ebb", "jet"], default=None)
+    ap.add_argument("--only", nargs="+", default=None, help="cases (default: all)")
+    ap.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         all_cases = cases(tmp)
         rows = []
         for name, data in all_cases.items():
-            if args.only and name != args.only:
+            if args.only and name not in args.only:
                 continue
             start = (data.get("current") or {}).get("start_utc", "")
-            for cost in ("distance", "time"):
-                s = fly(data, cost, tmp)
+            for variant in args.variants:
+                s, cpu, pvf = fly(data, variant, tmp)
+                for leg, frozen, live, flown, turns in pvf:
+                    print(
+                        f"    {variant:12} {leg:15} plan: frozen {frozen:7.1f} s, "
+                        f"time-dependent {live:7.1f} s, flown {flown:7.1f} s, {turns} turns",
+                        flush=True,
+                    )
                 legs = " ".join(
                     f"{leg.name}={leg.time_s:.0f}" if leg.reached else f"{leg.name}=-"
                     for leg in s.legs
                 )
-                rows.append((name, start, cost, s, legs))
-                print(f"  flown {name} {cost}: {s.status} {legs}", flush=True)
+                rows.append((name, start, variant, s, cpu, legs))
+                print(f"  flown {name} {variant}: {s.status} {legs}", flush=True)
     print()
-    head = f"{'case':10} {'start_utc':21} {'cost':8} {'status':9} {'arrive [s]':>10} "
-    print(head + f"{'min keel [m]':>12} {'plan cpu [s]':>12}  legs [s]")
-    for name, start, cost, s, legs in rows:
+    head = f"{'case':14} {'start_utc':21} {'planner':12} {'status':9} {'arrive [s]':>10} "
+    print(head + f"{'min keel [m]':>12} {'plan cpu [s]':>12} {'run cpu [s]':>11}  legs [s]")
+    for name, start, variant, s, cpu, legs in rows:
         arrive = s.legs[-1].time_s if s.legs and s.legs[-1].reached else float("nan")
         print(
-            f"{name:10} {start:21} {cost:8} {s.status:9} {arrive:10.1f} "
-            f"{s.min_water_under_keel_m:12.2f} {s.planner_cpu_s:12.2f}  {legs}"
+            f"{name:14} {start:21} {variant:12} {s.status:9} {arrive:10.1f} "
+            f"{s.min_water_under_keel_m:12.2f} {s.planner_cpu_s:12.2f} {cpu:11.1f}  {legs}"
         )
     by = {(r[0], r[2]): r[3] for r in rows}
     print()
     for name in dict.fromkeys(r[0] for r in rows):
-        a, b = by.get((name, "distance")), by.get((name, "time"))
-        if a and b and a.legs[-1].reached and b.legs[-1].reached:
-            ta, tb = a.legs[-1].time_s, b.legs[-1].time_s
-            pct = 100 * (ta - tb) / ta
-            print(f"{name}: time cost arrives {ta - tb:+.1f} s sooner ({pct:+.1f} %)")
+        a = by.get((name, "distance"))
+        for variant in args.variants[1:]:
+            b = by.get((name, variant))
+            if a and b and a.legs[-1].reached and b.legs[-1].reached:
+                ta, tb = a.legs[-1].time_s, b.legs[-1].time_s
+                pct = 100 * (ta - tb) / ta
+                print(f"{name}: {variant} arrives {ta - tb:+.1f} s sooner ({pct:+.1f} %)")
 
 
 if __name__ == "__main__":

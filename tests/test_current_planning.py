@@ -64,3 +64,26 @@ def test_bad_cost_one_line_exit_2(tmp_path) -> None:
     assert r.exit_code == 2, r.output
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "planner.cost" in lines[0], r.output
+
+
+def test_detour_threshold_is_in_the_plan_costs_units():
+    """``Pilot._detour``: "twice the goal plan plus ten cells", the ten cells in the plan
+    costs' unit — metres with the distance cost, seconds at the leg's speed with the time
+    cost (it compared seconds with 10·cell metres)."""
+    from types import SimpleNamespace
+
+    from mtvsim.sim.pilot import Pilot
+
+    def pilot(time_cost):
+        onboard = SimpleNamespace(
+            strategy=SimpleNamespace(mode="alternate"),
+            chart=SimpleNamespace(cell_m=50.0),
+            time_cost=time_cost,
+        )
+        return SimpleNamespace(
+            plan=SimpleNamespace(cost=300.0), onboard=onboard, leg=SimpleNamespace(speed_mps=2.5)
+        )
+
+    assert Pilot._detour(pilot(object()), 40.0)  # 300 s > 2·40 s + 500 m / 2.5 m/s = 280 s
+    assert not Pilot._detour(pilot(None), 40.0)  # 300 m < 2·40 m + 500 m
+    assert not Pilot._detour(pilot(object()), 120.0)  # 300 s < 240 s + 200 s

@@ -7,6 +7,8 @@ the planners as edge-cost changes) while the start moves along the path. After e
 each planner's cost [s] must equal ``csgraph.dijkstra`` on the same weighted state graph
 (:mod:`mtvsim.planning.oracle`, built from the lattice's move factor) divided by ``V + C``,
 and each path must be legal and sum to it (the checks of ``test_planning_property``).
+With a change tolerance ``ε`` (``planner.current_tolerance``) the oracle is built from the
+factors the planners actually hold, and those stay within ``ε`` of the exact ones.
 With no current the time cost is the distance cost divided by the speed, exactly.
 """
 
@@ -29,7 +31,7 @@ from test_planning_property import (
 )
 
 from mtvsim.planning import ALGORITHMS, HeadingLattice, make_planner
-from mtvsim.planning.lattice import DX, DY, STEP, ground_speed
+from mtvsim.planning.lattice import DX, DY, STEP, ground_speed, time_move_factor
 
 
 def random_current(rng: np.random.Generator, kind: str, shape, vmax: float):
@@ -64,16 +66,29 @@ def scenarios(draw, radius: bool):
         st.lists(st.tuples(kinds, st.integers(0, 10**6), st.integers(1, 3)), min_size=1, max_size=6)
     )
     seed = draw(st.integers(0, 10**6))
-    return noise >= density, cf, cell, r_m, speed, kind, strength, start, goal, events, seed
+    tol = draw(st.sampled_from([0.0, 0.01, 0.2]))
+    return noise >= density, cf, cell, r_m, speed, kind, strength, start, goal, events, seed, tol
+
+
+def check_within_tolerance(lat: HeadingLattice, cf, current, tol: float) -> None:
+    """The held move factors are within ``tol`` of the exact ones of ``current``."""
+    cfa = np.ones(lat.raw_mask.shape) if cf is None else cf
+    exact = time_move_factor(cfa, *current, lat.speed_mps, lat.current_bound_mps)
+    held = lat.move_factor
+    assert np.array_equal(np.isfinite(held), np.isfinite(exact))
+    fin = np.isfinite(exact)
+    assert (np.abs(held[fin] - exact[fin]) <= tol * exact[fin]).all()
 
 
 def check_time_scenario(scenario) -> None:
-    mask, cf, cell, r_m, speed, kind, strength, start, goal, events, seed = scenario
+    mask, cf, cell, r_m, speed, kind, strength, start, goal, events, seed, tol = scenario
     rng = np.random.default_rng(seed)
     vmax = strength * speed
     lat = HeadingLattice(mask, cell, cf, turn_radius_m=r_m)
-    lat.use_time_cost(speed, vmax)
-    lat.set_current(*random_current(rng, kind, mask.shape, vmax))
+    lat.use_time_cost(speed, vmax, tolerance=tol)
+    cur = random_current(rng, kind, mask.shape, vmax)
+    lat.set_current(*cur)
+    check_within_tolerance(lat, cf, cur, tol)
     truth = lat.copy()
     planners = [make_planner(a, lat, goal) for a in ALGORITHMS]
     vref = truth.cost_speed
@@ -91,10 +106,18 @@ def check_time_scenario(scenario) -> None:
         if len(path) > 1:
             start = tuple(int(v) for v in path[min(steps, len(path) - 1)])
         if ev == "current":
-            cur = random_current(np.random.default_rng(eseed), kind, mask.shape, vmax)
+            # a new random field, or (with a tolerance) the old one changed a little
+            new = random_current(np.random.default_rng(eseed), kind, mask.shape, vmax)
+            if tol and eseed % 2:
+                new = tuple(
+                    np.clip(a + 0.02 * b, -vmax / 1.5, vmax / 1.5)
+                    for a, b in zip(cur, new, strict=True)
+                )
+            cur = new
             truth.set_current(*cur)
             for p in planners:
                 p.set_current(*cur)
+            check_within_tolerance(truth, cf, cur, tol)
         else:
             blocked, freed = event_cells(ev, eseed, truth.raw_mask, start, goal)
             truth.set_cells(blocked, freed)

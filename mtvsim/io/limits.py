@@ -185,6 +185,7 @@ LIMITS: dict[str, Range] = {
     "PlannerSection.shore_penalty": _nonneg(1000.0, ""),
     "PlannerSection.alternate_behind_m": _nonneg(10_000.0, "m"),
     "PlannerSection.min_turn_radius_m": _pos(100_000.0, "m"),  # beyond it no lattice turns
+    "PlannerSection.current_tolerance": Range(0.0, 0.5, unit=""),  # a cost within ±50 %
     "RiskSection.min_success_probability": Range(0.0, 1.0, hi_open=True),  # 1 = no risk at all
     "RiskSection.depth_sigma_m": _nonneg(1000.0, "m"),
     "RiskSection.sigma_growth_m_per_km": _nonneg(1000.0, "m/km"),

@@ -794,6 +794,16 @@ class PlannerSection(_Model):
     penalty) or ``time`` [s]: each lattice move at the ground speed the vehicle makes along it
     in the current at its cells (frozen at planning time, refreshed by the periodic re-plan;
     a move with no headway against the current is not legal; :mod:`mtvsim.planning.lattice`)."""
+    current_tolerance: float = 0.01
+    """``cost: time``: a cell's move costs follow a changed current only when one of them
+    changed by more than this fraction [-], default 0.01 (so a tide, which changes every cell
+    a little at every re-plan, does not re-plan the whole map each time; every cost the
+    planner holds stays within this fraction of the exact one). 0 = every change."""
+    current_time: Literal["planning", "arrival"] = "planning"
+    """``cost: time``: when each cell's current is taken: ``planning`` (default, the field at
+    the time of the plan and of each periodic re-plan) or ``arrival`` (the field at the
+    earliest time the vehicle can reach the cell, from a time-dependent search from its cell;
+    :mod:`mtvsim.planning.current_cost`)."""
     risk: RiskSection = Field(default_factory=RiskSection)
     """Off by default; see :class:`RiskSection`."""
 

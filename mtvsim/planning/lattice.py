@@ -25,12 +25,19 @@ Moves
     * ``time`` (:meth:`HeadingLattice.use_time_cost`): with water speed ``V`` [m/s], a bound
       ``C`` on the current's speed [m/s] and the current ``c`` at the cell centre (frozen
       when it was set, :meth:`HeadingLattice.set_current`),
-      ``F[c, k′] = cost_factor[c] · (V + C) / g(c, k′)``, where ``g`` is the ground speed
-      along the unit move direction ``u = d(k′)/|d(k′)|`` of a vehicle that crabs into the
-      current: ``g = c·u + sqrt(V² − (c × u)²)``; ``F = inf`` (the move is illegal in either
-      cell) where the root is imaginary (the cross current exceeds ``V``) or ``g <= 0`` (no
-      headway). ``F`` is floored at ``cost_factor``, a floor that is never active while
-      ``|c| <= C``. The kernels' costs are then *reference metres*, the time [s] the move
+      ``F[c, k′] = (V + C) / g(c, k′) + (cost_factor[c] − 1) · (V + C) / V``, where ``g`` is
+      the ground speed along the unit move direction ``u = d(k′)/|d(k′)|`` of a vehicle that
+      crabs into the current: ``g = c·u + sqrt(V² − (c × u)²)``; ``F = inf`` (the move is
+      illegal in either cell) where the root is imaginary (the cross current exceeds ``V``)
+      or ``g <= 0`` (no headway). The move's time plus the shore penalty priced as the
+      distance cost prices it, a length at the water speed: so the time cost trades shore
+      clearance against time exactly as the distance cost trades it against length, whatever
+      the current. (Scaling the penalty by the time instead — ``cost_factor · (V + C) / g`` —
+      makes a cell near the shore dearer the slower the vehicle goes there, so against a
+      current the plan keeps out of the slack water by the shore that a time-optimal path
+      wants: measured on the bay at peak ebb and flood, plans 2–3.6 % slower than the
+      distance plan's.) ``F`` is floored at ``cost_factor``, a floor that is never active
+      while ``|c| <= C``. The kernels' costs are then *reference metres*, the time [s] the move
       takes times ``V + C``; the planners report ``cost / (V + C)`` seconds
       (:attr:`HeadingLattice.cost_speed`). With no current (``C = 0``) ``F = cost_factor``
       exactly, so the time cost is the distance cost divided by ``V``.
@@ -451,7 +458,8 @@ def _distance_move_factor(cost_factor: np.ndarray) -> np.ndarray:
 
 
 def time_move_factor(cost_factor, u_east, v_north, speed_mps, bound_mps) -> np.ndarray:
-    """The time cost's move factor ``F = cost_factor · (V + C) / g`` (module docstring).
+    """The time cost's move factor ``F = (V + C) / g + (cost_factor − 1) · (V + C) / V``
+    (module docstring; exactly ``(V + C) / g`` where ``cost_factor`` is 1).
 
     Parameters
     ----------
@@ -469,9 +477,23 @@ def time_move_factor(cost_factor, u_east, v_north, speed_mps, bound_mps) -> np.n
     g = ground_speed(u_east, v_north, speed_mps)
     cf = np.asarray(cost_factor, dtype=np.float64)[..., None]
     vref = float(speed_mps) + float(bound_mps)
+    r_v = vref / float(speed_mps)
     with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.where(g > 0.0, cf * (vref / g), np.inf)
+        r_g = np.where(g > 0.0, vref / g, np.inf)
+        # cf·r_v + (r_g − r_v): with no current (r_g = r_v = 1) exactly cf
+        f = np.where(cf == 1.0, r_g, cf * r_v + (r_g - r_v))
     return np.ascontiguousarray(np.maximum(f, cf))
+
+
+def _factor_changed(held: np.ndarray, new: np.ndarray, tolerance: float) -> np.ndarray:
+    """``[ny, nx]`` bool: cells one of whose move factors changed legality (finite ↔ inf)
+    or, when finite, by more than ``tolerance`` of the new value (any change when 0)."""
+    if tolerance == 0.0:
+        return (new != held).any(axis=2)
+    fin_new, fin_held = np.isfinite(new), np.isfinite(held)
+    with np.errstate(invalid="ignore"):
+        far = np.abs(held - new) > tolerance * new
+    return ((fin_new != fin_held) | (fin_new & far)).any(axis=2)
 
 
 def ground_turn_radii(
@@ -592,6 +614,7 @@ class HeadingLattice:
         self._mf = _distance_move_factor(cf)
         self._speed = 0.0  # time cost: water speed V [m/s] (0 = distance cost)
         self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
+        self._tolerance = 0.0  # time cost: change tolerance of set_current [-]
         self._cell = cell
         self._radius = float(turn_radius_m)
         self._run = hold_moves(self._radius, cell)
@@ -643,6 +666,7 @@ class HeadingLattice:
         new._mf = self._mf if self._speed == 0.0 else self._mf.copy()
         new._speed = self._speed
         new._bound = self._bound
+        new._tolerance = self._tolerance
         if self._speed != 0.0:
             new._current = self._current
         new._cell = self._cell
@@ -709,7 +733,14 @@ class HeadingLattice:
         """Bound ``C`` on the current's speed [m/s] of the time cost (0 with distance)."""
         return self._bound
 
-    def use_time_cost(self, speed_mps: float, current_bound_mps: float, uniform_en=None) -> None:
+    def use_time_cost(
+        self,
+        speed_mps: float,
+        current_bound_mps: float,
+        uniform_en=None,
+        tolerance: float = 0.0,
+        ground_radii=None,
+    ) -> None:
         """Switch to the time cost (module docstring), with no current until
         :meth:`set_current`. Call before a planner copies the lattice.
 
@@ -728,15 +759,30 @@ class HeadingLattice:
         uniform_en : (float, float) or None
             The current ``(u_east, v_north)`` [m/s] when it is uniform and steady (the runs
             then follow it per direction; otherwise they are made for ``C`` every way).
+        tolerance : float
+            Change tolerance ``ε`` in ``[0, 1)`` [-] of :meth:`set_current` (a cell's factors
+            are only updated when one changed by more than ``ε`` of its new value).
+        ground_radii : array_like[8] or None
+            The largest turn radius over the ground [m] per direction in the field the paths
+            will be flown in (:meth:`~mtvsim.planning.current_cost.CellCurrents.
+            ground_turn_radii`), used in place of :func:`ground_turn_radii`'s bound when
+            ``uniform_en`` is None.
         """
         v, c = float(speed_mps), float(current_bound_mps)
+        eps = float(tolerance)
+        if not (math.isfinite(eps) and 0.0 <= eps < 1.0):
+            raise InputError(f"planner.current_tolerance: {tolerance!r} must be in [0, 1)")
+        self._tolerance = eps
         if not (math.isfinite(v) and v > 0.0):
             raise InputError(f"planner.cost: time needs a water speed > 0 m/s, not {speed_mps!r}")
         if not (math.isfinite(c) and c >= 0.0):
             raise InputError(f"planner.cost: current bound {current_bound_mps!r} must be >= 0 m/s")
         self._speed, self._bound = v, c
         if self._radius > 0.0:
-            rg = ground_turn_radii(self._radius, v, uniform_en, c)
+            if ground_radii is not None and uniform_en is None:
+                rg = np.maximum(np.asarray(ground_radii, dtype=np.float64), self._radius)
+            else:
+                rg = ground_turn_radii(self._radius, v, uniform_en, c)
             self._radii = np.maximum(np.maximum(rg, np.roll(rg, 1)), np.roll(rg, -1))
             need = _FILLET * self._radii / (self._cell * STEP)
             run = np.maximum(1, np.ceil(need - 1e-9)).astype(np.int64)
@@ -751,6 +797,14 @@ class HeadingLattice:
         ``[ny, nx]``) into the time cost's move factor; returns the cells whose factor changed
         (to pass to the planners as edge-cost changes, :meth:`LatticePlanner.set_current`).
         Speeds above the bound ``C`` count as ``C`` in the factor's floor (module docstring).
+
+        With a change tolerance ``ε`` (:meth:`use_time_cost`) a cell keeps the factors (and
+        the current) it holds unless one of its 8 factors changed by more than ``ε`` of the
+        new value or changed legality (finite ↔ inf); the cells that changed are updated
+        to the exact new factors. So afterwards every held factor ``F_h`` and the exact one
+        ``F`` of the current just given satisfy ``|F_h − F| <= ε·F``: every path's held cost
+        is within ``±ε`` of its exact cost, and the planned path's exact cost is at most
+        ``(1 + ε) / (1 − ε)`` times the exact optimum. ``ε = 0``: every change passes.
         """
         if self._speed == 0.0:
             raise InputError("planner.cost: set_current needs the time cost (use_time_cost)")
@@ -763,11 +817,18 @@ class HeadingLattice:
         if not (np.isfinite(ue).all() and np.isfinite(vn).all()):
             raise InputError("current: the current at the cell centres must be finite")
         new = time_move_factor(self._cf, ue, vn, self._speed, self._bound)
-        self._current = (ue.copy(), vn.copy())
-        changed = (new != self._mf).any(axis=2)
-        self._mf[...] = new
+        changed = _factor_changed(self._mf, new, self._tolerance)
+        held_u, held_v = (a.copy() for a in self._current)
+        held_u[changed], held_v[changed] = ue[changed], vn[changed]
+        self._current = (held_u, held_v)
+        self._mf[changed] = new[changed]
         iy, ix = np.nonzero(changed)
         return list(zip(ix.tolist(), iy.tolist(), strict=True))
+
+    @property
+    def current_tolerance(self) -> float:
+        """The time cost's change tolerance ``ε`` [-] (:meth:`set_current`; 0 = exact)."""
+        return self._tolerance
 
     def current_at(self, ix: int, iy: int) -> tuple[float, float]:
         """The frozen current ``(u_east, v_north)`` [m/s] at a cell (time cost only)."""

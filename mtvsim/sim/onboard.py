@@ -40,11 +40,32 @@ class TimeCost:
     uniform_en : (float, float) or None
         ``(u_east, v_north)`` [m/s] of a uniform, steady current (the lattice's turn runs then
         follow it per direction); None for a field.
+    tolerance : float
+        ``planner.current_tolerance`` [-]: the change tolerance of the planners' costs
+        (:meth:`~mtvsim.planning.lattice.HeadingLattice.set_current`).
+    current_time : str
+        ``planner.current_time``: ``planning`` (the field at the time of the plan) or
+        ``arrival`` (at each cell, the field at the earliest time the vehicle can get there,
+        :mod:`mtvsim.planning.current_cost`).
+    horizon_s : float
+        How far ahead the ``arrival`` forecast may look [s] (the mission's time limit).
     """
 
     cells: CellCurrents
     bound_mps: float
     uniform_en: tuple[float, float] | None
+    tolerance: float = 0.0
+    current_time: str = "planning"
+    horizon_s: float = 0.0
+
+    def currents(self, t_s: float, mask, cell_m: float, speed_mps: float, here, goal):
+        """``(u_east, v_north)`` ``[ny, nx]`` [m/s] the planners freeze at ``t_s``: the field
+        then, or with ``arrival`` and the vehicle's cell ``here`` known, at each cell's
+        forecast arrival (the search stops a quarter past the ``goal`` cell's)."""
+        if self.current_time != "arrival" or here is None or self.uniform_en is not None:
+            return self.cells.at(t_s)
+        horizon = max(self.horizon_s - t_s, 0.0)
+        return self.cells.at_arrival(t_s, mask, cell_m, speed_mps, here, goal, horizon)
 
 
 @dataclass
@@ -102,11 +123,12 @@ class Onboard:
     time_cost: TimeCost | None = None
     current_field: Any = None
 
-    def lattice(self, leg: Leg | None = None, t_s: float = 0.0, speed_mps: float = 0.0):
+    def lattice(self, leg: Leg | None = None, t_s: float = 0.0, speed_mps: float = 0.0, here=None):
         """A lattice over the current belief (for a new leg's or an alternate planner), built
         for the leg's turn radius (``Leg.turn_radius_m``; none given = the paper's lattice);
         with ``planner.cost: time`` for the leg's speed (none given: ``speed_mps``) and the
-        current at ``t_s`` [s]."""
+        current at ``t_s`` [s] (with ``planner.current_time: arrival`` and the vehicle's cell
+        ``here = (ix, iy)``: at each cell's forecast arrival, :meth:`TimeCost.currents`)."""
         radius = 0.0 if leg is None else leg.turn_radius_m
         lat = HeadingLattice(
             self.belief.traversable, self.chart.cell_m, self.cost_factor, turn_radius_m=radius
@@ -114,15 +136,25 @@ class Onboard:
         tc = self.time_cost
         if tc is not None:
             speed = speed_mps if leg is None else leg.speed_mps
-            lat.use_time_cost(speed, tc.bound_mps, tc.uniform_en)
-            lat.set_current(*tc.cells.at(t_s))
+            radii = None
+            if tc.uniform_en is None and radius > 0.0:
+                radii = tc.cells.ground_turn_radii(radius, speed, tc.horizon_s)
+            lat.use_time_cost(speed, tc.bound_mps, tc.uniform_en, tc.tolerance, radii)
+            goal = None if leg is None else leg.goal_cell
+            lat.set_current(*tc.currents(t_s, lat.raw_mask, lat.cell_m, speed, here, goal))
         return lat
 
-    def refresh_current(self, t_s: float, planners) -> None:
+    def refresh_current(self, t_s: float, planners, here=None) -> None:
         """``planner.cost: time``: freeze the current of ``t_s`` [s] into each planner's
-        costs (passed on as edge-cost changes, like blocked cells)."""
-        if self.time_cost is None:
+        costs (passed on as edge-cost changes, like blocked cells); with
+        ``planner.current_time: arrival`` and the vehicle's cell ``here``, each planner gets
+        the current at the forecast arrival at each cell (for its goal and speed)."""
+        tc = self.time_cost
+        if tc is None:
             return
-        ue, vn = self.time_cost.cells.at(t_s)
         for p in planners:
+            lat = p.lattice
+            ue, vn = tc.currents(
+                t_s, lat.raw_mask, lat.cell_m, lat.speed_mps, here, tuple(p.goal[:2])
+            )
             p.set_current(ue, vn)

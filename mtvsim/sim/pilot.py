@@ -144,7 +144,6 @@ class Pilot:
         self.est = estimate
         self.t = 0.0
         self.leg: Leg = legs[0]
-        self.first_speed_mps = legs[0].speed_mps  # a TMA leg's lattice speed (time cost)
         self.command = np.array([0.0, legs[0].speed_mps, depth_m])
         """``(yaw rate [rad/s], speed [m/s], depth [m])`` for the autopilot."""
         self.plan = None
@@ -172,8 +171,9 @@ class Pilot:
         self.t = t
         self.leg = leg
         ob = self.onboard
+        here = self.lattice_state()[:2]  # planner.current_time: arrival forecasts from it
         self.leg_planner = make_risk_planner(
-            ob.algorithm, ob.lattice(leg, t), leg.goal_state, ob.risk
+            ob.algorithm, ob.lattice(leg, t, here=here), leg.goal_state, ob.risk
         )
         self.active_planner = self.leg_planner
         ob.strategy.reset()
@@ -212,7 +212,7 @@ class Pilot:
         """The planner's periodic re-plan from the vehicle's state."""
         self.t = t
         planners = {id(p): p for p in (self.leg_planner, self.active_planner)}
-        self.onboard.refresh_current(t, planners.values())
+        self.onboard.refresh_current(t, planners.values(), self.lattice_state()[:2])
         self._replan("periodic")
 
     # -- poses --------------------------------------------------------------------------------
@@ -409,23 +409,28 @@ class Pilot:
             # there never ends the leg. Give the alternate up for a plan to the goal.
             fallback = ob.strategy.on_plan_failed(self.t)
             if fallback is not None:
+                unit = "s" if ob.time_cost is not None else "m"  # planner.cost: time | distance
                 self.journal.event(
                     self.t,
                     f"strategy:{fallback.kind}",
-                    f"the alternate plan ({self.plan.cost:.0f} m) is a detour against the "
-                    f"{before:.0f} m plan to the goal; final plan to the goal instead",
+                    f"the alternate plan ({self.plan.cost:.0f} {unit}) is a detour against the "
+                    f"{before:.0f} {unit} plan to the goal; final plan to the goal instead",
                 )
                 self.active_planner = self.leg_planner
                 self._replan(fallback.kind)
 
     def _detour(self, goal_cost_m: float | None) -> bool:
         """Whether the plan just made to an alternate point is longer than twice the plan to
-        the goal it replaces, plus ten cells [m]."""
+        the goal it replaces, plus ten cells (plan costs are metres, or seconds with
+        ``planner.cost: time``: ten cells at the leg's speed)."""
         if goal_cost_m is None or self.plan is None or self.plan.cost is None:
             return False
         if self.onboard.strategy.mode != "alternate":
             return False
-        return self.plan.cost > 2.0 * goal_cost_m + 10.0 * self.onboard.chart.cell_m
+        ten_cells = 10.0 * self.onboard.chart.cell_m
+        if self.onboard.time_cost is not None:
+            ten_cells /= self.leg.speed_mps
+        return self.plan.cost > 2.0 * goal_cost_m + ten_cells
 
     def on_final_approach(self) -> bool:
         """Whether the vehicle is flying the last stretch of a plan to the leg's goal: the
@@ -473,7 +478,7 @@ class Pilot:
     def _fly_tma_leg(self, leg) -> None:
         ob = self.onboard
         self.active_planner = make_planner(
-            ob.algorithm, ob.lattice(None, self.t, self.first_speed_mps), leg.goal_state
+            ob.algorithm, ob.lattice(None, self.t, self.leg.speed_mps), leg.goal_state
         )
         detail = (
             f"contact {leg.contact}: {leg.side} to {np.degrees(leg.course_rad):.0f} deg for "

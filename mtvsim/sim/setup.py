@@ -352,6 +352,9 @@ def _build_run(mission, seed: int) -> Run:
             cells,
             cells.speed_bound(mission.time_limit_s),
             None if field is not None else (float(current[1]), float(current[0])),
+            p.current_tolerance,
+            p.current_time,
+            mission.time_limit_s,
         )
     if mission.mpc.current_model == "field":
         onboard.current_field = field

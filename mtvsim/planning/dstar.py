@@ -34,7 +34,7 @@ CLOSED = 2
 
 
 # ---------------------------------------------------------------------------- kernels
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dstar_insert(h, kk, t, hk1, hk2, hid, hn, x, h_new):
     """Stentz's INSERT(X, h_new)."""
     tx = t[x]
@@ -123,7 +123,10 @@ def dstar_reopens(h, t, b, x, y, cost, k_old):
     return b[y] != x and h[x] > h[y] + cost and t[y] == 2 and h[y] > k_old
 
 
-@njit(cache=True)
+# Inlined into dstar_run at numba's IR level: as a call, each state expanded returned the
+# heap arrays (reference counts, a 5-tuple), 1.17x the time of the one-function kernel it
+# was split from (LLVM had inlined that one; its inlined helpers now make it too large).
+@njit(cache=True, inline="always")
 def dstar_process_state(mask, cf, run, nx, ny, cell, h, kk, t, b, hk1, hk2, hid, hn):
     """Stentz's PROCESS-STATE. Returns ``(hk1, hk2, hid, hn, processed)``."""
     hn = dstar_drop_stale(kk, t, hk1, hk2, hid, hn)

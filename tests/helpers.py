@@ -53,26 +53,25 @@ legs:
 """
 """The body (no ``mission`` name) of the short end-to-end runs: 800 m north, then north-east."""
 
-_CAMPAIGN_BASES = {
+_SHORT_CROSSING = {
     # A contact crosses 200 m ahead of a 350 m run down the East Passage (about 140 s).
-    "short-crossing": {
-        "mission": "short-crossing",
-        "bathymetry": "narragansett",
-        "vehicle": {"model": "mtv", "speed_knots": 5},
-        "start": {"east_m": 2750, "north_m": 3000, "heading_deg": 180},
-        "legs": [{"name": "S", "east_m": 2750, "north_m": 2650, "heading_deg": 180}],
-        "contacts": [
-            {"name": "x", "east_m": 2550, "north_m": 2800, "course_deg": 90, "speed_knots": 1}
-        ],
-        "time_limit_s": 400,
-    },
+    "mission": "short-crossing",
+    "bathymetry": "narragansett",
+    "vehicle": {"model": "mtv", "speed_knots": 5},
+    "start": {"east_m": 2750, "north_m": 3000, "heading_deg": 180},
+    "legs": [{"name": "S", "east_m": 2750, "north_m": 2650, "heading_deg": 180}],
+    "contacts": [
+        {"name": "x", "east_m": 2550, "north_m": 2800, "course_deg": 90, "speed_knots": 1}
+    ],
+    "time_limit_s": 400,
+}
+_CAMPAIGN_BASES = {
+    "short-crossing": _SHORT_CROSSING,
     # The same start, one 300 m leg and a contact of default speed: for schema and engine
     # tests that parse the mission but do not fly it.
     "one-leg": {
+        **_SHORT_CROSSING,
         "mission": "one-leg",
-        "bathymetry": "narragansett",
-        "vehicle": {"model": "mtv", "speed_knots": 5},
-        "start": {"east_m": 2750, "north_m": 3000, "heading_deg": 180},
         "legs": [{"name": "A", "east_m": 2750, "north_m": 2700, "heading_deg": 180}],
         "contacts": [{"name": "c1", "east_m": 2400, "north_m": 2850, "course_deg": 90}],
         "time_limit_s": 300,

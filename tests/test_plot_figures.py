@@ -34,6 +34,7 @@ from mtvsim.plot.mission_figures import (
     timeseries_figure,
 )
 from mtvsim.plot.planner_figure import MAX_TABLE_ROWS, PLANNER_FIGSIZE
+from mtvsim.plot.run_map import LABEL_GIDS, label_drawn
 from mtvsim.plot.run_timeseries import TIMESERIES_FIGSIZE
 from mtvsim.plot.tables import group_plan_rows, num, planner_rows
 from mtvsim.sim.runner import run_mission
@@ -107,6 +108,21 @@ def test_map_figure_of_each_mission(stem, fly, tmp_path):
     drawn_plan_kinds = {g.split(":", 1)[1] for g in gids if g.startswith("plan:")}
     assert drawn_plan_kinds  # at least the initial plan
     assert main.get_title().startswith(load_mission(MISSIONS[0]).name) or main.get_title()
+    # Every leg and contact name drawn lies whole inside its axes (none cut at an edge).
+    renderer = fig.canvas.get_renderer()
+    fig.draw_without_rendering()
+    for ax in fig.axes:
+        box = ax.get_window_extent(renderer)
+        for txt in ax.texts:
+            if txt.get_gid() in LABEL_GIDS and label_drawn(ax, txt):
+                ext = txt.get_window_extent(renderer)
+                inside = box.x0 - 0.5 <= ext.x0 and ext.x1 <= box.x1 + 0.5
+                assert inside and box.y0 - 0.5 <= ext.y0 and ext.y1 <= box.y1 + 0.5, (
+                    stem,
+                    txt.get_text(),
+                    ext,
+                    box,
+                )
     assert _png_size(fig, tmp_path, "map") == _px(MAP_FIGSIZE)
 
 
@@ -220,7 +236,7 @@ def test_group_plan_rows_keeps_every_plan_once_in_order(rows):
 
 
 # ------------------------------------------------------------------ target motion analysis
-TMA_GIDS = {"tma-bearing", "tma-estimate", "tma-ellipse", "tma-truth", "tma-leg"}
+TMA_GIDS = {"tma-bearing", "tma-estimate", "tma-ellipse", "tma-truth", "tma-leg", "tma-keep-out"}
 
 
 @pytest.mark.slow
@@ -229,6 +245,7 @@ def test_tma_layers_on_the_map_and_the_range_error_figure(fly, tmp_path):
     from mtvsim.plot.tma_figures import (
         MAX_BEARING_LINES,
         MAX_ELLIPSES,
+        keep_out_stretches,
         position_covariances,
         tma_figure,
     )
@@ -239,6 +256,7 @@ def test_tma_layers_on_the_map_and_the_range_error_figure(fly, tmp_path):
         fig = map_figure(log, insets=False)
         tfig = tma_figure(log)
         veh = log.table("vehicle")
+        stretches = keep_out_stretches(log)
     gids = _gids(fig)
     assert TMA_GIDS <= set(gids)
     ax = fig.axes[0]
@@ -274,6 +292,19 @@ def test_tma_layers_on_the_map_and_the_range_error_figure(fly, tmp_path):
     ]
     assert {"TMA leg", "TMA estimate", "estimate's 2σ ellipse"} <= set(labels)
     assert any(lab.startswith("passive bearings (") for lab in labels)
+    # Keep-out discs: a dashed edge at the start and end of each stretch in the picture, each
+    # a logged disc (centre and radius), the stretches' times in the legend.
+    assert stretches
+    edges = [p for p in ax.patches if p.get_gid() == "tma-keep-out" and not p.get_fill()]
+    want = sorted(
+        tuple(float(st[k][i]) for k in ("east", "north", "radius"))
+        for st in stretches
+        for i in sorted({0, len(st["t"]) - 1})
+    )
+    got = sorted((float(p.center[0]), float(p.center[1]), float(p.radius)) for p in edges)
+    np.testing.assert_allclose(got, want)
+    spans = ", ".join(f"{st['t'][0]:.0f}–{st['t'][-1]:.0f}" for st in stretches)
+    assert f"TMA keep-out ({spans} s)" in labels
     # tma.png: the range error against the truth, its band, the leg shaded in both panels.
     tg = _gids(tfig)
     (err,) = [a for a in tfig.findobj() if a.get_gid() == "tma-range-error"]

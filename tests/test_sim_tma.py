@@ -441,6 +441,7 @@ def test_tma_crossing_ranges_the_contact_and_plans_past_its_estimate_before_the_
         bearings = log.table("passive/bearings")
         legs = log.table("tma/legs")
         est = log.table("tma/estimates")
+        keep_out = log.table("tma/keep_out")
         events = log.events()
         t_active = _first_active_detection_s(log, 40.0)
     kinds = [e["kind"] for e in events]
@@ -472,6 +473,18 @@ def test_tma_crossing_ranges_the_contact_and_plans_past_its_estimate_before_the_
     during = (est["t"] >= t_keep) & (est["t"] < t_active)
     assert np.all(rel[during] < 0.25), rel[during].max()
     assert np.all(est["range_sigma"][during] <= 0.3 * est["range"][during])
+    # the log's keep-out discs: from the first keep-out event, each the estimate logged at the
+    # same listen, its radius the assumed size plus keep_out_sigma position sigmas
+    tma = load_mission(ROOT / "missions" / "tma_crossing.yaml").tma
+    assert keep_out["t"][0] == t_keep and np.all(np.diff(keep_out["t"]) > 0)
+    for i, t in enumerate(keep_out["t"]):
+        (j,) = np.flatnonzero(est["t"] == t)
+        pos = np.array([[est["cov_00"][j], est["cov_01"][j]], [est["cov_01"][j], est["cov_11"][j]]])
+        sigma = np.sqrt(np.linalg.eigvalsh(pos)[-1])
+        assert keep_out["radius"][i] == pytest.approx(
+            tma.keep_out_radius_m + tma.keep_out_sigma * sigma, rel=1e-12
+        )
+        assert (keep_out["east"][i], keep_out["north"][i]) == (est["east"][j], est["north"][j])
 
 
 @pytest.mark.slow

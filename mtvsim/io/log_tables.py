@@ -285,10 +285,19 @@ TMA_TABLES: dict[str, dict[str, Column]] = {
         "added_distance": Column("m"),
         "clearance": Column("m"),
     },
+    "tma/keep_out": {
+        "t": Column("s"),
+        "contact": Column("", dtype=str),
+        "east": Column("m", _MAP),
+        "north": Column("m", _MAP),
+        "radius": Column("m"),
+    },
 }
 """The passive sonar's and target motion analysis's tables (runs with a passive sonar only):
 every bearing heard, each contact's estimate (state east, north, v_east, v_north and the upper
-triangle of its covariance ``cov_ij``) after each listen, and each TMA leg ordered."""
+triangle of its covariance ``cov_ij``) after each listen, each TMA leg ordered, and (with
+``tma.keep_out``) each estimate's keep-out disc after each listen that kept it in the picture
+for avoidance (centre and radius: size plus ``keep_out_sigma`` position sigmas)."""
 
 LOG_TABLES: dict[str, dict[str, Column]] = {**MISSION_TABLES, **TMA_TABLES}
 """Every table a mission log may hold: the ones every run writes and the optional ones."""

@@ -44,11 +44,18 @@ from mtvsim.plot.run_map import (
     draw_sonar_footprints,
     draw_track,
     find_events,
+    fit_labels,
     time_norm,
 )
 from mtvsim.plot.run_timeseries import timeseries_figure
 from mtvsim.plot.tables import planner_rows
-from mtvsim.plot.tma_figures import BEARING_COLOR, draw_tma, tma_events, tma_figure
+from mtvsim.plot.tma_figures import (
+    BEARING_COLOR,
+    draw_tma,
+    keep_out_events,
+    tma_events,
+    tma_figure,
+)
 
 __all__ = [
     "FIGURE_DPI",
@@ -94,8 +101,10 @@ def map_figure(log: LogReader, *, insets: bool = True) -> plt.Figure:
         :func:`mtvsim.plot.run_map.find_events`) in a column on the right.
     """
     events = find_events(log, max_events=6) if insets else []
-    if insets:  # each TMA leg's close-up first: the encounter and arrivals follow
-        events = sorted((tma_events(log) + events)[:6], key=lambda ev: ev.t_s)
+    if insets:  # each TMA leg's and keep-out's close-up first; encounters and arrivals follow
+        events = sorted(
+            (tma_events(log) + keep_out_events(log) + events)[:6], key=lambda ev: ev.t_s
+        )
     rows, cols = _inset_grid(len(events))
     fig = plt.figure(figsize=MAP_FIGSIZE, layout="constrained")
     fig.get_layout_engine().set(w_pad=0.03, h_pad=0.03, wspace=0.03, hspace=0.02)
@@ -107,17 +116,22 @@ def map_figure(log: LogReader, *, insets: bool = True) -> plt.Figure:
     norm = time_norm(log)
     layers = _draw_map(ax, log, None, norm=norm)
     gs = outer[1].subgridspec(max(rows, 1), max(cols, 1)) if rows else None
+    inset_axes = []
     for k, ev in enumerate(events):
         iax = fig.add_subplot(gs[k // cols, k % cols])
         letter = chr(ord("a") + k)
         _draw_inset(iax, log, ev, letter, norm)
         _mark_inset(ax, ev, letter)
+        inset_axes.append(iax)
     cb = fig.colorbar(layers["depth"], ax=ax, shrink=0.7, pad=0.01, aspect=35)
     cb.set_label("depth [m] (positive down)")
     cb.ax.invert_yaxis()
     tb = fig.colorbar(layers["track"], ax=ax, location="bottom", shrink=0.6, pad=0.01, aspect=45)
     tb.set_label("time [s] (track, detections)")
     _legend(ax, legend_ax, log)
+    fig.draw_without_rendering()  # the layout, so that the labels can be fitted in each axes
+    for a in [ax, *inset_axes]:
+        fit_labels(a, fig.canvas.get_renderer())
     return fig
 
 
@@ -212,13 +226,13 @@ def _draw_inset(ax, log: LogReader, ev: Event, letter: str, norm) -> None:
     _vehicle_at(ax, log, ev.t_s)
     draw_legs(ax, log, arrow_m=0.45 * ev.half_size_m)
     draw_contacts(ax, log, None, at_t=ev.t_s)
-    draw_tma(ax, log, None, labels=False)
+    draw_tma(ax, log, None, labels=False, at_t=ev.t_s)
     e, n = ev.center_en
     ax.set_xlim(e - ev.half_size_m, e + ev.half_size_m)
     ax.set_ylim(n - ev.half_size_m, n + ev.half_size_m)
     ax.set_title(f"({letter}) {ev.title}", fontsize=8, loc="left")
-    ax.set_xlabel("")
-    ax.set_ylabel("")
+    ax.set_xlabel("east [m]", fontsize=6, labelpad=1)
+    ax.set_ylabel("north [m]", fontsize=6, labelpad=1)
     ax.tick_params(labelsize=6)
 
 

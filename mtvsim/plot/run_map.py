@@ -199,6 +199,47 @@ def _halo_for(color: str):
     return pe.withStroke(linewidth=3.0, foreground="white", alpha=0.9)
 
 
+LABEL_GIDS = ("leg-label", "contact-label")
+"""The gids of the name labels beside legs and contacts (:func:`fit_labels` keeps them whole)."""
+
+
+def _label(ax, text: str, at_en, offset_m: float, *, gid: str, **style):
+    """A bold, haloed name ``offset_m`` [m] up and right of the point ``at_en`` [m], drawn only
+    while the point is in view (then whole: :func:`fit_labels`), and not part of the layout."""
+    ann = ax.annotate(
+        text, at_en, xytext=(at_en[0] + offset_m, at_en[1] + offset_m), textcoords="data",
+        weight="bold", zorder=10, path_effects=_HALO, annotation_clip=True, gid=gid, **style,
+    )  # fmt: skip
+    ann.set_in_layout(False)
+    return ann
+
+
+def label_drawn(ax, ann) -> bool:
+    """Whether the name label ``ann`` is drawn: visible, and its point in ``ax``'s view."""
+    return ann.get_visible() and ax.contains_point(ax.transData.transform(ann.xy))
+
+
+def fit_labels(ax, renderer) -> None:
+    """Move each name label (:data:`LABEL_GIDS`) that would stick out of ``ax`` to the other
+    side of its point, or else just inside the edge, so that none is cut (the figure's layout
+    must be done: call after ``fig.draw_without_rendering()``)."""
+    box = ax.get_window_extent(renderer)
+    to_data = ax.transData.inverted()
+    for ann in ax.texts:
+        if ann.get_gid() not in LABEL_GIDS or not label_drawn(ax, ann):
+            continue
+        ext = ann.get_window_extent(renderer)
+        px, py = ax.transData.transform(ann.xy)
+        tx, ty = ax.transData.transform(ann.xyann)
+        if ext.x1 > box.x1:  # mirror to the left of the point
+            tx = px - (tx - px) - ext.width
+        if ext.y1 > box.y1:  # mirror below the point
+            ty = py - (ty - py) - ext.height
+        tx = min(max(tx, box.x0), box.x1 - ext.width)
+        ty = min(max(ty, box.y0 + 0.2 * ext.height), box.y1 - ext.height)
+        ann.xyann = tuple(to_data.transform((tx, ty)))
+
+
 def draw_legs(ax, log, *, arrow_m: float = 180.0, labels: bool = True) -> list:
     """Start, leg points with their arrival circles and required headings, white-haloed so
     that they read on deep (dark) water."""
@@ -231,17 +272,7 @@ def draw_legs(ax, log, *, arrow_m: float = 180.0, labels: bool = True) -> list:
         )
         artists += [circ, arrow]
         if labels:
-            txt = ax.text(
-                e + 0.7 * r + 20,
-                n + 0.7 * r + 20,
-                str(name),
-                fontsize=9,
-                weight="bold",
-                zorder=10,
-                path_effects=_HALO,
-                clip_on=True,
-            )
-            artists.append(txt)
+            artists.append(_label(ax, str(name), (e, n), 0.7 * r + 20, fontsize=9, gid="leg-label"))
     return artists
 
 
@@ -287,19 +318,9 @@ def draw_contacts(ax, log, t_max, *, at_t: float | None = None, labels: bool = T
         ax.add_patch(foot)
         artists += [line, foot]
         if labels:
-            artists.append(
-                ax.text(
-                    e[i, j] + r,
-                    n[i, j] + r,
-                    str(name),
-                    color=CONTACT_COLOR,
-                    fontsize=8,
-                    weight="bold",
-                    zorder=10,
-                    path_effects=_HALO,
-                    clip_on=True,
-                )
-            )
+            at = (e[i, j], n[i, j])
+            style = {"fontsize": 8, "color": CONTACT_COLOR, "gid": "contact-label"}
+            artists.append(_label(ax, str(name), at, r, **style))
     return artists
 
 

@@ -7,13 +7,16 @@ in the log are compass angles [rad] (0 = north, clockwise). The tables are read 
 On the map (:func:`draw_tma`): the passive bearing lines (thin, from own-ship's logged position
 at each bearing time, at most :data:`MAX_BEARING_LINES` per contact, evenly in time), the
 bearings-only estimate's track, its 2-sigma position ellipse at a few times with the true
-contact position at the same time beside it, and each TMA leg's stretch of the driven track.
+contact position at the same time beside it, each TMA leg's stretch of the driven track, and
+(with ``tma.keep_out``) the keep-out disc the planner and the MPC avoided, at the start, middle
+and end of each stretch of time it was in the picture (in a close-up: the one disc in force at
+the close-up's time).
 The figure ``tma.png`` (:func:`tma_figure`): per contact, the range error (estimate − truth)
 with its ±2-sigma band over time [m], and the same relative to the true range [%] on a log
 scale, the TMA legs shaded.
 
 Every artist has a ``gid`` (``"tma-bearing"``, ``"tma-estimate"``, ``"tma-ellipse"``,
-``"tma-truth"``, ``"tma-leg"``, ``"tma-range-error"``, ``"tma-range-band"``,
+``"tma-truth"``, ``"tma-leg"``, ``"tma-keep-out"``, ``"tma-range-error"``, ``"tma-range-band"``,
 ``"tma-leg-span"``) so that tests find them in the artist tree.
 """
 
@@ -23,17 +26,21 @@ import matplotlib.patheffects as pe
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
-from matplotlib.patches import Ellipse
+from matplotlib.patches import Circle, Ellipse
 
 from mtvsim.io.log import LogReader, TMATables
 from mtvsim.plot.run_map import Event
 
 __all__ = [
     "ESTIMATE_COLOR",
+    "KEEP_OUT_COLOR",
     "MAX_BEARING_LINES",
     "MAX_ELLIPSES",
     "TMA_FIGSIZE",
+    "draw_keep_out",
     "draw_tma",
+    "keep_out_events",
+    "keep_out_stretches",
     "position_covariances",
     "tma_events",
     "tma_figure",
@@ -51,6 +58,8 @@ TMA_FIGSIZE = (7.2, 5.4)
 ESTIMATE_COLOR = "#c51b7d"
 """The estimate's track and ellipses: a magenta away from the contact's dark red, the track's
 plasma and the depth shading's blues."""
+KEEP_OUT_COLOR = "#7b3294"
+"""The keep-out discs: a purple beside the estimate's magenta, dashed, lightly filled."""
 BEARING_COLOR = "#1a1a1a"
 LEG_COLOR = "#76ff03"  # as the TMA plan (run_map.PLAN_STYLES["tma"])
 _HALO = [pe.withStroke(linewidth=3.0, foreground="white")]
@@ -120,9 +129,13 @@ def _ellipse_times(est_t: np.ndarray, legs: dict[str, np.ndarray], k: int) -> np
     return np.unique(np.clip(idx, 0, len(est_t) - 1))
 
 
-def draw_tma(ax, log: LogReader, t_max: float | None = None, *, labels: bool = True) -> list:
+def draw_tma(
+    ax, log: LogReader, t_max: float | None = None, *, labels: bool = True,
+    at_t: float | None = None,
+) -> list:  # fmt: skip
     """The passive bearings, the bearings-only estimates with their 2-sigma ellipses and the
-    truth beside them, and the TMA legs, up to ``t_max`` [s] (None: the whole run).
+    truth beside them, the TMA legs and the keep-out discs (:func:`draw_keep_out`; only the
+    one in force at ``at_t`` [s] if given), up to ``t_max`` [s] (None: the whole run).
 
     Returns the artists added (none when the log has no passive sonar tables)."""
     tables = log.tma()
@@ -134,6 +147,84 @@ def draw_tma(ax, log: LogReader, t_max: float | None = None, *, labels: bool = T
         first = labels and k == 0
         artists += _draw_bearings(ax, tables, name, t_max, first)
         artists += _draw_estimate(ax, log, tables, name, t_max, first)
+    artists += draw_keep_out(ax, log, t_max, at_t=at_t, labels=labels)
+    return artists
+
+
+def _stretches(t: np.ndarray) -> list[np.ndarray]:
+    """Row indices of ``t`` split where the time step exceeds three times its median (the
+    rows of one stretch in the picture come one listen apart)."""
+    if len(t) < 2:
+        return [np.arange(len(t))]
+    gap = 3.0 * float(np.median(np.diff(t)))
+    return np.split(np.arange(len(t)), np.flatnonzero(np.diff(t) > gap) + 1)
+
+
+def keep_out_stretches(log: LogReader, t_max: float | None = None) -> list[dict]:
+    """The keep-out discs of the TMA picture for avoidance (``tma/keep_out``) up to ``t_max``
+    [s], one dict per contact and stretch of time in the picture: ``contact`` and the rows'
+    ``t`` [s], ``east``, ``north`` [m] (the disc's centre, map frame) and ``radius`` [m].
+    Empty without the table."""
+    if not log.has("tma/keep_out/t"):
+        return []
+    rows = log.table("tma/keep_out")
+    names = rows["contact"].astype(str)
+    out = []
+    for name in sorted(set(names)):
+        own = (names == name) & _keep(rows["t"], t_max)
+        r = {k: rows[k][own] for k in ("t", "east", "north", "radius")}
+        for run in _stretches(r["t"]):
+            if len(run):
+                out.append({"contact": name, **{k: v[run] for k, v in r.items()}})
+    return out
+
+
+def draw_keep_out(
+    ax, log: LogReader, t_max: float | None = None, *, at_t: float | None = None,
+    labels: bool = True,
+) -> list:  # fmt: skip
+    """The keep-out discs the planner and the MPC avoided (:func:`keep_out_stretches`), up to
+    ``t_max`` [s]: the disc at the start and the end of each stretch in the picture (the
+    legend entry names the stretches' times, ``TMA keep-out (562–772, 804–1268 s)``); with
+    ``at_t`` [s], only the disc in force then, with its time (none if no estimate was in the
+    picture)."""
+    stretches = keep_out_stretches(log, t_max)
+    discs = []  # (centre, radius, time label or None)
+    for st in stretches:
+        t = st["t"]
+        if at_t is None:
+            idx = [0, len(t) - 1] if len(t) > 1 else [0]
+        else:
+            step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+            if not t[0] <= at_t <= t[-1] + step:
+                continue
+            idx = [int(np.searchsorted(t, at_t, "right")) - 1]
+        for i in idx:
+            text = f"keep-out {t[i]:.0f} s" if at_t is not None else None
+            discs.append(((st["east"][i], st["north"][i]), st["radius"][i], text))
+    spans = ", ".join(f"{st['t'][0]:.0f}–{st['t'][-1]:.0f}" for st in stretches)
+    artists: list = []
+    for k, (c, radius, text) in enumerate(discs):
+        fill = Circle(
+            c, radius, facecolor=KEEP_OUT_COLOR, alpha=0.12, edgecolor="none", zorder=7.2,
+            gid="tma-keep-out",
+        )  # fmt: skip
+        edge = Circle(
+            c, radius, fill=False, ec=KEEP_OUT_COLOR, lw=1.2, ls=(0, (4, 2)), zorder=7.3,
+            gid="tma-keep-out",
+            label=f"TMA keep-out ({spans} s)" if labels and k == 0 else None,
+        )  # fmt: skip
+        ax.add_patch(fill)
+        ax.add_patch(edge)
+        artists += [fill, edge]
+        if text:
+            artists.append(
+                ax.annotate(
+                    text, (c[0], c[1] - radius), xytext=(0, -3), textcoords="offset points",
+                    ha="center", va="top", fontsize=6.5, color=KEEP_OUT_COLOR,
+                    path_effects=_HALO, zorder=10, annotation_clip=True,
+                )
+            )  # fmt: skip
     return artists
 
 
@@ -276,6 +367,21 @@ def tma_events(log: LogReader, *, margin_m: float = 250.0) -> list[Event]:
     return out
 
 
+def keep_out_events(log: LogReader, *, margin_m: float = 250.0) -> list[Event]:
+    """A close-up of each contact's first keep-out disc for the map (kind ``"keep-out"``):
+    the square around the disc when it joined the picture, ``margin_m`` [m] wider."""
+    first: dict[str, dict] = {}
+    for st in keep_out_stretches(log):
+        first.setdefault(st["contact"], st)
+    out = []
+    for name, st in first.items():
+        c = (float(st["east"][0]), float(st["north"][0]))
+        title = f"{name}'s TMA keep-out disc\nfrom t = {st['t'][0]:.0f} s"
+        half = float(st["radius"][0]) + margin_m
+        out.append(Event("keep-out", float(st["t"][0]), c, half, title))
+    return out
+
+
 def tma_figure(log: LogReader) -> plt.Figure:
     """``tma.png``: for each contact estimated, the range error against the truth with its
     ±2-sigma band [m] over time [s], and both relative to the true range [%] on a log scale;
@@ -312,8 +418,7 @@ def tma_figure(log: LogReader) -> plt.Figure:
             t, 100 * np.abs(err) / r, color=ESTIMATE_COLOR, lw=1.1, label="|error| / range"
         )
         rel.semilogy(t, 100 * band / r, color=ESTIMATE_COLOR, lw=1.1, ls="--", label="2σ / range")
-        rel.axhline(20.0, color="#555555", lw=0.7, ls=":")
-        rel.text(t[-1], 20.0, "20 % ", fontsize=7, va="bottom", ha="right", color="#555555")
+        rel.axhline(20.0, color="#555555", lw=0.7, ls=":", label="20 % of the range")
         rel.set_ylabel("relative to\ntrue range [%]")
         legs = tables.rows("legs", name)
         for a in (ax, rel):

@@ -268,6 +268,7 @@ class _Loop:
             c.name: float(np.hypot(*(c.position_en(self.t) - true_en))) for c in self.world.contacts
         }
         self.tma_log.estimates(self.t, est, true_r)
+        self.tma_log.keep_out(self.t, tma.picture)
         self._ask(self.pilot.on_passive, self.t, est)
 
     # -- pilot --------------------------------------------------------------------------------

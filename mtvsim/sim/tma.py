@@ -604,12 +604,13 @@ class TMA:
 
 class TMALog:
     """The log's TMA tables: ``passive/bearings`` (every bearing heard), ``tma/estimates``
-    (each contact's estimate and covariance after each listen) and ``tma/legs`` (each TMA
-    leg ordered). Map frame, SI."""
+    (each contact's estimate and covariance after each listen), ``tma/legs`` (each TMA
+    leg ordered) and ``tma/keep_out`` (the picture for avoidance after each listen). Map
+    frame, SI."""
 
     def __init__(self, log) -> None:
         self.log = log
-        for group in ("passive/bearings", "tma/estimates", "tma/legs"):
+        for group in ("passive/bearings", "tma/estimates", "tma/legs", "tma/keep_out"):
             log.declare(group, eager=False)  # declared in mtvsim.io.log_tables.TMA_TABLES
 
     def bearings(self, heard) -> None:
@@ -644,6 +645,19 @@ class TMALog:
                 true_range=true_range_m.get(name, np.nan),
                 n_bearings=e.n_bearings,
                 **cov,
+            )
+
+    def keep_out(self, t_s: float, picture: list[EstimatedContact]) -> None:
+        """Append the keep-out disc of each estimate in the picture for avoidance at ``t_s``
+        [s] (none without ``tma.keep_out``, or while no estimate is good enough)."""
+        for c in picture:
+            self.log.append(
+                "tma/keep_out",
+                t=t_s,
+                contact=c.name,
+                east=c.position_en[0],
+                north=c.position_en[1],
+                radius=c.extent_m,
             )
 
     def leg(self, leg: TMALeg) -> None:

@@ -565,19 +565,32 @@ class LaguerreMPC:
         cell = float(env.cell_m)
         if mask.ndim != 2 or cell <= 0:
             raise InputError("mpc.environment.traversable: need a 2-D bool array and cell_m > 0")
-        if self._mask_cache is None or not np.array_equal(self._mask_cache[0], mask):
+        if self._mask_cache is None or not _same_mask(self._mask_cache[0], mask):
             # The nearest blocked cells follow the map's changes (detections) without a
             # whole-map transform each time (the same answer, cell for cell).
+            kept = mask if _frozen(mask) else mask.copy()
             if self._mask_cache is None:
-                self._mask_cache = (mask.copy(), NearestBlocked(mask))
+                self._mask_cache = (kept, NearestBlocked(mask))
             else:
                 self._mask_cache[1].update(mask)
-                self._mask_cache = (mask.copy(), self._mask_cache[1])
+                self._mask_cache = (kept, self._mask_cache[1])
         nrm, gap = cell_clearance(y_nom, self._mask_cache[1], cell)
         k = np.arange(y_nom.shape[0])
         need = s.cell_margin_m
         sel = gap < need + s.obstacle_lookout_m
         return nrm[sel], gap[sel] - need, k[sel]
+
+
+def _frozen(a: np.ndarray) -> bool:
+    """Whether ``a`` owns its data and is read-only (the belief's snapshots): it cannot have
+    changed since it was last seen."""
+    return not a.flags.writeable and a.flags.owndata
+
+
+def _same_mask(kept: np.ndarray, mask: np.ndarray) -> bool:
+    """Whether ``mask`` is the mask kept: the same frozen array (no 1000² comparison each
+    step), or equal to it."""
+    return (mask is kept and _frozen(mask)) or np.array_equal(kept, mask)
 
 
 def _slewed(inputs: np.ndarray, u_prev: float, step_max: float | None, block: int) -> np.ndarray:

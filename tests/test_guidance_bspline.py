@@ -184,3 +184,26 @@ def test_bad_degree_and_points_are_input_errors():
         ReferenceTrajectory(np.zeros((5, 2)), 3)
     with pytest.raises(InputError):
         control_points_ahead(np.zeros((0, 2)), [0, 0], 0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(degree=st.integers(1, 4), seed=st.integers(0, 10_000))
+def test_fast_evaluation_is_scipys_public_call_bit_for_bit(degree, seed):
+    # Guidance calls scipy's compiled routine directly; its answers must be those of the
+    # public BSpline / PPoly call, to the last bit, at and beyond the ends too.
+    from scipy.interpolate import CubicHermiteSpline
+
+    from mtvsim.guidance.bspline import _Evaluator
+
+    rng = np.random.default_rng(seed)
+    pts = np.cumsum(rng.uniform(-60.0, 60.0, (5, 2)), axis=0)
+    ref = ReferenceTrajectory(pts, degree)
+    u = np.concatenate([rng.uniform(-0.05, 1.05, 40), [0.0, 1.0]])
+    spline = BSpline(ref.knots, pts, degree, extrapolate=False)
+    for public in (spline, spline.derivative(1)):
+        fast = _Evaluator(public)
+        np.testing.assert_array_equal(fast(u), public(u))
+        np.testing.assert_array_equal(fast(float(u[0])), public(float(u[0])))
+    x = np.sort(rng.uniform(0.0, 1.0, 12))
+    hermite = CubicHermiteSpline(x, np.cumsum(rng.uniform(0, 1, 12)), rng.uniform(0, 2, 12))
+    np.testing.assert_array_equal(_Evaluator(hermite)(u), hermite(u))

@@ -237,7 +237,8 @@ _SECTIONS = {
 @cache
 def _bundled_defaults() -> dict[str, dict[str, Any]]:
     text = resources.files("mtvsim.sensing").joinpath("data/navsensors.yaml").read_text()
-    return yaml.safe_load(text)
+    # libyaml's parser when there is one (a bundled file: the same mapping, 10x sooner)
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
 
 
 def _hint(word: str, options: list[str]) -> str:

@@ -557,6 +557,17 @@ class Sonar:
         # in_view_array() promises.
         view = np.column_stack([ix, iy])
         view.setflags(write=False)
+        in_view = frozenset(zip(ix.tolist(), iy.tolist(), strict=True))
+        if not (blocked.any() or detected.any()):  # most scans: open water, nothing reported
+            return SonarScan(
+                t_s=float(t_s),
+                position_en=p,
+                heading_rad=float(heading_rad),
+                cells_in_view=in_view,
+                cells_detected=frozenset(),
+                _in_view=view,
+                _detected=view[:0],
+            )
         det_view = view[detected]
         det_view.setflags(write=False)
         false_alarm = detected & ~blocked
@@ -565,7 +576,7 @@ class Sonar:
             t_s=float(t_s),
             position_en=p,
             heading_rad=float(heading_rad),
-            cells_in_view=frozenset(zip(ix.tolist(), iy.tolist(), strict=True)),
+            cells_in_view=in_view,
             cells_detected=frozenset(zip(*det_view.T.tolist(), strict=True)),
             cells_false_alarm=_cell_set(ix[false_alarm], iy[false_alarm]),
             cells_missed=_cell_set(ix[missed], iy[missed]),

@@ -227,11 +227,15 @@ class Pilot:
         the crab angle (up to 37° at 5 kn in 3 kn), which near a goal reads as the wrong arrival
         heading and makes the planner send the vehicle round a loop."""
         x = self.est.state
+        memo = getattr(self, "_lattice_state_memo", None)
+        if memo is not None and memo[0] is x:  # asked twice per scan about the same estimate
+            return memo[1]
         e, n = float(x[IX.east]), float(x[IX.north])
         h = Vehicle.course_over_ground(x, yaw_below_mps=0.1)
         g = self.onboard.chart
         ix, iy = g.cell_of(min(max(e, 0.0), g.width_m - 1e-6), min(max(n, 0.0), g.height_m - 1e-6))
-        return (ix, iy, heading_to_index(h))
+        self._lattice_state_memo = (x, (ix, iy, heading_to_index(h)))
+        return self._lattice_state_memo[1]
 
     # -- plans --------------------------------------------------------------------------------
     def _plan_start(self, kind: str) -> tuple[tuple[int, int, int], object]:

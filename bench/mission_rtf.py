@@ -5,8 +5,11 @@ cache loading included), then runs the same mission in-process under cProfile an
 where the time goes, grouped by package.
 
 Usage: python bench/mission_rtf.py [missions/four_legs_current.yaml] [--repeat 3]
+       [--baseline DIR]
 Target (issue 21): >= 1000x real time whole-process. On a loaded machine quote the CPU-time
-factor (the child's user + system time) beside the wall one.
+factor (the child's user + system time) beside the wall one. ``--baseline DIR`` (a source tree,
+e.g. ``git archive 711974e | tar -x -C DIR``) flies the same mission from that tree too, its
+runs interleaved with this tree's so that the machine's load falls on both alike.
 """
 
 from __future__ import annotations
@@ -26,28 +29,39 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def whole_process(mission: Path, repeat: int) -> tuple[list[float], list[float], dict]:
+def whole_process(
+    mission: Path, repeat: int, trees: tuple[Path | None, ...] = (None,)
+) -> dict[Path | None, tuple[list[float], list[float], dict]]:
     """Wall and CPU seconds (user + system, the child's own rusage) of ``repeat`` fresh
-    ``mtvsim run`` processes, and the last run's summary. Under load the wall time is mostly
-    waiting for a core; the CPU time is what the run itself costs."""
-    walls, cpus, summary = [], [], {}
+    ``mtvsim run`` processes per source tree (None: the installed one; else the tree on
+    ``PYTHONPATH``), interleaved, and each tree's last summary. Under load the wall time is
+    mostly waiting for a core; the CPU time is what the run itself costs."""
+    out: dict[Path | None, tuple[list[float], list[float], dict]] = {
+        tree: ([], [], {}) for tree in trees
+    }
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeat):
-            log = Path(tmp) / f"run{i}.h5"
-            js = Path(tmp) / f"run{i}.json"
-            cmd = [sys.executable, "-m", "mtvsim.cli", "run", str(mission), "-o", str(log)]
-            cmd += ["--quiet", "--summary-json", str(js)]
-            t0 = time.perf_counter()
-            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-            _pid, status, usage = os.wait4(proc.pid, 0)
-            walls.append(time.perf_counter() - t0)
-            cpus.append(usage.ru_utime + usage.ru_stime)
-            code = os.waitstatus_to_exitcode(status)
-            if code not in (0, 3):
-                err = proc.stderr.read().decode() if proc.stderr else ""
-                sys.exit(f"mtvsim run failed ({code}):\n{err}")
-            summary = json.loads(js.read_text())
-    return walls, cpus, summary
+            for tree in trees:
+                walls, cpus, summary = out[tree]
+                log = Path(tmp) / f"run{i}.h5"
+                js = Path(tmp) / f"run{i}.json"
+                cmd = [sys.executable, "-m", "mtvsim.cli", "run", str(mission), "-o", str(log)]
+                cmd += ["--quiet", "--summary-json", str(js)]
+                env = None if tree is None else dict(os.environ, PYTHONPATH=str(tree))
+                t0 = time.perf_counter()
+                proc = subprocess.Popen(
+                    cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, cwd=tmp
+                )
+                _pid, status, usage = os.wait4(proc.pid, 0)
+                walls.append(time.perf_counter() - t0)
+                cpus.append(usage.ru_utime + usage.ru_stime)
+                code = os.waitstatus_to_exitcode(status)
+                if code not in (0, 3):
+                    err = proc.stderr.read().decode() if proc.stderr else ""
+                    sys.exit(f"mtvsim run failed ({code}):\n{err}")
+                summary.clear()
+                summary.update(json.loads(js.read_text()))
+    return out
 
 
 def profile(mission: Path) -> None:
@@ -88,22 +102,27 @@ def main() -> None:
     ap.add_argument("mission", nargs="?", default=str(REPO / "missions/four_legs_current.yaml"))
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-profile", action="store_true")
+    ap.add_argument("--baseline", type=Path, default=None, help="a source tree to compare with")
     args = ap.parse_args()
-    mission = Path(args.mission)
-    walls, cpus, s = whole_process(mission, args.repeat)
-    med = statistics.median(walls)
-    med_cpu = statistics.median(cpus)
-    print(f"mission: {mission.name}  status: {s['status']}  sim time: {s['sim_time_s']:.0f} s")
-    print(
-        f"whole process wall time: median {med:.2f} s over {len(walls)} runs "
-        f"({', '.join(f'{w:.2f}' for w in walls)}); CPU time: median {med_cpu:.2f} s "
-        f"({', '.join(f'{c:.2f}' for c in cpus)})"
-    )
-    print(
-        f"whole-process real-time factor: {s['sim_time_s'] / med:.0f}x wall, "
-        f"{s['sim_time_s'] / med_cpu:.0f}x CPU (in-loop factor reported by the run: "
-        f"{s['realtime_factor']:.0f}x; target >= 1000x)"
-    )
+    mission = Path(args.mission).resolve()
+    trees = (None,) if args.baseline is None else (args.baseline.resolve(), None)
+    runs = whole_process(mission, args.repeat, trees)
+    for tree, (walls, cpus, s) in runs.items():
+        med = statistics.median(walls)
+        med_cpu = statistics.median(cpus)
+        label = "this tree" if tree is None else f"baseline {tree}"
+        print(f"[{label}]")
+        print(f"mission: {mission.name}  status: {s['status']}  sim time: {s['sim_time_s']:.0f} s")
+        print(
+            f"whole process wall time: median {med:.2f} s over {len(walls)} runs "
+            f"({', '.join(f'{w:.2f}' for w in walls)}); CPU time: median {med_cpu:.2f} s "
+            f"({', '.join(f'{c:.2f}' for c in cpus)})"
+        )
+        print(
+            f"whole-process real-time factor: {s['sim_time_s'] / med:.0f}x wall, "
+            f"{s['sim_time_s'] / med_cpu:.0f}x CPU (in-loop factor reported by the run: "
+            f"{s['realtime_factor']:.0f}x; target >= 1000x)"
+        )
     if not args.no_profile:
         profile(mission)
 

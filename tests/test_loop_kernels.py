@@ -161,3 +161,68 @@ def test_water_depth_and_keel_equal_the_numpy_lookup(seed, nx, ny, n, cell, edge
     want_keel, want_on = _keel_numpy(depth, down, 0.5)
     np.testing.assert_array_equal(keel, want_keel)
     np.testing.assert_array_equal(on_map, want_on)
+
+
+@settings(deadline=None, max_examples=200)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 30),
+    stop=st.floats(0.0, 0.5),
+    nan=st.booleans(),
+)
+def test_fin_saturation_count_equals_numpy(seed, n, stop, nan):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-0.5, 0.5, (n, NX))
+    X[rng.random((n, NX)) < 0.1] = stop  # exactly at the stop
+    if nan:
+        X[rng.integers(0, n), IX.fins.start] = np.nan
+    fins = X[:, IX.fins]
+    stats = TrackStats()
+    stats.fins(fins, stop)
+    thr = stop - np.radians(0.05)
+    assert stats._fin_saturated == int(np.count_nonzero((np.abs(fins) >= thr).any(axis=1)))
+    assert stats._fin_steps == n
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 30),
+    was=st.booleans(),
+    with_sep=st.booleans(),
+    odd=st.sampled_from(["none", "surface", "off_map", "ground", "collide", "nan", "keel_nan"]),
+)
+def test_nothing_to_report_agrees_with_the_numpy_checks(seed, n, was, with_sep, odd):
+    """The runner's compiled all-clear test is True exactly when none of _safety's numpy
+    conditions holds (so the numpy code, which says what happened, runs whenever one does)."""
+    from mtvsim.sim.runner import _NO_SEPARATIONS, _nothing_to_report_nb
+
+    rng = np.random.default_rng(seed)
+    X = rng.normal(0.0, 1.0, (n, NX))
+    X[:, IX.down] = -rng.uniform(0.0, 5.0, n) if was else rng.uniform(0.1, 5.0, n)
+    on_map = np.ones(n, dtype=bool)
+    keel = rng.uniform(0.0, 10.0, n)
+    sep = rng.uniform(0.0, 100.0, n) if with_sep else None
+    k = rng.integers(0, n)
+    if odd == "surface":
+        X[k, IX.down] = 1.0 if was else 0.0
+    elif odd == "off_map":
+        on_map[k] = False
+    elif odd == "ground":
+        keel[k] = -1e-9
+    elif odd == "collide" and sep is not None:
+        sep[k] = -0.5
+    elif odd == "nan":
+        X[-1, rng.integers(0, NX)] = np.nan
+    elif odd == "keel_nan":
+        keel[k] = np.nan  # NaN is not below zero: nothing to report
+    surfaced = X[:, IX.down] <= 0.0
+    report = (
+        bool(np.any(surfaced != was))
+        or not np.all(on_map)
+        or bool(np.any(keel < 0.0))
+        or (sep is not None and bool(np.any(sep < 0.0)))
+        or not np.all(np.isfinite(X[-1]))
+    )
+    no_sep = _NO_SEPARATIONS if sep is None else sep
+    assert _nothing_to_report_nb(X, IX.down, was, on_map, keel, no_sep) == (not report)

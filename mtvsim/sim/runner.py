@@ -341,9 +341,12 @@ class _Loop:
 
     # -- judged on the truth ------------------------------------------------------------------
     def _safety(self, t, X, keel, on_map, sep) -> None:
+        was = getattr(self, "_surfaced", False)
+        no_sep = _NO_SEPARATIONS if sep is None else sep
+        if _nothing_to_report_nb(X, IX.down, was, on_map, keel, no_sep):
+            return  # almost every chunk: below the surface, on the map, afloat, clear, finite
         # The sea surface stops the vehicle at depth 0 (vehicle.integrator); say so in /events.
         surfaced = X[:, IX.down] <= 0.0
-        was = getattr(self, "_surfaced", False)
         if np.any(surfaced != was):
             i = int(np.argmax(surfaced != was))
             now = bool(surfaced[-1])
@@ -487,6 +490,26 @@ def _keel(depth: np.ndarray, down: np.ndarray, clearance_m: float) -> tuple[np.n
     on_map = np.empty(depth.shape[0], dtype=np.bool_)
     _keel_nb(depth, np.ascontiguousarray(down), float(clearance_m), keel, on_map)
     return keel, on_map
+
+
+_NO_SEPARATIONS = np.zeros(0)  # never written
+
+
+@njit(cache=True)
+def _nothing_to_report_nb(X, down, was_surfaced, on_map, keel, sep):
+    """True when :meth:`_Loop._safety` has nothing to say about the chunk ``X``: no change of
+    surfaced state (depth ``X[:, down] <= 0``), every point on the map, no keel clearance or
+    contact separation below zero (NaN is not below), and a finite last state."""
+    for i in range(X.shape[0]):
+        if (X[i, down] <= 0.0) != was_surfaced or not on_map[i] or keel[i] < 0.0:
+            return False
+        if sep.shape[0] and sep[i] < 0.0:
+            return False
+    last = X.shape[0] - 1
+    for j in range(X.shape[1]):
+        if not np.isfinite(X[last, j]):
+            return False
+    return True
 
 
 @njit(cache=True)

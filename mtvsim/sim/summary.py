@@ -168,9 +168,8 @@ class TrackStats:
 
     def fins(self, fins_rad: np.ndarray, max_angle_rad: float) -> None:
         """Count the base steps (rows of ``fins_rad`` [rad]) with any fin at its stop."""
-        at_stop = np.abs(fins_rad) >= max_angle_rad - FIN_STOP_TOLERANCE_RAD
         self._fin_steps += fins_rad.shape[0]
-        self._fin_saturated += int(np.count_nonzero(at_stop.any(axis=1)))
+        self._fin_saturated += _rows_at_stop_nb(fins_rad, max_angle_rad - FIN_STOP_TOLERANCE_RAD)
 
     @property
     def fin_saturation_fraction(self) -> float:
@@ -264,3 +263,15 @@ def _cross_track_nb(east, north, ref_pts, out):
         # sqrt is correctly rounded, hence monotonic: the root of the least square is the
         # least of the roots.
         out[i] = math.sqrt(best)
+
+
+@njit(cache=True)
+def _rows_at_stop_nb(fins_rad, stop_rad):
+    """How many rows of ``fins_rad`` have a fin at ``|angle| >= stop_rad`` [rad]."""
+    n = 0
+    for i in range(fins_rad.shape[0]):
+        for j in range(fins_rad.shape[1]):
+            if abs(fins_rad[i, j]) >= stop_rad:
+                n += 1
+                break
+    return n

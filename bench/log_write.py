@@ -15,7 +15,15 @@ dataset and attribute, as ``tools/golden_logs.py`` hashes them). Then the log's 
 rewritten with other compression settings (gzip level 1 + shuffle, the log's; LZF; none) for
 the size/time trade-off.
 
-    python bench/log_write.py [MISSION] [--base 711974e] [--repeat 3]
+    python bench/log_write.py [MISSION] [--base 711974e] [--repeat 3] [--calls FILE]
+
+Seen on ``four_legs_current`` (2 cores shared by about 15 busy processes, so wall times are
+inflated; CPU times are the figure): 19 454 calls, 19 318 of them appends; before 4.83 s CPU
+and 45.96 MB, after 1.64 s CPU and 24.68 MB (2.9× less CPU), values identical. The gain:
+the datasets stay open between flushes (a handle dropped after each flush took its chunk
+cache with it, so every flush read back and re-inflated each column's last chunk), rows go
+through HDF5's low-level write, and wide columns (the MPC's 120-sample rows) have chunks of
+about 8 KiB instead of 256 rows, which each flush compressed and wrote again whole.
 """
 
 from __future__ import annotations

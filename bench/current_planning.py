@@ -6,6 +6,9 @@ Cases, each flown with both costs in this one run (same seed, same everything el
   tidal field (NOAA's CATS pattern scaled by the Quonset Point prediction), started 40 min
   before the peak flood / peak ebb nearest 2026-06-01 18:00 UTC (found here from the
   harmonic prediction, so the mission flies through the peak).
+* ``direct-flood`` / ``direct-ebb``: the same start, time and tide, one leg from the mouth
+  straight to the Newport Bridge (6.9 km up the East Passage, the strongest flow on the map),
+  so that the planner, not the mission's waypoints, chooses where across the passage to go.
 * ``jet``: a synthetic strong-flow case on the bundled ``narragansett`` map: a gridded NetCDF
   current (written here) flowing south at 1 m/s (1.9 kn) everywhere except a northward jet of
   up to +1 m/s along x = 600 m, 1.0 / 0.8 / 1.0 times that at 0 / 1 / 2 h (so the periodic
@@ -90,6 +93,9 @@ def cases(tmp: Path) -> dict[str, dict]:
         m = dict(bay, mission=f"bay-{kind}")
         m["current"] = {"model": "tidal", "start_utc": start.strftime("%Y-%m-%dT%H:%M:%SZ")}
         out[f"bay-{kind}"] = m
+    for kind in ("flood", "ebb"):  # one leg: the planner chooses its line up the passage
+        m = dict(out[f"bay-{kind}"], mission=f"direct-{kind}", legs=bay["legs"][-1:])
+        out[f"direct-{kind}"] = m
     nc = tmp / "jet.nc"
     write_jet_current(nc)
     jet = yaml.safe_load(JET)

@@ -218,3 +218,22 @@ def test_current_stronger_than_the_vehicle_names_it(algorithm):
     # the same planner going with the current finds its way
     q = make_planner(algorithm, lat, (1, 2, 6))
     assert q.plan((10, 2, 6)).cost is not None
+
+
+@settings(deadline=None, max_examples=100)
+@given(st.integers(0, 10**6), st.sampled_from([0.5, 2.57222]), st.sampled_from([0.3, 0.9, 1.5]))
+def test_shore_penalty_is_priced_as_a_length_at_the_water_speed(seed, speed, strength):
+    """The time cost's move factor minus its factor without the penalty is the distance
+    cost's penalty at the water speed, ``(cost_factor − 1)·(V + C)/V``, whatever the current
+    (where the move is legal): shore clearance is traded against time as against length."""
+    rng = np.random.default_rng(seed)
+    shape = (3, 4)
+    vmax = strength * speed
+    cf = 1.0 + 3.0 * rng.random(shape)
+    cur = random_current(rng, "gridded", shape, vmax)
+    with_pen = time_move_factor(cf, *cur, speed, vmax)
+    without = time_move_factor(np.ones(shape), *cur, speed, vmax)
+    fin = np.isfinite(without)
+    assert np.array_equal(fin, np.isfinite(with_pen))
+    want = ((cf - 1.0) * (speed + vmax) / speed)[..., None] * np.ones(8)
+    np.testing.assert_allclose(with_pen[fin] - without[fin], want[fin], rtol=1e-12, atol=1e-12)

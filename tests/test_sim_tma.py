@@ -124,7 +124,7 @@ def test_a_leg_is_ordered_only_for_an_uncertain_contact_held_on_bearings_only():
 
 
 # ----------------------------------------------------------- clearance from the contact's estimate
-def _oracle_clearance(own, course, speed, duration, state, cov, n=4001):
+def _oracle_clearance(own, course, speed, duration, state, cov, n=6001):
     """The rule written from its definition: own-ship and the constant-velocity estimate at
     dense times, the covariance propagated as F P Fᵀ, two sigma along the line of sight."""
     best = np.inf
@@ -161,11 +161,12 @@ def test_leg_clearance_is_the_two_sigma_inflated_least_separation(course, rng_m,
     own = np.array([2500.0, 2500.0])
     state = np.array([*(own + rng_m * np.array([np.sin(brg), np.cos(brg)])), *vel])
     p = _spd(*cov[:4], cov[4])
-    got = leg_clearance_m(own, course, 2.5, 300.0, state, p, samples=4001)
+    got = leg_clearance_m(own, course, 2.5, 300.0, state, p, samples=6001)
     assert got == pytest.approx(_oracle_clearance(own, course, 2.5, 300.0, state, p), abs=1e-6)
-    # the default sampling (every 5 s) never reports less than the least clearance (the dense
-    # grid's points are not a superset of the sparse one's: a micrometre either way)
-    assert leg_clearance_m(own, course, 2.5, 300.0, state, p) >= got - 1e-5
+    # the default sampling (every 5 s) never reports less than the dense one: the dense grid
+    # (every 0.05 s) holds every sparse time, so this is exact up to rounding of the times
+    # (with 4001 samples it was not a superset, and hypothesis found a 1.4e-4 m shortfall)
+    assert leg_clearance_m(own, course, 2.5, 300.0, state, p) >= got - 1e-6
 
 
 @settings(max_examples=150, deadline=None)

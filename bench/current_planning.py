@@ -18,7 +18,32 @@ Table: arrival time of each leg [s], status, the least water under the keel [m] 
 CPU [s]. The time-cost plan should arrive sooner wherever the flow is not uniform, and no
 run may ground. Wall times are not compared (the machine is shared).
 
-Run: ``python bench/current_planning.py [--only CASE]``.
+Each run also prints, per leg, its initial plan's time in the field frozen at planning time,
+its time in the field as it is when the vehicle gets to each cell, and the flown time.
+
+Run: ``python bench/current_planning.py [--only CASE ...] [--variants V ...]``.
+
+Measured 2026-12-15 (session 5; the machine shared by 7 helpers, so CPU is the process's
+user+sys; arrival [s]; none grounded, least water under the keel 1.4–18 m):
+
+==============  ========  ==========  ============  =====================================
+case            distance  time        time+arrival  planner CPU, time cost
+==============  ========  ==========  ============  =====================================
+bay-flood       2792.2    2801.7      2801.6 *      77.4 s at eps=0 -> 0.17 s (run 103 -> 25 s)
+bay-ebb         3374.9 †  3370.6      –             95.3 s † -> 0.26 s
+direct-flood    2826.9    **2797.6**  2797.6        –
+direct-ebb      3385.5    **3346.8**  (see note)    –
+jet             2472.1    **1702.1**  1702.1        0.67 s
+==============  ========  ==========  ============  =====================================
+
+* before the shore-penalty pricing fix (the same plans). † last session's figure: the
+distance cost's code is unchanged (its golden logs are identical). On bay-flood the time
+cost's plan is the faster one by its own measure on every leg (957/834/1017 s against
+966/837/1017 s, frozen or time-dependent alike) but flies 9 s later: on the second leg it
+takes one 45° turn where the distance plan zig-zags with seven, and the guidance spline
+smooths a zig-zag into nearly the straight line (flown 26 s under its lattice time) but an
+L only at its one corner (12 s under): the lattice's metrication (octile paths of equal
+length flown up to 8 % apart) is larger than what a 0.1–0.4 m/s tide is worth on that leg.
 """
 
 from __future__ import annotations

@@ -65,6 +65,19 @@ class TrackerSettings:
         the fit then has too few points; measured on 30 random crossings (a straight vehicle
         at 5 kn), the median velocity error 90 s after first detection was 0.67 m/s with every
         blob and 1.5 m/s with whole blobs only.
+    edge_velocity : bool
+        Fit the velocity to the blob's *closed edges* (an edge whose cells beyond are in view
+        and clear: where the contact truly ends) rather than to its centroids. A blob cut by
+        the range arc, the field of view's side or a shadow grows as more of the contact comes
+        into view, and its centroid runs with it (on ``moving_obstacle`` the centroid fit
+        gave -3.6 m/s north 20 s after detection and 0.8 m/s east at 340 s for a contact
+        going (0, 1.03) m/s); the closed edges do not move with the view. Per axis, one
+        slope is fitted to the low and high edges with an intercept each; an axis with no
+        closed edge over two distinct times keeps the centroid fit.
+    edge_window_s : float
+        Edges from the last ``edge_window_s`` [s] enter the edge fit. An edge jumps a whole
+        cell at a time (every 50 s for 1 m/s on 50 m cells), so the window spans two or more
+        jumps.
     """
 
     gate_m: float = 150.0
@@ -73,10 +86,12 @@ class TrackerSettings:
     max_age_s: float = 180.0
     min_cells: int = 1
     whole_blobs_only: bool = False
+    edge_velocity: bool = True
+    edge_window_s: float = 120.0
 
     _rules = FieldRules(  # not a field (no annotation): the checks
         section="tracker",
-        positive=("gate_m", "window_s", "max_age_s"),
+        positive=("gate_m", "window_s", "max_age_s", "edge_window_s"),
         nonnegative=("gate_growth_mps",),
         count=("min_cells",),
     )
@@ -108,6 +123,9 @@ class Track:
         Number of scans that updated the track.
     history : tuple[(t_s, east_m, north_m), ...]
         Centroids inside the fit window.
+    edges : tuple[(t_s, axis, side, coordinate_m), ...]
+        Blob edges seen closed (the cells beyond them in view and clear) inside the edge fit
+        window: ``axis`` 0 east / 1 north, ``side`` -1 / +1, the cell boundary [m].
     """
 
     id: int
@@ -118,6 +136,7 @@ class Track:
     extent_m: float
     n_updates: int
     history: tuple[tuple[float, float, float], ...]
+    edges: tuple[tuple[float, int, int, float], ...] = ()
 
     @property
     def speed_mps(self) -> float:
@@ -195,12 +214,16 @@ class Tracker:
         view = scan.cells_in_view
         for k, js in assigned.items():
             whole = not s.whole_blobs_only or all(self._complete(blobs[j][0], view) for j in js)
-            self._tracks[k] = self._updated(self._tracks[k], [blobs[j] for j in js], t, whole)
+            self._tracks[k] = self._updated(
+                self._tracks[k], [blobs[j] for j in js], t, whole, self._edges(blobs, js, view, t)
+            )
             self._trail.setdefault(k, set()).update(self._tracks[k].cells)
         for j, b in enumerate(blobs):
             if j not in used:
                 whole = not s.whole_blobs_only or self._complete(b[0], view)
-                self._tracks[self._next_id] = self._new(self._next_id, b, t, whole)
+                self._tracks[self._next_id] = self._new(
+                    self._next_id, b, t, whole, self._edges(blobs, [j], view, t)
+                )
                 self._trail[self._next_id] = set(b[0])
                 self._next_id += 1
         for k in list(self._tracks):
@@ -289,7 +312,37 @@ class Tracker:
                     return False
         return True
 
-    def _new(self, track_id: int, blob, t: float, whole: bool = True) -> Track:
+    def _edges(self, blobs, js: list[int], view, t: float) -> list[tuple[float, int, int, float]]:
+        """The closed edges of the union of ``blobs[j]`` for ``j`` in ``js``: ``(t, axis, side,
+        boundary [m])`` for each axis and side whose every outward neighbour cell (not in the
+        blob) is in view, off the map or charted land — seen clear, so the contact ends there."""
+        if not self.settings.edge_velocity:
+            return []
+        cells = frozenset().union(*(blobs[j][0] for j in js))
+        others = frozenset().union(*(b[0] for i, b in enumerate(blobs) if i not in js))
+        ny, nx = (None, None) if self._prior is None else self._prior.shape
+        out = []
+        for axis in (0, 1):
+            for side in (-1, 1):
+                closed = True
+                for c in cells:
+                    n = (c[0] + side, c[1]) if axis == 0 else (c[0], c[1] + side)
+                    if n in cells:
+                        continue
+                    if self._prior is not None and not (0 <= n[0] < nx and 0 <= n[1] < ny):
+                        continue
+                    if self._prior is not None and not self._prior[n[1], n[0]]:
+                        continue
+                    if n not in view or n in others:
+                        closed = False
+                        break
+                if closed:
+                    idx = [c[axis] for c in cells]
+                    ext = max(idx) + 1 if side > 0 else min(idx)
+                    out.append((t, axis, side, float(ext) * self.cell_m))
+        return out
+
+    def _new(self, track_id: int, blob, t: float, whole: bool = True, edges=()) -> Track:
         cells, centroid, extent = blob
         return Track(
             id=track_id,
@@ -300,9 +353,10 @@ class Tracker:
             extent_m=extent,
             n_updates=1,
             history=((t, float(centroid[0]), float(centroid[1])),) if whole else (),
+            edges=tuple(edges),
         )
 
-    def _updated(self, tr: Track, blobs, t: float, whole: bool = True) -> Track:
+    def _updated(self, tr: Track, blobs, t: float, whole: bool = True, edges=()) -> Track:
         cells = frozenset().union(*(b[0] for b in blobs))
         centroid, extent = _merged(cells, self.cell_m)
         hist = [h for h in tr.history if t - h[0] <= self.settings.window_s and h[0] < t]
@@ -312,6 +366,9 @@ class Tracker:
         else:  # a partial view: keep the fit, move the estimate along it
             pos, vel = _fit(np.array(hist))
             pos = pos + vel * (t - hist[-1][0])
+        w = self.settings.edge_window_s
+        kept = (*(e for e in tr.edges if t - e[0] <= w and e[0] < t), *edges)
+        vel = _edge_fit(np.array(kept).reshape(-1, 4), vel)
         return Track(
             id=tr.id,
             t_s=t,
@@ -321,6 +378,7 @@ class Tracker:
             extent_m=extent,
             n_updates=tr.n_updates + 1,
             history=tuple(hist),
+            edges=kept,
         )
 
 
@@ -343,3 +401,22 @@ def _fit(hist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vel = (tc[:, None] * (xy - xy.mean(axis=0))).sum(axis=0) / (tc * tc).sum()
     pos = xy.mean(axis=0) + vel * (t[-1] - t.mean())
     return pos, vel
+
+
+def _edge_fit(edges: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """Velocity [m/s] from ``(t, axis, side, boundary)`` rows: per axis the least-squares slope
+    common to the low and high edges (an intercept each); an axis without two distinct times
+    on one side keeps ``fallback``'s component."""
+    vel = np.array(fallback, dtype=float)
+    for axis in (0, 1):
+        num = den = 0.0
+        for side in (-1, 1):
+            e = edges[(edges[:, 1] == axis) & (edges[:, 2] == side)]
+            if len(e) < 2:
+                continue
+            tc = e[:, 0] - e[:, 0].mean()
+            num += float(tc @ (e[:, 3] - e[:, 3].mean()))
+            den += float(tc @ tc)
+        if den > 0:
+            vel[axis] = num / den
+    return vel

@@ -35,7 +35,8 @@ planner:
   algorithm: dstar-lite
   min_depth_m: 8
   predicted_motion: true
-  alternate_behind_m: 150
+  alternate_behind_m: 100
+  alternate_pick: soonest   # the nearest cell 100 m behind the contact: reached without a loop
 
 time_limit_s: 2000
 seed: 1

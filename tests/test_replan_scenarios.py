@@ -171,15 +171,6 @@ def test_self_crossing_oracle():
     assert _self_crossing(loop) and not _self_crossing(turn)
 
 
-@pytest.mark.xfail(
-    reason="open (issue 15): after the first (front) re-plan at 341 s the vehicle heads"
-    " north-east 3 cells west of the contact's blocked predicted sweep; every later block"
-    " asks for an alternate, but the point behind the contact is 99 deg to starboard (not"
-    " ahead) and the lattice has no loop-free route to any cell behind it round the sweep,"
-    " so every alternate is refused and the vehicle passes in front (the paper's Fig. 10"
-    " goes behind)",
-    strict=True,
-)
 def test_fig10_front_then_behind(fig10):
     f = fig10
     ev = f.strategy()

@@ -782,6 +782,11 @@ class PlannerSection(_Model):
     alternate_behind_m: float = 150.0
     """Goal of an alternate plan: this far behind a contact that blocks the path again,
     against its estimated motion [m], default 150 (paper Fig. 6)."""
+    alternate_pick: Literal["target", "soonest"] = "target"
+    """Which cell an alternate plan goes to: ``target`` (default) the usable cell nearest the
+    point ``alternate_behind_m`` behind the contact; ``soonest`` the usable cell nearest the
+    vehicle among those at least ``alternate_behind_m`` behind the contact's position now
+    (the contact keeps moving away from it while the vehicle gets there)."""
     turn_model: Literal["radius", "paper"] = "radius"
     """``radius`` (default): after a 45° heading change the lattice holds the new heading
     long enough for the vehicle's minimum turn radius (:mod:`mtvsim.planning.lattice`);

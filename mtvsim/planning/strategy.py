@@ -92,6 +92,12 @@ class StrategySettings:
     alternate_behind_m : float
         Distance [m] behind the contact (against its estimated velocity) of the alternate
         plan's goal; the mission's ``planner.alternate_behind_m``.
+    alternate_pick : str
+        ``"target"``: the alternate goal is the usable cell nearest the point
+        ``alternate_behind_m`` behind the contact; ``"soonest"``: the usable cell nearest the
+        vehicle among those at least ``alternate_behind_m`` behind the contact's position at
+        the time of the plan (the target otherwise); the mission's
+        ``planner.alternate_pick``.
     predicted_motion : bool
         Block the cells a tracked contact will sweep while the vehicle reaches it
         (:meth:`ReplanStrategy.predicted_cells`); the mission's ``planner.predicted_motion``.
@@ -126,6 +132,7 @@ class StrategySettings:
     cell_m: float = 50.0
     vehicle_speed_mps: float = 2.57222
     alternate_behind_m: float = 200.0
+    alternate_pick: str = "target"
     predicted_motion: bool = False
     association_m: float = 150.0
     min_track_speed_mps: float = 0.2
@@ -151,6 +158,10 @@ class StrategySettings:
 
     def __post_init__(self) -> None:
         self._rules.check(self)
+        if self.alternate_pick not in ("target", "soonest"):
+            raise self._rules.fail(
+                self, "alternate_pick", f"{self.alternate_pick!r} must be target or soonest"
+            )
         if self.max_alternates < 0:
             raise self._rules.fail(self, "max_alternates", f"{self.max_alternates} must be >= 0")
 
@@ -641,7 +652,14 @@ class ReplanStrategy:
             return None
         d = np.hypot((ix + 0.5) * s.cell_m - target[0], (iy + 0.5) * s.cell_m - target[1])
         j = int(np.argmin(d))
-        if d[j] > s.alternate_behind_m + 2.0 * s.cell_m:
+        far = d[j] > s.alternate_behind_m + 2.0 * s.cell_m
+        if s.alternate_pick == "soonest" and speed > 0:
+            j, kj = _soonest(ix, iy, s, pc, v / speed, p_v, k, (j, int(kc[j])))
+            kc[j] = kj
+            # Nearer the vehicle than the target is, by construction off any detour.
+            dv = np.hypot((ix[j] + 0.5) * s.cell_m - p_v[0], (iy[j] + 0.5) * s.cell_m - p_v[1])
+            far = dv > float(np.hypot(*(target - p_v))) + 2.0 * s.cell_m
+        if far:
             # The point behind lies on land or across it: the nearest usable cell is not
             # behind the contact (measured: a cell 2.7 km away, round an island), and a plan
             # to it is a detour that never ends the leg. Re-plan simply instead.
@@ -653,6 +671,40 @@ class ReplanStrategy:
         if float(np.hypot(*(centre - p_v))) <= s.arrival_m + s.cell_m:
             return None
         return goal
+
+
+def _soonest(ix, iy, s: StrategySettings, pc, u, p_v, k: int, fallback) -> tuple[int, int]:
+    """The cell nearest the vehicle ``p_v`` among the cells at least ``s.alternate_behind_m``
+    [m] behind the contact at ``pc`` (along ``-u``, its unit velocity) that one turn of the
+    vehicle's radius (at most 90°, toward the cell's side) and a straight of two cells or
+    more reach, and the
+    lattice heading of that straight: ``(index, heading)``, or ``fallback`` if none. The
+    contact moves away from these cells while the vehicle gets there, so the nearest one
+    behind it now is reached soonest and stays behind it."""
+    c = s.cell_m
+    ce, cn = (ix + 0.5) * c - pc[0], (iy + 0.5) * c - pc[1]
+    behind = -(ce * u[0] + cn * u[1]) >= s.alternate_behind_m
+    # The straight's heading after a turn of radius r toward the cell (Dubins' CS path): from
+    # the turn's centre C, the tangent point is acos(r / |Q - C|) short of the cell's bearing.
+    r = max(s.turn_radius_m, 1e-6)
+    h0 = k * np.pi / 4  # compass heading of the vehicle [rad]
+    de, dn = (ix + 0.5) * c - p_v[0], (iy + 0.5) * c - p_v[1]
+    lat = de * np.cos(h0) - dn * np.sin(h0)  # positive to starboard
+    sgn = np.where(lat >= 0, 1.0, -1.0)  # +1: turn to starboard (clockwise)
+    ce_, cn_ = de - sgn * r * np.cos(h0), dn + sgn * r * np.sin(h0)  # cell from C
+    dc = np.hypot(ce_, cn_)
+    # A straight of two cells or more absorbs the lattice's 45° headings (measured: a cell
+    # reached after a 112° turn and a 124 m straight took a 340° loop, 413 s).
+    ok = behind & (np.sqrt(np.maximum(dc * dc - r * r, 0.0)) >= 2.0 * c)
+    bearing = np.arctan2(ce_, cn_)
+    h = bearing - sgn * (np.arccos(np.clip(r / np.maximum(dc, r), -1.0, 1.0)) - np.pi / 2)
+    turn = np.mod(sgn * (h - h0), 2 * np.pi)
+    ok &= turn <= 0.5 * np.pi + 1e-9
+    if not np.any(ok):
+        return fallback
+    dv = np.hypot(de, dn)
+    j = int(np.argmin(np.where(ok, dv, np.inf)))
+    return j, int(np.rint(h[j] / (np.pi / 4))) % 8
 
 
 def _water(mask: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:

@@ -393,6 +393,7 @@ def _onboard(mission, grid: BathymetryGrid, prior, vehicle: Vehicle, mpc_cfg, pr
                 cell_m=grid.cell_m,
                 vehicle_speed_mps=speed0,
                 alternate_behind_m=p.alternate_behind_m,
+                alternate_pick=p.alternate_pick,
                 predicted_motion=p.predicted_motion,
                 association_m=s.inflate_m + 2 * grid.cell_m,
                 turn_radius_m=speed0 / vehicle.max_yaw_rate_rad_s,

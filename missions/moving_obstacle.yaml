@@ -30,6 +30,7 @@ sonar:
   fov_deg: 120
   rate_hz: 1
   inflate_m: 50
+  track_velocity: edges     # the centroid fit runs with the partial view: 0.66 m/s east here
 
 planner:
   algorithm: dstar-lite

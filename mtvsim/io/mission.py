@@ -623,6 +623,11 @@ class SonarSection(_Model):
     report_shoals: bool = True
     """Whether the sonar also reports water shallower than the planner's minimum depth
     (e.g. uncharted shoals), default true."""
+    track_velocity: Literal["centroids", "edges"] = "centroids"
+    """What the contact tracker fits a track's velocity to: ``centroids`` (default) the
+    detected blobs' centroids, ``edges`` the blobs' closed edges (those with the cells
+    beyond seen clear), which do not run with a partial view
+    (:class:`mtvsim.sensing.tracking.TrackerSettings`)."""
     confirm_scans: Annotated[int, Field(ge=1, le=8)] | None = None
     """A detection blocks a cell only once the sonar has reported the cell in this many of
     its last ``confirm_window_scans`` looks (scans with the cell in view), 1..8; a cell the

@@ -73,7 +73,10 @@ class TrackerSettings:
         gave -3.6 m/s north 20 s after detection and 0.8 m/s east at 340 s for a contact
         going (0, 1.03) m/s); the closed edges do not move with the view. Per axis, one
         slope is fitted to the low and high edges with an intercept each; an axis with no
-        closed edge over two distinct times keeps the centroid fit.
+        closed edge over two distinct times keeps the centroid fit. Off by default (the
+        mission's ``sonar.track_velocity: edges`` turns it on): on 20 random crossings
+        (``bench/contact_campaign.py --runs 20 --seed 101``) it gave one collision that the
+        centroid fit does not, not yet understood.
     edge_window_s : float
         Edges from the last ``edge_window_s`` [s] enter the edge fit. An edge jumps a whole
         cell at a time (every 50 s for 1 m/s on 50 m cells), so the window spans two or more
@@ -86,7 +89,7 @@ class TrackerSettings:
     max_age_s: float = 180.0
     min_cells: int = 1
     whole_blobs_only: bool = False
-    edge_velocity: bool = True
+    edge_velocity: bool = False
     edge_window_s: float = 120.0
 
     _rules = FieldRules(  # not a field (no annotation): the checks

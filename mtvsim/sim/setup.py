@@ -27,7 +27,7 @@ from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.navigator import ESTIMATORS, EkfNavigator, IdealNavigator, Navigator
 from mtvsim.sensing.navsensors import BASE_STEP_S, load_navsensor_settings
 from mtvsim.sensing.sonar import Sonar, SonarSettings, SonarTruth
-from mtvsim.sensing.tracking import Tracker
+from mtvsim.sensing.tracking import Tracker, TrackerSettings
 from mtvsim.sim.legs import Leg
 from mtvsim.sim.onboard import Onboard, TimeCost
 from mtvsim.sim.scheduler import Schedule
@@ -387,7 +387,11 @@ def _onboard(mission, grid: BathymetryGrid, prior, vehicle: Vehicle, mpc_cfg, pr
         algorithm=p.algorithm,
         belief=BeliefMap(prior, grid.cell_m, margin_m=s.inflate_m),
         confirmation=DetectionConfirmation(prior.shape, *s.confirmation),
-        tracker=Tracker(grid.cell_m, prior),
+        tracker=Tracker(
+            grid.cell_m,
+            prior,
+            TrackerSettings(edge_velocity=s.track_velocity == "edges"),
+        ),
         strategy=ReplanStrategy(
             StrategySettings(
                 cell_m=grid.cell_m,

@@ -30,12 +30,14 @@ sonar:
   fov_deg: 120
   rate_hz: 1
   inflate_m: 50
+  track_velocity: edges     # the centroid fit runs with the partial view: 0.66 m/s east here
 
 planner:
   algorithm: dstar-lite
   min_depth_m: 8
   predicted_motion: true
-  alternate_behind_m: 150
+  alternate_behind_m: 100
+  alternate_pick: soonest   # the nearest cell 100 m behind the contact: reached without a loop
 
 time_limit_s: 2000
 seed: 1

@@ -642,6 +642,11 @@ class SonarSection(_Model):
     report_shoals: bool = True
     """Whether the sonar also reports water shallower than the planner's minimum depth
     (e.g. uncharted shoals), default true."""
+    track_velocity: Literal["centroids", "edges"] = "centroids"
+    """What the contact tracker fits a track's velocity to: ``centroids`` (default) the
+    detected blobs' centroids, ``edges`` the blobs' closed edges (those with the cells
+    beyond seen clear), which do not run with a partial view
+    (:class:`mtvsim.sensing.tracking.TrackerSettings`)."""
     confirm_scans: int | None = None
     """A detection blocks a cell only once the sonar has reported the cell in this many of
     its last ``confirm_window_scans`` looks (scans with the cell in view), 1..8; a cell the
@@ -801,6 +806,11 @@ class PlannerSection(_Model):
     alternate_behind_m: float = 150.0
     """Goal of an alternate plan: this far behind a contact that blocks the path again,
     against its estimated motion [m], default 150 (paper Fig. 6)."""
+    alternate_pick: Literal["target", "soonest"] = "target"
+    """Which cell an alternate plan goes to: ``target`` (default) the usable cell nearest the
+    point ``alternate_behind_m`` behind the contact; ``soonest`` the usable cell nearest the
+    vehicle among those at least ``alternate_behind_m`` behind the contact's position now
+    (the contact keeps moving away from it while the vehicle gets there)."""
     turn_model: Literal["radius", "paper"] = "radius"
     """``radius`` (default): after a 45° heading change the lattice holds the new heading
     long enough for the vehicle's minimum turn radius (:mod:`mtvsim.planning.lattice`);

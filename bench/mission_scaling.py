@@ -15,6 +15,13 @@ figures are per simulated second either way.
 
 Usage: python bench/mission_scaling.py [--cells 100 300 1000] [--missions four_legs_current
 moving_obstacle] [--time-limit S]
+
+Session 5 (perfmpc: the MPC's nearest blocked cells made from a base transform plus a window of
+the cells blocked on top of it), ``--cells 100 1000 --missions moving_obstacle``, load average
+6–13 on 2 cores: CPU ms per simulated second without the planner's 5.52 → 10.76 (1.95×) and in a
+second run 5.13 → 11.64 (2.27×); last session 3.50×. The MPC step is 3.2 s of a 68 s CPU profile
+at 1000² (was about a quarter of the run, almost all of it ``distance_transform_edt``); the
+wall-clock column (4.4×, 5.8×) was mostly time spent waiting for a core in these runs.
 """
 
 from __future__ import annotations

@@ -253,25 +253,14 @@ def _apply_nb(
         for c in forget:
             dt[c] = np.nan
         parts.append(forget)
-    held = det_flat
     if has_scan:
-        for c in seen:
-            dt[c] = np.nan  # seen: clear unless detected below
-        # Detections on a-priori blocked cells (charted land) add nothing and are not
-        # inflated: the margin is for contacts and uncharted shoals.
-        det = det[prior[det]]
-        for c in det:
-            dt[c] = t
+        det, old = _fold_scan_nb(dt, prior, det_flat, seen, det, t, memory)
         parts.append(seen)
         parts.append(det)
-        held = np.unique(np.concatenate((det_flat, det)))
-        if memory >= 0.0:
-            old = held[t - dt[held] > memory]
-            for c in old:
-                dt[c] = np.nan
-            parts.append(old)
+        parts.append(old)
+        det_flat = np.unique(np.concatenate((det_flat, det)))
     if has_forget or has_scan:
-        det_flat = held[~np.isnan(dt[held])]
+        det_flat = det_flat[~np.isnan(dt[det_flat])]
     if has_pred:
         pcu = np.unique(pc)
         for c in pred_flat:
@@ -284,33 +273,44 @@ def _apply_nb(
     touched = _fold_layer_changes_nb(parts, dt, pred, layer, cover, off_y, off_x, nx, ny)
     # Only cells whose inflated layer changed, or that are (or were) kept clear, can change.
     cells = np.unique(np.concatenate((touched, kept_flat, kc)))
-    n_blocked = 0
-    n_freed = 0
-    was = np.empty(cells.size, dtype=np.bool_)
-    for k in range(cells.size):
-        c = cells[k]
+    blocked, freed = _refresh_traversable_nb(cells, kc, prior, cover, trav)
+    return det_flat, pred_flat, blocked, freed, blocked.size + freed.size > 0
+
+
+@njit(cache=True)
+def _fold_scan_nb(dt, prior, det_flat, seen, det, t, memory):
+    """A scan's looks into the detection times ``dt``: seen cells clear, detected ones (not
+    a-priori blocked) stamped ``t``, held ones older than ``memory`` [s] (if >= 0)
+    forgotten. Returns the detections kept and the forgotten cells."""
+    for c in seen:
+        dt[c] = np.nan  # seen: clear unless detected below
+    # Detections on a-priori blocked cells (charted land) add nothing and are not
+    # inflated: the margin is for contacts and uncharted shoals.
+    det = det[prior[det]]
+    for c in det:
+        dt[c] = t
+    old = det[:0]
+    if memory >= 0.0:
+        held = np.unique(np.concatenate((det_flat, det)))
+        old = held[t - dt[held] > memory]
+        for c in old:
+            dt[c] = np.nan
+    return det, old
+
+
+@njit(cache=True)
+def _refresh_traversable_nb(cells, kc, prior, cover, trav):
+    """Set ``trav`` at ``cells`` (sorted): a priori traversable and not covered by the
+    inflated layers (the keep-clear cells ``kc`` are exempt). Returns the cells that became
+    blocked and those freed, sorted."""
+    was = trav[cells]
+    for c in cells:
         exempt = False
         for j in range(kc.size):
-            if kc[j] == c:
-                exempt = True
-        now = prior[c] and not (cover[c] > 0 and not exempt)
-        was[k] = trav[c]
-        trav[c] = now
-        n_blocked += was[k] and not now
-        n_freed += now and not was[k]
-    blocked = np.empty(n_blocked, dtype=np.int64)
-    freed = np.empty(n_freed, dtype=np.int64)
-    i = 0
-    j = 0
-    for k in range(cells.size):
-        c = cells[k]
-        if was[k] and not trav[c]:
-            blocked[i] = c
-            i += 1
-        elif trav[c] and not was[k]:
-            freed[j] = c
-            j += 1
-    return det_flat, pred_flat, blocked, freed, n_blocked + n_freed > 0
+            exempt = exempt or kc[j] == c
+        trav[c] = prior[c] and not (cover[c] > 0 and not exempt)
+    now = trav[cells]
+    return cells[was & ~now], cells[now & ~was]
 
 
 @njit(cache=True)

@@ -25,6 +25,24 @@ count against the distance-only bound 0 on the same draws::
 
     mtvsim campaign missions/campaigns/risk_mc.yaml -o /tmp/risk_mc --jobs 2
     python bench/risk_campaign.py --from-campaign /tmp/risk_mc
+
+Seen (session 5, 800 runs in 3995 s wall with 2 jobs on a machine at load 7–18; a run is
+0.8–1.2 s of CPU; error correlation length 25 m = one cell):
+
+    | bound P | groundings | rate [95 % CI] | 1 − P | plan's predicted P (flown) | mean path |
+    |---|---|---|---|---|---|
+    | 0 (distance-only) | 90/200 | 0.450 [0.380, 0.522] | - | 0.413 (plan) | 705 m |
+    | 0.9   | 5/200 | 0.025 [0.008, 0.057] | 0.100 | 0.9634 | 752 m |
+    | 0.99  | 1/200 | 0.005 [0.0001, 0.028] | 0.010 | 0.9913 | 777 m |
+    | 0.999 | 0/200 | 0 [0, 0.018]          | 0.001 | 0.99976 | 819 m |
+
+Paired on the same 200 bottoms: the distance-only plan grounded on 88, 89, 90 draws where the
+0.9, 0.99, 0.999 plans did not; the 0.9 plan grounded on 3 draws where it did not. Every
+bound-run grounding was a drawn cell of the plan's crossing row shallower than the 8 m need
+(the vehicle within 2 mm of its commanded depth): no grounding came from the closed loop
+leaving the plan's cells. The rates sit below the plan's own ``1 − P`` (0.9: 2.5 % against
+3.7 %) because the correlated error makes a crossing's cells fail together (fewer chances
+than the product over cells counts).
 """
 
 from __future__ import annotations

@@ -303,19 +303,22 @@ class Tracker:
     def _complete(self, cells, view) -> bool:
         """Whether a blob is seen whole: each of its 8-neighbours is in view, off the map or
         charted land. A blob cut by the edge of the view or a shadow has a biased centroid."""
-        ny, nx = (None, None) if self._prior is None else self._prior.shape
         for ix, iy in cells:
             for dx in (-1, 0, 1):
                 for dy in (-1, 0, 1):
                     c = (ix + dx, iy + dy)
-                    if c in cells or c in view:
-                        continue
-                    if self._prior is not None and not (0 <= c[0] < nx and 0 <= c[1] < ny):
-                        continue
-                    if self._prior is not None and not self._prior[c[1], c[0]]:
+                    if c in cells or c in view or self._not_water(c):
                         continue
                     return False
         return True
+
+    def _not_water(self, c: Cell) -> bool:
+        """Whether cell ``c`` (ix, iy) is off the map or charted land (False without a chart):
+        nothing can be hidden there."""
+        if self._prior is None:
+            return False
+        ny, nx = self._prior.shape
+        return not (0 <= c[0] < nx and 0 <= c[1] < ny) or not self._prior[c[1], c[0]]
 
     def _edges(self, blobs, js: list[int], view, t: float) -> list[tuple[float, int, int, float]]:
         """The closed edges of the union of ``blobs[j]`` for ``j`` in ``js``: ``(t, axis, side,
@@ -325,27 +328,25 @@ class Tracker:
             return []
         cells = frozenset().union(*(blobs[j][0] for j in js))
         others = frozenset().union(*(b[0] for i, b in enumerate(blobs) if i not in js))
-        ny, nx = (None, None) if self._prior is None else self._prior.shape
         out = []
         for axis in (0, 1):
             for side in (-1, 1):
-                closed = True
-                for c in cells:
-                    n = (c[0] + side, c[1]) if axis == 0 else (c[0], c[1] + side)
-                    if n in cells:
-                        continue
-                    if self._prior is not None and not (0 <= n[0] < nx and 0 <= n[1] < ny):
-                        continue
-                    if self._prior is not None and not self._prior[n[1], n[0]]:
-                        continue
-                    if n not in view or n in others:
-                        closed = False
-                        break
-                if closed:
+                if self._edge_closed(cells, others, view, axis, side):
                     idx = [c[axis] for c in cells]
                     ext = max(idx) + 1 if side > 0 else min(idx)
                     out.append((t, axis, side, float(ext) * self.cell_m))
         return out
+
+    def _edge_closed(self, cells, others, view, axis: int, side: int) -> bool:
+        """Whether every outward neighbour of ``cells`` along ``axis`` on ``side`` (±1) that is
+        not in the blob is off the map, charted land, or in view and not another blob."""
+        for c in cells:
+            n = (c[0] + side, c[1]) if axis == 0 else (c[0], c[1] + side)
+            if n in cells or self._not_water(n):
+                continue
+            if n not in view or n in others:
+                return False
+        return True
 
     def _new(self, track_id: int, blob, t: float, whole: bool = True, edges=()) -> Track:
         cells, centroid, extent = blob

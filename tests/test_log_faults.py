@@ -401,14 +401,20 @@ def _can_mount_tmpfs() -> str | None:
     return None if probe.returncode == 0 else f"cannot mount a tmpfs: {probe.stderr.strip()}"
 
 
-@pytest.mark.slow
-def test_a_real_full_disk_on_a_small_tmpfs(tmp_path):
+def _tmpfs_case(tmp_path):
+    """The mission file and an empty mount point for a tmpfs test (skipped, with the reason,
+    where this machine cannot mount one)."""
     why = _can_mount_tmpfs()
     if why:
         pytest.skip(why)
-    mission = _mission_file(tmp_path)
     mnt = tmp_path / "mnt"
     mnt.mkdir()
+    return _mission_file(tmp_path), mnt
+
+
+@pytest.mark.slow
+def test_a_real_full_disk_on_a_small_tmpfs(tmp_path):
+    mission, mnt = _tmpfs_case(tmp_path)
     py = sys.executable
     # The tmpfs lives as long as the namespace: run, then read the log, inside it.
     script = (
@@ -493,12 +499,7 @@ def test_a_disk_filled_by_another_process_right_after_the_check(tmp_path, after)
     """On a real tmpfs: the filler fills it between the check and the write (deterministic:
     on the AFTER-th check once rows are on disk) → exit 3, one line "disk full", a log
     whose status says ``failed`` and whose every dataset reads, read on the full disk."""
-    why = _can_mount_tmpfs()
-    if why:
-        pytest.skip(why)
-    mission = _mission_file(tmp_path)
-    mnt = tmp_path / "mnt"
-    mnt.mkdir()
+    mission, mnt = _tmpfs_case(tmp_path)
     for name, text in (("driver", _RACE_DRIVER), ("filler", _FILLER), ("read", _READ_ALL)):
         (tmp_path / f"{name}.py").write_text(text)
     py, t = sys.executable, tmp_path

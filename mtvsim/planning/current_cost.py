@@ -351,11 +351,8 @@ def move_ground_speed(u_east: float, v_north: float, speed_mps: float, k: int) -
     """Ground speed [m/s] along lattice direction ``k`` of a vehicle at water speed ``V``
     crabbing into the current ``(u_east, v_north)`` [m/s] (the formula of
     :func:`~mtvsim.planning.lattice.ground_speed`); ``<= 0`` or NaN: no headway."""
-    ux, uy = DX[k] / STEP[k], DY[k] / STEP[k]
-    along = u_east * ux + v_north * uy
-    cross = u_east * uy - v_north * ux
-    root = speed_mps * speed_mps - cross * cross
-    return float("nan") if root < 0.0 else float(along + math.sqrt(root))
+    g = _ground(float(u_east), float(v_north), float(speed_mps), int(k))  # the kernel's own
+    return math.nan if g == -1.0 else float(g)
 
 
 def path_time_s(

@@ -142,6 +142,8 @@ class Pilot:
         self.onboard = onboard
         self.no_path_patience_s = float(no_path_patience_s)
         self.est = estimate
+        # (estimate array, its lattice state): the runner and on_scan both ask once per scan
+        self._lattice_state_memo: tuple[np.ndarray, tuple[int, int, int]] | None = None
         self.t = 0.0
         self.leg: Leg = legs[0]
         self.command = np.array([0.0, legs[0].speed_mps, depth_m])
@@ -227,7 +229,7 @@ class Pilot:
         the crab angle (up to 37° at 5 kn in 3 kn), which near a goal reads as the wrong arrival
         heading and makes the planner send the vehicle round a loop."""
         x = self.est.state
-        memo = getattr(self, "_lattice_state_memo", None)
+        memo = self._lattice_state_memo
         if memo is not None and memo[0] is x:  # asked twice per scan about the same estimate
             return memo[1]
         e, n = float(x[IX.east]), float(x[IX.north])

@@ -259,6 +259,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep", type=Path, default=None, help="keep the logs in this folder")
     ap.add_argument("--json", type=Path, default=None, help="write the per-run outcomes here")
     ap.add_argument("--no-timing", action="store_true", help="skip the sonar timing")
+    ap.add_argument(
+        "--only",
+        type=int,
+        nargs="+",
+        default=None,
+        help="fly only these run indices of the campaign (the same draws as in the full one)",
+    )
     a = ap.parse_args(argv)
     if not a.no_timing:
         print(sonar_timing())
@@ -268,6 +275,9 @@ def main(argv: list[str] | None = None) -> int:
     seeds = np.random.SeedSequence(a.seed).spawn(a.runs)
     pred = a.predicted_motion == "true"
     specs = [draw_mission(s, i, pred, masks) for i, s in enumerate(seeds)]
+    if a.only:
+        # the draws above keep their order, so run i is the same mission as in the full campaign
+        specs = [specs[i] for i in a.only]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=a.jobs) as ex:
         out = list(ex.map(fly, [(s, str(a.keep) if a.keep else None) for s in specs]))
@@ -277,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
     status = Counter(o["status"] for o in out)
     bad = [o for o in out if o["collision"] or o["grounding"] or o["contact_on_land"]]
     print(
-        f"contact campaign: {a.runs} runs, seed {a.seed}, predicted_motion {pred}, "
+        f"contact campaign: {len(specs)} of {a.runs} runs, seed {a.seed}, predicted_motion {pred}, "
         f"{a.jobs} jobs, {wall:.0f} s wall ({wall / max(a.runs, 1):.1f} s per run; "
         f"machine shared, timings noisy)"
     )

@@ -1,6 +1,7 @@
 """Evasive manoeuvres: a check of the QP's answer against a few fixed turns.
 
 Frame: map frame ``(east, north)`` [m]; yaw rates [rad/s], positive turning to starboard.
+Horizon sample ``k = 0…n−1`` of a rollout is the position at ``t_k = (k+1)·dt`` from now [s].
 
 The QP sees the obstacles through clearance rows linearised about a nominal input and made
 soft, so it trades clearance against tracking and is blind to the side it did not linearise
@@ -10,19 +11,60 @@ nonlinear prediction, still runs into it. As in scenario-based collision avoidan
 with the same prediction model — straight on, and turns at a half and the full yaw-rate limit
 to either side for 20, 40 or 60 s, then straight — and the answer is replaced when it would
 break the clearance and one of them would not (or would break it clearly less).
+
+The choice (:func:`choose_manoeuvre`), in tiers; row 0 is the QP's answer:
+
+1. The answer keeps every margin: keep it.
+2. Some rollouts keep every margin: the one that tracks the reference best.
+3. Every rollout breaks a margin, some touch nothing (no predicted position inside a contact's
+   disc or a blocked cell): the one of those with the largest clearance beyond the margins
+   [m]. A rollout that touches nothing always ranks above every one that touches: a vehicle
+   squeezed between a contact and a shore must not trade the contact's margin for the shore.
+4. Every rollout touches: rank by the predicted *overlap*. The penetration at sample ``k`` is
+   ``p_k = max(0, −c_k)`` [m], ``c_k`` the clearance without margins (the depth into a
+   contact's estimated disc, up to its radius, or into a blocked cell, up to half a cell).
+   Each is weighted by ``w(t) = 1 / (1 + t/T)``, ``T`` = :data:`OVERLAP_HALF_WEIGHT_S`:
+
+   - the rank is the **discounted peak penetration** ``P = max_k w(t_k)·p_k`` [m],
+   - ties (e.g. shores, whose depth saturates at half a cell) by the **discounted overlap
+     integral** ``S = Σ_k w(t_k)·p_k·dt`` [m·s], then by tracking, then by row.
+
+   ``w`` stands for how far the prediction can be trusted: the position error of a contact's
+   estimate grows about linearly with look-ahead (a velocity error of ``σ_v`` [m/s] on a
+   position error of ``σ_0`` [m]), so ``p_k / (σ_0 + σ_v·t_k)`` is the overlap in units of its
+   own uncertainty and ``P`` is that, times ``σ_0``, with ``T = σ_0/σ_v``. A deep overlap soon
+   is near certain; the same depth ``T`` seconds on counts half, as later answers (every MPC
+   period) can still undo it. Both keys are monotone: a rollout whose penetration is at no
+   sample deeper than another's, or the same overlap moved later, never ranks below it.
+
+A replacing rollout must be *clearly* better than the answer: in tier 3 against an answer
+that also touches nothing, and in tier 4, by ``better_m`` [m] of clearance or of ``P``. The
+answer is the QP's trade-off, continuous from one period to the next, while the manoeuvres are
+coarse; the estimate they are judged on is least sure exactly when they disagree (a contact at
+the edge of the sonar's view, whose blob grows and moves its centroid), so a small predicted
+gain is no reason to swing the command. The old rule of tier 4 — the latest first touch — let
+a touch one sample later beat a far shallower overlap (seed 8088, run 192 of the crossing
+campaign: a 96 m overlap at 17 s chosen against the answer's 3.3 m at 15.5 s).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["choose_manoeuvre", "manoeuvre_inputs"]
+__all__ = ["OVERLAP_HALF_WEIGHT_S", "choose_manoeuvre", "manoeuvre_inputs", "overlap_risk"]
 
 TURN_FRACTIONS = (-1.0, -0.5, 0.5, 1.0)
 """Yaw-rate commands of the turns, as fractions of the limit."""
 
 TURN_SECONDS = (20.0, 40.0, 60.0)
 """How long each turn lasts [s] before the command goes back to zero."""
+
+OVERLAP_HALF_WEIGHT_S = 30.0
+"""Look-ahead ``T`` [s] at which a predicted overlap counts half. ``σ_0/σ_v`` of a crossing
+contact's estimate: about half a 50 m cell of position error (the blob's cells) over about
+1 m/s of velocity error at the edge of the view (crossing campaign, seed 8088, run 192:
+(+1.18, +0.86) against the true (−1.20, +0.40) m/s at entry, 1.1 m/s north later) gives
+25 s; half the paper's 60 s horizon."""
 
 
 def manoeuvre_inputs(u_max_rad_s: float, n: int, dt_s: float) -> np.ndarray:
@@ -37,14 +79,48 @@ def manoeuvre_inputs(u_max_rad_s: float, n: int, dt_s: float) -> np.ndarray:
     return np.array(rows)
 
 
+def overlap_risk(
+    free_m: np.ndarray, dt_s: float | None, half_weight_s: float = OVERLAP_HALF_WEIGHT_S
+) -> tuple[np.ndarray, np.ndarray]:
+    """The discounted peak penetration and overlap integral of rollouts (module docstring).
+
+    Parameters
+    ----------
+    free_m : ndarray[m, n] (or ndarray[m])
+        Clearance without margins of each rollout at each horizon sample [m] (negative:
+        inside a contact's disc or a blocked cell). A 1-D array is one sample at ``t = 0``.
+    dt_s : float | None
+        Sample interval [s]; sample ``k`` lies ``(k+1)·dt_s`` ahead. ``None``: every sample
+        at ``t = 0`` (no discount).
+    half_weight_s : float
+        Look-ahead ``T`` [s] at which an overlap counts half (``inf``: no discount).
+
+    Returns
+    -------
+    peak_m : ndarray[m]
+        ``P = max_k p_k / (1 + t_k/T)`` [m], ``p_k = max(0, −free_k)``.
+    integral_m_s : ndarray[m]
+        ``S = Σ_k p_k / (1 + t_k/T) · dt`` [m·s] (``dt = 1 s`` when ``dt_s`` is None).
+    """
+    free = np.asarray(free_m, dtype=float)
+    if free.ndim == 1:
+        free = free[:, None]
+    n = free.shape[1]
+    t = np.zeros(n) if dt_s is None else dt_s * np.arange(1, n + 1)
+    weighted = np.clip(-free, 0.0, None) / (1.0 + t / half_weight_s)[None, :]
+    return weighted.max(axis=1), weighted.sum(axis=1) * (1.0 if dt_s is None else dt_s)
+
+
 def choose_manoeuvre(
     clearance_m: np.ndarray,
     tracking_cost: np.ndarray,
     better_m: float,
     contact_free_m: np.ndarray | None = None,
-    first_touch: np.ndarray | None = None,
+    dt_s: float | None = None,
+    half_weight_s: float = OVERLAP_HALF_WEIGHT_S,
 ) -> int:
-    """Which rollout to fly: 0 (the QP's answer) unless it breaks the clearance.
+    """Which rollout to fly: 0 (the QP's answer) unless it breaks the clearance (the tiers of
+    the module docstring).
 
     Parameters
     ----------
@@ -55,17 +131,16 @@ def choose_manoeuvre(
         Tracking error of each rollout (any consistent measure), to choose among safe ones.
     better_m : float
         When every rollout breaks the clearance, one replaces the answer only if it keeps at
-        least this much more clearance [m] (or touches later).
-    contact_free_m : ndarray[m], optional
-        The same clearance without the margins [m]: negative means touching a contact or a
-        blocked cell. When every rollout breaks a margin, one that touches nothing ranks above
-        every one that does: a vehicle squeezed between a contact and a shore must not trade
-        the contact's margin for the shore itself.
-    first_touch : ndarray[m] int, optional
-        Sample at which each rollout first touches (any value for those that do not). Among
-        rollouts that touch, the latest to do so wins, then the one that touches least: a
-        vehicle heading for a shore it cannot turn away from within the horizon keeps
-        turning, and the next step's horizon reaches further round.
+        least this much more clearance [m], or, when the answer and it both touch, has a
+        discounted peak penetration at least this much smaller [m].
+    contact_free_m : ndarray[m, n] (or ndarray[m]), optional
+        The clearance without the margins [m] at each horizon sample (or its smallest value
+        over the horizon, taken as one sample now): negative means touching a contact or a
+        blocked cell. Without it, the largest clearance wins.
+    dt_s : float | None
+        Sample interval of ``contact_free_m`` [s] (:func:`overlap_risk`).
+    half_weight_s : float
+        Look-ahead at which an overlap counts half [s] (:data:`OVERLAP_HALF_WEIGHT_S`).
 
     Returns
     -------
@@ -75,21 +150,26 @@ def choose_manoeuvre(
     clear = np.asarray(clearance_m, dtype=float)
     if clear[0] >= 0.0:
         return 0
+    cost = np.asarray(tracking_cost, dtype=float)
     safe = np.nonzero(clear >= 0.0)[0]
     if safe.size:
-        return int(safe[np.argmin(np.asarray(tracking_cost)[safe])])
-    key = clear
-    if contact_free_m is not None:
-        free = np.asarray(contact_free_m, dtype=float)
-        touch = np.zeros(len(free)) if first_touch is None else np.asarray(first_touch, float)
-        touching = -_TOUCHING + _PER_SAMPLE * touch + np.clip(free, -0.5 * _PER_SAMPLE, 0.0)
-        key = np.where(free >= 0.0, clear, touching)
-    best = int(np.argmax(key))
-    return best if key[best] >= key[0] + better_m else 0
+        return int(safe[np.argmin(cost[safe])])
+    if contact_free_m is None:
+        return _clearly_better(clear, better_m)
+    free = np.asarray(contact_free_m, dtype=float).reshape(clear.size, -1)
+    untouched = np.all(free >= 0.0, axis=1)
+    if untouched.any():
+        if not untouched[0]:
+            rows = np.nonzero(untouched)[0]
+            return int(rows[np.argmax(clear[rows])])
+        return _clearly_better(np.where(untouched, clear, -np.inf), better_m)
+    peak, integral = overlap_risk(free, dt_s, half_weight_s)
+    best = int(np.lexsort((np.arange(clear.size), cost, integral, peak))[0])
+    return best if peak[best] <= peak[0] - better_m else 0
 
 
-_TOUCHING = 1.0e9
-"""Rank offset that puts every rollout touching an obstacle below every one that does not."""
-
-_PER_SAMPLE = 1.0e3
-"""Rank step per sample of later touching (larger than any depth of touching [m])."""
+def _clearly_better(score: np.ndarray, better_m: float) -> int:
+    """The row of the largest score (the first of equals), if it beats row 0 by
+    ``better_m``; else 0."""
+    best = int(np.argmax(score))
+    return best if score[best] >= score[0] + better_m else 0

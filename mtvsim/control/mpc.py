@@ -433,17 +433,17 @@ class LaguerreMPC:
             [u_nom[None, :], _slewed(self._manoeuvres, u_prev, self.step_max, s.block_samples)]
         )
         en = self._rollout(x_vehicle, inputs, u_prev, current, env).en
-        clear, free, first = self._clearance(en, env)
+        clear, free = self._clearance(en, env)
         cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
-        j = choose_manoeuvre(clear, cost, s.evasive_better_m, free, first)
+        j = choose_manoeuvre(clear, cost, s.evasive_better_m, free, s.dt_s)
         return j, clear, inputs[j], en[j]
 
     def _clearance(self, en: np.ndarray, env: MPCEnvironment):
         """Clearance of trajectories ``en[m, n, 2]`` from the contacts and the blocked cells.
 
-        Returns, per trajectory: the smallest clearance beyond the margins (radius +
-        ``obstacle_margin_m``, ``cell_margin_m``) [m]; the smallest without them [m]
-        (negative = touching); and the first sample that touches (``n`` if none).
+        Returns: per trajectory, the smallest clearance beyond the margins (radius +
+        ``obstacle_margin_m``, ``cell_margin_m``) [m]; and the clearance without them at every
+        sample ``[m, n]`` [m] (negative = touching).
         """
         s = self.settings
         m, n = en.shape[:2]
@@ -454,9 +454,7 @@ class LaguerreMPC:
             gap = gap.reshape(m, n)
             soft_k = np.minimum(soft_k, gap - s.cell_margin_m)
             free_k = np.minimum(free_k, gap)
-        touching = free_k < 0.0
-        first = np.where(touching.any(axis=1), np.argmax(touching, axis=1), n)
-        return soft_k.min(axis=1), free_k.min(axis=1), first
+        return soft_k.min(axis=1), free_k
 
     # ------------------------------------------------------------------ QP pieces
     def _cost(self, u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head, u_ref=None):

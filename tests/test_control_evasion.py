@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from mtvsim.control import (
     LaguerreMPC,
@@ -24,10 +25,12 @@ from mtvsim.control.clearance import (
     nearest_blocked_cells,
 )
 from mtvsim.control.evasion import (
+    OVERLAP_HALF_WEIGHT_S,
     TURN_FRACTIONS,
     TURN_SECONDS,
     choose_manoeuvre,
     manoeuvre_inputs,
+    overlap_risk,
 )
 from mtvsim.vehicle.state import IX
 
@@ -76,6 +79,190 @@ def test_when_every_margin_is_broken_touching_nothing_comes_first(clear, margin)
         assert free[j] >= 0 and c[j] == np.max(c[free >= 0])
     else:
         assert free[j] == np.max(free)
+
+
+# -- the ranking when every rollout touches (profiles of clearance without margins) ----------
+DT = 0.5
+
+
+def _peak_and_integral(free_row, dt_s=DT, half_s=OVERLAP_HALF_WEIGHT_S):
+    """Oracle, by the module docstring's formulas in a plain loop: (P [m], S [m·s])."""
+    peak = integral = 0.0
+    for k, f in enumerate(free_row):
+        w = 1.0 / (1.0 + (k + 1) * dt_s / half_s)
+        peak = max(peak, w * max(0.0, -f))
+        integral += w * max(0.0, -f) * dt_s
+    return peak, integral
+
+
+def _touching_profiles(draw, m, n):
+    """``m`` clearance profiles [m] of ``n`` samples, each touching somewhere."""
+    free = draw(arrays(np.float64, (m, n), elements=st.floats(-120.0, 60.0)))
+    at = draw(arrays(np.int64, m, elements=st.integers(0, n - 1)))
+    depth = draw(arrays(np.float64, m, elements=st.floats(0.01, 100.0)))
+    free[np.arange(m), at] = np.minimum(free[np.arange(m), at], -depth)
+    return free
+
+
+def _keys(free, clear, cost, dt_s=DT, half_s=OVERLAP_HALF_WEIGHT_S):
+    """Every ranking key of each rollout, by the oracle: (clear, cost, P, S, touches)."""
+    return [
+        (clear[i], cost[i], *_peak_and_integral(free[i], dt_s, half_s), bool(np.any(free[i] < 0)))
+        for i in range(len(free))
+    ]
+
+
+def _soft(free, margin_m=25.0):
+    """Smallest clearance beyond a margin [m] of each profile (every one breaks it)."""
+    return free.min(axis=1) - margin_m
+
+
+@st.composite
+def dominated_pair(draw):
+    """Profiles ``(B, A)`` where A overlaps no deeper than B at every sample of B's overlap
+    moved ``s ≥ 0`` samples later: ``p_A[k] = c_k · p_B[k − s]``, ``0 ≤ c_k ≤ 1``."""
+    n = draw(st.integers(2, 40))
+    (b,) = _touching_profiles(draw, 1, n)
+    s = draw(st.integers(0, n - 1))
+    c = draw(arrays(np.float64, n, elements=st.floats(0.0, 1.0)))
+    p_b = np.clip(-b, 0.0, None)
+    p_a = np.zeros(n)
+    p_a[s:] = c[s:] * p_b[: n - s]
+    a = np.where(p_a > 0.0, -p_a, draw(st.floats(0.0, 40.0)))
+    return b, a
+
+
+@settings(max_examples=300, deadline=None)
+@given(pair=dominated_pair(), data=st.data())
+def test_a_shallower_not_sooner_overlap_is_never_ranked_below_a_deeper_one(pair, data):
+    b, a = pair
+    n = b.size
+    others = _touching_profiles(data.draw, data.draw(st.integers(0, 5)), n)
+    free = np.vstack([b[None], a[None], others.reshape(-1, n)])
+    order = data.draw(st.permutations(range(len(free))))
+    free = free[list(order)]
+    i_b, i_a = order.index(0), order.index(1)
+    cost = data.draw(arrays(np.float64, len(free), elements=st.floats(0.0, 1e6)))
+    j = choose_manoeuvre(_soft(free), cost, 0.0, free, DT)
+    key_a, key_b = _peak_and_integral(free[i_a]), _peak_and_integral(free[i_b])
+    if j == i_b:  # B may win only when A's overlap is no better at all (an exact tie)
+        assert key_a == pytest.approx(key_b, rel=1e-12, abs=1e-12)
+    # and each key on its own is monotone
+    assert key_a[0] <= key_b[0] + 1e-12 and key_a[1] <= key_b[1] + 1e-9
+
+
+def _some_untouched(data, free, at_least_one=True):
+    """Make a random subset of the profiles clear of everything (``|free|``) but inside a
+    25 m margin somewhere; returns the subset's mask."""
+    m, n = free.shape
+    untouched = data.draw(arrays(np.bool_, m))
+    if at_least_one and not untouched.any():
+        untouched[data.draw(st.integers(0, m - 1))] = True
+    at = data.draw(arrays(np.int64, m, elements=st.integers(0, n - 1)))
+    inside = data.draw(arrays(np.float64, m, elements=st.floats(0.0, 24.9)))
+    free[untouched] = np.abs(free[untouched])
+    free[untouched, at[untouched]] = inside[untouched]
+    return untouched
+
+
+@settings(max_examples=300, deadline=None)
+@given(n=st.integers(1, 30), data=st.data(), better=st.floats(0.0, 20.0))
+def test_a_rollout_touching_nothing_always_beats_every_one_that_touches(n, data, better):
+    m = data.draw(st.integers(2, 14))
+    free = _touching_profiles(data.draw, m, n)
+    untouched = _some_untouched(data, free)
+    cost = data.draw(arrays(np.float64, m, elements=st.floats(0.0, 1e6)))
+    clear = _soft(free)
+    j = choose_manoeuvre(clear, cost, better, free, DT)
+    assert untouched[j]
+    if not untouched[0]:  # the answer touches: the best of those that do not
+        assert clear[j] == clear[untouched].max()
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    n=st.integers(1, 30),
+    better=st.floats(0.0, 20.0),
+    half=st.sampled_from([10.0, OVERLAP_HALF_WEIGHT_S, 120.0]),
+    data=st.data(),
+)
+def test_every_rollout_touching_the_least_discounted_peak_wins_if_clearly_better(
+    n, better, half, data
+):
+    m = data.draw(st.integers(2, 14))
+    free = _touching_profiles(data.draw, m, n)
+    if data.draw(st.booleans()):  # exact duplicates: ties must be broken consistently
+        free[data.draw(st.integers(1, m - 1))] = free[data.draw(st.integers(0, m - 1))]
+    cost = data.draw(arrays(np.float64, m, elements=st.floats(0.0, 1e6)))
+    j = choose_manoeuvre(_soft(free), cost, better, free, DT, half)
+    keys = [_peak_and_integral(f, DT, half) for f in free]
+    peaks = np.array([k[0] for k in keys])
+    best_peak = peaks.min()
+    if j == 0:  # kept: nothing is better by ``better`` (up to rounding)
+        assert best_peak >= peaks[0] - better - 1e-9
+    else:
+        assert peaks[j] <= peaks[0] - better + 1e-9
+        assert peaks[j] == pytest.approx(best_peak, abs=1e-9)
+        tied = [i for i in range(m) if abs(peaks[i] - best_peak) <= 1e-9]
+        assert keys[j][1] <= min(keys[i][1] for i in tied) + 1e-6
+    peak, integral = overlap_risk(free, DT, half)
+    np.testing.assert_allclose(peak, peaks, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(integral, [k[1] for k in keys], rtol=1e-12, atol=1e-9)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    n=st.integers(1, 30),
+    better=st.floats(0.0, 20.0),
+    touching=st.sampled_from(["all", "some", "none"]),
+    data=st.data(),
+)
+def test_the_choice_does_not_depend_on_the_order_of_the_manoeuvres(n, better, touching, data):
+    m = data.draw(st.integers(2, 14))
+    free = _touching_profiles(data.draw, m, n)
+    if touching == "none":
+        free = np.abs(free)
+    elif touching == "some":
+        _some_untouched(data, free, at_least_one=False)
+    for _ in range(data.draw(st.integers(0, 3))):  # exact duplicates: ties in every key
+        free[data.draw(st.integers(1, m - 1))] = free[data.draw(st.integers(0, m - 1))]
+    clear = _soft(free, data.draw(st.floats(0.0, 60.0)))  # some may keep the margin
+    # costs from a few values, so that equal costs (ties) are common
+    cost = data.draw(arrays(np.float64, m, elements=st.sampled_from([0.0, 1.0, 2.5, 1e3])))
+    j = choose_manoeuvre(clear, cost, better, free, DT)
+    perm = [0, *data.draw(st.permutations(range(1, m)))]  # the answer stays row 0
+    k = choose_manoeuvre(clear[perm], cost[perm], better, free[perm], DT)
+    # the same rollout, or one equal to it in every key the ranking uses
+    assert _keys(free[perm], clear[perm], cost[perm])[k] == _keys(free, clear, cost)[j]
+    assert (k == 0) == (j == 0)
+
+
+def test_a_touch_a_sample_later_does_not_beat_a_far_shallower_overlap():
+    # Seed 8088, run 192 of the crossing campaign at 320 s: the answer's deepest overlap was
+    # 3.3 m (a blocked cell, from 15.5 s), a full starboard turn's 96 m (the contact's disc,
+    # from 17 s). The old rule (latest first touch) took the turn; the true contact was 64 m
+    # clear of the answer and 49 m inside the turn.
+    t = DT * np.arange(1, 121)
+    answer = np.where((t >= 15.5) & (t <= 19.0), -3.3, 17.4)
+    turn = np.where(t >= 17.0, -np.minimum(96.1, 4.0 * (t - 16.5)), 10.0)
+    free = np.vstack([answer, turn])
+    assert choose_manoeuvre(_soft(free), np.zeros(2), 5.0, free, DT) == 0
+    # Its mirror: the answer is the deep one, the turn grazes a sample sooner; the turn wins.
+    assert choose_manoeuvre(_soft(free[::-1]), np.zeros(2), 5.0, free[::-1], DT) == 1
+
+
+def test_the_same_saturated_overlap_later_wins_when_it_is_clearly_later():
+    # Heading into a shore: every rollout ends half a cell (25 m) inside a blocked cell; the
+    # one that gets there later keeps turning (later answers reach further round).
+    t = DT * np.arange(1, 121)
+
+    def into_shore(t_in):
+        return -np.clip(5.0 * (t - t_in), -10.0, 25.0)
+
+    free = np.vstack([into_shore(5.0), into_shore(25.0), into_shore(6.0)])
+    assert choose_manoeuvre(_soft(free), np.zeros(3), 5.0, free, DT) == 1
+    # a touch 1 s later is no reason to swing the command
+    assert choose_manoeuvre(_soft(free[[0, 2]]), np.zeros(2), 5.0, free[[0, 2]], DT) == 0
 
 
 def test_contact_clearance_matches_a_loop():

@@ -15,11 +15,13 @@ break the clearance and one of them would not (or would break it clearly less).
 The choice (:func:`choose_manoeuvre`), in tiers; row 0 is the QP's answer:
 
 1. The answer keeps every margin: keep it.
-2. Some rollouts keep every margin: the one that tracks the reference best.
+2. Some rollouts keep every margin: the one that tracks the reference best (then the one
+   with the most clearance [m]).
 3. Every rollout breaks a margin, some touch nothing (no predicted position inside a contact's
    disc or a blocked cell): the one of those with the largest clearance beyond the margins
-   [m]. A rollout that touches nothing always ranks above every one that touches: a vehicle
-   squeezed between a contact and a shore must not trade the contact's margin for the shore.
+   [m] (then the best tracking). A rollout that touches nothing always ranks above every one
+   that touches: a vehicle squeezed between a contact and a shore must not trade the
+   contact's margin for the shore.
 4. Every rollout touches: rank by the predicted *overlap*. The penetration at sample ``k`` is
    ``p_k = max(0, −c_k)`` [m], ``c_k`` the clearance without margins (the depth into a
    contact's estimated disc, up to its radius, or into a blocked cell, up to half a cell).
@@ -27,7 +29,10 @@ The choice (:func:`choose_manoeuvre`), in tiers; row 0 is the QP's answer:
 
    - the rank is the **discounted peak penetration** ``P = max_k w(t_k)·p_k`` [m],
    - ties (e.g. shores, whose depth saturates at half a cell) by the **discounted overlap
-     integral** ``S = Σ_k w(t_k)·p_k·dt`` [m·s], then by tracking, then by row.
+     integral** ``S = Σ_k w(t_k)·p_k·dt`` [m·s], then by clearance, then by tracking.
+
+   Rows equal in every key are interchangeable (the first is taken), so the choice does not
+   depend on the order of the manoeuvres.
 
    ``w`` stands for how far the prediction can be trusted: the position error of a contact's
    estimate grows about linearly with look-ahead (a velocity error of ``σ_v`` [m/s] on a
@@ -152,24 +157,18 @@ def choose_manoeuvre(
         return 0
     cost = np.asarray(tracking_cost, dtype=float)
     safe = np.nonzero(clear >= 0.0)[0]
-    if safe.size:
-        return int(safe[np.argmin(cost[safe])])
-    if contact_free_m is None:
-        return _clearly_better(clear, better_m)
-    free = np.asarray(contact_free_m, dtype=float).reshape(clear.size, -1)
-    untouched = np.all(free >= 0.0, axis=1)
-    if untouched.any():
+    if safe.size:  # the best tracking, then the most clearance (ties: any order gives one)
+        return int(safe[np.lexsort((-clear[safe], cost[safe]))[0]])
+    rows = np.arange(clear.size)
+    if contact_free_m is not None:
+        free = np.asarray(contact_free_m, dtype=float).reshape(clear.size, -1)
+        untouched = np.all(free >= 0.0, axis=1)
+        if not untouched.any():
+            peak, integral = overlap_risk(free, dt_s, half_weight_s)
+            best = int(np.lexsort((rows, cost, -clear, integral, peak))[0])
+            return best if peak[best] <= peak[0] - better_m else 0
         if not untouched[0]:
-            rows = np.nonzero(untouched)[0]
-            return int(rows[np.argmax(clear[rows])])
-        return _clearly_better(np.where(untouched, clear, -np.inf), better_m)
-    peak, integral = overlap_risk(free, dt_s, half_weight_s)
-    best = int(np.lexsort((np.arange(clear.size), cost, integral, peak))[0])
-    return best if peak[best] <= peak[0] - better_m else 0
-
-
-def _clearly_better(score: np.ndarray, better_m: float) -> int:
-    """The row of the largest score (the first of equals), if it beats row 0 by
-    ``better_m``; else 0."""
-    best = int(np.argmax(score))
-    return best if score[best] >= score[0] + better_m else 0
+            better_m = -np.inf  # the answer touches: any that does not replaces it
+        rows = rows[untouched]
+    best = int(rows[np.lexsort((rows, cost[rows], -clear[rows]))[0]])
+    return best if clear[best] >= clear[0] + better_m else 0

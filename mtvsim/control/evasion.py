@@ -45,11 +45,17 @@ The choice (:func:`choose_manoeuvre`), in tiers; row 0 is the QP's answer:
 A replacing rollout must be *clearly* better than the answer: in tier 3 against an answer
 that also touches nothing, and in tier 4, by ``better_m`` [m] of clearance or of ``P``. The
 answer is the QP's trade-off, continuous from one period to the next, while the manoeuvres are
-coarse; the estimate they are judged on is least sure exactly when they disagree (a contact at
-the edge of the sonar's view, whose blob grows and moves its centroid), so a small predicted
-gain is no reason to swing the command. The old rule of tier 4 — the latest first touch — let
-a touch one sample later beat a far shallower overlap (seed 8088, run 192 of the crossing
-campaign: a 96 m overlap at 17 s chosen against the answer's 3.3 m at 15.5 s).
+coarse; the estimate they are judged on is least sure exactly when they disagree, so a small
+predicted gain is no reason to swing the command.
+
+The old rule of tier 4 — the latest first touch — let a touch one sample later beat a far
+shallower overlap. Seed 8088, run 192 of the crossing campaign, at 320 s: a full starboard
+turn overlapping 96 m from 17 s was taken against the answer's 3.3 m from 15.5 s (truly 49 m
+inside the contact against 64 m clear), twice more by 346 s, and the vehicle hit the contact.
+The contact sat 45–57° to starboard there, its disc reaching past the view's 60° edge from
+about 330 s: only the disc's northern part stayed in view, so the blob's centroid, and with
+it the track, crept north (1.5 m/s north against the true 0.4; 49 m north by 364 s) — into
+the path of the port-turning answer and out of that of the starboard turn.
 """
 
 from __future__ import annotations
@@ -69,7 +75,7 @@ OVERLAP_HALF_WEIGHT_S = 30.0
 contact's estimate: about half a 50 m cell of position error (the blob's cells) over about
 1 m/s of velocity error at the edge of the view (crossing campaign, seed 8088, run 192:
 (+1.18, +0.86) against the true (−1.20, +0.40) m/s at entry, 1.1 m/s north later) gives
-25 s; half the paper's 60 s horizon."""
+about 25 s; taken as 30 s, half the paper's 60 s horizon."""
 
 
 def manoeuvre_inputs(u_max_rad_s: float, n: int, dt_s: float) -> np.ndarray:

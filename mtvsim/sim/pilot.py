@@ -49,6 +49,11 @@ from mtvsim.world.current import current_ned_at
 __all__ = ["Journal", "NoPath", "Pilot", "Steering"]
 
 
+ALTERNATE_MAX_TURN_DEG = 180.0
+"""An alternate plan whose net heading change exceeds this [deg] is a loop round the contact's
+blocked cells: it is given up for a final plan to the goal (:meth:`Pilot._decide`)."""
+
+
 class NoPath(Exception):
     """No path to the leg's goal: at the leg's start, or for longer than the patience."""
 
@@ -391,7 +396,8 @@ class Pilot:
         if fallback is not None:  # an unreachable alternate point: plan to the leg's goal
             self.journal.event(self.t, f"strategy:{fallback.kind}", fallback.reason)
             self.active_planner = self.leg_planner
-            if self._make_plan(fallback.kind):
+            kind = fallback.kind
+            if self._make_plan(kind):
                 return
         if self._with_shorter_sweep(kind):
             return
@@ -479,21 +485,46 @@ class Pilot:
         elif d.kind == "final":
             self.active_planner = self.leg_planner
         self._replan(d.kind)
-        if d.kind == "alternate" and self._detour(before):
+        if d.kind != "alternate":
+            return
+        unit = "s" if ob.time_cost is not None else "m"  # planner.cost: time | distance
+        why = None
+        if self._detour(before):
             # A point "behind" a contact whose velocity is badly estimated can lie kilometres
             # away round an island (measured: a 10 km plan against 1.6 km to the goal); going
             # there never ends the leg. Give the alternate up for a plan to the goal.
-            fallback = ob.strategy.on_plan_failed(self.t)
-            if fallback is not None:
-                unit = "s" if ob.time_cost is not None else "m"  # planner.cost: time | distance
-                self.journal.event(
-                    self.t,
-                    f"strategy:{fallback.kind}",
-                    f"the alternate plan ({self.plan.cost:.0f} {unit}) is a detour against the "
-                    f"{before:.0f} {unit} plan to the goal; final plan to the goal instead",
-                )
-                self.active_planner = self.leg_planner
-                self._replan(fallback.kind)
+            why = (
+                f"the alternate plan ({self.plan.cost:.0f} {unit}) is a detour against the "
+                f"{before:.0f} {unit} plan to the goal"
+            )
+        elif (turn := self._alternate_turn_deg()) > ALTERNATE_MAX_TURN_DEG:
+            # The point is chosen ahead, at most 90 deg off the vehicle's heading, but the
+            # contact's blocked cells can lie between: the plan then goes round them in a
+            # loop (measured on crossing 60606/166: 315-450 deg of turn to points 150-360 m
+            # away, plans of 1.0-2.0 km taking 385 and 465 s; the run ran out of time).
+            why = (
+                f"the alternate plan ({self.plan.cost:.0f} {unit}) turns {turn:.0f} deg, a loop "
+                "round the contact"
+            )
+        if why is None:
+            return
+        fallback = ob.strategy.on_plan_failed(self.t)
+        if fallback is not None:
+            self.journal.event(
+                self.t, f"strategy:{fallback.kind}", f"{why}; final plan to the goal instead"
+            )
+            self.active_planner = self.leg_planner
+            self._replan(fallback.kind)
+
+    def _alternate_turn_deg(self) -> float:
+        """The net heading change [deg] along the plan just made to an alternate point (0 if
+        that plan was not made): the signed 45° steps of its states summed, so a zig-zag
+        cancels out and a loop counts 360°."""
+        if self.plan is None or self.plan.cost is None or self.onboard.strategy.mode != "alternate":
+            return 0.0
+        k = np.asarray(self.plan.states[:, 2], dtype=np.int64)
+        steps = (np.diff(k) + 4) % 8 - 4
+        return abs(45.0 * float(steps.sum()))
 
     def _detour(self, goal_cost_m: float | None) -> bool:
         """Whether the plan just made to an alternate point is longer than twice the plan to

@@ -223,17 +223,17 @@ contacts:
 - {{name: crosser, east_m: {ce}, north_m: {cn}, course_deg: {course}, speed_knots: {kn},
   radius_m: {r}}}
 sonar: {{range_m: 400.0, fov_deg: 120, rate_hz: 1, inflate_m: 50.0}}
-planner: {{predicted_motion: true, alternate_behind_m: 150, shore_penalty: 1.0}}
+planner: {{predicted_motion: true, alternate_behind_m: 150, shore_penalty: 1.0{extra}}}
 time_limit_s: {limit}
 seed: {seed}
 """
 RUN_8088_192 = dict(
     name="0192", e0=575.0, n0=3025.0, h=45.0, e1=2025.0, n1=4475.0, ce=1689.9, cn=3567.0,
-    course=288.415, kn=2.46, r=56.1, limit=2194, seed=192,
+    course=288.415, kn=2.46, r=56.1, limit=2194, seed=192, extra="",
 )  # fmt: skip
 RUN_60606_166 = dict(
     name="0166", e0=3125.0, n0=3025.0, h=180.0, e1=3125.0, n1=1475.0, ce=3329.5, cn=2189.9,
-    course=235.505, kn=1.303, r=58.6, limit=1805, seed=166,
+    course=235.505, kn=1.303, r=58.6, limit=1805, seed=166, extra="",
 )  # fmt: skip
 
 
@@ -256,12 +256,23 @@ def test_crossing_8088_192_plans_from_a_state_with_a_move_and_passes(tmp_path):
     assert s.min_contact_separation_m > 25.0  # was -1.3 m (a collision at 365.5 s)
 
 
-def test_crossing_60606_166_gives_up_looping_alternates_and_arrives(tmp_path):
+def test_crossing_60606_166_arrives_before_its_time_limit(tmp_path):
+    # The start choice alone: the re-plan at 733 s starts from the vehicle's state (the
+    # lead-in ahead has no legal move) instead of the plan-to-the-sweep-dropped cycle.
     s, r = _fly_text(CROSSING.format(**RUN_60606_166), tmp_path)
+    assert any(e["kind"] == "plan-start" for e in r.events())
+    assert s.status == "complete" and s.legs[0].reached  # was the 1805 s time limit
+    assert s.min_contact_separation_m > 50.0
+
+
+def test_crossing_60606_166_gives_up_looping_alternates_with_the_key(tmp_path):
+    run = dict(RUN_60606_166, extra=", alternate_max_turn_deg: 180")
+    s, r = _fly_text(CROSSING.format(**run), tmp_path)
     loops = [e for e in r.events() if "a loop round the contact" in e["detail"]]
     assert loops and all(e["kind"] == "strategy:final" for e in loops)
+    assert all(int(re.search(r"turns (\d+) deg", e["detail"]).group(1)) > 180 for e in loops)
     assert s.status == "complete" and s.legs[0].reached
-    assert s.legs[0].time_s < 1000.0  # was the 1805 s time limit, three loops
+    assert s.legs[0].time_s < 1000.0  # three loops before: 385 and 465 s to two alternates
     assert s.min_contact_separation_m > 50.0
 
 

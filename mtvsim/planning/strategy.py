@@ -34,6 +34,23 @@ How the runner drives it, each sonar scan (after ``belief.apply`` and ``planner.
     elif d.kind == "final":     plan to the leg goal again
     # new leg: strategy.reset()
 
+Where a plan starts (:func:`start_candidates`, :func:`choose_start`): the planners start
+wherever they are asked to, and a start state whose three transitions are all blocked has
+no path whatever the goal (measured: crossing run 192 of ``bench/contact_campaign.py
+--seed 8088``, where from 320 s every re-plan started from the plan's state ahead, boxed in
+by the contact's predicted sweep and inflated detection, and the vehicle flew the old plan
+through blocked cells until it collided at 365.5 s). The candidates are the plan's state
+ahead, then the vehicle's own cell on the lattice heading nearest its course (a lead-in
+``lead[k]`` cells ahead, then the cell itself), then the same on the next nearest heading;
+the first with a legal transition is used, and the pilot tries the next ones if it has no
+path (a ``plan-start`` event in the log says which and why).
+
+No path under the predicted sweep (:func:`sweep_horizons`, :meth:`ReplanStrategy.cap_sweep`):
+the pilot re-plans with the sweep's horizon halved step by step, down to 10 s and then none,
+and keeps the first horizon with a path until it has passed (``predicted-sweep-shortened``
+/ ``predicted-sweep-dropped`` events). Only when no path exists even without the sweep does
+it keep its old plan (``no-path``) until ``no_path_patience_s``.
+
 The plan kinds match the log's ``/planner`` kinds: "initial", "replan", "alternate", "final".
 The tracks are duck-typed (``id``, ``t_s``, ``position_en``, ``velocity_en``, ``cells``,
 ``extent_m``, ``predict(t)``) so that planning does not import sensing.
@@ -104,6 +121,10 @@ class StrategySettings:
         vehicle among those at least ``alternate_behind_m`` behind the contact's position at
         the time of the plan (the target otherwise); the mission's
         ``planner.alternate_pick``.
+    alternate_max_turn_deg : float or None
+        The runner gives up an alternate plan whose net heading change exceeds this [deg]
+        (a loop round the contact) for a final plan to the goal; None = never; the
+        mission's ``planner.alternate_max_turn_deg``.
     predicted_motion : bool
         Block the cells a tracked contact will sweep while the vehicle reaches it
         (:meth:`ReplanStrategy.predicted_cells`); the mission's ``planner.predicted_motion``.
@@ -139,6 +160,7 @@ class StrategySettings:
     vehicle_speed_mps: float = 2.57222
     alternate_behind_m: float = 200.0
     alternate_pick: str = "target"
+    alternate_max_turn_deg: float | None = None
     predicted_motion: bool = False
     association_m: float = 150.0
     min_track_speed_mps: float = 0.2
@@ -158,8 +180,11 @@ class StrategySettings:
             "clear_radius_m",
             "turn_radius_m",
         ),
-        positive_or_none=("arrival_radius_m", "lookahead_m"),
-        file_keys={"alternate_behind_m": "planner.alternate_behind_m"},
+        positive_or_none=("arrival_radius_m", "lookahead_m", "alternate_max_turn_deg"),
+        file_keys={
+            "alternate_behind_m": "planner.alternate_behind_m",
+            "alternate_max_turn_deg": "planner.alternate_max_turn_deg",
+        },
     )
 
     def __post_init__(self) -> None:

@@ -49,11 +49,6 @@ from mtvsim.world.current import current_ned_at
 __all__ = ["Journal", "NoPath", "Pilot", "Steering"]
 
 
-ALTERNATE_MAX_TURN_DEG = 180.0
-"""An alternate plan whose net heading change exceeds this [deg] is a loop round the contact's
-blocked cells: it is given up for a final plan to the goal (:meth:`Pilot._decide`)."""
-
-
 class NoPath(Exception):
     """No path to the leg's goal: at the leg's start, or for longer than the patience."""
 
@@ -497,11 +492,14 @@ class Pilot:
                 f"the alternate plan ({self.plan.cost:.0f} {unit}) is a detour against the "
                 f"{before:.0f} {unit} plan to the goal"
             )
-        elif (turn := self._alternate_turn_deg()) > ALTERNATE_MAX_TURN_DEG:
+        elif (limit := ob.strategy.settings.alternate_max_turn_deg) is not None and (
+            turn := self._alternate_turn_deg()
+        ) > limit:
             # The point is chosen ahead, at most 90 deg off the vehicle's heading, but the
             # contact's blocked cells can lie between: the plan then goes round them in a
             # loop (measured on crossing 60606/166: 315-450 deg of turn to points 150-360 m
             # away, plans of 1.0-2.0 km taking 385 and 465 s; the run ran out of time).
+            # planner.alternate_max_turn_deg (opt-in: Fig. 6's alternate turns 315 deg).
             why = (
                 f"the alternate plan ({self.plan.cost:.0f} {unit}) turns {turn:.0f} deg, a loop "
                 "round the contact"

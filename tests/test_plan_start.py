@@ -95,12 +95,18 @@ def scenes(draw):
     return mask, radius, cell, course, ahead, goal
 
 
+def _candidates(scene):
+    mask, radius, cell, course, ahead, goal = scene
+    return start_candidates(
+        HeadingLattice(mask, CELL, turn_radius_m=radius), cell, course, ahead, goal=goal
+    )
+
+
 @settings(max_examples=400, deadline=None)
 @given(scenes())
 def test_the_chosen_start_has_a_legal_move_whenever_a_candidate_has(scene):
-    mask, radius, cell, course, ahead, goal = scene
-    lat = HeadingLattice(mask, CELL, turn_radius_m=radius)
-    cands = start_candidates(lat, cell, course, ahead, goal=goal)
+    mask, radius, _, _, _, goal = scene
+    cands = _candidates(scene)
     oracle = [_has_move(mask, radius, c.state, goal) for c in cands]
     assert [c.has_move for c in cands] == oracle
     chosen = choose_start(cands)
@@ -114,9 +120,8 @@ def test_the_chosen_start_has_a_legal_move_whenever_a_candidate_has(scene):
 @settings(max_examples=300, deadline=None)
 @given(scenes())
 def test_the_candidates_are_the_documented_states_near_the_pose(scene):
-    mask, radius, cell, course, ahead, goal = scene
-    lat = HeadingLattice(mask, CELL, turn_radius_m=radius)
-    cands = start_candidates(lat, cell, course, ahead, goal=goal)
+    mask, radius, cell, course, ahead, _ = scene
+    cands = _candidates(scene)
     states = [c.state for c in cands]
     assert len(set(states)) == len(states)
     assert all(c.source in START_SOURCES for c in cands)

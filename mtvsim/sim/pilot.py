@@ -221,6 +221,11 @@ class Pilot:
         planners = {id(p): p for p in (self.leg_planner, self.active_planner)}
         self.onboard.refresh_current(t, planners.values(), self.lattice_state()[:2])
         self._replan("periodic")
+        if self.onboard.strategy.mode == "alternate":
+            # A vehicle passing its alternate point off the arrival circle gets a plan back
+            # to it round a loop (measured on crossing 5151/114: 263 m -> 1247 m at 450 s,
+            # the point reached 461 s after the alternate plan).
+            self._give_up_alternate(None)
 
     # -- poses --------------------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
@@ -480,8 +485,14 @@ class Pilot:
         elif d.kind == "final":
             self.active_planner = self.leg_planner
         self._replan(d.kind)
-        if d.kind != "alternate":
-            return
+        if d.kind == "alternate":
+            self._give_up_alternate(before)
+
+    def _give_up_alternate(self, before: float | None) -> None:
+        """Give the plan just made to an alternate point up for a final plan to the goal if it
+        is a detour against the plan to the goal it replaces (cost ``before``; None: not
+        judged) or, with ``planner.alternate_max_turn_deg``, a loop."""
+        ob = self.onboard
         unit = "s" if ob.time_cost is not None else "m"  # planner.cost: time | distance
         why = None
         if self._detour(before):

@@ -236,6 +236,12 @@ RUN_60606_166 = dict(
     course=235.505, kn=1.303, r=58.6, limit=1805, seed=166, extra="",
 )  # fmt: skip
 
+RUN_5151_114 = dict(
+    name="0114", e0=2575.0, n0=1275.0, h=135.0, e1=3675.0, n1=175.0, ce=3600.1, cn=746.9,
+    course=240.283, kn=2.012, r=21.1, limit=1810, seed=114,
+    extra=", alternate_max_turn_deg: 180",
+)  # fmt: skip
+
 
 def _fly_text(text: str, tmp: Path):
     from mtvsim.io.mission import parse_mission
@@ -416,3 +422,13 @@ def test_no_path_under_the_sweep_replans_with_it_shortened_and_holds_it(tmp_path
     # ... and once it has passed the sweep is back to its full horizon.
     st.predicted_cells(t + h + 1.0, pose, [tr], ob.belief.shape)
     assert st.sweep_until_s is None and st.sweep_horizon_s > h
+
+
+def test_crossing_5151_114_gives_up_an_alternate_it_would_loop_back_to(tmp_path):
+    # Without the key the periodic re-plan at 450 s goes back round a loop to the alternate
+    # point the vehicle has passed (263 -> 1247 m), reached at 860 s; the goal at 1185 s.
+    s, r = _fly_text(CROSSING.format(**RUN_5151_114), tmp_path)
+    loops = [e for e in r.events() if "a loop round the contact" in e["detail"]]
+    assert loops and all(e["kind"] == "strategy:final" for e in loops)
+    assert s.status == "complete" and s.legs[0].time_s < 800.0
+    assert s.min_contact_separation_m > 50.0

@@ -273,8 +273,12 @@ class _Table:
     per-append ``numpy.asarray`` of every column cost more than the rest of the log).
     """
 
-    def __init__(self, group: h5py.Group, columns: Mapping[str, str], frame, nondet, dtypes, dims):
+    def __init__(
+        self, group: h5py.Group, columns: Mapping[str, str], frame, nondet, dtypes, dims,
+        chunk_rows: int | None = None,
+    ) -> None:  # fmt: skip
         self.group = group
+        self.chunk_rows = chunk_rows
         self.names = list(columns)
         self.keys = frozenset(self.names)
         self.parts: dict[str, list[Any]] = {name: [] for name in self.names}
@@ -366,7 +370,7 @@ class _Table:
                 shape=(0, *tail),
                 maxshape=(None, *tail),
                 dtype=_STR if is_str else block.dtype,
-                chunks=(_chunk_rows(block), *(max(1, n) for n in tail)),
+                chunks=(_chunk_rows(block, self.chunk_rows), *(max(1, n) for n in tail)),
                 compression="gzip",
                 compression_opts=1,
                 shuffle=not is_str,
@@ -401,21 +405,32 @@ def _put(ds: h5py.Dataset, n0: int, block: np.ndarray) -> None:
 
 _CHUNK_BYTES = 8192
 """Target size of a wide column's chunk [bytes] (see :func:`_chunk_rows`)."""
+_ALIGNED_MAX_BYTES = 256 * 1024
+"""Largest chunk a table's flush-aligned rows may make [bytes]: well inside HDF5's default
+1 MiB chunk cache per dataset, which a chunk must fit to be filled in place."""
 
 
-def _chunk_rows(block: np.ndarray) -> int:
+def _chunk_rows(block: np.ndarray, aligned: int | None = None) -> int:
     """Rows per chunk of a column: 256, or fewer (at least 16) for wide rows so that a chunk
-    holds about :data:`_CHUNK_BYTES`, or the whole first block if it is longer.
+    holds about :data:`_CHUNK_BYTES`, or the whole first block if it is longer; ``aligned``
+    (the rows the table gets between two flushes to disk) instead when the table gives it,
+    as long as such a chunk stays within :data:`_ALIGNED_MAX_BYTES`.
 
     Every flush compresses and writes a column's last, partly filled chunk again (and the
     space of the old copy is not reused): 256 rows of a 120-sample MPC prediction were
     245 KB compressed anew every minute of simulated time for 30 new rows. Measured with
     ``bench/log_write.py`` on ``four_legs_current``: 256 rows everywhere 46.0 MB, 32 KiB
     chunks 26.3 MB, 8 KiB 24.7 MB and the least CPU; the values are the same.
+    Chunks as long as a flush's rows leave no partial chunk at a flush (when the rows arrive
+    as steadily as the schedule says): each chunk is compressed and written once. With
+    ``four_legs_current``'s 1500 rows per flush for the 25 Hz tables (``bench/log_write.py``)
+    the writer's CPU went from 1.45 to 0.93 s and the log from 24.5 to 20.1 MB, values equal.
     """
     row_bytes = max(1, int(np.prod(block.shape[1:], dtype=np.int64))) * (
         64 if block.dtype == object else block.dtype.itemsize
     )
+    if aligned is not None and aligned * row_bytes <= _ALIGNED_MAX_BYTES:
+        return max(len(block), int(aligned))
     return max(len(block), min(256, max(16, _CHUNK_BYTES // row_bytes)))
 
 
@@ -656,6 +671,7 @@ class LogWriter:
         nondeterministic: tuple[str, ...] = (),
         dtypes: Mapping[str, Any] | None = None,
         dims: Mapping[str, str] | None = None,
+        chunk_rows: int | None = None,
     ) -> None:
         """Declare a table: a group whose datasets grow together, one row per sample.
 
@@ -673,6 +689,9 @@ class LogWriter:
             Column name → numpy dtype, or ``str`` for variable-length text; default float64.
         dims : mapping of str to str, optional
             2-D column name → name of its second dimension (default ``<column>_index``).
+        chunk_rows : int, optional
+            Rows the table gets between two flushes to disk, when the caller knows it: the
+            chunks are made that long (see :func:`_chunk_rows`); default 256 rows or 8 KiB.
         """
         if group in self._tables:
             raise ValueError(f"log table {group!r} declared twice")
@@ -681,15 +700,18 @@ class LogWriter:
             with self._guard():
                 g = self._file.require_group(group)
         dtypes = {k: (_STR if v is str else v) for k, v in (dtypes or {}).items()}
-        self._tables[group] = _Table(g, columns, frame, nondeterministic, dtypes, dims)
+        self._tables[group] = _Table(g, columns, frame, nondeterministic, dtypes, dims, chunk_rows)
 
-    def declare(self, group: str, *, eager: bool = True, **widths: int) -> None:
+    def declare(
+        self, group: str, *, eager: bool = True, chunk_rows: int | None = None, **widths: int
+    ) -> None:
         """Declare the mission-log table ``group`` as :data:`LOG_TABLES` describes it.
 
         ``widths`` gives the size of each second dimension its 2-D columns use (``sample=120``);
         the table's datasets are then created at once, empty, so that even a table that never
         gets a row (or a log cut short) has every declared column. ``eager=False`` (the
-        optional TMA tables) creates them with the first row instead.
+        optional TMA tables) creates them with the first row instead. ``chunk_rows``: as
+        :meth:`table` says.
         """
         cols = LOG_TABLES[group]
         missing = {c.dim for c in cols.values() if c.dim is not None} - set(widths)
@@ -702,6 +724,7 @@ class LogWriter:
             nondeterministic=tuple(name for name, c in cols.items() if c.nondeterministic),
             dtypes={name: c.dtype for name, c in cols.items() if c.dtype is not np.float64},
             dims={name: c.dim for name, c in cols.items() if c.dim is not None},
+            chunk_rows=chunk_rows,
         )
         if not eager or self._broken:
             return

@@ -22,9 +22,13 @@ from mtvsim.vehicle import IX
 
 __all__ = ["Recorder"]
 
+_BLOCK_ROWS = 500
+"""Base-step rows buffered here before they are appended to the log's tables."""
 _DISK_EVERY = 3
 """Every table reaches the disk at every 3rd block of 500 base steps (60 s of simulated time
 at 25 Hz, about 0.1 s of wall time): what a killed run can lose, deterministic in sim time."""
+_FLUSH_STEPS = _BLOCK_ROWS * _DISK_EVERY
+"""Base steps between two flushes to disk (when the events fall on whole blocks)."""
 
 
 class Recorder:
@@ -63,13 +67,19 @@ class Recorder:
         self._n_rows = 0
         self._n_flushes = 0
         self._navigation = bool(navigation)
-        log.declare("vehicle", fin=4)
-        log.declare("autopilot")
-        log.declare("mpc", sample=n_ref)
-        log.declare("reference", sample=n_ref, control_point=N_CONTROL_POINTS)
-        for group in ("planner/plans", "sonar", "sonar/detections", "mission/arrivals"):
-            log.declare(group)
-        log.declare("environment/current")
+        # Chunks as long as the rows a table gets between two flushes to disk: each chunk is
+        # then compressed once (see io/log.py's _chunk_rows).
+        sonar_rows = _rows_per_flush(settings.schedule, "sonar")
+        mpc_rows = _rows_per_flush(settings.schedule, "mpc")
+        log.declare("vehicle", fin=4, chunk_rows=_FLUSH_STEPS)
+        log.declare("autopilot", chunk_rows=_FLUSH_STEPS)
+        log.declare("mpc", sample=n_ref, chunk_rows=mpc_rows)
+        log.declare("reference", sample=n_ref, control_point=N_CONTROL_POINTS, chunk_rows=mpc_rows)
+        log.declare("planner/plans")
+        log.declare("sonar", chunk_rows=sonar_rows)
+        log.declare("sonar/detections")
+        log.declare("mission/arrivals")
+        log.declare("environment/current", chunk_rows=sonar_rows)
         self._static(chart, settings, vehicle_label)
         self._n_ref = n_ref
 
@@ -141,7 +151,7 @@ class Recorder:
         if len(self.world.contacts):
             pos = self.world.contacts.positions_en(float(t[-1]))
             self.log.append("contacts/track", t=t[-1], east=pos[None, :, 0], north=pos[None, :, 1])
-        if self._n_rows >= 500:
+        if self._n_rows >= _BLOCK_ROWS:
             self.flush()
 
     def flush(self) -> None:
@@ -338,6 +348,16 @@ class Recorder:
             f"reached {leg.name} (course error {heading_error_deg:+.1f} deg,"
             f" yaw error {yaw_error_deg:+.1f} deg)",
         )
+
+
+def _rows_per_flush(schedule, task: str) -> int | None:
+    """Rows a table logged at each run of ``task`` gets between two flushes to disk (None
+    when the schedule has no such task)."""
+    try:
+        period = schedule.task(task).period_steps
+    except KeyError:
+        return None
+    return max(1, round(_FLUSH_STEPS / period))
 
 
 def _fit(a: np.ndarray, n: int) -> np.ndarray:

@@ -3,13 +3,16 @@ replace, bit for bit (the golden logs must not change): the sonar's disc of cell
 cross-track distance to the reference polyline, the lattice heading index and the velocity
 over ground of one state."""
 
+import functools
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mtvsim.core.angles import heading_to_index, wrap_2pi
+from mtvsim.core.errors import InputError, RunFailed
 from mtvsim.core.rotations import rotation_zyx
 from mtvsim.sensing.sonar import Sonar, SonarSettings, footprint_numpy
 from mtvsim.sim.summary import TrackStats, cross_track_numpy
@@ -226,3 +229,80 @@ def test_nothing_to_report_agrees_with_the_numpy_checks(seed, n, was, with_sep, 
     )
     no_sep = _NO_SEPARATIONS if sep is None else sep
     assert _nothing_to_report_nb(X, IX.down, was, on_map, keel, no_sep) == (not report)
+
+
+@functools.cache
+def _mtv_cruising() -> tuple[Vehicle, np.ndarray]:
+    veh = Vehicle("mtv")
+    return veh, veh.initial_state(0.0, 0.0, 5.0, 0.3, 2.5)
+
+
+def _simulate_reference(veh, x, cmd, current, dt, n, offset, every, rudder, prop):
+    """Vehicle.simulate's general path: the command broadcast to [n, 3], simulate_kernel."""
+    from mtvsim.vehicle.integrator import simulate_kernel
+
+    ro = np.array([np.nan if v is None else float(v) for v in (rudder, prop)])
+    out = np.empty((n // every, NX))
+    cmds = np.ascontiguousarray(np.broadcast_to(np.asarray(cmd, float), (n, 3)))
+    vc = np.zeros(3) if current is None else np.asarray(current, float)
+    off = np.zeros(NX) if offset is None else offset
+    simulate_kernel(x, cmds, vc, veh.packed_params, dt, n, off, ro, every, out)
+    return out
+
+
+@settings(deadline=None, max_examples=150)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 60),
+    every=st.sampled_from([1, 2, 5]),
+    dt=st.sampled_from([0.04, 0.02, 0.1]),
+    still=st.booleans(),
+    no_offset=st.booleans(),
+    override=st.sampled_from(["none", "rudder", "prop", "both"]),
+)
+def test_held_command_path_equals_the_general_kernel(
+    seed, n, every, dt, still, no_offset, override
+):
+    """``Vehicle.simulate`` with a held command (its checks in compiled code) gives the same
+    states, bit for bit, as ``simulate_kernel`` on the command broadcast to every step."""
+    n = max(every, n - n % every)
+    veh, cruise = _mtv_cruising()
+    rng = np.random.default_rng(seed)
+    x = cruise + rng.normal(0.0, 0.02, NX)
+    x[IX.yaw] = rng.uniform(-10.0, 10.0)
+    cmd = [rng.uniform(-0.05, 0.05), rng.uniform(1.0, 3.0), rng.uniform(2.0, 20.0)]
+    current = None if still else rng.normal(0.0, 0.4, 3)
+    offset = None if no_offset else rng.normal(0.0, 0.5, NX)
+    rudder = 0.1 if override in ("rudder", "both") else None
+    prop = 12.0 if override in ("prop", "both") else None
+    got = veh.simulate(x, cmd, current, dt, n, sensed_offset=offset, record_every=every,
+                        rudder_override_rad=rudder, prop_rps_override=prop)  # fmt: skip
+    ref = _simulate_reference(veh, x, cmd, current, dt, n, offset, every, rudder, prop)
+    np.testing.assert_array_equal(got, ref)
+
+
+@pytest.mark.parametrize(
+    ("what", "message"),
+    [
+        ("x", "x: state contains NaN or inf"),
+        ("offset", "sensed_offset: state contains NaN or inf"),
+        ("command", "command: must be 3 finite numbers"),
+        ("current", "current_ned: must be three finite numbers"),
+    ],
+)
+def test_held_command_path_refuses_a_non_finite_input_as_before(what, message):
+    veh, cruise = _mtv_cruising()
+    x, cmd, cur, off = cruise.copy(), np.array([0.0, 2.5, 5.0]), np.zeros(3), np.zeros(NX)
+    {"x": x, "offset": off, "command": cmd, "current": cur}[what][1] = np.inf
+    with pytest.raises(InputError, match=message):
+        veh.simulate(x, cmd, cur, 0.04, 25, sensed_offset=off)
+
+
+def test_held_command_path_reports_a_diverged_state():
+    """A start state that blows up (absurd body rates) ends in RunFailed, as the general path
+    says it."""
+    veh, cruise = _mtv_cruising()
+    x = cruise.copy()
+    x[IX.q] = 1e200
+    with pytest.raises(RunFailed, match="non-finite|pitch"):
+        veh.simulate(x, [0.0, 2.5, 5.0], None, 0.04, 25)

@@ -23,7 +23,21 @@ from mtvsim.vehicle.autopilot import autopilot_kernel
 from mtvsim.vehicle.dynamics import derivatives_kernel
 from mtvsim.vehicle.state import NX
 
-__all__ = ["predict_outputs_kernel", "rk4_kernel", "simulate_batch_kernel", "simulate_kernel"]
+__all__ = [
+    "HELD_BAD_INPUT",
+    "HELD_DIVERGED",
+    "HELD_OK",
+    "HELD_PITCH",
+    "predict_outputs_kernel",
+    "rk4_kernel",
+    "simulate_batch_kernel",
+    "simulate_held_kernel",
+    "simulate_kernel",
+]
+
+HELD_OK, HELD_BAD_INPUT, HELD_DIVERGED, HELD_PITCH = 0, 1, 2, 3
+"""What :func:`simulate_held_kernel` returns: flown; an input not finite (nothing flown); a
+state entry 0..20 became non-finite; the pitch went past the limit."""
 
 
 @njit(cache=True)
@@ -137,6 +151,40 @@ def simulate_kernel(x0, cmd, vc, P, dt, n_steps, offset, overrides, record_every
     """
     x = x0.copy()
     _run(x, cmd, vc, P, dt, n_steps, offset, overrides, record_every, out, 0)
+
+
+@njit(cache=True)
+def simulate_held_kernel(x0, cmd3, vc, P, dt, n_steps, offset, overrides, record_every, out,
+                         max_pitch):  # fmt: skip
+    """:func:`simulate_kernel` with one command ``cmd3[3]`` held over the ``n_steps`` and
+    :meth:`Vehicle.simulate`'s checks made here, once per call: returns :data:`HELD_OK`, or
+    :data:`HELD_BAD_INPUT` (``x0``, ``offset``, ``cmd3`` or ``vc`` not finite: nothing is
+    flown), :data:`HELD_DIVERGED` (an entry 0..20 of a recorded state not finite) or
+    :data:`HELD_PITCH` (a recorded ``|pitch| > max_pitch`` [rad]), in that order of checks.
+
+    The same :func:`_run` on the same numbers as :func:`simulate_kernel` with
+    ``cmd = [cmd3] * n_steps``, so the states are identical.
+    """
+    for i in range(x0.shape[0]):
+        if not (math.isfinite(x0[i]) and math.isfinite(offset[i])):
+            return HELD_BAD_INPUT
+    for i in range(3):
+        if not (math.isfinite(cmd3[i]) and math.isfinite(vc[i])):
+            return HELD_BAD_INPUT
+    cmd = np.empty((n_steps, 3))
+    for k in range(n_steps):
+        for i in range(3):
+            cmd[k, i] = cmd3[i]
+    x = x0.copy()
+    _run(x, cmd, vc, P, dt, n_steps, offset, overrides, record_every, out, 0)
+    for r in range(out.shape[0]):
+        for i in range(21):
+            if not math.isfinite(out[r, i]):
+                return HELD_DIVERGED
+    for r in range(out.shape[0]):
+        if abs(out[r, 10]) > max_pitch:
+            return HELD_PITCH
+    return HELD_OK
 
 
 @njit(cache=True)

@@ -20,13 +20,21 @@ from mtvsim.vehicle import layout as L
 from mtvsim.vehicle.autopilot import feedforward_rps
 from mtvsim.vehicle.coefficients import VehicleParams, load_vehicle, pack
 from mtvsim.vehicle.dynamics import derivatives
-from mtvsim.vehicle.integrator import simulate_batch_kernel, simulate_kernel
+from mtvsim.vehicle.integrator import (
+    HELD_BAD_INPUT,
+    HELD_OK,
+    simulate_batch_kernel,
+    simulate_held_kernel,
+    simulate_kernel,
+)
 from mtvsim.vehicle.rollout_kernel import predict_outputs
 from mtvsim.vehicle.state import IX, NX, STATE_NAMES
 
 __all__ = ["Vehicle"]
 
 _MAX_PITCH_RAD = math.radians(80.0)
+_NO_OVERRIDES = np.full(2, np.nan)  # never written
+_STILL_WATER = np.zeros(3)  # never written
 
 
 def _vec3(value, name: str) -> np.ndarray:
@@ -310,8 +318,16 @@ class Vehicle:
         ndarray[n_steps // record_every, NX]
             States after each recorded step; the last row is the state after ``n_steps``.
         """
-        x0 = self._check_x(x)
         self._check_dt(dt, n_steps, record_every)
+        cmd = np.asarray(command, dtype=float)
+        if cmd.shape == (3,):  # a held command (every loop's call): checked in compiled code
+            out = self._simulate_held(
+                x, cmd, current_ned, dt, n_steps, sensed_offset, record_every,
+                rudder_override_rad, prop_rps_override,
+            )  # fmt: skip
+            if out is not None:
+                return out
+        x0 = self._check_x(x)
         cmd = np.asarray(command, dtype=float)
         if cmd.shape == (3,):
             cmd = np.broadcast_to(cmd, (n_steps, 3))
@@ -334,6 +350,36 @@ class Vehicle:
             x0, cmd, vc, self._P, float(dt), int(n_steps), off, ro, int(record_every), out
         )
         self._check_result(out)
+        return out
+
+    def _simulate_held(
+        self, x, cmd3, current_ned, dt, n_steps, sensed_offset, record_every, rudder, prop
+    ) -> np.ndarray | None:
+        """:meth:`simulate` with a held command ``cmd3[3]``, its checks made inside the
+        compiled call (they were about 40 % of a 1 s call's cost); None when an input is
+        bad or not shaped as expected (:meth:`simulate` then checks it as usual and says
+        which)."""
+        x0 = np.ascontiguousarray(x, dtype=float)
+        vc = _STILL_WATER if current_ned is None else np.asarray(current_ned, dtype=float)
+        off = (
+            np.zeros(NX)
+            if sensed_offset is None
+            else np.ascontiguousarray(sensed_offset, dtype=float)
+        )
+        if x0.shape != (NX,) or vc.shape != (3,) or off.shape != (NX,):
+            return None
+        ro = _NO_OVERRIDES
+        if rudder is not None or prop is not None:
+            ro = np.array([np.nan if v is None else float(v) for v in (rudder, prop)])
+        out = np.empty((n_steps // record_every, NX))
+        code = simulate_held_kernel(
+            x0, cmd3, np.ascontiguousarray(vc), self._P, float(dt), int(n_steps), off, ro,
+            int(record_every), out, _MAX_PITCH_RAD,
+        )  # fmt: skip
+        if code == HELD_BAD_INPUT:
+            return None
+        if code != HELD_OK:
+            self._check_result(out)  # raises its RunFailed
         return out
 
     def simulate_batch(

@@ -64,6 +64,11 @@ class Recorder:
         self.leg_index = leg_index
         self.n_plans = 0
         self._rows: list[tuple] = []  # buffered base-step rows, see flush()
+        # Rows of the tables logged once per event, buffered here column by column and
+        # handed to the log in one append per table at each flush (16 560 appends of a
+        # four_legs_current run become about 1 100): the same values reach the disk at the
+        # same flushes.
+        self._event_rows: dict[str, _Rows] = {}
         self._n_rows = 0
         self._n_flushes = 0
         self._navigation = bool(navigation)
@@ -144,13 +149,21 @@ class Recorder:
     def event(self, t: float, kind: str, detail: str = "") -> None:
         self.log.event(t, kind, detail)
 
+    def _add(self, group: str, **row) -> None:
+        """Buffer one row of a per-event table (2-D columns as 1-D rows); see :meth:`flush`."""
+        rows = self._event_rows.get(group)
+        if rows is None:
+            rows = self._event_rows[group] = _Rows()
+        rows.add(row)
+
     def vehicle(self, t, X, command, cross, keel) -> None:
         """Buffer one chunk of base steps; rows reach the log in blocks (see :meth:`flush`)."""
         self._rows.append((t, X, np.broadcast_to(command, (len(t), 3)).copy(), cross, keel))
         self._n_rows += len(t)
         if len(self.world.contacts):
             pos = self.world.contacts.positions_en(float(t[-1]))
-            self.log.append("contacts/track", t=t[-1], east=pos[None, :, 0], north=pos[None, :, 1])
+            east, north = np.array(pos[:, 0]), np.array(pos[:, 1])
+            self._add("contacts/track", t=t[-1], east=east, north=north)
         if self._n_rows >= _BLOCK_ROWS:
             self.flush()
 
@@ -160,6 +173,9 @@ class Recorder:
         Appending a 1 s chunk at a time cost more in per-call overhead than the simulation
         itself; the runner flushes at the end of every run, failed or interrupted ones too.
         """
+        for group, rows in self._event_rows.items():
+            if rows.n:
+                self.log.append(group, **rows.take())
         if not self._rows:
             return
         t, X, cmd, cross, keel = (np.concatenate(parts) for parts in zip(*self._rows, strict=True))
@@ -196,7 +212,7 @@ class Recorder:
         pred = np.asarray(res.predicted_en, dtype=float)
         n = self._n_ref
         pe, pn = _fit(pred[:, 0], n), _fit(pred[:, 1], n)
-        self.log.append(
+        self._add(
             "mpc",
             t=t,
             yaw_rate_cmd=command[0],
@@ -205,20 +221,20 @@ class Recorder:
             iterations=float(res.iterations),
             solver_s=float(res.solver_seconds),
             total_s=float(res.total_seconds),
-            predicted_east=pe[None, :],
-            predicted_north=pn[None, :],
+            predicted_east=pe,
+            predicted_north=pn,
         )
         samples = np.asarray(y_ref, dtype=float)
         ctrl = np.asarray(ctrl, dtype=float)
-        self.log.append(
+        self._add(
             "reference",
             t=t,
-            east=_fit(samples[:, 0], n)[None, :],
-            north=_fit(samples[:, 1], n)[None, :],
+            east=_fit(samples[:, 0], n),
+            north=_fit(samples[:, 1], n),
             heading=float(heading) % (2.0 * np.pi),  # compass, [0, 2π) as its frame says
             degree=float(degree),
-            control_east=_fit(ctrl[:, 0], N_CONTROL_POINTS)[None, :],
-            control_north=_fit(ctrl[:, 1], N_CONTROL_POINTS)[None, :],
+            control_east=_fit(ctrl[:, 0], N_CONTROL_POINTS),
+            control_north=_fit(ctrl[:, 1], N_CONTROL_POINTS),
         )
 
     def plan(self, t: float, kind: str, plan, same_as: tuple[int, int] | None = None) -> int:
@@ -288,7 +304,7 @@ class Recorder:
     def sonar(self, t: float, res) -> None:
         scan = res.scan
         detected = scan.cells_detected
-        self.log.append(
+        self._add(
             "sonar",
             t=t,
             east=scan.position_en[0],
@@ -305,7 +321,7 @@ class Recorder:
                 "sonar/detections", t=np.full(len(cells), t), ix=cells[:, 0], iy=cells[:, 1]
             )
         cur = self.world.current_ned
-        self.log.append("environment/current", t=t, north=cur[0], east=cur[1])
+        self._add("environment/current", t=t, north=cur[0], east=cur[1])
 
     def navigation(self, t: float, x_true, est, true_filter_state) -> None:
         """Estimate beside truth, the filter's state and covariance diagonal (runs with a
@@ -313,7 +329,7 @@ class Recorder:
         if not self._navigation:
             return
         s = est.state
-        self.log.append(
+        self._add(
             "navigation",
             t=t,
             north=s[IX.north],
@@ -324,12 +340,12 @@ class Recorder:
             true_east=x_true[IX.east],
             true_down=x_true[IX.down],
             true_yaw=x_true[IX.yaw],
-            sigma_position=np.asarray(est.sigma_position_m)[None, :],
+            sigma_position=np.array(est.sigma_position_m, dtype=float),
             current_north=est.current_ned[0],
             current_east=est.current_ned[1],
-            p_diag=np.asarray(est.p_diag)[None, :],
-            filter_state=np.asarray(est.filter_state)[None, :],
-            true_state=np.asarray(true_filter_state)[None, :],
+            p_diag=np.array(est.p_diag, dtype=float),
+            filter_state=np.array(est.filter_state, dtype=float),
+            true_state=np.array(true_filter_state, dtype=float),
             bottom_lock=float(est.bottom_lock),
         )
 
@@ -348,6 +364,30 @@ class Recorder:
             f"reached {leg.name} (course error {heading_error_deg:+.1f} deg,"
             f" yaw error {yaw_error_deg:+.1f} deg)",
         )
+
+
+class _Rows:
+    """One table's rows, a list per column, until :meth:`Recorder.flush` hands them over
+    (the log converts each column to its declared dtype, as it does row by row)."""
+
+    __slots__ = ("columns", "n")
+
+    def __init__(self) -> None:
+        self.columns: dict[str, list] = {}
+        self.n = 0
+
+    def add(self, row: dict) -> None:
+        if not self.n:
+            self.columns = {name: [] for name in row}
+        elif row.keys() != self.columns.keys():
+            raise ValueError(f"log row: columns {sorted(row)} differ from {sorted(self.columns)}")
+        for name, v in row.items():
+            self.columns[name].append(v)
+        self.n += 1
+
+    def take(self) -> dict[str, list]:
+        cols, self.columns, self.n = self.columns, {}, 0
+        return cols
 
 
 def _rows_per_flush(schedule, task: str) -> int | None:

@@ -306,3 +306,56 @@ def test_held_command_path_reports_a_diverged_state():
     x[IX.q] = 1e200
     with pytest.raises(RunFailed, match="non-finite|pitch"):
         veh.simulate(x, [0.0, 2.5, 5.0], None, 0.04, 25)
+
+
+class _TrackStatsNumpy:
+    """``TrackStats.add`` as numpy expressions: the reference its compiled pass is tested
+    against."""
+
+    def __init__(self) -> None:
+        self.path_length, self._sq, self._n = 0.0, 0.0, 0
+        self.max_cross, self.min_keel, self._last = 0.0, float("inf"), None
+
+    def add(self, east, north, cross, keel) -> None:
+        pe = east if self._last is None else np.concatenate([[self._last[0]], east])
+        pn = north if self._last is None else np.concatenate([[self._last[1]], north])
+        self.path_length += float(np.sum(np.hypot(np.diff(pe), np.diff(pn))))
+        self._last = (float(east[-1]), float(north[-1]))
+        ok = np.isfinite(cross)
+        self._sq += float(np.sum(cross[ok] ** 2))
+        self._n += int(np.count_nonzero(ok))
+        if ok.any():
+            self.max_cross = max(self.max_cross, float(np.max(cross[ok])))
+        self.min_keel = min(self.min_keel, float(np.min(keel)))
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    sizes=st.lists(st.integers(1, 300), min_size=1, max_size=6),
+    scale=st.sampled_from([1e-3, 1.0, 50.0, 1e4]),
+    nan_cross=st.booleans(),
+    nan_keel=st.booleans(),
+)
+def test_track_stats_equal_the_numpy_sums(seed, sizes, scale, nan_cross, nan_keel):
+    """Path length, cross-track sums and extremes and the least water under the keel, fed
+    chunk by chunk, are the numpy expressions' numbers bit for bit (NaN cross-track
+    distances before the first reference; a NaN keel clearance is skipped as numpy's min and
+    Python's min together skip it)."""
+    rng = np.random.default_rng(seed)
+    got, ref = TrackStats(), _TrackStatsNumpy()
+    for n in sizes:
+        east = np.cumsum(rng.normal(0.0, scale, n))
+        north = np.cumsum(rng.normal(0.0, scale, n))
+        cross = np.abs(rng.normal(0.0, scale, n))
+        keel = rng.normal(5.0, scale, n)
+        if nan_cross and rng.random() < 0.5:
+            cross[rng.integers(0, n)] = np.nan
+        if nan_keel and rng.random() < 0.5:
+            keel[rng.integers(0, n)] = np.nan
+        got.add(east, north, cross, keel, None)
+        ref.add(east, north, cross, keel)
+    assert got.path_length == ref.path_length
+    assert got._sq == ref._sq and got._n == ref._n
+    assert got.max_cross == ref.max_cross
+    assert got.min_keel == ref.min_keel

@@ -181,6 +181,11 @@ class Navigator:
     ) -> None:
         self.dt = float(base_step_s)
         self.ix = FOSSEN_INDEX if state_index is None else StateIndex.from_object(state_index)
+        ix = self.ix
+        # [north east down roll pitch yaw u v w] in one fancy index (the same numbers)
+        self._nav_cols = np.array(
+            [ix.north, ix.east, ix.down, ix.roll, ix.pitch, ix.yaw, ix.u, ix.v, ix.w]
+        )
         self.velocity_relative = bool(velocity_relative)
         self._suite: SensorSuite | None = None
         self._step = 0
@@ -192,6 +197,8 @@ class Navigator:
         """Rows ``[north east down roll pitch yaw u v w]`` (ground velocity) of states."""
         ix = self.ix
         xs = np.atleast_2d(xs)
+        if not self.velocity_relative:
+            return xs[:, self._nav_cols]
         pos = xs[:, [ix.north, ix.east, ix.down]]
         att = xs[:, [ix.roll, ix.pitch, ix.yaw]]
         vel = xs[:, [ix.u, ix.v, ix.w]]
@@ -277,7 +284,9 @@ class Navigator:
             self._last = self._nav(X[-1], c)[0]
         self._step = step0 + n
         self._current = c.copy()
-        wd = np.broadcast_to(np.asarray(water_depth_m, float), (n,))
+        wd = water_depth_m  # (the runner's: one float per row)
+        if not (isinstance(wd, np.ndarray) and wd.shape == (n,) and wd.dtype == np.float64):
+            wd = np.broadcast_to(np.asarray(water_depth_m, float), (n,))
         return self._chunk(step0, rows, wd, c, t_end, truth_end)
 
     def _first_estimate(self, t: float, truth: np.ndarray, c: np.ndarray) -> NavEstimate:

@@ -198,21 +198,34 @@ class TrackStats:
         return out
 
     def add(self, east, north, cross, keel, sep) -> None:
-        pe = east if self._last is None else np.concatenate([[self._last[0]], east])
-        pn = north if self._last is None else np.concatenate([[self._last[1]], north])
-        self.path_length += float(np.sum(np.hypot(np.diff(pe), np.diff(pn))))
+        """Add a chunk of positions [m] with their cross-track distances and water under the
+        keel [m] (and contact separations [m], None without contacts)."""
+        east = np.ascontiguousarray(east, dtype=float)
+        north = np.ascontiguousarray(north, dtype=float)
+        cross = np.ascontiguousarray(cross, dtype=float)
+        last = self._last
+        # The steps' lengths and the squared distances from one compiled pass; the sums stay
+        # numpy's (pairwise), so every figure is what the numpy expressions give.
+        hyp = np.empty(east.shape[0] - (last is None))
+        sq = np.empty(cross.shape[0])
+        e0, n0 = (0.0, 0.0) if last is None else last
+        finite, max_cross, min_keel = _chunk_nb(
+            east, north, e0, n0, last is not None, cross,
+            np.ascontiguousarray(keel, dtype=float), hyp, sq,
+        )  # fmt: skip
+        self.path_length += float(np.sum(hyp))
         self._last = (float(east[-1]), float(north[-1]))
-        ok = np.isfinite(cross)
-        if ok.all():  # the usual chunk: the same sums without the masked copies
-            self._sq += float(np.sum(cross**2))
+        if finite:  # the usual chunk: the same sums without the masked copies
+            self._sq += float(np.sum(sq))
             self._n += cross.shape[0]
-            self.max_cross = max(self.max_cross, float(np.max(cross)))
+            self.max_cross = max(self.max_cross, max_cross)
         else:
+            ok = np.isfinite(cross)
             self._sq += float(np.sum(cross[ok] ** 2))
             self._n += int(np.count_nonzero(ok))
             if ok.any():
                 self.max_cross = max(self.max_cross, float(np.max(cross[ok])))
-        self.min_keel = min(self.min_keel, float(np.min(keel)))
+        self.min_keel = min(self.min_keel, min_keel)
         if sep is not None:
             s = float(np.min(sep))
             self.min_sep = s if self.min_sep is None else min(self.min_sep, s)
@@ -263,6 +276,39 @@ def _cross_track_nb(east, north, ref_pts, out):
         # sqrt is correctly rounded, hence monotonic: the root of the least square is the
         # least of the roots.
         out[i] = math.sqrt(best)
+
+
+@njit(cache=True)
+def _chunk_nb(east, north, e0, n0, has_last, cross, keel, hyp, sq):
+    """One chunk's terms for :meth:`TrackStats.add`, compiled: ``hyp`` the lengths of its
+    steps (from ``(e0, n0)`` first when ``has_last``), ``np.hypot`` of ``np.diff``;
+    ``sq = cross**2``; returns (every ``cross`` finite, ``np.max(cross)``, ``np.min(keel)``
+    with NaN propagated as numpy does)."""
+    m = 0
+    if has_last:
+        hyp[0] = math.hypot(east[0] - e0, north[0] - n0)
+        m = 1
+    for i in range(1, east.shape[0]):
+        hyp[m] = math.hypot(east[i] - east[i - 1], north[i] - north[i - 1])
+        m += 1
+    finite = True
+    mx = -math.inf
+    for i in range(cross.shape[0]):
+        c = cross[i]
+        if not math.isfinite(c):
+            finite = False
+        sq[i] = c * c
+        if c > mx:
+            mx = c
+    mk = math.inf
+    for i in range(keel.shape[0]):
+        k = keel[i]
+        if math.isnan(k):
+            mk = k
+            break
+        if k < mk:
+            mk = k
+    return finite, mx, mk
 
 
 @njit(cache=True)

@@ -157,8 +157,10 @@ class Recorder:
         rows.add(row)
 
     def vehicle(self, t, X, command, cross, keel) -> None:
-        """Buffer one chunk of base steps; rows reach the log in blocks (see :meth:`flush`)."""
-        self._rows.append((t, X, np.broadcast_to(command, (len(t), 3)).copy(), cross, keel))
+        """Buffer one chunk of base steps (``t[n]`` [s], states ``X[n, NX]``, the
+        ``command[3]`` held over it, cross-track and keel figures ``[n]`` [m]); rows reach
+        the log in blocks (see :meth:`flush`)."""
+        self._rows.append((t, X, np.array(command, dtype=float), cross, keel))
         self._n_rows += len(t)
         if len(self.world.contacts):
             pos = self.world.contacts.positions_en(float(t[-1]))
@@ -168,7 +170,8 @@ class Recorder:
             self.flush()
 
     def flush(self) -> None:
-        """Append the buffered base-step rows to ``/vehicle`` and ``/autopilot``.
+        """Append the buffered base-step rows to ``/vehicle`` and ``/autopilot``, and the
+        buffered per-event rows to their tables.
 
         Appending a 1 s chunk at a time cost more in per-call overhead than the simulation
         itself; the runner flushes at the end of every run, failed or interrupted ones too.
@@ -178,7 +181,10 @@ class Recorder:
                 self.log.append(group, **rows.take())
         if not self._rows:
             return
-        t, X, cmd, cross, keel = (np.concatenate(parts) for parts in zip(*self._rows, strict=True))
+        ts, Xs, cmds, crosses, keels = zip(*self._rows, strict=True)
+        t, X, cross, keel = (np.concatenate(parts) for parts in (ts, Xs, crosses, keels))
+        # each chunk's held command, once per base step of it
+        cmd = np.repeat(np.stack(cmds), [len(c) for c in ts], axis=0)
         self._rows.clear()
         self._n_rows = 0
         self._n_flushes += 1

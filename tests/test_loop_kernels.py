@@ -359,3 +359,25 @@ def test_track_stats_equal_the_numpy_sums(seed, sizes, scale, nan_cross, nan_kee
     assert got._sq == ref._sq and got._n == ref._n
     assert got.max_cross == ref.max_cross
     assert got.min_keel == ref.min_keel
+
+
+@settings(deadline=None, max_examples=200)
+@given(
+    rates=st.lists(
+        st.sampled_from([0.1, 0.5, 1.0, 2.0, 3.0, 7.0, 25.0, 0.37]), min_size=1, max_size=4
+    ),
+    jumps=st.lists(st.integers(0, 40), min_size=1, max_size=60),
+)
+def test_timetable_answers_as_the_schedule(rates, jumps):
+    """The runner's cached timetable gives the schedule's due tasks and next event at every
+    step a loop asks about (steps that only grow, by the events or by any jump)."""
+    from mtvsim.sim.runner import _Timetable
+    from mtvsim.sim.scheduler import Schedule
+
+    sched = Schedule.from_rates(0.04, **{f"task{i}": r for i, r in enumerate(rates)})
+    table, step = _Timetable(sched), 0
+    for jump in jumps:
+        assert table.due(step) == sched.due(step)
+        nxt = table.next_event(step)
+        assert nxt == sched.next_event(step)
+        step = nxt if jump % 3 == 0 else step + jump

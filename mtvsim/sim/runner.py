@@ -149,6 +149,7 @@ class _Loop:
         self.settings = cfg = run.settings
         self.progress = progress
         self.dt = cfg.schedule.base_step_s
+        self.timetable = _Timetable(cfg.schedule)
         self.step = 0
         self.x = run.initial_state.copy()
         self.leg_index = 0
@@ -188,7 +189,7 @@ class _Loop:
                 self._events()
                 if self.t >= limit - 1e-9:
                     raise _Failure(f"time limit: {limit:g} s reached on leg {self.leg.name}")
-                n = self.settings.schedule.next_event(self.step) - self.step
+                n = self.timetable.next_event(self.step) - self.step
                 n = max(1, min(n, round((limit - self.t) / self.dt)))
                 if self._advance(n):
                     return self.summary("complete", None)
@@ -201,7 +202,7 @@ class _Loop:
             self.rec.flush()
 
     def _events(self) -> None:
-        due = self.settings.schedule.due(self.step)
+        due = self.timetable.due(self.step)
         if "sonar" in due:
             self._sonar()
         if "passive" in due:
@@ -482,6 +483,27 @@ class _Loop:
             if self.flown is None
             else self.flown.success_probability(),
         )
+
+
+class _Timetable:
+    """:meth:`Schedule.due` and :meth:`Schedule.next_event` for a loop whose step only grows:
+    each task's next due step is worked out again only once the loop has passed it (the
+    same answers; the schedule's walk cost more than the vehicle's step at every event)."""
+
+    def __init__(self, schedule) -> None:
+        self.tasks = schedule.tasks
+        self._next = [-1] * len(self.tasks)  # each task's first due step >= the last asked
+
+    def _next_due(self, i: int, step: int) -> int:
+        if self._next[i] < step:
+            self._next[i] = self.tasks[i].next_due(step)
+        return self._next[i]
+
+    def due(self, step: int) -> list[str]:
+        return [t.name for i, t in enumerate(self.tasks) if self._next_due(i, step) == step]
+
+    def next_event(self, step: int) -> int:
+        return min(self._next_due(i, step + 1) for i in range(len(self.tasks)))
 
 
 def _keel(depth: np.ndarray, down: np.ndarray, clearance_m: float) -> tuple[np.ndarray, np.ndarray]:

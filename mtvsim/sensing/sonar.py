@@ -538,8 +538,9 @@ class Sonar:
         ix, iy = ix[vis], iy[vis]
         shallow = static_blocked[iy, ix] if s.report_shoals else np.zeros(ix.size, dtype=bool)
         blocked = shallow | truth.contacts.occupied_at(grid, t_s, ix, iy)
-        detected = blocked.copy()
+        detected = blocked  # (a copy only when draws change it)
         if ix.size and (s.detection_probability < 1.0 or s.false_alarms_per_scan > 0.0):
+            detected = blocked.copy()
             if rng is None:
                 raise InputError(
                     "sonar: detection_probability < 1 or false_alarms_per_scan > 0 needs the "
@@ -555,10 +556,13 @@ class Sonar:
                     detected[rng.choice(ic, size=k, replace=False)] = True
         # Footprint order is row-major, so the arrays are sorted by (iy, ix) as
         # in_view_array() promises.
-        view = np.column_stack([ix, iy])
+        view = np.empty((ix.shape[0], 2), dtype=np.int64)  # np.column_stack's array
+        view[:, 0] = ix
+        view[:, 1] = iy
         view.setflags(write=False)
         in_view = frozenset(zip(ix.tolist(), iy.tolist(), strict=True))
-        if not (blocked.any() or detected.any()):  # most scans: open water, nothing reported
+        if not (blocked.any() or (detected is not blocked and detected.any())):
+            # most scans: open water, nothing reported
             return SonarScan(
                 t_s=float(t_s),
                 position_en=p,

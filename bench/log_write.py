@@ -24,6 +24,13 @@ the datasets stay open between flushes (a handle dropped after each flush took i
 cache with it, so every flush read back and re-inflated each column's last chunk), rows go
 through HDF5's low-level write, and wide columns (the MPC's 120-sample rows) have chunks of
 about 8 KiB instead of 256 rows, which each flush compressed and wrote again whole.
+
+Session 6 (``--base f8b0e5f``, the same loaded machine): before 1.50 s CPU and 24.53 MB,
+after 0.98 s and 20.12 MB (1.54× less CPU), values identical. The gain: the tables logged
+at the base step, the sonar's and the MPC's rate get chunks as long as the rows they get
+between two flushes to disk, so no chunk is left partly filled at a flush to be compressed
+again at the next; and the run's per-event rows reach the writer in one append per table
+and flush (19 408 appends became 3 952).
 """
 
 from __future__ import annotations

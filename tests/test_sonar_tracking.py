@@ -120,7 +120,11 @@ def test_whole_blobs_only_skips_cut_blobs():
         return SonarScan(t, np.zeros(2), 0.0, frozenset(view) | frozenset(cells), frozenset(cells))
 
     view = {(x, y) for x in range(10, 24) for y in range(10, 31)}
-    tracker = Tracker(CELL, np.ones((60, 60), bool), TrackerSettings(whole_blobs_only=True))
+    tracker = Tracker(
+        CELL,
+        np.ones((60, 60), bool),
+        TrackerSettings(whole_blobs_only=True, velocity_fit="centroids"),
+    )
     tracker.update(scan(0.0, {(20, 20)}, view))
     tracker.update(scan(10.0, {(23, 20)}, view))  # on the edge of the view: not fitted
     (tr,) = tracker.tracks

@@ -22,7 +22,9 @@ def _median_error(contact: Contact, edge_velocity: bool) -> float:
     truth = SonarTruth(
         BathymetryGrid(np.full((60, 60), 20.0), CELL, name="flat"), ContactSet([contact])
     )
-    tracker = Tracker(CELL, settings=TrackerSettings(edge_velocity=edge_velocity))
+    tracker = Tracker(
+        CELL, settings=TrackerSettings(velocity_fit="edges" if edge_velocity else "centroids")
+    )
     errs = []
     for t in np.arange(0.0, 200.0):
         tracker.update(sonar.scan(np.array([1000.0 + 2.57 * t, 1800.0]), np.pi / 2, t, truth))

@@ -642,10 +642,13 @@ class SonarSection(_Model):
     report_shoals: bool = True
     """Whether the sonar also reports water shallower than the planner's minimum depth
     (e.g. uncharted shoals), default true."""
-    track_velocity: Literal["centroids", "edges"] = "centroids"
-    """What the contact tracker fits a track's velocity to: ``centroids`` (default) the
-    detected blobs' centroids, ``edges`` the blobs' closed edges (those with the cells
-    beyond seen clear), which do not run with a partial view
+    track_velocity: Literal["censored", "centroids", "edges"] = "censored"
+    """What the contact tracker estimates a track's velocity from: ``censored`` (default) a
+    fit of the blobs' edges in which an edge cut by the range arc, the field of view or a
+    shadow is a bound and only an edge seen clear beyond (with the sides across it clear
+    too) a measurement, so a partial view does not run into the velocity; it also estimates
+    the contact's position and radius from the edges. ``centroids`` the detected blobs'
+    centroids (the default before session 6), ``edges`` session 5's closed-edge slope
     (:class:`mtvsim.sensing.tracking.TrackerSettings`)."""
     confirm_scans: int | None = None
     """A detection blocks a cell only once the sonar has reported the cell in this many of

@@ -21,6 +21,62 @@ a minute or two after first detection (see ``TrackerSettings.whole_blobs_only``)
 
 Static detections (uncharted shoals) make tracks too, with a speed near zero; the re-planning
 strategy treats slow tracks as static.
+
+The censored edge fit (``velocity_fit="censored"``, the default)
+------------------------------------------------------------------
+A blob clipped by the range arc, the field of view's sides or a shadow grows as more of the
+contact comes into view, and its centroid runs with the view: entering through the range arc
+a contact's centroid can move 46 m east while the contact moves 52 m west. So the estimate is
+built from the blob's four *edges* (per axis ``k`` ∈ {east, north} and side ``s`` ∈ {−1, +1}:
+the outer cell boundary ``b`` [m] of the blob on that side), each either a measurement or a
+bound:
+
+- An edge is *trusted* when its *cap* is closed: the blob's cells on its outermost line (the
+  top row for the north edge) form one run, the cells at both ends of the run on that line
+  are seen clear, and so is the whole next line outward, one cell wider than the run at each
+  end ("seen clear": in view and not another blob, or off the map, or charted land). For a
+  convex contact (a disc or a box) this fixes its extreme along the axis to the blob's outer
+  line: a convex set overlaps a contiguous run of cells in each row and a contiguous band of
+  rows, and two successive rows' runs share a column or touch at a corner; the clear ends
+  make the cap the contact's whole run on that line, and the clear line beyond, one wider,
+  leaves the next row no cell to hold. The true edge then lies in ``[b, b + c)`` (low side)
+  or ``(b − c, b]`` (high side), ``c`` the cell size; its measurement is the interval's
+  midpoint ``y = b − s·c/2``, with the quantisation variance ``c²/12``. (Session 5's closed
+  edge, with only the outward neighbours of the blob's cells clear, is not enough: a disc
+  whose widest row is beyond the range arc shows a narrower "closed" side edge that creeps
+  outward as the widest row comes into view. A missed detection, ``p_d < 1``, can look
+  clear.)
+- Any other edge is *censored*: the contact reaches at least as far as the blob, so the true
+  edge is beyond ``y`` (≤ ``y`` on the low side, ≥ ``y`` on the high side).
+
+Per axis the state is ``x = (v, lo, hi)``: the contact's velocity component [m/s] and its
+low and high edges [m] at the scan time ``t``; an edge seen at ``t_i`` is modelled as
+``lo + v·(t_i − t)`` (resp. ``hi + …``), a rigid contact at constant velocity. Over the
+observations of the last ``edge_window_s`` the fit minimises
+
+    Σ_trusted (a_i·x − y_i)²/σ²  +  Σ_censored max(0, −s_i·(a_i·x − y_i))²/σ²
+      + (v − v_prev)²/σ_v²  +  ε·((lo − y_lo,now)² + (hi − y_hi,now)²)/σ²,
+
+``σ² = c²/12``, ``σ_v = velocity_prior_mps`` around the track's previous velocity (zero for a
+new track), ``ε = 1e-6`` (anchors a side never trusted to the blob's present extent). The
+censored terms are one-sided (a Tobit-like penalty: zero when the fit lies beyond the bound);
+the objective is convex and piecewise quadratic, minimised exactly by Newton steps on the
+active set of violated bounds with a backtracking line search. A clipped edge therefore never
+moves the velocity, only keeps the fit from putting the contact's edge inside the blob; an
+axis with no trusted edge in the window keeps its previous velocity (the prior).
+
+What the track reports (map frame, SI): ``position_en`` the box's centre ``(lo + hi)/2`` per
+axis at ``t_s``; ``velocity_en`` the fitted ``v`` per axis; ``velocity_std_mps`` its standard
+deviation from the fit (``Hessian⁻¹``, taking the quantisation errors as independent — they
+are not, over a cell's travel, so it is optimistic); ``radius_m`` the contact's estimated
+radius, the larger half width ``(hi − lo)/2`` (a disc's radius; for a box the larger half
+projection). The midpoint convention makes ``hi − lo`` an unbiased width over the cell phase
+(a 40 m disc on 50 m cells covers two cells 80 % of the time: E[width] = 0.8·50 = 40 m), so
+``radius_m`` is near the truth, where the centroid tracker's extent (the farthest cell centre
+from the centroid plus half a cell diagonal: the cell's overhang counted twice) ran at about
+1.8× the true radius. ``extent_m`` is ``radius_m`` plus half a cell diagonal: every cell the
+contact overlaps has its centre within it (what the strategy's predicted sweep selects), and
+it covers the estimate's quantisation error (at most half a cell per edge).
 """
 
 from __future__ import annotations
@@ -32,10 +88,11 @@ from scipy import ndimage
 
 from mtvsim.core.checks import FieldRules
 
-__all__ = ["Track", "Tracker", "TrackerSettings", "cluster_cells"]
+__all__ = ["Track", "Tracker", "TrackerSettings", "censored_edge_fit", "cluster_cells"]
 
 Cell = tuple[int, int]
 _EIGHT = np.ones((3, 3), dtype=bool)
+PARTIAL_WEIGHT = 1.0 / 16.0
 
 
 @dataclass(frozen=True)
@@ -65,22 +122,34 @@ class TrackerSettings:
         the fit then has too few points; measured on 30 random crossings (a straight vehicle
         at 5 kn), the median velocity error 90 s after first detection was 0.67 m/s with every
         blob and 1.5 m/s with whole blobs only.
-    edge_velocity : bool
-        Fit the velocity to the blob's *closed edges* (an edge whose cells beyond are in view
-        and clear: where the contact truly ends) rather than to its centroids. A blob cut by
+    velocity_fit : {"censored", "edges", "centroids"}
+        What the velocity (and, for ``censored``, the position and radius) is estimated from.
+        ``censored`` (default): the censored edge fit described in the module docstring (a
+        blob's trusted edges are measurements, its clipped ones bounds). ``edges``: session
+        5's closed-edge slope, below. ``centroids``: the least-squares line through the blob
+        centroids (``window_s``, ``whole_blobs_only``); the default before session 6.
+
+        ``edges`` fits the velocity to the blob's *closed edges* (an edge whose cells beyond
+        are in view and clear) rather than to its centroids. A blob cut by
         the range arc, the field of view's side or a shadow grows as more of the contact comes
         into view, and its centroid runs with it (on ``moving_obstacle`` the centroid fit
         gave -3.6 m/s north 20 s after detection and 0.8 m/s east at 340 s for a contact
         going (0, 1.03) m/s); the closed edges do not move with the view. Per axis, one
         slope is fitted to the low and high edges with an intercept each; an axis with no
-        closed edge over two distinct times keeps the centroid fit. Off by default (the
-        mission's ``sonar.track_velocity: edges`` turns it on): on 20 random crossings
-        (``bench/contact_campaign.py --runs 20 --seed 101``) it gave one collision that the
-        centroid fit does not, not yet understood.
+        closed edge over two distinct times keeps the centroid fit. Two flaws that
+        ``censored`` removes: an edge counts as closed when the rows beside it are cut (a
+        disc's widest row beyond the range arc makes the "closed" side edge creep outward as
+        it comes into view), and two edges one scan apart that differ by a cell give a slope
+        of a cell per second (no noise model, no prior).
     edge_window_s : float
-        Edges from the last ``edge_window_s`` [s] enter the edge fit. An edge jumps a whole
+        Edges from the last ``edge_window_s`` [s] enter the edge fits. An edge jumps a whole
         cell at a time (every 50 s for 1 m/s on 50 m cells), so the window spans two or more
         jumps.
+    velocity_prior_mps : float
+        ``censored`` only: standard deviation [m/s] of the Gaussian prior on each velocity
+        component, centred on the track's previous estimate (zero for a new track); the
+        same 2 m/s that ``planning.risk.track_prediction`` gives a track seen once. It keeps
+        a fit over a few seconds (one cell jump) from reading a cell per second.
     """
 
     gate_m: float = 150.0
@@ -89,14 +158,17 @@ class TrackerSettings:
     max_age_s: float = 180.0
     min_cells: int = 1
     whole_blobs_only: bool = False
-    edge_velocity: bool = False
+    velocity_fit: str = "censored"
     edge_window_s: float = 120.0
+    velocity_prior_mps: float = 2.0
 
     _rules = FieldRules(  # not a field (no annotation): the checks
         section="tracker",
-        positive=("gate_m", "window_s", "max_age_s", "edge_window_s"),
+        positive=("gate_m", "window_s", "max_age_s", "edge_window_s", "velocity_prior_mps"),
         nonnegative=("gate_growth_mps",),
         count=("min_cells",),
+        choices={"velocity_fit": ("censored", "edges", "centroids")},
+        file_keys={"velocity_fit": "sonar.track_velocity"},
     )
 
     def __post_init__(self) -> None:
@@ -128,7 +200,18 @@ class Track:
         Centroids inside the fit window.
     edges : tuple[(t_s, axis, side, coordinate_m), ...]
         Blob edges seen closed (the cells beyond them in view and clear) inside the edge fit
-        window: ``axis`` 0 east / 1 north, ``side`` -1 / +1, the cell boundary [m].
+        window: ``axis`` 0 east / 1 north, ``side`` -1 / +1, the cell boundary [m]
+        (``velocity_fit="edges"``).
+    edge_obs : tuple[(t_s, axis, side, boundary_m, trusted), ...]
+        ``velocity_fit="censored"``: every edge of every update inside the edge window, the
+        blob's outer cell boundary [m], trusted (a measurement) or not (a bound); see the
+        module docstring.
+    radius_m : float
+        ``censored``: the contact's estimated radius [m] (the larger fitted half width); NaN
+        with the other fits.
+    velocity_std_mps : ndarray[2] or None
+        ``censored``: standard deviation [m/s] of each velocity component from the fit
+        (optimistic: quantisation errors taken as independent); None otherwise.
     """
 
     id: int
@@ -140,6 +223,9 @@ class Track:
     n_updates: int
     history: tuple[tuple[float, float, float], ...]
     edges: tuple[tuple[float, int, int, float], ...] = ()
+    edge_obs: tuple[tuple[float, int, int, float, bool], ...] = ()
+    radius_m: float = float("nan")
+    velocity_std_mps: np.ndarray | None = None
 
     @property
     def speed_mps(self) -> float:
@@ -215,6 +301,9 @@ class Tracker:
         blobs = [b for b in cluster_cells(cells, self.cell_m) if len(b[0]) >= s.min_cells]
         assigned, used = self._associate(blobs, t)
         view = scan.cells_in_view
+        if s.velocity_fit == "censored":
+            self._update_censored(blobs, assigned, used, view, t)
+            return self._drop_old(t)
         for k, js in assigned.items():
             whole = not s.whole_blobs_only or all(self._complete(blobs[j][0], view) for j in js)
             self._tracks[k] = self._updated(
@@ -229,11 +318,102 @@ class Tracker:
                 )
                 self._trail[self._next_id] = set(b[0])
                 self._next_id += 1
+        return self._drop_old(t)
+
+    def _drop_old(self, t: float) -> list[Track]:
+        """Drop the tracks not updated for ``max_age_s``; the live tracks, by id."""
         for k in list(self._tracks):
-            if t - self._tracks[k].t_s > s.max_age_s:
+            if t - self._tracks[k].t_s > self.settings.max_age_s:
                 del self._tracks[k]
                 self._trail.pop(k, None)
         return self.tracks
+
+    def _update_censored(self, blobs, assigned, used, view, t: float) -> None:
+        """The censored edge fit's update (module docstring) of the associated tracks, and
+        new tracks for the blobs left over."""
+        for k, js in assigned.items():
+            self._tracks[k] = self._censored(
+                self._tracks[k], k, [blobs[j] for j in js], self._edge_bounds(blobs, js, view, t), t
+            )
+            self._trail.setdefault(k, set()).update(self._tracks[k].cells)
+        for j, b in enumerate(blobs):
+            if j not in used:
+                k = self._next_id
+                self._tracks[k] = self._censored(
+                    None, k, [b], self._edge_bounds(blobs, [j], view, t), t
+                )
+                self._trail[k] = set(b[0])
+                self._next_id += 1
+
+    def _edge_bounds(self, blobs, js: list[int], view, t: float) -> list[tuple]:
+        """The four edges of the union of ``blobs[j]`` (``j`` in ``js``): ``(t, axis, side,
+        boundary [m], trusted)``; trusted when the side and both sides across it are seen
+        clear beyond (module docstring)."""
+        cells = frozenset().union(*(blobs[j][0] for j in js))
+        others = frozenset().union(*(b[0] for i, b in enumerate(blobs) if i not in js))
+        a = np.array(sorted(cells), dtype=np.int64).reshape(-1, 2)
+        out = []
+        for axis in (0, 1):
+            for side in (-1, 1):
+                ext = int(a[:, axis].max() if side > 0 else a[:, axis].min())
+                trusted = self._cap_closed(a, ext, others, view, axis, side)
+                out.append((t, axis, side, float(ext + (side > 0)) * self.cell_m, trusted))
+        return out
+
+    def _cap_closed(self, a: np.ndarray, ext: int, others, view, axis: int, side: int) -> float:
+        """Whether the blob's extreme line ``ext`` along ``axis`` on ``side`` (its *cap*: the
+        blob cells ``a[n, 2]`` there) is one run whose two ends and whole outer line, one
+        cell wider at each end, are seen clear: in view and not another blob, or not water.
+        For a convex contact this fixes its extent on that side (module docstring)."""
+        run = np.sort(a[a[:, axis] == ext, 1 - axis])
+        if run[-1] - run[0] + 1 != run.size:
+            return 0.0
+
+        def clear(along: int, across: int) -> bool:
+            c = (along, across) if axis == 0 else (across, along)
+            return self._not_water(c) or (c in view and c not in others)
+
+        lo, hi = int(run[0]) - 1, int(run[-1]) + 1
+        if not all(clear(ext + side, j) for j in range(lo + 1, hi)):
+            return 0.0
+        if clear(ext, lo) and clear(ext, hi) and clear(ext + side, lo) and clear(ext + side, hi):
+            return 1.0
+        return PARTIAL_WEIGHT
+
+    def _censored(self, tr: Track | None, k: int, blobs, obs, t: float) -> Track:
+        """Track ``k`` after the censored edge fit over its kept edges and this scan's."""
+        s = self.settings
+        cells = frozenset().union(*(b[0] for b in blobs))
+        kept = tuple(obs)
+        v_prev = np.zeros(2)
+        hist: list[tuple[float, float, float]] = []
+        if tr is not None:
+            kept = (*(e for e in tr.edge_obs if t - e[0] <= s.edge_window_s and e[0] < t), *kept)
+            v_prev = tr.velocity_en
+            hist = [h for h in tr.history if t - h[0] <= s.window_s and h[0] < t]
+        rows = np.array(kept, dtype=float).reshape(-1, 5)
+        pos, vel, half, sd = (np.zeros(2) for _ in range(4))
+        for axis in (0, 1):
+            vel[axis], lo, hi, sd[axis] = censored_edge_fit(
+                rows[rows[:, 1] == axis], t, self.cell_m, float(v_prev[axis]), s.velocity_prior_mps
+            )
+            pos[axis] = 0.5 * (lo + hi)
+            half[axis] = max(0.5 * (hi - lo), 0.0)
+        radius = float(half.max())
+        hist.append((t, float(pos[0]), float(pos[1])))
+        return Track(
+            id=k,
+            t_s=t,
+            position_en=pos,
+            velocity_en=vel,
+            cells=cells,
+            extent_m=radius + 0.5 * np.sqrt(2.0) * self.cell_m,
+            n_updates=1 if tr is None else tr.n_updates + 1,
+            history=tuple(hist),
+            edge_obs=kept,
+            radius_m=radius,
+            velocity_std_mps=sd,
+        )
 
     def _uncharted(self, cells):
         """The detected cells that are on the map and not charted land (all without a prior)."""
@@ -324,7 +504,7 @@ class Tracker:
         """The closed edges of the union of ``blobs[j]`` for ``j`` in ``js``: ``(t, axis, side,
         boundary [m])`` for each axis and side whose every outward neighbour cell (not in the
         blob) is in view, off the map or charted land — seen clear, so the contact ends there."""
-        if not self.settings.edge_velocity:
+        if self.settings.velocity_fit != "edges":
             return []
         cells = frozenset().union(*(blobs[j][0] for j in js))
         others = frozenset().union(*(b[0] for i, b in enumerate(blobs) if i not in js))
@@ -426,3 +606,63 @@ def _edge_fit(edges: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         if den > 0:
             vel[axis] = num / den
     return vel
+
+
+def censored_edge_fit(
+    rows: np.ndarray, t_s: float, cell_m: float, v_prior: float, sigma_v: float
+) -> tuple[float, float, float, float]:
+    """One axis of the censored edge fit (module docstring).
+
+    Parameters
+    ----------
+    rows : ndarray[n, 5]
+        ``(t_s, axis, side, boundary_m, trusted)`` edge observations of one axis: time [s],
+        axis (unused), side -1 (low) / +1 (high), the blob's outer cell boundary [m], 1 for a
+        measurement and 0 for a bound. Must hold this scan's low and high edge (at ``t_s``).
+    t_s : float
+        The scan time [s] the edges are estimated at.
+    cell_m : float
+        Cell size [m]; the quantisation variance is ``cell_m²/12``.
+    v_prior, sigma_v : float
+        The velocity prior's mean and standard deviation [m/s].
+
+    Returns
+    -------
+    (v, lo, hi, v_std) : velocity [m/s], low and high edge at ``t_s`` [m], and the velocity's
+    standard deviation [m/s] from the fit's Hessian.
+    """
+    tau = rows[:, 0] - t_s
+    side = rows[:, 2]
+    y = rows[:, 3] - side * 0.5 * cell_m
+    trusted = rows[:, 4] > 0.0
+    wt = np.where(trusted, rows[:, 4], 1.0)
+    a = np.column_stack([tau, side < 0, side > 0]).astype(float)
+    w = 12.0 / cell_m**2
+    now = tau == 0.0
+    # Prior and anchors as rows: v → v_prior; lo, hi → this scan's blob edges (weight ε·w).
+    pa = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    py = np.array([v_prior, y[now & (side < 0)].min(), y[now & (side > 0)].max()])
+    pw = np.array([1.0 / sigma_v**2, 1e-6 * w, 1e-6 * w])
+
+    def objective(x: np.ndarray) -> float:
+        r = a @ x - y
+        r = np.where(trusted, r, np.maximum(-side * r, 0.0))
+        return float(w * (wt * r) @ r + pw @ (pa @ x - py) ** 2)
+
+    def solve(active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m = trusted | active
+        am = a[m] * wt[m, None]
+        h = w * am.T @ a[m] + (pa.T * pw) @ pa
+        return np.linalg.solve(h, w * am.T @ y[m] + (pa.T * pw) @ py), h
+
+    x, h = solve(np.zeros(len(y), dtype=bool))
+    for _ in range(50):  # Newton on the active set of violated bounds, with backtracking
+        active = ~trusted & (-side * (a @ x - y) > 1e-9)
+        x_new, h = solve(active)
+        f0, step = objective(x), 1.0
+        while objective(x + step * (x_new - x)) > f0 + 1e-12 and step > 1e-6:
+            step *= 0.5
+        x = x + step * (x_new - x)
+        if np.array_equal(active, ~trusted & (-side * (a @ x - y) > 1e-9)):
+            break
+    return float(x[0]), float(x[1]), float(x[2]), float(np.sqrt(np.linalg.inv(h)[0, 0]))

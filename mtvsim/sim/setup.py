@@ -383,7 +383,7 @@ def _onboard(mission, grid: BathymetryGrid, prior, vehicle: Vehicle, mpc_cfg, pr
         tracker=Tracker(
             grid.cell_m,
             prior,
-            TrackerSettings(edge_velocity=s.track_velocity == "edges"),
+            TrackerSettings(velocity_fit=s.track_velocity),
         ),
         strategy=ReplanStrategy(
             StrategySettings(

@@ -12,6 +12,7 @@
 """
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize
@@ -88,6 +89,7 @@ def _crossing(seed: int):
     return sonar_en, h, Contact.constant_velocity("c", *c0, course, speed, radius_m=r)
 
 
+@pytest.mark.slow
 @settings(max_examples=10, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_a_disc_seen_through_a_clipped_footprint_gets_its_velocity(seed):

@@ -46,6 +46,14 @@ bound:
   whose widest row is beyond the range arc shows a narrower "closed" side edge that creeps
   outward as the widest row comes into view. A missed detection, ``p_d < 1``, can look
   clear.)
+- An edge whose outer line is clear beyond the run's inner cells but whose run ends (or the
+  diagonals beyond them) are not all seen clear, typically where the range arc cuts the
+  blob's corner, is a *partial* measurement: the same ``y`` with weight ``PARTIAL_WEIGHT``
+  (1/16, i.e. four times the standard deviation): a hidden row may extend past it. On the
+  open-loop crossings of ``bench/tracker_crossings.py`` weight 0 (trusted caps only) left
+  most tracks at zero velocity (median error 0.54 m/s on the six course-0 crossings), 1/4
+  let the creeping corner through (worst 1.42 m/s, 1.74 m/s in the first 30 s), 1/16 gave
+  0.30 / 0.87 m/s.
 - Any other edge is *censored*: the contact reaches at least as far as the blob, so the true
   edge is beyond ``y`` (≤ ``y`` on the low side, ≥ ``y`` on the high side).
 
@@ -55,15 +63,18 @@ low and high edges [m] at the scan time ``t``; an edge seen at ``t_i`` is modell
 observations of the last ``edge_window_s`` the fit minimises
 
     Σ_trusted (a_i·x − y_i)²/σ²  +  Σ_censored max(0, −s_i·(a_i·x − y_i))²/σ²
-      + (v − v_prev)²/σ_v²  +  ε·((lo − y_lo,now)² + (hi − y_hi,now)²)/σ²,
+      + (v − v₀)²/σ_v²  +  ε·((lo − y_lo,now)² + (hi − y_hi,now)²)/σ²,
 
-``σ² = c²/12``, ``σ_v = velocity_prior_mps`` around the track's previous velocity (zero for a
-new track), ``ε = 1e-6`` (anchors a side never trusted to the blob's present extent). The
+``σ² = c²/12`` (a partial edge's term weighted by ``PARTIAL_WEIGHT``), ``σ_v =
+velocity_prior_mps``, ``v₀ = 0`` while the window holds a measured edge on the axis and the
+track's previous velocity otherwise (a prior centred on the previous estimate every scan
+would compound into the data's slope whatever their weight), ``ε = 1e-6`` (anchors a side
+never measured to the blob's present extent). The
 censored terms are one-sided (a Tobit-like penalty: zero when the fit lies beyond the bound);
 the objective is convex and piecewise quadratic, minimised exactly by Newton steps on the
 active set of violated bounds with a backtracking line search. A clipped edge therefore never
 moves the velocity, only keeps the fit from putting the contact's edge inside the blob; an
-axis with no trusted edge in the window keeps its previous velocity (the prior).
+axis with no measured edge in the window keeps its previous velocity (the prior).
 
 What the track reports (map frame, SI): ``position_en`` the box's centre ``(lo + hi)/2`` per
 axis at ``t_s``; ``velocity_en`` the fitted ``v`` per axis; ``velocity_std_mps`` its standard
@@ -92,7 +103,7 @@ __all__ = ["Track", "Tracker", "TrackerSettings", "censored_edge_fit", "cluster_
 
 Cell = tuple[int, int]
 _EIGHT = np.ones((3, 3), dtype=bool)
-PARTIAL_WEIGHT = 1.0 / 16.0
+PARTIAL_WEIGHT = 1.0 / 16.0  # a partial cap's weight against a trusted one (module docstring)
 
 
 @dataclass(frozen=True)
@@ -147,9 +158,10 @@ class TrackerSettings:
         jumps.
     velocity_prior_mps : float
         ``censored`` only: standard deviation [m/s] of the Gaussian prior on each velocity
-        component, centred on the track's previous estimate (zero for a new track); the
-        same 2 m/s that ``planning.risk.track_prediction`` gives a track seen once. It keeps
-        a fit over a few seconds (one cell jump) from reading a cell per second.
+        component, centred on zero (on the previous estimate for an axis with no measured
+        edge in the window); the same 2 m/s that ``planning.risk.track_prediction`` gives
+        a track seen once. It keeps a fit over a few seconds (one cell jump) from reading a
+        cell per second.
     """
 
     gate_m: float = 150.0
@@ -361,10 +373,12 @@ class Tracker:
         return out
 
     def _cap_closed(self, a: np.ndarray, ext: int, others, view, axis: int, side: int) -> float:
-        """Whether the blob's extreme line ``ext`` along ``axis`` on ``side`` (its *cap*: the
-        blob cells ``a[n, 2]`` there) is one run whose two ends and whole outer line, one
-        cell wider at each end, are seen clear: in view and not another blob, or not water.
-        For a convex contact this fixes its extent on that side (module docstring)."""
+        """The weight of the blob's edge on ``side`` of ``axis`` as a measurement: 1 when its
+        *cap* (the blob cells ``a[n, 2]`` on the extreme line ``ext``) is one run whose two
+        ends and whole outer line, one cell wider at each end, are seen clear (in view and
+        not another blob, or not water), which for a convex contact fixes its extent on that
+        side; ``PARTIAL_WEIGHT`` when only the outer line beside the run's inner cells is;
+        0 (a bound) otherwise (module docstring)."""
         run = np.sort(a[a[:, axis] == ext, 1 - axis])
         if run[-1] - run[0] + 1 != run.size:
             return 0.0
@@ -394,8 +408,13 @@ class Tracker:
         rows = np.array(kept, dtype=float).reshape(-1, 5)
         pos, vel, half, sd = (np.zeros(2) for _ in range(4))
         for axis in (0, 1):
+            r = rows[rows[:, 1] == axis]
+            # The prior is centred on zero while the window holds a measured edge (centred on
+            # the previous estimate it would compound, scan after scan, into the data's slope
+            # whatever their weight); without one the axis holds its previous velocity.
+            v0 = 0.0 if np.any(r[:, 4] > 0.0) else float(v_prev[axis])
             vel[axis], lo, hi, sd[axis] = censored_edge_fit(
-                rows[rows[:, 1] == axis], t, self.cell_m, float(v_prev[axis]), s.velocity_prior_mps
+                r, t, self.cell_m, v0, s.velocity_prior_mps
             )
             pos[axis] = 0.5 * (lo + hi)
             half[axis] = max(0.5 * (hi - lo), 0.0)

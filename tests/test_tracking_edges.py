@@ -16,23 +16,28 @@ from mtvsim.world.contacts import Contact, ContactSet
 CELL = 50.0
 
 
-def _median_error(contact: Contact, edge_velocity: bool) -> float:
-    """Median velocity error [m/s] over the scans after the track's 30th update."""
+def _errors(contact: Contact, fit: str) -> tuple[float, float]:
+    """Median velocity error [m/s] over the scans after the track's 30th update, and the
+    worst over the first 30 s after first detection (the range arc's entry)."""
     sonar = Sonar(SonarSettings(range_m=400.0, fov_rad=np.deg2rad(120.0), min_depth_m=8.0))
     truth = SonarTruth(
         BathymetryGrid(np.full((60, 60), 20.0), CELL, name="flat"), ContactSet([contact])
     )
-    tracker = Tracker(
-        CELL, settings=TrackerSettings(velocity_fit="edges" if edge_velocity else "centroids")
-    )
-    errs = []
+    tracker = Tracker(CELL, settings=TrackerSettings(velocity_fit=fit))
+    errs, early, t_first = [], [], None
     for t in np.arange(0.0, 200.0):
         tracker.update(sonar.scan(np.array([1000.0 + 2.57 * t, 1800.0]), np.pi / 2, t, truth))
-        live = [tr for tr in tracker.tracks if tr.t_s == t and tr.n_updates > 30]
-        if live:
-            errs.append(np.hypot(*(live[0].velocity_en - contact.velocity_en(t))))
+        live = [tr for tr in tracker.tracks if tr.t_s == t]
+        if not live:
+            continue
+        err = np.hypot(*(live[0].velocity_en - contact.velocity_en(t)))
+        t_first = t if t_first is None else t_first
+        if t - t_first <= 30.0:
+            early.append(err)
+        if live[0].n_updates > 30:
+            errs.append(err)
     assert len(errs) > 40
-    return float(np.median(errs))
+    return float(np.median(errs)), float(np.max(early))
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -48,7 +53,28 @@ def test_closed_edges_give_the_velocity_of_a_contact_seen_in_part(seed):
         rng.uniform(0.5, 1.5),
         radius_m=50.0,
     )
-    edges = _median_error(c, edge_velocity=True)
-    centroids = _median_error(c, edge_velocity=False)
+    edges, _ = _errors(c, "edges")
+    centroids, _ = _errors(c, "centroids")
     assert edges < 0.6
     assert edges < 0.5 * centroids
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_censored_default_is_right_late_and_never_worse_than_zero_early(seed):
+    # Measured (bench/tracker_crossings.py, seeds 0-3): median 0.11-0.54 m/s (centroids
+    # 0.98-1.46); worst in the first 30 s 0.54-1.31 m/s, at most the contact's speed
+    # (no velocity yet), where the edge fit reached 4.28 m/s and the centroids 3.03.
+    rng = np.random.default_rng(seed)
+    c = Contact.constant_velocity(
+        "c",
+        1600.0 + rng.uniform(0.0, CELL),
+        1400.0 + rng.uniform(0.0, CELL),
+        0.0,
+        speed := rng.uniform(0.5, 1.5),
+        radius_m=50.0,
+    )
+    late, early = _errors(c, "censored")
+    centroids, _ = _errors(c, "centroids")
+    assert late < 0.6
+    assert late < 0.6 * centroids
+    assert early <= speed + 0.05

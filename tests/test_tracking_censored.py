@@ -1,4 +1,4 @@
-"""The censored edge fit (``velocity_fit="censored"``, the tracker's default) against oracles.
+"""The censored edge fit (``velocity_fit="censored"``, opt-in) against oracles.
 
 1. The per-axis fit is the minimiser of its stated convex objective: checked against
    ``scipy.optimize.minimize`` on the same objective written out independently, on random
@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize
 
 from mtvsim.sensing.sonar import Sonar, SonarSettings, SonarTruth
-from mtvsim.sensing.tracking import Tracker, censored_edge_fit
+from mtvsim.sensing.tracking import Tracker, TrackerSettings, censored_edge_fit
 from mtvsim.world.bathymetry import BathymetryGrid
 from mtvsim.world.contacts import Contact, ContactSet
 
@@ -96,7 +96,7 @@ def test_a_disc_seen_through_a_clipped_footprint_gets_its_velocity(seed):
     sonar_en, heading, contact = _crossing(seed)
     sonar = Sonar(SonarSettings(range_m=400.0, fov_rad=np.deg2rad(120.0), min_depth_m=8.0))
     truth = SonarTruth(GRID, ContactSet([contact]))
-    tracker = Tracker(CELL)  # the default: the censored edge fit
+    tracker = Tracker(CELL, settings=TrackerSettings(velocity_fit="censored"))
     errs, cut, seen, first = [], 0, 0, None
     for t in np.arange(0.0, 400.0):
         scan = sonar.scan(sonar_en, heading, t, truth)

@@ -60,7 +60,7 @@ def test_closed_edges_give_the_velocity_of_a_contact_seen_in_part(seed):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_the_censored_default_is_right_late_and_never_worse_than_zero_early(seed):
+def test_the_censored_fit_is_right_late_and_never_worse_than_zero_early(seed):
     # Measured (bench/tracker_crossings.py, seeds 0-3): median 0.11-0.54 m/s (centroids
     # 0.98-1.46); worst in the first 30 s 0.54-1.31 m/s, at most the contact's speed
     # (no velocity yet), where the edge fit reached 4.28 m/s and the centroids 3.03.

@@ -642,13 +642,15 @@ class SonarSection(_Model):
     report_shoals: bool = True
     """Whether the sonar also reports water shallower than the planner's minimum depth
     (e.g. uncharted shoals), default true."""
-    track_velocity: Literal["censored", "centroids", "edges"] = "censored"
-    """What the contact tracker estimates a track's velocity from: ``censored`` (default) a
-    fit of the blobs' edges in which an edge cut by the range arc, the field of view or a
-    shadow is a bound and only an edge seen clear beyond (with the sides across it clear
-    too) a measurement, so a partial view does not run into the velocity; it also estimates
-    the contact's position and radius from the edges. ``centroids`` the detected blobs'
-    centroids (the default before session 6), ``edges`` session 5's closed-edge slope
+    track_velocity: Literal["censored", "centroids", "edges"] = "centroids"
+    """What the contact tracker estimates a track's velocity from: ``centroids`` (default) the
+    detected blobs' centroids, which drift with a partial view (a contact entering through
+    the range arc or at the edge of the field of view); ``censored`` a fit of the blobs'
+    edges in which an edge cut by the range arc, the field of view or a shadow is a bound
+    and only an edge seen clear beyond (with the sides across it clear too) a measurement,
+    so a partial view does not run into the velocity, and which also estimates the
+    contact's position and radius from the edges (more accurate open loop, not yet flown in
+    the 200-run campaigns, so opt-in); ``edges`` session 5's closed-edge slope
     (:class:`mtvsim.sensing.tracking.TrackerSettings`)."""
     confirm_scans: int | None = None
     """A detection blocks a cell only once the sonar has reported the cell in this many of

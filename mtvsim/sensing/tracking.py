@@ -22,8 +22,8 @@ a minute or two after first detection (see ``TrackerSettings.whole_blobs_only``)
 Static detections (uncharted shoals) make tracks too, with a speed near zero; the re-planning
 strategy treats slow tracks as static.
 
-The censored edge fit (``velocity_fit="censored"``, the default)
-------------------------------------------------------------------
+The censored edge fit (``velocity_fit="censored"``, opt-in)
+-----------------------------------------------------------
 A blob clipped by the range arc, the field of view's sides or a shadow grows as more of the
 contact comes into view, and its centroid runs with the view: entering through the range arc
 a contact's centroid can move 46 m east while the contact moves 52 m west. So the estimate is
@@ -135,8 +135,9 @@ class TrackerSettings:
         blob and 1.5 m/s with whole blobs only.
     velocity_fit : {"censored", "edges", "centroids"}
         What the velocity (and, for ``censored``, the position and radius) is estimated from.
-        ``censored`` (default): the censored edge fit described in the module docstring (a
-        blob's trusted edges are measurements, its clipped ones bounds). ``edges``: session
+        ``censored``: the censored edge fit described in the module docstring (a blob's
+        trusted edges are measurements, its clipped ones bounds); opt-in until the 200-run
+        crossing campaigns are flown with it. ``edges``: session
         5's closed-edge slope, below. ``centroids``: the least-squares line through the blob
         centroids (``window_s``, ``whole_blobs_only``); the default before session 6.
 
@@ -170,7 +171,7 @@ class TrackerSettings:
     max_age_s: float = 180.0
     min_cells: int = 1
     whole_blobs_only: bool = False
-    velocity_fit: str = "censored"
+    velocity_fit: str = "centroids"
     edge_window_s: float = 120.0
     velocity_prior_mps: float = 2.0
 

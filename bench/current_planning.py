@@ -60,7 +60,9 @@ import yaml
 from mtvsim.io.log import open_log
 from mtvsim.io.log_read import read_planner_rows
 from mtvsim.io.mission import parse_mission
+from mtvsim.planning import HeadingLattice
 from mtvsim.planning.current_cost import path_time_s
+from mtvsim.planning.shortcut import path_cost as shortcut_path_cost
 from mtvsim.sim.runner import run_mission
 from mtvsim.sim.setup import build_run
 from mtvsim.world.tide import quonset_point
@@ -134,6 +136,8 @@ VARIANTS = {
     "time eps=0": {"cost": "time", "current_tolerance": 0.0},
     "time": {"cost": "time"},
     "time+arrival": {"cost": "time", "current_time": "arrival"},
+    "distance+los": {"cost": "distance", "smoothing": "line_of_sight"},
+    "time+los": {"cost": "time", "smoothing": "line_of_sight"},
 }
 """The planner settings flown per case: the distance cost; the time cost with every current
 change passed on (``current_tolerance: 0``, the old behaviour), with the default change
@@ -153,35 +157,58 @@ def fly(data: dict, variant: str, tmp: Path):
     return s, cpu, predicted_vs_flown(mission, log, s)
 
 
-def predicted_vs_flown(mission, log: Path, s) -> list[tuple]:
-    """Per leg: ``(leg, frozen [s], time-dependent [s], flown [s], plan turns)``.
+def polyline_time_s(wp: np.ndarray, cell: float, speed: float, currents, t0: float) -> float:
+    """Time [s] to fly a plan's waypoint polyline ``[n, 2]`` (east, north) [m] in the field
+    frozen at ``t0`` (``currents(t, east, north) -> (u, v)`` on arrays of cell centres),
+    each straight segment priced exactly by :func:`~mtvsim.planning.shortcut.segment_cost`
+    (a lattice plan's waypoints give :func:`~mtvsim.planning.current_cost.path_time_s`)."""
+    ny = int(np.ceil(wp[:, 1].max() / cell)) + 2
+    nx = int(np.ceil(wp[:, 0].max() / cell)) + 2
+    e, n = np.meshgrid((np.arange(nx) + 0.5) * cell, (np.arange(ny) + 0.5) * cell)
+    ue, vn = (np.broadcast_to(np.asarray(a, dtype=float), e.shape) for a in currents(t0, e, n))
+    bound = float(np.hypot(ue, vn).max()) + 1e-9  # so that F = (V + C) / g is never floored
+    lat = HeadingLattice(np.ones((ny, nx), bool), cell)
+    lat.use_time_cost(speed, bound)
+    lat.set_current(ue, vn)
+    return shortcut_path_cost(lat, wp) / lat.cost_speed
 
-    The leg's initial plan timed two ways (:func:`~mtvsim.planning.current_cost.path_time_s`):
-    in the field frozen at the time it was made (what ``cost: time`` minimises), and in the
-    field as it is when the vehicle reaches each cell; flown = the leg's arrival minus the
-    time of its initial plan.
+
+def predicted_vs_flown(mission, log: Path, s) -> list[tuple]:
+    """Per leg: ``(leg, frozen [s], time-dependent [s], flown [s], plan corners)``.
+
+    The leg's initial plan timed two ways: in the field frozen at the time it was made (what
+    ``cost: time`` minimises; its waypoint polyline, :func:`polyline_time_s`, so a smoothed
+    plan is timed as it is flown), and, for a lattice plan, in the field as it is when the
+    vehicle reaches each cell (:func:`~mtvsim.planning.current_cost.path_time_s`; NaN for a
+    smoothed plan); flown = the leg's arrival minus the time of its initial plan.
     """
     run = build_run(mission, mission.seed)
     field, cell = run.world.current_field, run.world.cell_m
     legs = run.settings.legs
+    smoothed = mission.planner.smoothing != "none"
 
-    def at(t, ix, iy):
+    def currents(t, e, n):
         if field is None:  # uniform: the world's NED current
             return float(run.world.current_ned[1]), float(run.world.current_ned[0])
-        ue, vn = field(t, (ix + 0.5) * cell, (iy + 0.5) * cell)
+        return field(t, e, n)
+
+    def at(t, ix, iy):
+        ue, vn = currents(t, (ix + 0.5) * cell, (iy + 0.5) * cell)
         return float(ue), float(vn)
 
     out = []
     with open_log(log) as lg:
         rows = [r for r in read_planner_rows(lg) if r["kind"] == "initial"]
         for r, leg, res in zip(rows, legs, s.legs, strict=False):
-            st = lg.plan_arrays(r["plan"])[0]
+            st, wp = lg.plan_arrays(r["plan"])
             t0, v = r["t_s"], leg.speed_mps
-            frozen = path_time_s(st, cell, v, lambda _t, ix, iy, t0=t0: at(t0, ix, iy), t0)
-            live = path_time_s(st, cell, v, at, t0)
+            frozen = polyline_time_s(wp[:, :2], cell, v, currents, t0)
+            live = float("nan") if smoothed else path_time_s(st, cell, v, at, t0)
             flown = (res.time_s - t0) if res.reached else float("nan")
-            turns = int(np.count_nonzero(np.diff(st[:, 2]) != 0))
-            out.append((leg.name, frozen, live, flown, turns))
+            d = np.diff(wp[:, :2], axis=0)
+            h = np.unwrap(np.arctan2(d[:, 0], d[:, 1]))
+            corners = int(np.count_nonzero(np.abs(np.diff(h)) > 1e-6))
+            out.append((leg.name, frozen, live, flown, corners))
     return out
 
 
@@ -203,7 +230,7 @@ def main() -> None:
                 for leg, frozen, live, flown, turns in pvf:
                     print(
                         f"    {variant:12} {leg:15} plan: frozen {frozen:7.1f} s, "
-                        f"time-dependent {live:7.1f} s, flown {flown:7.1f} s, {turns} turns",
+                        f"time-dependent {live:7.1f} s, flown {flown:7.1f} s, {turns} corners",
                         flush=True,
                     )
                 legs = " ".join(

@@ -833,6 +833,14 @@ class PlannerSection(_Model):
     the time of the plan and of each periodic re-plan) or ``arrival`` (the field at the
     earliest time the vehicle can reach the cell, from a time-dependent search from its cell;
     :mod:`mtvsim.planning.current_cost`)."""
+    smoothing: Literal["none", "line_of_sight"] = "none"
+    """Any-angle post-pass of every plan: ``none`` (default, the lattice path as found) or
+    ``line_of_sight``: the lattice path's corners are cut by straight segments that stay in
+    traversable cells, cost no more than the lattice path by the plan's own cost (its length
+    with ``cost: distance``, its time in the frozen current with ``cost: time``), turn by at
+    most 45° at a vertex with room for the turn radius' arcs, and keep the start's and the
+    goal's headings (:mod:`mtvsim.planning.shortcut`). Not applied to ``planner.risk``'s
+    risk-bounded plans (a segment would leave the cells whose risk the bound counted)."""
     risk: RiskSection = Field(default_factory=RiskSection)
     """Off by default; see :class:`RiskSection`."""
 

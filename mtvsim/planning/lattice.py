@@ -835,6 +835,16 @@ class HeadingLattice:
         ue, vn = self._current
         return float(ue[iy, ix]), float(vn[iy, ix])
 
+    @property
+    def held_current(self) -> tuple[np.ndarray, np.ndarray]:
+        """The frozen current ``(u_east, v_north)`` ``[ny, nx]`` [m/s] the time cost's move
+        factors are made from (zeros with the distance cost; do not modify)."""
+        held = getattr(self, "_current", None)
+        if self._speed == 0.0 or held is None:
+            zero = np.zeros((self.ny, self.nx))
+            return zero, zero
+        return held
+
     def distance_copy(self) -> HeadingLattice:
         """A copy with the distance cost (same mask, cost factor and turn model)."""
         new = self.copy()

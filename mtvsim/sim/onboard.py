@@ -122,6 +122,9 @@ class Onboard:
 
     time_cost: TimeCost | None = None
     current_field: Any = None
+    smoothing: str = "none"
+    """``planner.smoothing``: ``none`` or ``line_of_sight`` (each plan's any-angle post-pass,
+    :mod:`mtvsim.planning.shortcut`)."""
 
     def lattice(self, leg: Leg | None = None, t_s: float = 0.0, speed_mps: float = 0.0, here=None):
         """A lattice over the current belief (for a new leg's or an alternate planner), built

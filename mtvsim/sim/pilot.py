@@ -33,6 +33,7 @@ from mtvsim.io.log_tables import PLAN_KINDS
 from mtvsim.planning import make_planner
 from mtvsim.planning.lattice import DX, DY
 from mtvsim.planning.risk_setup import make_risk_planner, refresh_contact_risk
+from mtvsim.planning.shortcut import smooth_plan
 from mtvsim.sensing.navigator import NavEstimate
 from mtvsim.sim.legs import Leg
 from mtvsim.sim.onboard import Onboard
@@ -307,6 +308,8 @@ class Pilot:
             float(self.command[1]), ob.chart.cell_m, ob.belief.margin_m,
         )  # fmt: skip
         plan = self.active_planner.plan(start)
+        if ob.smoothing != "none" and ob.risk is None:  # planner.smoothing (a post-pass)
+            plan = smooth_plan(plan, self.active_planner.lattice, *self._smooth_from(keep))
         self.planner_cpu += time.process_time() - t0
         if isinstance(keep, np.ndarray) and plan.cost is not None:
             lat = self.active_planner.lattice
@@ -344,6 +347,15 @@ class Pilot:
         self.guidance.set_plan(plan.waypoints[:, :2], 0)
         self.no_path_since = None
         return True
+
+    def _smooth_from(self, keep) -> tuple:
+        """``(start point, heading)`` of a re-plan's smoothing: a plan kept up to row ``j``
+        goes on from its waypoint ``j`` on the heading it got there with (the reference
+        stays on its line); otherwise None (the start state's centre and heading)."""
+        if not isinstance(keep, tuple):
+            return None, None
+        a, b = self.plan.waypoints[keep[1] - 1, :2], self.plan.waypoints[keep[1], :2]
+        return b, float(np.arctan2(b[0] - a[0], b[1] - a[1]))
 
     def _replan(self, kind: str) -> None:
         if self._make_plan(kind):

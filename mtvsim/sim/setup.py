@@ -329,6 +329,7 @@ def build_run(mission, seed: int) -> Run:
         )
     if mission.mpc.current_model == "field":
         onboard.current_field = field
+    onboard.smoothing = p.smoothing
     world = World(
         depth_m=np.asarray(sonar_truth.depth_m, dtype=float),
         cell_m=grid.cell_m,

@@ -1,0 +1,370 @@
+"""Any-angle post-pass of a lattice plan: line-of-sight shortcuts (``planner.smoothing``).
+
+Frame: the map frame — east/north [m] from the map's south-west corner, cells of side
+``cell`` with centres at ``((i + 0.5)·cell)``; headings are compass angles [rad] clockwise
+from north, direction ``(sin h, cos h)`` (east, north). Costs are in the lattice's unit
+(:mod:`mtvsim.planning.lattice`): metres with ``cost: distance``, *reference metres* (time
+[s] × ``V + C``) with ``cost: time``.
+
+Why
+    The 8-heading lattice prices a path by its octile length, so many paths between two
+    cells cost the same although they are flown up to 8 % apart (an "L" of one 45° corner
+    and a zig-zag along the straight line are equal on the lattice; the B-spline reference
+    flies the zig-zag nearly straight, the L only at its corner). On the bay this
+    *metrication* is worth more than a 0.1–0.4 m/s tide, so a time-optimal lattice path can
+    be flown later than a distance-optimal one. The post-pass removes it from the flown
+    geometry; the lattice, its costs and the planners' searches are unchanged.
+
+The cost of a straight segment (any direction)
+    ``∫ F(cell(s), θ) ds`` along the segment, where ``F`` is the lattice's move factor
+    generalised to any direction ``θ``: with ``cost: distance`` ``F = cost_factor``; with
+    ``cost: time`` ``F = (V + C) / g(θ) + (cost_factor − 1)·(V + C) / V`` (exactly
+    ``(V + C) / g`` where ``cost_factor`` is 1), floored at ``cost_factor``, with the ground
+    speed ``g(θ) = c·u + sqrt(V² − (c × u)²)`` of a vehicle crabbing at water speed ``V`` in
+    the cell's frozen current ``c`` (the one the lattice holds, :attr:`HeadingLattice.
+    held_current`), ``inf`` without headway. A lattice move from centre to centre spends
+    half its length in each cell (a diagonal one passes through the corner), so for a move
+    this integral *is* the lattice's move cost: segments and lattice paths are priced alike.
+
+A segment is *clear* iff
+    every cell it passes through is traversable (the lattice's mask, which holds the
+    planner's clearance), where it passes exactly through a cell corner the two cells beside
+    the corner are traversable too (the lattice's rule for diagonal moves), and the per-cell
+    states it is listed as (below) make no diagonal step past a blocked cell.
+
+The pass (:func:`shortcut`)
+    Vertices are a subsequence of the lattice path's states. From the start, greedily, the
+    next vertex is the farthest later state ``j`` such that the segment to it is clear, its
+    cost is not larger than the lattice path's cost between the two states (so the smoothed
+    path never costs more than the lattice path, by the same measure: the field's time with
+    ``cost: time``), and the turn rule holds:
+
+    * the heading changes by at most 45° at a vertex (as the lattice's one transition);
+    * each segment is at least as long as the two arcs at its ends need: ``R·tan(Δ/2)`` at
+      each end for a turn ``Δ`` on radius ``R``, ``R = max_k run[k]·cell·|d(k)| / (2·tan
+      22.5°)``, the largest radius the lattice's turn runs are made for (``run``,
+      :func:`~mtvsim.planning.lattice.hold_moves`, so over the ground with the time cost);
+    * the start's incoming heading is the plan's (the vehicle's lead-in holds the arc before
+      it, as on the lattice); the goal is reached on its own heading (the last segment lies
+      along the goal state's heading), so both end headings are kept.
+
+    If the greedy choice leaves a vertex with no legal continuation, the lattice plan is
+    returned unchanged. The lattice path's cost comparison makes the pass the same for both
+    costs: with ``cost: distance`` it shortens the path; with ``cost: time`` it never makes
+    it slower in the frozen field (the shore penalty counts as on the lattice).
+
+The smoothed plan
+    Per-cell states, as a lattice plan holds them, so everything that walks a plan's cells
+    (blocked-ahead checks, re-plan starts) works unchanged: each segment is listed as the
+    cells holding its points at ``N`` even steps (``N`` the larger of its cell spans, so one
+    cell per column or row of its major axis), each with the lattice heading nearest the
+    segment's (so a turn is a heading change, at a vertex) and the point as its waypoint.
+    Waypoints of a segment are therefore collinear and the reference flies it straight. The
+    start and goal states are kept; the plan's cost stays the lattice's (the planner's
+    measure; the flown geometry costs at most that).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import replace
+
+import numpy as np
+from numba import njit
+
+from mtvsim.planning.lattice import HEADINGS, STEP
+from mtvsim.planning.plan import Plan
+
+__all__ = ["SMOOTHINGS", "path_cost", "segment_cost", "shortcut", "smooth_plan", "turn_radius"]
+
+SMOOTHINGS = ("none", "line_of_sight")
+"""``planner.smoothing`` values; the first is the default."""
+
+_MAX_TURN = math.pi / 4.0 + 1e-9
+"""The largest heading change at a vertex [rad] (the lattice's one transition, 45°)."""
+_ALONG = 1e-7
+"""Tolerance [rad] of "the last segment lies along the goal's heading"."""
+_CORNER = 1e-9
+"""Two crossing parameters closer than this [-] pass through a cell corner."""
+_SLACK = 1e-12
+"""Relative rounding slack of "not costlier than the lattice path"."""
+
+
+@njit(cache=True, inline="always")
+def _factor(cf, cu, cv, speed, bound, ix, iy, ux, uy):
+    """The move factor ``F`` of cell ``(ix, iy)`` in the unit direction ``(ux, uy)``
+    (module docstring); inf without headway."""
+    c = cf[iy, ix]
+    if speed == 0.0:
+        return c
+    u = cu[iy, ix]
+    v = cv[iy, ix]
+    cross = u * uy - v * ux
+    root = speed * speed - cross * cross
+    if root < 0.0:
+        return np.inf
+    g = u * ux + v * uy + math.sqrt(root)
+    if not g > 0.0:
+        return np.inf
+    vref = speed + bound
+    r_g = vref / g
+    f = r_g if c == 1.0 else c * (vref / speed) + (r_g - vref / speed)
+    return max(f, c)
+
+
+@njit(cache=True)
+def _seg_cost(mask, cf, cu, cv, speed, bound, cell, ax, ay, bx, by):
+    """Cost of the straight segment from ``(ax, ay)`` to ``(bx, by)`` [cells] (module
+    docstring); inf if it is not clear (exact cell traversal, Amanatides & Woo)."""
+    ny, nx = mask.shape
+    dx = bx - ax
+    dy = by - ay
+    length = math.sqrt(dx * dx + dy * dy)
+    ix = math.floor(ax)
+    iy = math.floor(ay)
+    if ix < 0 or ix >= nx or iy < 0 or iy >= ny or mask[iy, ix] == 0:
+        return np.inf
+    if length == 0.0:
+        return 0.0
+    ux = dx / length
+    uy = dy / length
+    sx = 1 if dx > 0.0 else -1
+    sy = 1 if dy > 0.0 else -1
+    tx = np.inf if dx == 0.0 else ((ix + (1 if dx > 0.0 else 0)) - ax) / dx
+    ty = np.inf if dy == 0.0 else ((iy + (1 if dy > 0.0 else 0)) - ay) / dy
+    ddx = np.inf if dx == 0.0 else 1.0 / abs(dx)
+    ddy = np.inf if dy == 0.0 else 1.0 / abs(dy)
+    t = 0.0
+    total = 0.0
+    seg_m = length * cell
+    for _ in range(int(abs(dx)) + int(abs(dy)) + 4):
+        t_next = min(tx, ty, 1.0)
+        total += (t_next - t) * seg_m * _factor(cf, cu, cv, speed, bound, ix, iy, ux, uy)
+        if t_next >= 1.0:
+            return total
+        if abs(tx - ty) <= _CORNER:  # through a corner: both cells beside it must be clear
+            jx = ix + sx
+            jy = iy + sy
+            if jx < 0 or jx >= nx or jy < 0 or jy >= ny:
+                return np.inf
+            if mask[iy, jx] == 0 or mask[jy, ix] == 0:
+                return np.inf
+            ix, iy = jx, jy
+            t = min(tx, ty)
+            tx += ddx
+            ty += ddy
+        elif tx < ty:
+            ix += sx
+            t = tx
+            tx += ddx
+        else:
+            iy += sy
+            t = ty
+            ty += ddy
+        if ix < 0 or ix >= nx or iy < 0 or iy >= ny or mask[iy, ix] == 0:
+            return np.inf
+    return total
+
+
+@njit(cache=True, inline="always")
+def _n_steps(ax, ay, bx, by):
+    """Steps ``N`` of a segment's listing: the larger of its cell spans, and at least its
+    longest axis extent rounded up (so consecutive listed cells are 8-neighbours)."""
+    span = max(abs(math.floor(bx) - math.floor(ax)), abs(math.floor(by) - math.floor(ay)))
+    ext = math.ceil(max(abs(bx - ax), abs(by - ay)) - 1e-9)
+    return int(max(span, ext, 1))
+
+
+@njit(cache=True)
+def _listing_clear(mask, ax, ay, bx, by):
+    """True if the segment's per-cell listing makes no diagonal step past a blocked cell."""
+    n = _n_steps(ax, ay, bx, by)
+    px = math.floor(ax)
+    py = math.floor(ay)
+    for m in range(1, n + 1):
+        w = m / n
+        qx = math.floor(ax + w * (bx - ax))
+        qy = math.floor(ay + w * (by - ay))
+        if qx != px and qy != py and (mask[py, qx] == 0 or mask[qy, px] == 0):
+            return False
+        px, py = qx, qy
+    return True
+
+
+@njit(cache=True, inline="always")
+def _turn(h_in, ux, uy):
+    """Heading change [rad] from compass heading ``h_in`` to the direction ``(ux, uy)``."""
+    d = math.atan2(ux, uy) - h_in
+    return abs((d + math.pi) % (2.0 * math.pi) - math.pi)
+
+
+@njit(cache=True)
+def _shortcut_kernel(mask, cf, cu, cv, speed, bound, cell, px, py, prefix, h0, hg, radius):
+    """Vertex indices of the smoothed path (module docstring), or an empty array when the
+    greedy pass finds no legal continuation somewhere."""
+    n = px.shape[0]
+    verts = np.empty(n, np.int64)
+    verts[0] = 0
+    nv = 1
+    cur = 0
+    h_in = h0
+    len_in = np.inf  # the start's lead-in holds its arc
+    tan_in = 0.0  # the arc at the incoming segment's far end already uses this much of it
+    while cur < n - 1:
+        found = -1
+        for j in range(n - 1, cur, -1):
+            dx = px[j] - px[cur]
+            dy = py[j] - py[cur]
+            seg = math.sqrt(dx * dx + dy * dy) * cell
+            if seg == 0.0:
+                continue
+            ux = dx * cell / seg
+            uy = dy * cell / seg
+            turn = _turn(h_in, ux, uy)
+            if turn > _MAX_TURN:
+                continue
+            t_here = radius * math.tan(0.5 * turn)
+            if tan_in + t_here > len_in + 1e-9:
+                continue
+            if j == n - 1:
+                if _turn(hg, ux, uy) > _ALONG or t_here > seg + 1e-9:
+                    continue
+            elif t_here > seg + 1e-9:
+                continue
+            sub = prefix[j] - prefix[cur]
+            c = _seg_cost(mask, cf, cu, cv, speed, bound, cell, px[cur], py[cur], px[j], py[j])
+            if not c <= sub * (1.0 + _SLACK):
+                continue
+            if not _listing_clear(mask, px[cur], py[cur], px[j], py[j]):
+                continue
+            found = j
+            h_in = math.atan2(ux, uy)
+            len_in = seg
+            tan_in = t_here
+            break
+        if found < 0:
+            return verts[:0]
+        verts[nv] = found
+        nv += 1
+        cur = found
+    return verts[:nv]
+
+
+def turn_radius(lattice) -> float:
+    """The radius ``R`` [m] the pass fits its arcs to: ``max_k run[k]·cell·|d(k)| / (2·tan
+    22.5°)``, the largest the lattice's turn runs allow (0 for a lattice with no turn rule
+    would be wrong: ``run >= 1`` always, so this is at least a cell's worth)."""
+    run = np.asarray(lattice.run, dtype=float)
+    return float((run * lattice.cell_m * STEP).max() / (2.0 * math.tan(math.pi / 8.0)))
+
+
+def _cost_arrays(lattice):
+    """``(mask, cost factor, u, v, V, C)`` of the lattice's cost (zero current with
+    ``cost: distance``, where ``V = 0`` selects ``F = cost_factor``)."""
+    ue, vn = lattice.held_current
+    return (
+        lattice.raw_mask,
+        np.ascontiguousarray(lattice.cost_factor, dtype=np.float64),
+        np.ascontiguousarray(ue, dtype=np.float64),
+        np.ascontiguousarray(vn, dtype=np.float64),
+        float(lattice.speed_mps),
+        float(lattice.current_bound_mps),
+    )
+
+
+def segment_cost(lattice, a_en, b_en) -> float:
+    """Cost of the straight segment from ``a_en`` to ``b_en`` (east, north) [m] in the
+    lattice's unit (module docstring); inf if it is not clear."""
+    c = float(lattice.cell_m)
+    return float(
+        _seg_cost(*_cost_arrays(lattice), c, a_en[0] / c, a_en[1] / c, b_en[0] / c, b_en[1] / c)
+    )
+
+
+def path_cost(lattice, points_en) -> float:
+    """Cost of the polyline through ``points_en`` ``[n, 2]`` (east, north) [m], segment by
+    segment (:func:`segment_cost`); for a lattice plan's waypoints it is the plan's cost."""
+    p = np.asarray(points_en, dtype=float).reshape(-1, 2)
+    return float(sum(segment_cost(lattice, a, b) for a, b in itertools.pairwise(p)))
+
+
+def shortcut(lattice, states, start_en=None, start_heading_rad=None):
+    """The any-angle post-pass of a per-cell lattice path (module docstring).
+
+    Parameters
+    ----------
+    lattice : HeadingLattice
+        The lattice (mask, cost, turn runs) the path was planned on.
+    states : ndarray[n, 3]
+        ``(ix, iy, k)`` per cell from start to goal (:attr:`Plan.states`).
+    start_en : (float, float) or None
+        Where the path starts (east, north) [m]; None: the start cell's centre.
+    start_heading_rad : float or None
+        The heading the vehicle arrives at the start with [rad]; None: the start state's.
+
+    Returns
+    -------
+    (states, waypoints, vertices)
+        ``[m, 3]`` int64 states and ``[m, 3]`` waypoints (east [m], north [m], heading
+        [rad]) of the smoothed path, and the indices into ``states`` of its vertices (the
+        lattice path as it was, with every index a vertex, when the pass finds no legal
+        continuation).
+    """
+    st = np.asarray(states, dtype=np.int64).reshape(-1, 3)
+    wp = lattice.waypoints(st)
+    if start_en is not None:
+        wp[0, :2] = start_en
+    n = st.shape[0]
+    if n < 3:
+        return st, wp, np.arange(n)
+    cell = float(lattice.cell_m)
+    px, py = wp[:, 0] / cell, wp[:, 1] / cell
+    arrays = _cost_arrays(lattice)
+    prefix = np.zeros(n)
+    for i in range(1, n):
+        prefix[i] = prefix[i - 1] + _seg_cost(*arrays, cell, px[i - 1], py[i - 1], px[i], py[i])
+    h0 = wp[0, 2] if start_heading_rad is None else float(start_heading_rad)
+    verts = _shortcut_kernel(*arrays, cell, px, py, prefix, h0, wp[-1, 2], turn_radius(lattice))
+    if verts.size == 0 or verts.size == n:
+        return st, wp, np.arange(n)
+    return (*_listing(st, px, py, verts, cell), verts)
+
+
+def _listing(st, px, py, verts, cell):
+    """Per-cell states and waypoints of the polyline through the vertices (module
+    docstring)."""
+    rows_s = [st[:1]]
+    rows_w = [np.array([[px[0] * cell, py[0] * cell, 0.0]])]
+    for a, b in itertools.pairwise(verts):
+        ax, ay, bx, by = px[a], py[a], px[b], py[b]
+        n = _n_steps(ax, ay, bx, by)
+        w = np.arange(1, n + 1) / n
+        qx, qy = ax + w * (bx - ax), ay + w * (by - ay)
+        qx[-1], qy[-1] = bx, by
+        h = math.atan2(bx - ax, by - ay) % (2.0 * math.pi)
+        k = round(h / (2.0 * math.pi / HEADINGS)) % HEADINGS
+        cells = np.stack([np.floor(qx), np.floor(qy)], axis=1).astype(np.int64)
+        keep = np.ones(n, dtype=bool)
+        keep[1:] = (cells[1:] != cells[:-1]).any(axis=1)
+        keep[0] = bool((cells[0] != rows_s[-1][-1, :2]).any())
+        s = np.column_stack([cells, np.full(n, k, dtype=np.int64)])[keep]
+        rows_s.append(s)
+        rows_w.append(np.column_stack([qx * cell, qy * cell, np.full(n, h)])[keep])
+    out_s = np.concatenate(rows_s)
+    out_w = np.concatenate(rows_w)
+    out_s[-1] = st[-1]  # the goal state, with its own heading
+    out_w[0, 2] = float(st[0, 2]) * (2.0 * math.pi / HEADINGS)
+    out_w[-1, 2] = float(st[-1, 2]) * (2.0 * math.pi / HEADINGS)
+    return out_s, out_w
+
+
+def smooth_plan(plan: Plan, lattice, start_en=None, start_heading_rad=None) -> Plan:
+    """:func:`shortcut` applied to a found plan (a plan with no path is returned as is);
+    the plan's ``cost`` stays the lattice's."""
+    if plan.cost is None or len(plan.states) < 3:
+        return plan
+    st, wp, _ = shortcut(lattice, plan.states, start_en, start_heading_rad)
+    if start_en is None:
+        wp[0, :2] = plan.waypoints[0, :2]
+    return replace(plan, states=st, waypoints=wp)

@@ -1,0 +1,227 @@
+"""Property tests of the any-angle post-pass (``planner.smoothing: line_of_sight``).
+
+Random maps (both turn models, the shore penalty in half of the examples), both costs, and
+with the time cost random uniform or gridded currents up to 1.5 times the vehicle's speed
+(some moves without headway). The lattice plan is D* Lite's (whose costs the planner
+property tests hold to scipy's Dijkstra; the lattice's costs are not touched by the pass).
+For the plan and its smoothed version:
+
+* the segment integral of :mod:`mtvsim.planning.shortcut` prices a lattice path exactly as
+  the lattice does (``HeadingLattice.path_cost``), so both are measured alike;
+* the smoothed path never costs more than the lattice path, and with the time cost and no
+  shore penalty its time in the frozen field, by an independent dense quadrature of
+  ``1 / g`` along the flown segments, is not larger than the lattice path's
+  (:func:`~mtvsim.planning.current_cost.path_time_s`);
+* it never crosses a blocked cell (dense sampling of every segment, and the per-cell states
+  by the strategy's blocked-ahead check with the lattice's diagonal rule);
+* start and goal states, points and headings are kept; every waypoint lies in its state's
+  cell; the turn rule holds at every vertex (at most 45°, room for both arcs).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from test_planning_property import RADII_CELLS
+from test_planning_timecost import random_current
+
+from mtvsim.planning import HeadingLattice, make_planner
+from mtvsim.planning.current_cost import move_ground_speed, path_time_s
+from mtvsim.planning.shortcut import path_cost, segment_cost, shortcut, smooth_plan, turn_radius
+from mtvsim.planning.strategy import path_blocked_ahead
+
+SAMPLES = 4000  # dense samples per segment of the independent checks
+
+
+@st.composite
+def scenarios(draw):
+    nx = draw(st.integers(3, 16))
+    ny = draw(st.integers(3, 16))
+    density = draw(st.sampled_from([0.0, 0.1, 0.25]))
+    noise = draw(arrays(np.float64, (ny, nx), elements=st.floats(0, 1)))
+    cf = None
+    if draw(st.booleans()):
+        cf = 1.0 + 3.0 * draw(arrays(np.float64, (ny, nx), elements=st.floats(0, 1)))
+    cell = draw(st.sampled_from([1.0, 50.0, 7.3]))
+    r_m = draw(st.sampled_from((0.0, *RADII_CELLS))) * cell
+    cost = draw(st.sampled_from(["distance", "time"]))
+    speed = draw(st.sampled_from([0.5, 2.57222]))
+    kind = draw(st.sampled_from(["uniform", "gridded"]))
+    strength = draw(st.sampled_from([0.0, 0.3, 0.9, 1.5]))
+    state = st.tuples(st.integers(0, nx - 1), st.integers(0, ny - 1), st.integers(0, 7))
+    start, goal = draw(state), draw(state)
+    seed = draw(st.integers(0, 10**6))
+    return noise >= density, cf, cell, r_m, cost, speed, kind, strength, start, goal, seed
+
+
+def build(scenario):
+    mask, cf, cell, r_m, cost, speed, kind, strength, start, goal, seed = scenario
+    mask = mask.copy()
+    mask[start[1], start[0]] = mask[goal[1], goal[0]] = True
+    lat = HeadingLattice(mask, cell, cf, turn_radius_m=r_m)
+    current = None
+    if cost == "time":
+        vmax = strength * speed
+        lat.use_time_cost(speed, vmax)
+        current = random_current(np.random.default_rng(seed), kind, mask.shape, vmax)
+        lat.set_current(*current)
+    plan = make_planner("dstar-lite", lat, goal).plan(start)
+    return lat, plan, current
+
+
+def dense_points(wp: np.ndarray) -> np.ndarray:
+    """Points every 1/SAMPLES of each segment of a polyline ``[n, 2]``."""
+    w = (np.arange(SAMPLES) + 0.5) / SAMPLES
+    parts = [a + w[:, None] * (b - a) for a, b in itertools.pairwise(wp)]
+    return np.concatenate(parts) if parts else wp
+
+
+def dense_time(wp: np.ndarray, cell: float, speed: float, current) -> float:
+    """Midpoint-rule time [s] of a polyline in the frozen per-cell current (independent of
+    the module's exact traversal)."""
+    total = 0.0
+    for a, b in itertools.pairwise(wp):
+        d = b - a
+        seg = float(np.hypot(*d))
+        if seg == 0.0:
+            continue
+        ux, uy = d / seg
+        pts = a + ((np.arange(SAMPLES) + 0.5) / SAMPLES)[:, None] * d
+        ix, iy = (pts[:, 0] // cell).astype(int), (pts[:, 1] // cell).astype(int)
+        u, v = current[0][iy, ix], current[1][iy, ix]
+        cross = u * uy - v * ux
+        g = u * ux + v * uy + np.sqrt(np.maximum(speed**2 - cross**2, 0.0))
+        total += float(np.sum(seg / SAMPLES / g))
+    return total
+
+
+def vertices(wp: np.ndarray) -> list[int]:
+    """Indices of a polyline's corners (and its ends)."""
+    d = np.diff(wp, axis=0)
+    h = np.arctan2(d[:, 0], d[:, 1])
+    turn = np.abs((np.diff(h) + math.pi) % (2 * math.pi) - math.pi)
+    return [0, *(np.flatnonzero(turn > 1e-9) + 1).tolist(), len(wp) - 1]
+
+
+def check_turns(lat: HeadingLattice, plan_states, wp: np.ndarray) -> None:
+    """At most 45° at every vertex (the start's incoming heading is its state's), the last
+    segment along the goal's heading, and each segment long enough for both arcs."""
+    r = turn_radius(lat)
+    v = vertices(wp[:, :2])
+    heads = [float(plan_states[0][2]) * math.pi / 4]
+    for a, b in itertools.pairwise(v):
+        d = wp[b, :2] - wp[a, :2]
+        heads.append(math.atan2(d[0], d[1]))
+    turns = [abs((y - x + math.pi) % (2 * math.pi) - math.pi) for x, y in itertools.pairwise(heads)]
+    assert max(turns) <= math.pi / 4 + 1e-7
+    goal_h = float(plan_states[-1][2]) * math.pi / 4
+    assert abs((heads[-1] - goal_h + math.pi) % (2 * math.pi) - math.pi) <= 1e-6
+    tangents = [r * math.tan(t / 2) for t in turns] + [0.0]
+    for i, (a, b) in enumerate(itertools.pairwise(v)):
+        length = float(np.hypot(*(wp[b, :2] - wp[a, :2])))
+        need = (tangents[i] if i > 0 else 0.0) + tangents[i + 1]
+        assert length >= need - 1e-6 * max(1.0, need)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_smoothed_path_costs_no_more_is_clear_and_keeps_ends(scenario) -> None:
+    lat, plan, current = build(scenario)
+    if plan.cost is None or len(plan.states) < 2:
+        return
+    cell = lat.cell_m
+    lattice_cost = lat.path_cost(plan.states)
+    assert path_cost(lat, plan.waypoints[:, :2]) == pytest.approx(lattice_cost, rel=1e-9)
+    sm = smooth_plan(plan, lat)
+    wp, states = sm.waypoints, sm.states
+    smoothed = path_cost(lat, wp[:, :2])
+    assert smoothed <= lattice_cost * (1 + 1e-9)
+    # ends and headings kept; one waypoint per state, each in its state's cell
+    assert np.array_equal(states[0], plan.states[0]) and np.array_equal(states[-1], plan.states[-1])
+    assert np.array_equal(wp[[0, -1]], plan.waypoints[[0, -1]])
+    assert len(wp) == len(states)
+    cells = np.floor(wp[:, :2] / cell + 1e-9 * np.sign(states[:, :2] + 0.5 - wp[:, :2] / cell))
+    assert np.array_equal(cells.astype(int), states[:, :2])
+    # never a blocked cell: the flown segments sampled densely, the states by the lattice rule
+    pts = dense_points(wp[:, :2]) / cell
+    assert lat.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
+    steps = np.abs(np.diff(states[:, :2], axis=0))
+    assert (steps.max(axis=1) == 1).all()  # 8-neighbours, no repeats
+    assert path_blocked_ahead(states, 0, ~lat.mask) is None
+    if np.array_equal(states, plan.states) and np.array_equal(wp, plan.waypoints):
+        assert not lat.turn_violations(states)  # returned as planned: the lattice's rule
+    else:
+        check_turns(lat, plan.states, wp)
+    if current is not None and scenario[1] is None:  # the time in the frozen field
+        speed = lat.speed_mps
+        lattice_time = path_time_s(
+            plan.states, cell, speed, lambda _t, ix, iy: lat.current_at(ix, iy), 0.0
+        )
+        assert lattice_cost / lat.cost_speed == pytest.approx(lattice_time, rel=1e-9)
+        flown = dense_time(wp[:, :2], cell, speed, lat.held_current)
+        assert flown <= lattice_time * (1 + 2e-3)
+        assert flown == pytest.approx(smoothed / lat.cost_speed, rel=2e-3)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.floats(0.05, 0.95),
+    st.floats(0.05, 0.95),
+    st.floats(0.0, 2 * math.pi),
+    st.floats(0.5, 8.5),
+    st.floats(0.0, 0.9),
+    st.floats(0.0, 2 * math.pi),
+)
+def test_segment_cost_in_a_uniform_current_is_length_over_ground_speed(fx, fy, h, r, c, a):
+    """On an open map a segment costs its length (distance) and, with a uniform current,
+    its length × (V + C) / g (time cost, no shore penalty): the crab formula in any
+    direction, :func:`~mtvsim.planning.current_cost.move_ground_speed`'s for the lattice's."""
+    cell, speed = 50.0, 2.0
+    p = np.array([9.0 + fx, 9.0 + fy]) * cell
+    q = p + r * cell * np.array([math.sin(h), math.cos(h)])
+    lat = HeadingLattice(np.ones((20, 20), bool), cell)
+    length = r * cell
+    assert segment_cost(lat, p, q) == pytest.approx(length, rel=1e-12)
+    lat.use_time_cost(speed, speed)
+    u, v = c * speed * math.sin(a), c * speed * math.cos(a)
+    lat.set_current(np.full((20, 20), u), np.full((20, 20), v))
+    ux, uy = math.sin(h), math.cos(h)
+    g = u * ux + v * uy + math.sqrt(speed**2 - (u * uy - v * ux) ** 2)
+    assert segment_cost(lat, p, q) == pytest.approx(length * 2 * speed / g, rel=1e-9)
+    if abs(h - round(h / (math.pi / 4)) * math.pi / 4) < 1e-12:  # a lattice direction
+        k = round(h / (math.pi / 4)) % 8
+        assert g == pytest.approx(move_ground_speed(u, v, speed, k), rel=1e-12)
+
+
+def test_a_straight_lattice_path_is_unchanged_and_an_l_is_cut() -> None:
+    """A path along one lattice heading comes back as it was; an L (one 45° corner) on an
+    open map becomes shorter, with its two end headings."""
+    lat = HeadingLattice(np.ones((40, 40), bool), 50.0, turn_radius_m=98.0)
+    straight = make_planner("astar", lat, (5, 30, 0)).plan((5, 2, 0))
+    assert np.array_equal(smooth_plan(straight, lat).states, straight.states)
+    assert np.array_equal(smooth_plan(straight, lat).waypoints, straight.waypoints)
+    ell = np.array([(5, i, 0) for i in range(2, 20)] + [(5 + j, 19 + j, 1) for j in range(1, 12)])
+    assert lat.path_cost(ell) < math.inf
+    st_, wp, verts = shortcut(lat, ell)
+    assert path_cost(lat, wp[:, :2]) < 0.98 * lat.path_cost(ell)
+    assert tuple(st_[-1]) == tuple(ell[-1]) and tuple(st_[0]) == tuple(ell[0])
+    assert len(verts) >= 3
+
+
+def test_a_wall_keeps_the_corner() -> None:
+    """A shortcut across a blocked cell is refused: the path round a wall's end keeps a
+    vertex beside it."""
+    mask = np.ones((30, 30), bool)
+    mask[10, 0:20] = False  # a wall with its end at ix 19
+    lat = HeadingLattice(mask, 50.0)
+    plan = make_planner("dstar-lite", lat, (2, 25, 6)).plan((2, 2, 2))
+    sm = smooth_plan(plan, lat)
+    pts = dense_points(sm.waypoints[:, :2]) / 50.0
+    assert mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
+    assert path_cost(lat, sm.waypoints[:, :2]) <= lat.path_cost(plan.states) * (1 + 1e-12)

@@ -27,13 +27,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 from test_planning_property import RADII_CELLS
 from test_planning_timecost import random_current
 
 from mtvsim.planning import HeadingLattice, make_planner
 from mtvsim.planning.current_cost import move_ground_speed, path_time_s
-from mtvsim.planning.shortcut import path_cost, segment_cost, shortcut, smooth_plan, turn_radius
+from mtvsim.planning.shortcut import path_cost, segment_cost, shortcut, smooth_plan
 from mtvsim.planning.strategy import path_blocked_ahead
 
 SAMPLES = 4000  # dense samples per segment of the independent checks
@@ -41,23 +40,48 @@ SAMPLES = 4000  # dense samples per segment of the independent checks
 
 @st.composite
 def scenarios(draw):
-    nx = draw(st.integers(3, 16))
-    ny = draw(st.integers(3, 16))
-    density = draw(st.sampled_from([0.0, 0.1, 0.25]))
-    noise = draw(arrays(np.float64, (ny, nx), elements=st.floats(0, 1)))
+    """A random map (scattered blocked cells and walls, drawn from a seed so that the maps
+    are large and varied), both costs, and a start and goal far apart in open cells."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    nx, ny = (int(v) for v in rng.integers(8, 33, 2))
+    mask = rng.random((ny, nx)) >= draw(st.sampled_from([0.0, 0.05, 0.15]))
+    for _ in range(int(rng.integers(0, 4))):  # walls
+        x, y = int(rng.integers(0, nx)), int(rng.integers(0, ny))
+        if rng.random() < 0.5:
+            mask[y, x : x + int(rng.integers(2, nx))] = False
+        else:
+            mask[y : y + int(rng.integers(2, ny)), x] = False
     cf = None
     if draw(st.booleans()):
-        cf = 1.0 + 3.0 * draw(arrays(np.float64, (ny, nx), elements=st.floats(0, 1)))
+        cf = 1.0 + 3.0 * rng.random((ny, nx)) ** 4
     cell = draw(st.sampled_from([1.0, 50.0, 7.3]))
     r_m = draw(st.sampled_from((0.0, *RADII_CELLS))) * cell
     cost = draw(st.sampled_from(["distance", "time"]))
     speed = draw(st.sampled_from([0.5, 2.57222]))
-    kind = draw(st.sampled_from(["uniform", "gridded"]))
-    strength = draw(st.sampled_from([0.0, 0.3, 0.9, 1.5]))
-    state = st.tuples(st.integers(0, nx - 1), st.integers(0, ny - 1), st.integers(0, 7))
-    start, goal = draw(state), draw(state)
-    seed = draw(st.integers(0, 10**6))
-    return noise >= density, cf, cell, r_m, cost, speed, kind, strength, start, goal, seed
+    kind = draw(st.sampled_from(["uniform", "gridded", "smooth"]))
+    strength = draw(st.sampled_from([0.0, 0.1, 0.3, 0.9, 1.5]))
+    open_cells = np.argwhere(mask)
+    if len(open_cells) < 2:
+        mask[:] = True
+        open_cells = np.argwhere(mask)
+    i, j = rng.choice(len(open_cells), 2, replace=False)
+    (sy, sx), (gy, gx) = open_cells[i], open_cells[j]
+    start = (int(sx), int(sy), int(rng.integers(0, 8)))
+    goal = (int(gx), int(gy), int(rng.integers(0, 8)))
+    return mask, cf, cell, r_m, cost, speed, kind, strength, start, goal, seed
+
+
+def field(rng: np.random.Generator, kind: str, shape, vmax: float):
+    """:func:`random_current`, or a smooth field (a random jet across the map)."""
+    if kind != "smooth":
+        return random_current(rng, kind, shape, vmax)
+    ny, nx = shape
+    y, x = np.mgrid[0:ny, 0:nx]
+    a = rng.uniform(0, 2 * math.pi)
+    across = (x * math.cos(a) - y * math.sin(a)) / max(nx, ny)
+    s = vmax * np.exp(-(((across - rng.uniform(-0.5, 0.5)) / 0.3) ** 2))
+    return s * math.sin(a), s * math.cos(a)
 
 
 def build(scenario):
@@ -69,7 +93,7 @@ def build(scenario):
     if cost == "time":
         vmax = strength * speed
         lat.use_time_cost(speed, vmax)
-        current = random_current(np.random.default_rng(seed), kind, mask.shape, vmax)
+        current = field(np.random.default_rng(seed + 1), kind, mask.shape, vmax)
         lat.set_current(*current)
     plan = make_planner("dstar-lite", lat, goal).plan(start)
     return lat, plan, current
@@ -109,10 +133,21 @@ def vertices(wp: np.ndarray) -> list[int]:
     return [0, *(np.flatnonzero(turn > 1e-9) + 1).tolist(), len(wp) - 1]
 
 
+def segment_radius(lat: HeadingLattice, heading: float) -> float:
+    """The lattice's per-heading radius ``run[k]·cell·|d(k)| / (2 tan 22.5°)`` for a segment
+    on ``heading`` [rad]: its heading's, or the larger of the two it lies between."""
+    r = np.asarray(lat.run) * lat.cell_m * np.array([1.0, math.sqrt(2.0)] * 4)
+    r = r / (2 * math.tan(math.pi / 8))
+    x = (heading % (2 * math.pi)) / (math.pi / 4)
+    if abs(x - round(x)) <= 1e-9:
+        return float(r[round(x) % 8])
+    return float(max(r[math.floor(x) % 8], r[(math.floor(x) + 1) % 8]))
+
+
 def check_turns(lat: HeadingLattice, plan_states, wp: np.ndarray) -> None:
     """At most 45° at every vertex (the start's incoming heading is its state's), the last
-    segment along the goal's heading, and each segment long enough for both arcs."""
-    r = turn_radius(lat)
+    segment along the goal's heading, and each segment long enough for the arcs at both of
+    its ends on its radius (the start's incoming arc is the lead-in's)."""
     v = vertices(wp[:, :2])
     heads = [float(plan_states[0][2]) * math.pi / 4]
     for a, b in itertools.pairwise(v):
@@ -122,10 +157,12 @@ def check_turns(lat: HeadingLattice, plan_states, wp: np.ndarray) -> None:
     assert max(turns) <= math.pi / 4 + 1e-7
     goal_h = float(plan_states[-1][2]) * math.pi / 4
     assert abs((heads[-1] - goal_h + math.pi) % (2 * math.pi) - math.pi) <= 1e-6
-    tangents = [r * math.tan(t / 2) for t in turns] + [0.0]
+    turns.append(0.0)  # the goal: on its own heading
     for i, (a, b) in enumerate(itertools.pairwise(v)):
         length = float(np.hypot(*(wp[b, :2] - wp[a, :2])))
-        need = (tangents[i] if i > 0 else 0.0) + tangents[i + 1]
+        need = segment_radius(lat, heads[i + 1]) * (
+            math.tan(turns[i] / 2) + math.tan(turns[i + 1] / 2)
+        )
         assert length >= need - 1e-6 * max(1.0, need)
 
 

@@ -76,7 +76,7 @@ from numba import njit
 from mtvsim.planning.lattice import HEADINGS, STEP
 from mtvsim.planning.plan import Plan
 
-__all__ = ["SMOOTHINGS", "path_cost", "segment_cost", "shortcut", "smooth_plan", "turn_radius"]
+__all__ = ["SMOOTHINGS", "path_cost", "segment_cost", "shortcut", "smooth_plan", "turn_radii"]
 
 SMOOTHINGS = ("none", "line_of_sight")
 """``planner.smoothing`` values; the first is the default."""
@@ -89,6 +89,9 @@ _CORNER = 1e-9
 """Two crossing parameters closer than this [-] pass through a cell corner."""
 _SLACK = 1e-12
 """Relative rounding slack of "not costlier than the lattice path"."""
+_BUDGET = 4
+"""The search gives up (and keeps the lattice path) after ``_BUDGET·n²`` segment checks of
+an ``n``-state path."""
 
 
 @njit(cache=True, inline="always")
@@ -199,64 +202,114 @@ def _turn(h_in, ux, uy):
     return abs((d + math.pi) % (2.0 * math.pi) - math.pi)
 
 
+@njit(cache=True, inline="always")
+def _seg_radius(radii, ux, uy):
+    """The radius [m] a segment of unit direction ``(ux, uy)`` holds its arcs for: its
+    heading's ``radii[k]``, or the larger of the two headings it lies between."""
+    x = (math.atan2(ux, uy) % (2.0 * math.pi)) / (math.pi / 4.0)
+    k = math.floor(x + 0.5)
+    if abs(x - k) <= 1e-9:
+        return radii[k % 8]
+    lo = math.floor(x)
+    return max(radii[lo % 8], radii[(lo + 1) % 8])
+
+
 @njit(cache=True)
-def _shortcut_kernel(mask, cf, cu, cv, speed, bound, cell, px, py, prefix, h0, hg, radius):
-    """Vertex indices of the smoothed path (module docstring), or an empty array when the
-    greedy pass finds no legal continuation somewhere."""
+def _legal(mask, cf, cu, cv, speed, bound, cell, px, py, prefix, cur, j):
+    """The segment from vertex ``cur`` to ``j`` is clear, listed clear, and costs no more
+    than the lattice path between them."""
+    c = _seg_cost(mask, cf, cu, cv, speed, bound, cell, px[cur], py[cur], px[j], py[j])
+    if not c <= (prefix[j] - prefix[cur]) * (1.0 + _SLACK):
+        return False
+    return _listing_clear(mask, px[cur], py[cur], px[j], py[j])
+
+
+@njit(cache=True)
+def _shortcut_kernel(arrays, cell, px, py, prefix, h0, hg, radii, budget):
+    """Vertex indices of the smoothed path (module docstring), or an empty array if no
+    legal one was found within ``budget`` segment checks.
+
+    A depth-first search: at each vertex the candidates are the later states, farthest
+    first; a vertex with no legal continuation sends the search back to try its
+    predecessor's next candidate. The lattice path itself is legal (its moves are clear and
+    cost what they cost; its corners are 45°, ``run`` moves apart), so the search ends on a
+    path. Each depth holds the incoming segment: its direction, its length so far (a
+    vertex with no turn extends it), its radius and its start's tangent factor
+    ``tan(Δ/2)``.
+    """
+    mask, cf, cu, cv, speed, bound = arrays
     n = px.shape[0]
     verts = np.empty(n, np.int64)
+    nxt = np.empty(n, np.int64)  # the next candidate to try at each depth
+    h_in = np.empty(n)
+    len_in = np.empty(n)
+    r_in = np.empty(n)
+    tan_a = np.empty(n)
     verts[0] = 0
-    nv = 1
-    cur = 0
-    h_in = h0
-    len_in = np.inf  # the start's lead-in holds its arc
-    tan_in = 0.0  # the arc at the incoming segment's far end already uses this much of it
-    while cur < n - 1:
+    nxt[0] = n - 1
+    h_in[0] = h0
+    len_in[0] = np.inf  # the start's lead-in holds its arc
+    r_in[0] = 0.0
+    tan_a[0] = 0.0
+    depth = 0
+    checks = 0
+    while depth >= 0:
+        cur = verts[depth]
+        if cur == n - 1:
+            return verts[: depth + 1]
         found = -1
-        for j in range(n - 1, cur, -1):
-            dx = px[j] - px[cur]
-            dy = py[j] - py[cur]
+        j = nxt[depth]
+        while j > cur:
+            cand = j
+            j -= 1
+            dx = px[cand] - px[cur]
+            dy = py[cand] - py[cur]
             seg = math.sqrt(dx * dx + dy * dy) * cell
             if seg == 0.0:
                 continue
-            ux = dx * cell / seg
-            uy = dy * cell / seg
-            turn = _turn(h_in, ux, uy)
+            ux, uy = dx * cell / seg, dy * cell / seg
+            turn = _turn(h_in[depth], ux, uy)
             if turn > _MAX_TURN:
                 continue
-            t_here = radius * math.tan(0.5 * turn)
-            if tan_in + t_here > len_in + 1e-9:
+            t = math.tan(0.5 * turn)
+            straight = turn <= 1e-12 and depth > 0  # no vertex: the incoming segment goes on
+            if not straight and r_in[depth] * (tan_a[depth] + t) > len_in[depth] + 1e-9:
                 continue
-            if j == n - 1:
-                if _turn(hg, ux, uy) > _ALONG or t_here > seg + 1e-9:
-                    continue
-            elif t_here > seg + 1e-9:
+            r = _seg_radius(radii, ux, uy)
+            whole = len_in[depth] + seg if straight else seg
+            start_t = tan_a[depth] if straight else t
+            if r * start_t > whole + 1e-9:
                 continue
-            sub = prefix[j] - prefix[cur]
-            c = _seg_cost(mask, cf, cu, cv, speed, bound, cell, px[cur], py[cur], px[j], py[j])
-            if not c <= sub * (1.0 + _SLACK):
+            if cand == n - 1 and _turn(hg, ux, uy) > _ALONG:
+                continue  # the goal is reached on its own heading
+            checks += 1
+            if checks > budget:
+                return verts[:0]
+            if not _legal(mask, cf, cu, cv, speed, bound, cell, px, py, prefix, cur, cand):
                 continue
-            if not _listing_clear(mask, px[cur], py[cur], px[j], py[j]):
-                continue
-            found = j
-            h_in = math.atan2(ux, uy)
-            len_in = seg
-            tan_in = t_here
+            found = cand
+            nxt[depth] = j  # where this depth goes on if the search comes back to it
+            d = depth + 1
+            verts[d] = found
+            nxt[d] = n - 1
+            h_in[d] = math.atan2(ux, uy)
+            len_in[d] = whole
+            r_in[d] = r
+            tan_a[d] = start_t
             break
         if found < 0:
-            return verts[:0]
-        verts[nv] = found
-        nv += 1
-        cur = found
-    return verts[:nv]
+            depth -= 1
+        else:
+            depth += 1
+    return verts[:0]
 
 
-def turn_radius(lattice) -> float:
-    """The radius ``R`` [m] the pass fits its arcs to: ``max_k run[k]·cell·|d(k)| / (2·tan
-    22.5°)``, the largest the lattice's turn runs allow (0 for a lattice with no turn rule
-    would be wrong: ``run >= 1`` always, so this is at least a cell's worth)."""
+def turn_radii(lattice) -> np.ndarray:
+    """The radius ``R_k`` [m] per lattice heading the pass fits its arcs to: ``run[k]·cell·
+    |d(k)| / (2·tan 22.5°)``, the largest the lattice's turn runs are made for (so at least
+    its turn radius, over the ground with the time cost), ``[8]``."""
     run = np.asarray(lattice.run, dtype=float)
-    return float((run * lattice.cell_m * STEP).max() / (2.0 * math.tan(math.pi / 8.0)))
+    return run * float(lattice.cell_m) * STEP / (2.0 * math.tan(math.pi / 8.0))
 
 
 def _cost_arrays(lattice):
@@ -325,7 +378,10 @@ def shortcut(lattice, states, start_en=None, start_heading_rad=None):
     for i in range(1, n):
         prefix[i] = prefix[i - 1] + _seg_cost(*arrays, cell, px[i - 1], py[i - 1], px[i], py[i])
     h0 = wp[0, 2] if start_heading_rad is None else float(start_heading_rad)
-    verts = _shortcut_kernel(*arrays, cell, px, py, prefix, h0, wp[-1, 2], turn_radius(lattice))
+    budget = _BUDGET * n * n
+    verts = _shortcut_kernel(
+        arrays, cell, px, py, prefix, h0, wp[-1, 2], turn_radii(lattice), budget
+    )
     if verts.size == 0 or verts.size == n:
         return st, wp, np.arange(n)
     return (*_listing(st, px, py, verts, cell), verts)

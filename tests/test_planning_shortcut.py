@@ -32,6 +32,7 @@ from test_planning_timecost import random_current
 
 from mtvsim.planning import HeadingLattice, make_planner
 from mtvsim.planning.current_cost import move_ground_speed, path_time_s
+from mtvsim.planning.lattice import DX, DY
 from mtvsim.planning.shortcut import path_cost, segment_cost, shortcut, smooth_plan
 from mtvsim.planning.strategy import path_blocked_ahead
 
@@ -262,3 +263,26 @@ def test_a_wall_keeps_the_corner() -> None:
     pts = dense_points(sm.waypoints[:, :2]) / 50.0
     assert mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
     assert path_cost(lat, sm.waypoints[:, :2]) <= lat.path_cost(plan.states) * (1 + 1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["distance", "time"]))
+def test_a_lattice_move_as_a_segment_costs_the_lattice_move(seed, cost) -> None:
+    """Every move of random lattices (blocked cells, shore penalty, currents without
+    headway somewhere), priced as a segment from centre to centre, costs exactly the
+    lattice's move cost, inf included (a diagonal past a blocked corner cell)."""
+    rng = np.random.default_rng(seed)
+    ny, nx = (int(v) for v in rng.integers(3, 9, 2))
+    mask = rng.random((ny, nx)) >= 0.3
+    lat = HeadingLattice(mask, 50.0, 1.0 + rng.random((ny, nx)))
+    if cost == "time":
+        lat.use_time_cost(2.0, 3.0)
+        lat.set_current(*random_current(rng, "gridded", (ny, nx), 3.0))
+    for iy, ix, k in itertools.product(range(ny), range(nx), range(8)):
+        jx, jy = ix + int(DX[k]), iy + int(DY[k])
+        if not (0 <= jx < nx and 0 <= jy < ny):
+            continue
+        a, b = lat.cell_center(ix, iy), lat.cell_center(jx, jy)
+        want = lat.move_cost(ix, iy, k)
+        got = segment_cost(lat, a, b)
+        assert got == pytest.approx(want, rel=1e-12) if math.isfinite(want) else got == math.inf

@@ -251,13 +251,18 @@ def main() -> None:
     by = {(r[0], r[2]): r[3] for r in rows}
     print()
     for name in dict.fromkeys(r[0] for r in rows):
-        a = by.get((name, "distance"))
-        for variant in args.variants[1:]:
-            b = by.get((name, variant))
-            if a and b and a.legs[-1].reached and b.legs[-1].reached:
-                ta, tb = a.legs[-1].time_s, b.legs[-1].time_s
-                pct = 100 * (ta - tb) / ta
-                print(f"{name}: {variant} arrives {ta - tb:+.1f} s sooner ({pct:+.1f} %)")
+        for variant in args.variants:
+            for base in ("distance", "distance+los"):
+                a, b = by.get((name, base)), by.get((name, variant))
+                if variant.startswith("distance") or not (a and b):
+                    continue
+                if a.legs[-1].reached and b.legs[-1].reached:
+                    ta, tb = a.legs[-1].time_s, b.legs[-1].time_s
+                    pct = 100 * (ta - tb) / ta
+                    print(
+                        f"{name}: {variant} arrives {ta - tb:+.1f} s sooner than {base} "
+                        f"({pct:+.1f} %)"
+                    )
 
 
 if __name__ == "__main__":

@@ -225,7 +225,7 @@ def _legal(mask, cf, cu, cv, speed, bound, cell, px, py, prefix, cur, j):
 
 
 @njit(cache=True)
-def _shortcut_kernel(arrays, cell, px, py, prefix, h0, hg, radii, budget):
+def _shortcut_kernel(arrays, cell, px, py, prefix, h0, run0, hg, radii, budget):
     """Vertex indices of the smoothed path (module docstring), or an empty array if no
     legal one was found within ``budget`` segment checks.
 
@@ -248,9 +248,9 @@ def _shortcut_kernel(arrays, cell, px, py, prefix, h0, hg, radii, budget):
     verts[0] = 0
     nxt[0] = n - 1
     h_in[0] = h0
-    len_in[0] = np.inf  # the start's lead-in holds its arc
-    r_in[0] = 0.0
-    tan_a[0] = 0.0
+    len_in[0] = run0  # the straight before the start (inf: a lead-in holds the arc)
+    r_in[0] = _seg_radius(radii, math.sin(h0), math.cos(h0)) if run0 < np.inf else 0.0
+    tan_a[0] = math.tan(math.pi / 8.0)  # its own start: at most a 45° turn's arc
     depth = 0
     checks = 0
     while depth >= 0:
@@ -272,7 +272,7 @@ def _shortcut_kernel(arrays, cell, px, py, prefix, h0, hg, radii, budget):
             if turn > _MAX_TURN:
                 continue
             t = math.tan(0.5 * turn)
-            straight = turn <= 1e-12 and depth > 0  # no vertex: the incoming segment goes on
+            straight = turn <= 1e-12 and (depth > 0 or run0 < np.inf)  # the segment goes on
             if not straight and r_in[depth] * (tan_a[depth] + t) > len_in[depth] + 1e-9:
                 continue
             r = _seg_radius(radii, ux, uy)
@@ -342,7 +342,7 @@ def path_cost(lattice, points_en) -> float:
     return float(sum(segment_cost(lattice, a, b) for a, b in itertools.pairwise(p)))
 
 
-def shortcut(lattice, states, start_en=None, start_heading_rad=None):
+def shortcut(lattice, states, start_en=None, start_heading_rad=None, start_run_m=None):
     """The any-angle post-pass of a per-cell lattice path (module docstring).
 
     Parameters
@@ -355,6 +355,10 @@ def shortcut(lattice, states, start_en=None, start_heading_rad=None):
         Where the path starts (east, north) [m]; None: the start cell's centre.
     start_heading_rad : float or None
         The heading the vehicle arrives at the start with [rad]; None: the start state's.
+    start_run_m : float or None
+        The straight [m] the vehicle flies on that heading up to the start (a re-plan that
+        goes on from a plan's waypoint: that plan's straight since its last corner, whose
+        arc is taken as a 45° turn's); None: enough for any first turn (a lead-in).
 
     Returns
     -------
@@ -378,9 +382,10 @@ def shortcut(lattice, states, start_en=None, start_heading_rad=None):
     for i in range(1, n):
         prefix[i] = prefix[i - 1] + _seg_cost(*arrays, cell, px[i - 1], py[i - 1], px[i], py[i])
     h0 = wp[0, 2] if start_heading_rad is None else float(start_heading_rad)
+    run0 = math.inf if start_run_m is None else float(start_run_m)
     budget = _BUDGET * n * n
     verts = _shortcut_kernel(
-        arrays, cell, px, py, prefix, h0, wp[-1, 2], turn_radii(lattice), budget
+        arrays, cell, px, py, prefix, h0, run0, wp[-1, 2], turn_radii(lattice), budget
     )
     if verts.size == 0 or verts.size == n:
         return st, wp, np.arange(n)
@@ -415,12 +420,12 @@ def _listing(st, px, py, verts, cell):
     return out_s, out_w
 
 
-def smooth_plan(plan: Plan, lattice, start_en=None, start_heading_rad=None) -> Plan:
+def smooth_plan(plan: Plan, lattice, start_en=None, start_heading_rad=None, start_run_m=None):
     """:func:`shortcut` applied to a found plan (a plan with no path is returned as is);
     the plan's ``cost`` stays the lattice's."""
     if plan.cost is None or len(plan.states) < 3:
         return plan
-    st, wp, _ = shortcut(lattice, plan.states, start_en, start_heading_rad)
+    st, wp, _ = shortcut(lattice, plan.states, start_en, start_heading_rad, start_run_m)
     if start_en is None:
         wp[0, :2] = plan.waypoints[0, :2]
     return replace(plan, states=st, waypoints=wp)

@@ -349,13 +349,20 @@ class Pilot:
         return True
 
     def _smooth_from(self, keep) -> tuple:
-        """``(start point, heading)`` of a re-plan's smoothing: a plan kept up to row ``j``
-        goes on from its waypoint ``j`` on the heading it got there with (the reference
-        stays on its line); otherwise None (the start state's centre and heading)."""
+        """``(start point, heading, straight before it [m])`` of a re-plan's smoothing: a
+        plan kept up to row ``j`` goes on from its waypoint ``j`` on the heading it got
+        there with, after the straight since its last corner (the reference stays on its
+        line, and a turn there needs room); otherwise None (the start state's centre and
+        heading, with the lead-in before it)."""
         if not isinstance(keep, tuple):
-            return None, None
-        a, b = self.plan.waypoints[keep[1] - 1, :2], self.plan.waypoints[keep[1], :2]
-        return b, float(np.arctan2(b[0] - a[0], b[1] - a[1]))
+            return None, None, None
+        wp = self.plan.waypoints[: keep[1] + 1, :2]
+        d = np.diff(wp, axis=0)
+        h = np.arctan2(d[:, 0], d[:, 1])
+        bent = np.flatnonzero(np.abs(np.angle(np.exp(1j * (h - h[-1])))) > 1e-6)
+        first = int(bent[-1]) + 1 if bent.size else 0
+        run = float(np.hypot(*(wp[-1] - wp[first])))
+        return wp[-1], float(h[-1]), run
 
     def _replan(self, kind: str) -> None:
         if self._make_plan(kind):

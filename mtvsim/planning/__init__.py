@@ -1,7 +1,9 @@
 """Path planning on the 8-heading lattice: D* Lite (default), Stentz's D*, A* baseline.
 
 Frame: map frame (east, north [m] from the south-west corner); lattice headings ``45°·k``
-clockwise from north. See :mod:`mtvsim.planning.lattice` for the exact lattice semantics.
+clockwise from north. See :mod:`mtvsim.planning.lattice` for the exact lattice semantics,
+and :mod:`mtvsim.planning.shortcut` for the optional any-angle post-pass of a plan
+(``planner.smoothing``).
 
 >>> lat = HeadingLattice(mask, cell_m=50.0)          # doctest: +SKIP
 >>> planner = make_planner("dstar-lite", lat, goal=(60, 80, 2))

@@ -33,25 +33,32 @@ A segment is *clear* iff
     states it is listed as (below) make no diagonal step past a blocked cell.
 
 The pass (:func:`shortcut`)
-    Vertices are a subsequence of the lattice path's states. From the start, greedily, the
-    next vertex is the farthest later state ``j`` such that the segment to it is clear, its
-    cost is not larger than the lattice path's cost between the two states (so the smoothed
-    path never costs more than the lattice path, by the same measure: the field's time with
+    Vertices are a subsequence of the lattice path's states. From the start, the next
+    vertex is the farthest later state ``j`` such that the segment to it is clear, its cost
+    is not larger than the lattice path's cost between the two states (so the smoothed path
+    never costs more than the lattice path, by the same measure: the field's time with
     ``cost: time``), and the turn rule holds:
 
     * the heading changes by at most 45° at a vertex (as the lattice's one transition);
-    * each segment is at least as long as the two arcs at its ends need: ``R·tan(Δ/2)`` at
-      each end for a turn ``Δ`` on radius ``R``, ``R = max_k run[k]·cell·|d(k)| / (2·tan
-      22.5°)``, the largest radius the lattice's turn runs are made for (``run``,
-      :func:`~mtvsim.planning.lattice.hold_moves`, so over the ground with the time cost);
-    * the start's incoming heading is the plan's (the vehicle's lead-in holds the arc before
-      it, as on the lattice); the goal is reached on its own heading (the last segment lies
-      along the goal state's heading), so both end headings are kept.
+    * each segment is at least as long as the arcs at its two ends need on its radius:
+      ``R·(tan(Δa/2) + tan(Δb/2))`` [m] for turns ``Δa``, ``Δb`` [rad], with ``R`` its
+      heading's ``run[k]·cell·|d(k)| / (2·tan 22.5°)`` (the larger of the two headings it
+      lies between), the largest radius the lattice's turn runs are made for
+      (:func:`~mtvsim.planning.lattice.hold_moves`; over the ground with the time cost).
+      The lattice's own corners are 45°, ``run[k]`` moves apart, so they obey the rule;
+    * the start's incoming heading is the plan's (or, for a re-plan that goes on from a
+      smoothed plan's waypoint, that plan's heading, with its straight since its last
+      corner to hold the first arc); the goal is reached on its own heading (the last
+      segment lies along the goal state's heading), so both end headings are kept.
 
-    If the greedy choice leaves a vertex with no legal continuation, the lattice plan is
-    returned unchanged. The lattice path's cost comparison makes the pass the same for both
+    A vertex with no legal continuation sends the search back to its predecessor's next
+    candidate (depth first; the lattice path itself is a legal answer, so it ends on one;
+    after ``4·n²`` segment checks it gives up and keeps the lattice path, which no random
+    map of the property tests needed). The cost comparison makes the pass the same for both
     costs: with ``cost: distance`` it shortens the path; with ``cost: time`` it never makes
-    it slower in the frozen field (the shore penalty counts as on the lattice).
+    it slower in the frozen field (the shore penalty counts as on the lattice). It
+    minimises the number of vertices, not the cost: on the bay the smoothed time plan is
+    within seconds of the smoothed distance plan (``bench/current_planning.py``).
 
 The smoothed plan
     Per-cell states, as a lattice plan holds them, so everything that walks a plan's cells

@@ -141,7 +141,10 @@ VARIANTS = {
 }
 """The planner settings flown per case: the distance cost; the time cost with every current
 change passed on (``current_tolerance: 0``, the old behaviour), with the default change
-tolerance (1 %), and with each cell's current at its forecast arrival."""
+tolerance (1 %), with each cell's current at its forecast arrival, and both costs with the
+any-angle post-pass (``planner.smoothing: line_of_sight``, :mod:`mtvsim.planning.shortcut`)."""
+DISTANCES = ("distance", "distance+los")
+"""The baselines the time-cost variants are compared with (without and with smoothing)."""
 
 
 def fly(data: dict, variant: str, tmp: Path):
@@ -248,21 +251,24 @@ def main() -> None:
             f"{name:14} {start:21} {variant:12} {s.status:9} {arrive:10.1f} "
             f"{s.min_water_under_keel_m:12.2f} {s.planner_cpu_s:12.2f} {cpu:11.1f}  {legs}"
         )
-    by = {(r[0], r[2]): r[3] for r in rows}
     print()
+    print_comparisons(rows, args.variants)
+
+
+def print_comparisons(rows: list[tuple], variants: list[str]) -> None:
+    """How much sooner each time-cost variant arrives than the distance cost, with and
+    without the smoothing (``distance+los``), per case."""
+    by = {(r[0], r[2]): r[3] for r in rows}
+    pairs = [(v, b) for v in variants if not v.startswith("distance") for b in DISTANCES]
     for name in dict.fromkeys(r[0] for r in rows):
-        for variant in args.variants:
-            for base in ("distance", "distance+los"):
-                a, b = by.get((name, base)), by.get((name, variant))
-                if variant.startswith("distance") or not (a and b):
-                    continue
-                if a.legs[-1].reached and b.legs[-1].reached:
-                    ta, tb = a.legs[-1].time_s, b.legs[-1].time_s
-                    pct = 100 * (ta - tb) / ta
-                    print(
-                        f"{name}: {variant} arrives {ta - tb:+.1f} s sooner than {base} "
-                        f"({pct:+.1f} %)"
-                    )
+        for variant, base in pairs:
+            a, b = by.get((name, base)), by.get((name, variant))
+            if a and b and a.legs[-1].reached and b.legs[-1].reached:
+                ta, tb = a.legs[-1].time_s, b.legs[-1].time_s
+                pct = 100 * (ta - tb) / ta
+                print(
+                    f"{name}: {variant} arrives {ta - tb:+.1f} s sooner than {base} ({pct:+.1f} %)"
+                )
 
 
 if __name__ == "__main__":

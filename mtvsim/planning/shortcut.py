@@ -123,17 +123,33 @@ def _factor(cf, cu, cv, speed, bound, ix, iy, ux, uy):
     return max(f, c)
 
 
+@njit(cache=True, inline="always")
+def _open(mask, ix, iy):
+    """True if cell ``(ix, iy)`` is on the map and traversable."""
+    ny, nx = mask.shape
+    return 0 <= ix < nx and 0 <= iy < ny and mask[iy, ix] != 0
+
+
+@njit(cache=True, inline="always")
+def _first_crossing(a, d):
+    """``(t, dt)``: the segment parameter of the first cell boundary crossed along one axis
+    from ``a`` [cells] with extent ``d``, and the step between boundaries (inf if none)."""
+    if d == 0.0:
+        return np.inf, np.inf
+    edge = math.floor(a) + (1 if d > 0.0 else 0)
+    return (edge - a) / d, 1.0 / abs(d)
+
+
 @njit(cache=True)
 def _seg_cost(mask, cf, cu, cv, speed, bound, cell, ax, ay, bx, by):
     """Cost of the straight segment from ``(ax, ay)`` to ``(bx, by)`` [cells] (module
     docstring); inf if it is not clear (exact cell traversal, Amanatides & Woo)."""
-    ny, nx = mask.shape
     dx = bx - ax
     dy = by - ay
     length = math.sqrt(dx * dx + dy * dy)
     ix = math.floor(ax)
     iy = math.floor(ay)
-    if ix < 0 or ix >= nx or iy < 0 or iy >= ny or mask[iy, ix] == 0:
+    if not _open(mask, ix, iy):
         return np.inf
     if length == 0.0:
         return 0.0
@@ -141,10 +157,8 @@ def _seg_cost(mask, cf, cu, cv, speed, bound, cell, ax, ay, bx, by):
     uy = dy / length
     sx = 1 if dx > 0.0 else -1
     sy = 1 if dy > 0.0 else -1
-    tx = np.inf if dx == 0.0 else ((ix + (1 if dx > 0.0 else 0)) - ax) / dx
-    ty = np.inf if dy == 0.0 else ((iy + (1 if dy > 0.0 else 0)) - ay) / dy
-    ddx = np.inf if dx == 0.0 else 1.0 / abs(dx)
-    ddy = np.inf if dy == 0.0 else 1.0 / abs(dy)
+    tx, ddx = _first_crossing(ax, dx)
+    ty, ddy = _first_crossing(ay, dy)
     t = 0.0
     total = 0.0
     seg_m = length * cell
@@ -153,26 +167,19 @@ def _seg_cost(mask, cf, cu, cv, speed, bound, cell, ax, ay, bx, by):
         total += (t_next - t) * seg_m * _factor(cf, cu, cv, speed, bound, ix, iy, ux, uy)
         if t_next >= 1.0:
             return total
-        if abs(tx - ty) <= _CORNER:  # through a corner: both cells beside it must be clear
-            jx = ix + sx
-            jy = iy + sy
-            if jx < 0 or jx >= nx or jy < 0 or jy >= ny:
-                return np.inf
-            if mask[iy, jx] == 0 or mask[jy, ix] == 0:
-                return np.inf
-            ix, iy = jx, jy
-            t = min(tx, ty)
-            tx += ddx
-            ty += ddy
-        elif tx < ty:
+        t = t_next
+        corner = abs(tx - ty) <= _CORNER  # both cells beside a corner must be clear
+        if corner and not (_open(mask, ix + sx, iy) and _open(mask, ix, iy + sy)):
+            return np.inf
+        step_x = corner or tx < ty
+        step_y = corner or not step_x
+        if step_x:
             ix += sx
-            t = tx
             tx += ddx
-        else:
+        if step_y:
             iy += sy
-            t = ty
             ty += ddy
-        if ix < 0 or ix >= nx or iy < 0 or iy >= ny or mask[iy, ix] == 0:
+        if not _open(mask, ix, iy):
             return np.inf
     return total
 

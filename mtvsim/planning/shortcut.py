@@ -398,9 +398,12 @@ def shortcut(lattice, states, start_en=None, start_heading_rad=None, start_run_m
     h0 = wp[0, 2] if start_heading_rad is None else float(start_heading_rad)
     run0 = math.inf if start_run_m is None else float(start_run_m)
     budget = _BUDGET * n * n
-    verts = _shortcut_kernel(
-        arrays, cell, px, py, prefix, h0, run0, wp[-1, 2], turn_radii(lattice), budget
-    )
+    radii = turn_radii(lattice)
+    verts = _shortcut_kernel(arrays, cell, px, py, prefix, h0, run0, wp[-1, 2], radii, budget)
+    if verts.size == 0 and run0 < math.inf:  # no room for a first turn: as after a lead-in
+        verts = _shortcut_kernel(
+            arrays, cell, px, py, prefix, h0, math.inf, wp[-1, 2], radii, budget
+        )
     if verts.size == 0 or verts.size == n:
         return st, wp, np.arange(n)
     return (*_listing(st, px, py, verts, cell), verts)

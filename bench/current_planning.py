@@ -23,27 +23,30 @@ its time in the field as it is when the vehicle gets to each cell, and the flown
 
 Run: ``python bench/current_planning.py [--only CASE ...] [--variants V ...]``.
 
-Measured 2026-12-15 (session 5; the machine shared by 7 helpers, so CPU is the process's
-user+sys; arrival [s]; none grounded, least water under the keel 1.4–18 m):
+Measured 2026-12-15 (session 6, the machine shared by 7 helpers; arrival [s]; none
+grounded, least water under the keel 1.4-18 m). ``los`` = ``planner.smoothing:
+line_of_sight`` (:mod:`mtvsim.planning.shortcut`); the first two columns are main's
+figures, identical on this branch (the smoothing is opt-in):
 
-==============  ========  ==========  ============  =====================================
-case            distance  time        time+arrival  planner CPU, time cost
-==============  ========  ==========  ============  =====================================
-bay-flood       2792.2    2801.7      2801.6 *      77.4 s at eps=0 -> 0.17 s (run 103 -> 25 s)
-bay-ebb         3374.9 †  3370.6      –             95.3 s † -> 0.26 s
-direct-flood    2826.9    **2797.6**  2797.6        0.32 s (distance 0.26 s)
-direct-ebb      3385.5    **3346.8**  3346.8        0.65 s (distance 0.28 s)
-jet             2472.1    **1702.1**  1702.1        0.67 s
-==============  ========  ==========  ============  =====================================
+==============  ========  ======  ============  ========  ===========================
+case            distance  time    distance+los  time+los  time+los vs distance+los
+==============  ========  ======  ============  ========  ===========================
+bay-flood       2792.2    2801.7  2708.3        2728.0    +19.7 s later (run 3: +5.7 s)
+bay-ebb         3374.9    3370.6  3325.4        3746.3    +421 s later (run 3: +440 s) *
+direct-flood    2826.9    2797.6  2716.0        2726.6    +10.6 s later
+direct-ebb      3385.5    3346.8  3355.2        3257.1    98.1 s sooner
+jet             2472.1    1702.1  2466.4        1726.8    739.6 s sooner
+==============  ========  ======  ============  ========  ===========================
 
-* before the shore-penalty pricing fix (the same plans). † last session's figure: the
-distance cost's code is unchanged (its golden logs are identical). On bay-flood the time
-cost's plan is the faster one by its own measure on every leg (957/834/1017 s against
-966/837/1017 s, frozen or time-dependent alike) but flies 9 s later: on the second leg it
-takes one 45° turn where the distance plan zig-zags with seven, and the guidance spline
-smooths a zig-zag into nearly the straight line (flown 26 s under its lattice time) but an
-L only at its one corner (12 s under): the lattice's metrication (octile paths of equal
-length flown up to 8 % apart) is larger than what a 0.1–0.4 m/s tide is worth on that leg.
+The smoothing takes 65-110 s off the bay missions with either cost (the metrication the
+lattice paid), so the lattice's time-optimal route through a 0.1-0.4 m/s tide is no longer
+the deciding term: in the frozen field the smoothed distance plan is as fast as the smoothed
+time plan (bay-flood castle-hill 896.0 against 898.3 s), because the pass keeps the fewest
+vertices that cost no more than the lattice path, not the fastest polyline. bay-ebb's
+time+los loses 430 s in flight on fort-adams (*: flown 1430 s, planned 997 s; not
+diagnosed). Without smoothing the table is
+session 5's: on bay-flood the time plan is the faster by the planner's own measure on every
+leg but flown 9.5 s later (the lattice's L against a zig-zag).
 """
 
 from __future__ import annotations

@@ -23,27 +23,30 @@ its time in the field as it is when the vehicle gets to each cell, and the flown
 
 Run: ``python bench/current_planning.py [--only CASE ...] [--variants V ...]``.
 
-Measured 2026-12-15 (session 5; the machine shared by 7 helpers, so CPU is the process's
-user+sys; arrival [s]; none grounded, least water under the keel 1.4–18 m):
+Measured 2026-12-15 (session 6, the machine shared by 7 helpers; arrival [s]; none
+grounded, least water under the keel 1.4-18 m). ``los`` = ``planner.smoothing:
+line_of_sight`` (:mod:`mtvsim.planning.shortcut`); the first two columns are main's
+figures, identical on this branch (the smoothing is opt-in):
 
-==============  ========  ==========  ============  =====================================
-case            distance  time        time+arrival  planner CPU, time cost
-==============  ========  ==========  ============  =====================================
-bay-flood       2792.2    2801.7      2801.6 *      77.4 s at eps=0 -> 0.17 s (run 103 -> 25 s)
-bay-ebb         3374.9 †  3370.6      –             95.3 s † -> 0.26 s
-direct-flood    2826.9    **2797.6**  2797.6        0.32 s (distance 0.26 s)
-direct-ebb      3385.5    **3346.8**  3346.8        0.65 s (distance 0.28 s)
-jet             2472.1    **1702.1**  1702.1        0.67 s
-==============  ========  ==========  ============  =====================================
+==============  ========  ======  ============  ========  ===========================
+case            distance  time    distance+los  time+los  time+los vs distance+los
+==============  ========  ======  ============  ========  ===========================
+bay-flood       2792.2    2801.7  2708.3        2728.0    +19.7 s later (run 3: +5.7 s)
+bay-ebb         3374.9    3370.6  3325.4        3746.3    +421 s later (run 3: +440 s) *
+direct-flood    2826.9    2797.6  2716.0        2726.6    +10.6 s later
+direct-ebb      3385.5    3346.8  3355.2        3257.1    98.1 s sooner
+jet             2472.1    1702.1  2466.4        1726.8    739.6 s sooner
+==============  ========  ======  ============  ========  ===========================
 
-* before the shore-penalty pricing fix (the same plans). † last session's figure: the
-distance cost's code is unchanged (its golden logs are identical). On bay-flood the time
-cost's plan is the faster one by its own measure on every leg (957/834/1017 s against
-966/837/1017 s, frozen or time-dependent alike) but flies 9 s later: on the second leg it
-takes one 45° turn where the distance plan zig-zags with seven, and the guidance spline
-smooths a zig-zag into nearly the straight line (flown 26 s under its lattice time) but an
-L only at its one corner (12 s under): the lattice's metrication (octile paths of equal
-length flown up to 8 % apart) is larger than what a 0.1–0.4 m/s tide is worth on that leg.
+The smoothing takes 65-110 s off the bay missions with either cost (the metrication the
+lattice paid), so the lattice's time-optimal route through a 0.1-0.4 m/s tide is no longer
+the deciding term: in the frozen field the smoothed distance plan is as fast as the smoothed
+time plan (bay-flood castle-hill 896.0 against 898.3 s), because the pass keeps the fewest
+vertices that cost no more than the lattice path, not the fastest polyline. bay-ebb's
+time+los loses 430 s in flight on fort-adams (*: flown 1430 s, planned 997 s; not
+diagnosed). Without smoothing the table is
+session 5's: on bay-flood the time plan is the faster by the planner's own measure on every
+leg but flown 9.5 s later (the lattice's L against a zig-zag).
 """
 
 from __future__ import annotations
@@ -60,7 +63,9 @@ import yaml
 from mtvsim.io.log import open_log
 from mtvsim.io.log_read import read_planner_rows
 from mtvsim.io.mission import parse_mission
+from mtvsim.planning import HeadingLattice
 from mtvsim.planning.current_cost import path_time_s
+from mtvsim.planning.shortcut import path_cost as shortcut_path_cost
 from mtvsim.sim.runner import run_mission
 from mtvsim.sim.setup import build_run
 from mtvsim.world.tide import quonset_point
@@ -134,10 +139,15 @@ VARIANTS = {
     "time eps=0": {"cost": "time", "current_tolerance": 0.0},
     "time": {"cost": "time"},
     "time+arrival": {"cost": "time", "current_time": "arrival"},
+    "distance+los": {"cost": "distance", "smoothing": "line_of_sight"},
+    "time+los": {"cost": "time", "smoothing": "line_of_sight"},
 }
 """The planner settings flown per case: the distance cost; the time cost with every current
 change passed on (``current_tolerance: 0``, the old behaviour), with the default change
-tolerance (1 %), and with each cell's current at its forecast arrival."""
+tolerance (1 %), with each cell's current at its forecast arrival, and both costs with the
+any-angle post-pass (``planner.smoothing: line_of_sight``, :mod:`mtvsim.planning.shortcut`)."""
+DISTANCES = ("distance", "distance+los")
+"""The baselines the time-cost variants are compared with (without and with smoothing)."""
 
 
 def fly(data: dict, variant: str, tmp: Path):
@@ -153,35 +163,58 @@ def fly(data: dict, variant: str, tmp: Path):
     return s, cpu, predicted_vs_flown(mission, log, s)
 
 
-def predicted_vs_flown(mission, log: Path, s) -> list[tuple]:
-    """Per leg: ``(leg, frozen [s], time-dependent [s], flown [s], plan turns)``.
+def polyline_time_s(wp: np.ndarray, cell: float, speed: float, currents, t0: float) -> float:
+    """Time [s] to fly a plan's waypoint polyline ``[n, 2]`` (east, north) [m] in the field
+    frozen at ``t0`` (``currents(t, east, north) -> (u, v)`` on arrays of cell centres),
+    each straight segment priced exactly by :func:`~mtvsim.planning.shortcut.segment_cost`
+    (a lattice plan's waypoints give :func:`~mtvsim.planning.current_cost.path_time_s`)."""
+    ny = int(np.ceil(wp[:, 1].max() / cell)) + 2
+    nx = int(np.ceil(wp[:, 0].max() / cell)) + 2
+    e, n = np.meshgrid((np.arange(nx) + 0.5) * cell, (np.arange(ny) + 0.5) * cell)
+    ue, vn = (np.broadcast_to(np.asarray(a, dtype=float), e.shape) for a in currents(t0, e, n))
+    bound = float(np.hypot(ue, vn).max()) + 1e-9  # so that F = (V + C) / g is never floored
+    lat = HeadingLattice(np.ones((ny, nx), bool), cell)
+    lat.use_time_cost(speed, bound)
+    lat.set_current(ue, vn)
+    return shortcut_path_cost(lat, wp) / lat.cost_speed
 
-    The leg's initial plan timed two ways (:func:`~mtvsim.planning.current_cost.path_time_s`):
-    in the field frozen at the time it was made (what ``cost: time`` minimises), and in the
-    field as it is when the vehicle reaches each cell; flown = the leg's arrival minus the
-    time of its initial plan.
+
+def predicted_vs_flown(mission, log: Path, s) -> list[tuple]:
+    """Per leg: ``(leg, frozen [s], time-dependent [s], flown [s], plan corners)``.
+
+    The leg's initial plan timed two ways: in the field frozen at the time it was made (what
+    ``cost: time`` minimises; its waypoint polyline, :func:`polyline_time_s`, so a smoothed
+    plan is timed as it is flown), and, for a lattice plan, in the field as it is when the
+    vehicle reaches each cell (:func:`~mtvsim.planning.current_cost.path_time_s`; NaN for a
+    smoothed plan); flown = the leg's arrival minus the time of its initial plan.
     """
     run = build_run(mission, mission.seed)
     field, cell = run.world.current_field, run.world.cell_m
     legs = run.settings.legs
+    smoothed = mission.planner.smoothing != "none"
 
-    def at(t, ix, iy):
+    def currents(t, e, n):
         if field is None:  # uniform: the world's NED current
             return float(run.world.current_ned[1]), float(run.world.current_ned[0])
-        ue, vn = field(t, (ix + 0.5) * cell, (iy + 0.5) * cell)
+        return field(t, e, n)
+
+    def at(t, ix, iy):
+        ue, vn = currents(t, (ix + 0.5) * cell, (iy + 0.5) * cell)
         return float(ue), float(vn)
 
     out = []
     with open_log(log) as lg:
         rows = [r for r in read_planner_rows(lg) if r["kind"] == "initial"]
         for r, leg, res in zip(rows, legs, s.legs, strict=False):
-            st = lg.plan_arrays(r["plan"])[0]
+            st, wp = lg.plan_arrays(r["plan"])
             t0, v = r["t_s"], leg.speed_mps
-            frozen = path_time_s(st, cell, v, lambda _t, ix, iy, t0=t0: at(t0, ix, iy), t0)
-            live = path_time_s(st, cell, v, at, t0)
+            frozen = polyline_time_s(wp[:, :2], cell, v, currents, t0)
+            live = float("nan") if smoothed else path_time_s(st, cell, v, at, t0)
             flown = (res.time_s - t0) if res.reached else float("nan")
-            turns = int(np.count_nonzero(np.diff(st[:, 2]) != 0))
-            out.append((leg.name, frozen, live, flown, turns))
+            d = np.diff(wp[:, :2], axis=0)
+            h = np.unwrap(np.arctan2(d[:, 0], d[:, 1]))
+            corners = int(np.count_nonzero(np.abs(np.diff(h)) > 1e-6))
+            out.append((leg.name, frozen, live, flown, corners))
     return out
 
 
@@ -203,7 +236,7 @@ def main() -> None:
                 for leg, frozen, live, flown, turns in pvf:
                     print(
                         f"    {variant:12} {leg:15} plan: frozen {frozen:7.1f} s, "
-                        f"time-dependent {live:7.1f} s, flown {flown:7.1f} s, {turns} turns",
+                        f"time-dependent {live:7.1f} s, flown {flown:7.1f} s, {turns} corners",
                         flush=True,
                     )
                 legs = " ".join(
@@ -221,16 +254,24 @@ def main() -> None:
             f"{name:14} {start:21} {variant:12} {s.status:9} {arrive:10.1f} "
             f"{s.min_water_under_keel_m:12.2f} {s.planner_cpu_s:12.2f} {cpu:11.1f}  {legs}"
         )
-    by = {(r[0], r[2]): r[3] for r in rows}
     print()
+    print_comparisons(rows, args.variants)
+
+
+def print_comparisons(rows: list[tuple], variants: list[str]) -> None:
+    """How much sooner each time-cost variant arrives than the distance cost, with and
+    without the smoothing (``distance+los``), per case."""
+    by = {(r[0], r[2]): r[3] for r in rows}
+    pairs = [(v, b) for v in variants if not v.startswith("distance") for b in DISTANCES]
     for name in dict.fromkeys(r[0] for r in rows):
-        a = by.get((name, "distance"))
-        for variant in args.variants[1:]:
-            b = by.get((name, variant))
+        for variant, base in pairs:
+            a, b = by.get((name, base)), by.get((name, variant))
             if a and b and a.legs[-1].reached and b.legs[-1].reached:
                 ta, tb = a.legs[-1].time_s, b.legs[-1].time_s
                 pct = 100 * (ta - tb) / ta
-                print(f"{name}: {variant} arrives {ta - tb:+.1f} s sooner ({pct:+.1f} %)")
+                print(
+                    f"{name}: {variant} arrives {ta - tb:+.1f} s sooner than {base} ({pct:+.1f} %)"
+                )
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ from mtvsim.guidance import (
 from mtvsim.io.log_tables import PLAN_KINDS
 from mtvsim.planning import make_planner
 from mtvsim.planning.risk_setup import make_risk_planner, refresh_contact_risk
+from mtvsim.planning.shortcut import smooth_plan
 from mtvsim.planning.strategy import (
     StartCandidate,
     choose_start,
@@ -351,6 +352,8 @@ class Pilot:
             float(self.command[1]), ob.chart.cell_m, ob.belief.margin_m,
         )  # fmt: skip
         plan = self.active_planner.plan(start)
+        if ob.smoothing != "none" and ob.risk is None:  # planner.smoothing (a post-pass)
+            plan = smooth_plan(plan, self.active_planner.lattice, *self._smooth_from(keep))
         self.planner_cpu += time.process_time() - t0
         if isinstance(keep, np.ndarray) and plan.cost is not None:
             lat = self.active_planner.lattice
@@ -388,6 +391,22 @@ class Pilot:
         self.guidance.set_plan(plan.waypoints[:, :2], 0)
         self.no_path_since = None
         return True
+
+    def _smooth_from(self, keep) -> tuple:
+        """``(start point, heading, straight before it [m])`` of a re-plan's smoothing: a
+        plan kept up to row ``j`` goes on from its waypoint ``j`` on the heading it got
+        there with, after the straight since its last corner (the reference stays on its
+        line, and a turn there needs room); otherwise None (the start state's centre and
+        heading, with the lead-in before it)."""
+        if not isinstance(keep, tuple):
+            return None, None, None
+        wp = self.plan.waypoints[: keep[1] + 1, :2]
+        d = np.diff(wp, axis=0)
+        h = np.arctan2(d[:, 0], d[:, 1])
+        bent = np.flatnonzero(np.abs(np.angle(np.exp(1j * (h - h[-1])))) > 1e-6)
+        first = int(bent[-1]) + 1 if bent.size else 0
+        run = float(np.hypot(*(wp[-1] - wp[first])))
+        return wp[-1], float(h[-1]), run
 
     def _replan(self, kind: str) -> None:
         if self._make_plan(kind):

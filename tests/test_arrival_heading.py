@@ -10,10 +10,12 @@ from __future__ import annotations
 import cmath
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from mtvsim.core.angles import wrap_pi_numpy
 from mtvsim.sim.legs import arrival_heading_error_deg
 
 
@@ -51,3 +53,16 @@ def test_error_is_the_clockwise_angle_from_required_to_arrival(required, offset,
     assert got == pytest.approx(offset, abs=1e-6)
     assert got == pytest.approx(oracle, abs=1e-6)
     assert -180.0 <= got < 180.0
+
+
+@given(
+    st.floats(-1e3, 1e3, allow_nan=False),
+    st.floats(-10.0, 10.0, allow_nan=False),
+)
+def test_error_is_the_numpy_expression_bit_for_bit(heading_rad, required_rad):
+    """The scalar arithmetic (math.degrees of the scalar wrap_pi) gives the bits of the numpy
+    expression it replaced, for Python and numpy floats."""
+    ref = float(np.rad2deg(wrap_pi_numpy(np.float64(heading_rad) - np.float64(required_rad))))
+    for h, r in ((heading_rad, required_rad), (np.float64(heading_rad), np.float64(required_rad))):
+        got = arrival_heading_error_deg(h, r)
+        assert math.copysign(1.0, got) == math.copysign(1.0, ref) and got == ref

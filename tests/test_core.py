@@ -4,7 +4,13 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mtvsim.core.angles import heading_to_index, index_to_heading, wrap_2pi, wrap_pi
+from mtvsim.core.angles import (
+    heading_to_index,
+    index_to_heading,
+    wrap_2pi,
+    wrap_pi,
+    wrap_pi_numpy,
+)
 from mtvsim.core.frames import heading_vector_en, map_to_ned, ned_to_map, velocity_from_course
 from mtvsim.core.units import ft_to_m, knots_to_mps, m_to_ft, mps_to_knots
 
@@ -30,6 +36,28 @@ def test_wrap_ranges_and_equivalence(a):
         np.sin(w), np.sin(a), atol=1e-6
     )
     assert 0.0 <= float(wrap_2pi(a)) < 2 * np.pi
+
+
+def _same_bits(a, b) -> bool:
+    return np.asarray(a, dtype=np.float64).tobytes() == np.asarray(b, dtype=np.float64).tobytes()
+
+
+@given(st.floats(allow_nan=True, allow_infinity=True))
+def test_wrap_pi_scalar_path_is_the_numpy_one_bit_for_bit(a):
+    """The scalar fast path (Python float arithmetic) returns numpy's bits, for Python and
+    numpy floats alike, signed zeros, the ±π edges, huge, infinite and NaN angles included."""
+    with np.errstate(invalid="ignore"):
+        ref = wrap_pi_numpy(a)
+    for x in (a, np.float64(a)):
+        w = wrap_pi(x)
+        assert isinstance(w, np.float64)
+        assert _same_bits(w, ref) or (np.isnan(w) and np.isnan(ref))
+
+
+@given(st.sampled_from([np.pi, -np.pi, 3 * np.pi, -3 * np.pi, 0.0, -0.0, 2 * np.pi]))
+def test_wrap_pi_edges_bit_for_bit(a):
+    assert _same_bits(wrap_pi(a), wrap_pi_numpy(a))
+    assert _same_bits(wrap_pi(np.array([a, a])), wrap_pi_numpy(np.array([a, a])))
 
 
 def test_lattice_index_round_trip_and_nearest():

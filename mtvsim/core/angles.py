@@ -18,11 +18,26 @@ __all__ = [
     "wrap_2pi",
     "wrap_pi",
     "wrap_pi_nb",
+    "wrap_pi_numpy",
 ]
 
 
 def wrap_pi(angle: float | np.ndarray) -> float | np.ndarray:
-    """Wrap an angle [rad] into ``[-π, π)``."""
+    """Wrap an angle [rad] into ``[-π, π)``.
+
+    A Python or numpy float gives a numpy float (see :func:`wrap_pi_numpy` for arrays).
+    """
+    if type(angle) is float or type(angle) is np.float64:
+        # The scalar path the per-event callers take, in float arithmetic: Python's float
+        # ``%`` is numpy's remainder (fmod, then the divisor's sign), + and - are IEEE's, so
+        # the bits are wrap_pi_numpy's (tests/test_core.py) without its array overhead.
+        w = (float(angle) + math.pi) % (2.0 * math.pi) - math.pi
+        return np.float64(-math.pi if w >= math.pi else w)
+    return wrap_pi_numpy(angle)
+
+
+def wrap_pi_numpy(angle: float | np.ndarray) -> np.ndarray:
+    """:func:`wrap_pi` of an array (or anything array-like) [rad] into ``[-π, π)``."""
     w = (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
     return np.where(w >= np.pi, -np.pi, w)
 

@@ -22,6 +22,7 @@ after the turn, and one that cannot meet the heading is not held back for ever.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -83,7 +84,9 @@ class Leg:
 
 def arrival_heading_error_deg(heading_rad: float, required_rad: float) -> float:
     """Arrival heading error, wrapped to [-180, 180) [deg]."""
-    return float(np.rad2deg(wrap_pi(heading_rad - required_rad)))
+    # math.degrees is np.rad2deg's x·(180/π) on a float (tests/test_arrival_heading.py), without
+    # the ufunc call at every sample inside the arrival circle.
+    return math.degrees(float(wrap_pi(float(heading_rad) - float(required_rad))))
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline
 
 from mtvsim.core.errors import InputError
+from mtvsim.guidance.kernels import SplineTables, ref_points, ref_tangents
 
 __all__ = [
     "N_CONTROL_POINTS",
@@ -105,6 +106,11 @@ def clamped_uniform_knots(n_ctrl: int, degree: int) -> np.ndarray:
     n_inner = n_ctrl - degree - 1
     inner = np.linspace(0.0, 1.0, n_inner + 2)[1:-1]
     return np.concatenate([np.zeros(degree + 1), inner, np.ones(degree + 1)])
+
+
+def _or_nan(direction: np.ndarray | None) -> np.ndarray:
+    """A direction, or nan (east, north) where there is none (a curve of one point's end)."""
+    return np.full(2, np.nan) if direction is None else direction
 
 
 def _direction(vec: np.ndarray) -> np.ndarray | None:
@@ -313,6 +319,22 @@ class ReferenceTrajectory(ArcLengthPath):
         self._start_dir = _direction(start_tangent)
         if self._start_dir is None:
             self._start_dir = _direction(pts[1] - pts[0])
+        self._tables = self._make_tables(spline)
+
+    def _make_tables(self, spline: BSpline) -> SplineTables:
+        """The arrays the compiled evaluation reads (:class:`SplineTables`)."""
+        deriv = self._dspline  # its t, c and k are the wrapped spline's
+
+        def arr(a) -> np.ndarray:
+            return np.ascontiguousarray(a, dtype=float)
+
+        hc = np.zeros((4, 0)) if self._s_of_u is None else arr(np.reshape(self._s_of_u.c, (4, -1)))
+        return SplineTables(
+            arr(self._s), arr(self._u), arr(spline.t), arr(spline.c), int(spline.k),
+            arr(deriv.t), arr(deriv.c), int(deriv.k), hc, self.length_m,
+            arr(self.points_en[0]), arr(self.points_en[-1]),
+            arr(_or_nan(self._start_dir)), arr(_or_nan(self._end_dir)),
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, u: float | np.ndarray) -> np.ndarray:
@@ -338,8 +360,20 @@ class ReferenceTrajectory(ArcLengthPath):
     def point_at(self, s_m: float | np.ndarray) -> np.ndarray:
         """Position ``(east, north)`` [m] at arc length ``s_m`` [m] (straight past both ends).
 
-        Returns ndarray[..., 2].
+        Returns ndarray[..., 2]. Compiled (:mod:`mtvsim.guidance.kernels`): the numbers of
+        :meth:`point_at_numpy`, bit for bit.
         """
+        s = np.asarray(s_m, dtype=float)
+        return ref_points(s.ravel(), *self._tables).reshape((*s.shape, 2))
+
+    def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
+        """Compass heading [rad] of the curve's tangent at arc length ``s_m`` [m]."""
+        s = np.asarray(s_m, dtype=float)
+        d = ref_tangents(s.ravel(), *self._tables)
+        return np.arctan2(d[:, 0], d[:, 1]).reshape(s.shape)
+
+    def point_at_numpy(self, s_m: float | np.ndarray) -> np.ndarray:
+        """:meth:`point_at` by numpy and scipy calls (the reference of the compiled one)."""
         s = np.atleast_1d(np.asarray(s_m, dtype=float))
         inside = (s >= 0.0) & (s <= self.length_m)
         if inside.all():
@@ -355,8 +389,8 @@ class ReferenceTrajectory(ArcLengthPath):
             out[before] = self.points_en[0] + s[before][:, None] * self._start_dir
         return out.reshape((*np.shape(s_m), 2))
 
-    def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
-        """Compass heading [rad] of the curve's tangent at arc length ``s_m`` [m]."""
+    def heading_at_numpy(self, s_m: float | np.ndarray) -> np.ndarray:
+        """:meth:`heading_at` by numpy and scipy calls (the reference of the compiled one)."""
         s = np.atleast_1d(np.asarray(s_m, dtype=float))
         inside = (s >= 0.0) & (s <= self.length_m)
         if inside.all():

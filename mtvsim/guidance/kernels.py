@@ -1,0 +1,241 @@
+"""Compiled evaluation of a :class:`~mtvsim.guidance.bspline.ReferenceTrajectory` by arc length.
+
+Frame: map frame ``(east, north)`` [m]; the curve parameter ``u`` is dimensionless in
+``[0, 1]``; arc length ``s`` [m].
+
+One call per array of arc lengths does what the numpy path does in about twenty calls per
+point set (``np.interp`` into the arc-length table, two Newton steps on the cubic Hermite
+``s(u)``, the spline and its derivative): the same operations in the same order, so the same
+numbers bit for bit (``tests/test_guidance_kernels.py`` checks them against scipy and numpy):
+
+* the B-spline as scipy's ``_deBoor_D`` and ``_evaluate_spline`` (``__fitpack.cc``): the
+  interval ``t[l] <= x < t[l+1]`` (``l`` in ``[k, n-1]``), the de Boor recursion, then
+  ``Σ_a c[l+a-k]·B_a`` summed from zero;
+* the Hermite ``s(u)`` as scipy's ``PPoly`` (``_ppoly.evaluate_poly1``): the interval
+  ``x[i] <= u < x[i+1]`` (closed on the right at the end), then ``Σ_kp c[3-kp]·(u-x[i])^kp``
+  from zero with the power built by repeated products;
+* ``np.interp`` as numpy's ``compiled_interp``: ``slope·(x − xp[j]) + fp[j]``, ``fp[j]`` at
+  a node, the end values outside.
+
+The headings' ``arctan2`` stays in numpy (its SIMD code need not round as libm does).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+__all__ = ["SplineTables", "ref_points", "ref_tangents"]
+
+
+class SplineTables(NamedTuple):
+    """What the kernels need of one reference spline (arrays C-contiguous float64).
+
+    Attributes
+    ----------
+    s_tab, u_tab : ndarray[m]
+        Arc-length table: arc length [m] at curve parameter ``u`` (dimensionless).
+    t, c, k : ndarray, ndarray[nc, 2], int
+        Knots, control points (east, north) [m] and degree of the curve.
+    dt, dc, dk : ndarray, ndarray[nc', 2], int
+        The same of its first derivative ``C'(u)`` [m].
+    hc : ndarray[4, m-1]
+        Cubic Hermite ``s(u)`` per table interval (highest power first, as ``PPoly.c``);
+        ``[4, 0]`` when the table is exact (degree 1: no Newton steps).
+    length_m : float
+        Arc length of the curve [m].
+    first, last : ndarray[2]
+        The curve's end points (east, north) [m].
+    start_dir, end_dir : ndarray[2]
+        Unit tangents the curve is continued along before its start and past its end.
+    """
+
+    s_tab: np.ndarray
+    u_tab: np.ndarray
+    t: np.ndarray
+    c: np.ndarray
+    k: int
+    dt: np.ndarray
+    dc: np.ndarray
+    dk: int
+    hc: np.ndarray
+    length_m: float
+    first: np.ndarray
+    last: np.ndarray
+    start_dir: np.ndarray
+    end_dir: np.ndarray
+
+
+@njit(cache=True, inline="always")
+def _bspline_at(t, c, k, x, wrk, out):
+    """``out[0:2]`` = the B-spline ``(t, c, k)`` at ``x`` (``nan`` outside ``[t[k], t[n]]``)."""
+    n = t.size - k - 1
+    if x != x or x < t[k] or x > t[n]:
+        out[0] = np.nan
+        out[1] = np.nan
+        return
+    ell = k + 1
+    while x >= t[ell] and ell != n:
+        ell += 1
+    ell -= 1
+    # de Boor's recursion: wrk[0:k+1] the non-zero B-splines of degree k at x.
+    wrk[0] = 1.0
+    for j in range(1, k + 1):
+        for i in range(j):
+            wrk[k + 1 + i] = wrk[i]
+        wrk[0] = 0.0
+        for m in range(1, j + 1):
+            xb = t[ell + m]
+            xa = t[ell + m - j]
+            if xb == xa:
+                wrk[m] = 0.0
+                continue
+            w = wrk[k + 1 + m - 1] / (xb - xa)
+            wrk[m - 1] += w * (xb - x)
+            wrk[m] = w * (x - xa)
+    for jp in range(2):
+        acc = 0.0
+        for a in range(k + 1):
+            acc += c[ell + a - k, jp] * wrk[a]
+        out[jp] = acc
+
+
+@njit(cache=True, inline="always")
+def _interval(xs, x, guess):
+    """The ``i`` in ``[0, xs.size - 2]`` with ``xs[i] <= x < xs[i+1]`` (the first interval below
+    ``xs[0]``, the last from ``xs[-1]`` on), walked to from ``guess``: a search from anywhere
+    finds the same ``i`` in ascending ``xs``; the walk is short for the nearby points asked in
+    turn."""
+    last = xs.size - 2
+    i = min(max(guess, 0), last)
+    while i > 0 and x < xs[i]:
+        i -= 1
+    while i < last and x >= xs[i + 1]:
+        i += 1
+    return i
+
+
+@njit(cache=True, inline="always")
+def _hermite_at(hc, xb, x, guess):
+    """The piecewise cubic ``(hc, breakpoints xb)`` at ``x`` (extrapolated past the ends;
+    ``guess`` an interval near ``x``'s)."""
+    if x != x:
+        return np.nan
+    i = _interval(xb, x, guess)
+    s = x - xb[i]
+    res = 0.0
+    z = 1.0
+    for kp in range(4):
+        res = res + hc[3 - kp, i] * z
+        if kp < 3:
+            z *= s
+    return res
+
+
+@njit(cache=True, inline="always")
+def _interp(x, xp, fp, j):
+    """``np.interp(x, xp, fp)`` for one ``x`` (``xp`` ascending), and the table interval
+    ``xp[j] <= x < xp[j+1]`` it used (walked to from the given ``j``)."""
+    last = xp.size - 1
+    if x != x:
+        return x, j
+    if x > xp[last]:
+        return fp[last], last - 1
+    if x < xp[0]:
+        return fp[0], 0
+    j = _interval(xp, x, j)
+    if x >= xp[j + 1]:  # x == xp[last]: numpy's interval is the last node itself
+        return fp[j + 1], j
+    if xp[j] == x:
+        return fp[j], j
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    res = slope * (x - xp[j]) + fp[j]
+    if res != res:  # numpy's "try the other direction"
+        res = slope * (x - xp[j + 1]) + fp[j + 1]
+        if res != res and fp[j] == fp[j + 1]:
+            res = fp[j]
+    return res, j
+
+
+@njit(cache=True, inline="always")
+def _u_of_s(s, j, s_tab, u_tab, dt, dc, dk, hc, wrk, d):
+    """Curve parameter at arc length ``s`` [m] inside ``[0, length]``: the table, then two
+    Newton steps on the Hermite ``s(u)`` with ``ds/du = |C'(u)|``, clipped to ``[0, 1]``.
+    Returns it and the table interval (``j``: a guess of it)."""
+    u, j = _interp(s, s_tab, u_tab, j)
+    if hc.shape[1] == 0:
+        return u, j
+    for _ in range(2):
+        _bspline_at(dt, dc, dk, u, wrk, d)
+        speed = np.hypot(d[0], d[1])
+        if speed > 1e-9:
+            u = u + (s - _hermite_at(hc, u_tab, u, j)) / speed
+        if u < 0.0:
+            u = 0.0
+        if u > 1.0:
+            u = 1.0
+    return u, j
+
+
+# The kernels take the tables' fields one by one (``kernel(s, *tables)``): a named tuple
+# handed on to the helpers costs a reference count per array per point.
+
+
+@njit(cache=True)
+def ref_points(s, s_tab, u_tab, t, c, k, dt, dc, dk, hc, length_m, first, last, start_dir, end_dir):
+    """Positions ``[n, 2]`` (east, north) [m] at arc lengths ``s[n]`` [m]: the curve on
+    ``[0, length]``, straight along the end tangents beyond (``point_at``); the remaining
+    arguments are a :class:`SplineTables`' fields."""
+    out = np.empty((s.size, 2))
+    wrk = np.empty(2 * k + 2)
+    d = np.empty(2)
+    p = np.empty(2)
+    j = 0
+    for i in range(s.size):
+        si = s[i]
+        if si >= 0.0 and si <= length_m:
+            u, j = _u_of_s(si, j, s_tab, u_tab, dt, dc, dk, hc, wrk, d)
+            _bspline_at(t, c, k, u, wrk, p)
+            out[i, 0] = p[0]
+            out[i, 1] = p[1]
+        elif si > length_m:
+            out[i, 0] = last[0] + (si - length_m) * end_dir[0]
+            out[i, 1] = last[1] + (si - length_m) * end_dir[1]
+        elif si < 0.0:
+            out[i, 0] = first[0] + si * start_dir[0]
+            out[i, 1] = first[1] + si * start_dir[1]
+        else:  # nan: numpy's masks leave the row uninitialised; make it nan
+            out[i, 0] = np.nan
+            out[i, 1] = np.nan
+    return out
+
+
+@njit(cache=True)
+def ref_tangents(
+    s, s_tab, u_tab, t, c, k, dt, dc, dk, hc, length_m, first, last, start_dir, end_dir
+):
+    """Tangents ``[n, 2]`` (d east, d north) at arc lengths ``s[n]`` [m]: ``C'(u)`` [m] on
+    the curve, the unit end tangents beyond (``heading_at``'s before its ``arctan2``)."""
+    out = np.empty((s.size, 2))
+    wrk = np.empty(2 * k + 2)
+    d = np.empty(2)
+    j = 0
+    for i in range(s.size):
+        si = s[i]
+        if si >= 0.0 and si <= length_m:
+            u, j = _u_of_s(si, j, s_tab, u_tab, dt, dc, dk, hc, wrk, d)
+            _bspline_at(dt, dc, dk, u, wrk, d)
+            out[i, 0] = d[0]
+            out[i, 1] = d[1]
+        elif si > length_m:
+            out[i, 0] = end_dir[0]
+            out[i, 1] = end_dir[1]
+        elif si < 0.0:
+            out[i, 0] = start_dir[0]
+            out[i, 1] = start_dir[1]
+        else:
+            out[i, 0] = np.nan
+            out[i, 1] = np.nan
+    return out

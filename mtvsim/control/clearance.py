@@ -11,9 +11,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 from scipy.ndimage import distance_transform_edt
 
-__all__ = ["NearestBlocked", "cell_clearance", "contact_clearance", "nearest_blocked_cells"]
+__all__ = [
+    "NearestBlocked",
+    "cell_clearance",
+    "cell_clearance_numpy",
+    "contact_clearance",
+    "nearest_blocked_cells",
+]
 
 _FACES = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
 _RING = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (row, column) steps
@@ -140,6 +147,136 @@ def cell_clearance(
     points_en: np.ndarray, nearest_blocked: np.ndarray | NearestBlocked, cell_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Clearance of points from their nearest blocked cell, the map's edge counting as one.
+
+    Parameters
+    ----------
+    points_en : ndarray[k, 2]
+        Positions (east, north) [m].
+    nearest_blocked : ndarray[2, ny+2, nx+2] int or NearestBlocked
+        From :func:`nearest_blocked_cells`, or the same answer computed where asked.
+    cell_m : float
+        Cell size [m].
+
+    Returns
+    -------
+    normal : ndarray[k, 2]
+        Unit vector from the nearest blocked cell toward the point (out through the nearest
+        face for a point inside a blocked cell; back onto the map for a point off it).
+    gap : ndarray[k]
+        Signed clearance [m]: distance to the nearest blocked cell, minus the depth into it;
+        off the map, minus the distance to the map.
+
+    Notes
+    -----
+    Compiled around the nearest-cell look-up: the numbers of :func:`cell_clearance_numpy`,
+    bit for bit (``tests/test_control_kernels.py``).
+    """
+    p = np.ascontiguousarray(points_en, dtype=float).reshape(-1, 2)
+    ny, nx = nearest_blocked.shape[-2] - 2, nearest_blocked.shape[-1] - 2
+    cell = float(cell_m)
+    on, ys, xs = _ring_cells(p, cell, nx, ny)
+    if isinstance(nearest_blocked, NearestBlocked):
+        cand_y, cand_x = nearest_blocked.at(ys, xs)
+    else:
+        cand_y, cand_x = nearest_blocked[0][ys, xs], nearest_blocked[1][ys, xs]
+    return _gaps(
+        p, on, np.ascontiguousarray(cand_y, dtype=np.int64),
+        np.ascontiguousarray(cand_x, dtype=np.int64), cell, nx, ny,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _ring_cells(p, cell, nx, ny):
+    """The on-map points' indices and the padded cells ``(ys, xs)[j, 9]`` of each one's cell
+    and its 8 neighbours (clipped to the padded map)."""
+    sx = nx * cell
+    sy = ny * cell
+    on = np.empty(p.shape[0], dtype=np.int64)
+    m = 0
+    for i in range(p.shape[0]):
+        if p[i, 0] >= 0.0 and p[i, 0] < sx and p[i, 1] >= 0.0 and p[i, 1] < sy:
+            on[m] = i
+            m += 1
+    on = on[:m]
+    ys = np.empty((m, 9), dtype=np.int64)
+    xs = np.empty((m, 9), dtype=np.int64)
+    for j in range(m):
+        ix = int(np.floor(p[on[j], 0] / cell)) + 1
+        iy = int(np.floor(p[on[j], 1] / cell)) + 1
+        for r in range(9):
+            ys[j, r] = min(max(iy + _RING[r, 0], 0), ny + 1)
+            xs[j, r] = min(max(ix + _RING[r, 1], 0), nx + 1)
+    return on, ys, xs
+
+
+@njit(cache=True, inline="always")
+def _clip(x, lo, hi):
+    """``np.clip`` of one finite float, with numpy's choice between equal values (±0)."""
+    m = x if x > lo else lo
+    return m if m < hi else hi
+
+
+@njit(cache=True)
+def _gaps(p, on, cand_y, cand_x, cell, nx, ny):
+    """:func:`cell_clearance`'s answer from the padded nearest blocked cells of each on-map
+    point's ring (``cand_y``, ``cand_x`` [j, 9]): the same operations as the numpy code."""
+    k = p.shape[0]
+    normal = np.zeros((k, 2))
+    gap = np.zeros(k)
+    sx = nx * cell
+    sy = ny * cell
+    for i in range(k):  # off the map: back onto it
+        if not (p[i, 0] >= 0.0 and p[i, 0] < sx and p[i, 1] >= 0.0 and p[i, 1] < sy):
+            d0 = _clip(p[i, 0], 0.0, sx) - p[i, 0]
+            d1 = _clip(p[i, 1], 0.0, sy) - p[i, 1]
+            dist = np.hypot(d0, d1)
+            gap[i] = -dist
+            div = dist if dist >= 1e-12 else 1e-12  # np.maximum
+            normal[i, 0] = d0 / div
+            normal[i, 1] = d1 / div
+    for j in range(on.size):
+        i = on[j]
+        px, py = p[i, 0], p[i, 1]
+        best = -1
+        best_h = 0.0
+        lo0 = lo1 = b0 = b1 = 0.0
+        for r in range(9):
+            l0 = float(cand_x[j, r] - 1) * cell
+            l1 = float(cand_y[j, r] - 1) * cell
+            e0 = px - _clip(px, l0, l0 + cell)
+            e1 = py - _clip(py, l1, l1 + cell)
+            h = np.hypot(e0, e1)
+            if best < 0 or h < best_h:
+                best, best_h = r, h
+                lo0, lo1, b0, b1 = l0, l1, e0, e1
+        g = np.hypot(b0, b1)
+        if not g < 1e-9:
+            normal[i, 0] = b0 / g
+            normal[i, 1] = b1 / g
+            gap[i] = g
+            continue
+        # Inside a blocked cell: out through the nearest face.
+        pen0 = px - lo0
+        pen1 = (lo0 + cell) - px
+        pen2 = py - lo1
+        pen3 = (lo1 + cell) - py
+        face, pen = 0, pen0
+        if pen1 < pen:
+            face, pen = 1, pen1
+        if pen2 < pen:
+            face, pen = 2, pen2
+        if pen3 < pen:
+            face, pen = 3, pen3
+        normal[i, 0] = _FACES[face, 0]
+        normal[i, 1] = _FACES[face, 1]
+        gap[i] = -pen
+    return normal, gap
+
+
+def cell_clearance_numpy(
+    points_en: np.ndarray, nearest_blocked: np.ndarray | NearestBlocked, cell_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`cell_clearance` by numpy calls (the reference of the compiled one).
 
     Parameters
     ----------

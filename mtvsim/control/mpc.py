@@ -192,6 +192,26 @@ class LaguerreMPC:
         self._u_plan: np.ndarray | None = None  # the last answer's input over the horizon
         self._mask_cache: tuple[np.ndarray, NearestBlocked] | None = None
         self._manoeuvres = manoeuvre_inputs(u_max, n, settings.dt_s)
+        self._constants(settings)
+
+    def _constants(self, s: MPCSettings) -> None:
+        """What every step's QP shares (the settings are frozen): the products are the ones
+        :meth:`_cost`, :meth:`_input_rows` and :meth:`_linearise` formed each step, made once
+        (the same numbers)."""
+        n = s.n_samples
+        q = np.full(n, s.position_weight)
+        q[-1] *= s.terminal_position_factor
+        self._qq = np.repeat(q, 2)  # per east/north row
+        self._h_input = 2.0 * s.input_weight * self._btb
+        self._h_rate = 2.0 * s.input_rate_weight * self._dbtdb
+        self._h_change = 2.0 * s.solution_change_weight * self._btb
+        g = [self.basis, -self.basis]
+        if self.step_max is not None:
+            g += [self._db, -self._db]
+        self._g_input = np.vstack(g)
+        self._g_input.flags.writeable = False
+        self._reach = s.perturbation_rad_s * float(np.max(np.abs(self.basis)))
+        self._pert = s.perturbation_rad_s * self.basis.T  # [nb, n]
 
     @property
     def step_max(self) -> float | None:
@@ -318,7 +338,6 @@ class LaguerreMPC:
         s = self.settings
         nb = s.n_terms
         u_max = self.u_max
-        bmat = self.basis
         delta = s.perturbation_rad_s
         if sens is not None and s.relinearize == "nominal":
             # Chord step: a new nominal rollout only, the sensitivities kept.
@@ -326,11 +345,11 @@ class LaguerreMPC:
             return pred.en[0], pred.heading[0], sens
         # Linearise about a nominal pulled inside the bounds by the perturbation size, so
         # that no perturbed rollout is clipped by the autopilot's command limit.
-        reach = delta * float(np.max(np.abs(bmat)))
+        reach = self._reach  # delta * max |B|
         u_lin = np.clip(u_nom, -u_max + reach, u_max - reach) if reach < u_max else u_nom
         shifted = bool(np.any(u_lin != u_nom))
         central = s.differences == "central" or (s.differences == "auto" and shifted)
-        pert = delta * bmat.T  # [nb, n]
+        pert = self._pert  # delta * B^T [nb, n]
         batch = [u_nom[None, :], u_lin[None, :] + pert]
         if central:
             batch.append(u_lin[None, :] - pert)
@@ -361,13 +380,9 @@ class LaguerreMPC:
             # One slack per obstacle (each contact, and the blocked cells): a violation
             # nothing can undo near one obstacle must not make closing on another free.
             m = int(group.max()) + 1
-            h_mat = np.pad(h_mat, ((0, m), (0, m)))
-            h_mat[nb:, nb:] += (2.0 * s.slack_weight + 1e-9) * np.eye(m)
-            f_vec = np.append(f_vec, np.full(m, s.slack_linear_weight))
-            g_rows = np.hstack([g_rows, np.zeros((g_rows.shape[0], m))])
-            obs_rows = np.hstack([obs_g, -np.eye(m)[group]])
-            g_rows = np.vstack([g_rows, obs_rows, np.hstack([np.zeros((m, nb)), -np.eye(m)])])
-            h_rows = np.concatenate([h_rows, obs_h, np.zeros(m)])
+            h_mat, f_vec, g_rows, h_rows = _with_slacks(
+                h_mat, f_vec, g_rows, h_rows, obs_g, obs_h, group, m, s
+            )
         return h_mat, f_vec, c0, g_rows, h_rows
 
     def _conclude(self, it: _Iterate, x_vehicle, u_prev: float, current, y_ref, env) -> float:
@@ -464,9 +479,7 @@ class LaguerreMPC:
         the last answer moved on by one period (None: no solution-change term)."""
         s = self.settings
         n = s.n_samples
-        q = np.full(n, s.position_weight)
-        q[-1] *= s.terminal_position_factor
-        qq = np.repeat(q, 2)  # per east/north row
+        qq = self._qq  # q_k per east/north row
         r_pos = (y_nom - y_ref).reshape(2 * n)
         eq = e_big * qq[:, None]
         h_mat = 2.0 * (e_big.T @ eq)
@@ -474,20 +487,20 @@ class LaguerreMPC:
         c0 = float(r_pos @ (qq * r_pos))
         # input weight
         b = self.basis
-        h_mat += 2.0 * s.input_weight * self._btb
+        h_mat += self._h_input  # 2 w_u BᵀB
         f_vec += 2.0 * s.input_weight * (b.T @ u_nom)
         c0 += s.input_weight * float(u_nom @ u_nom)
         # input-rate weight
         if s.input_rate_weight > 0:
             r_rate = self._d @ u_nom
             r_rate[0] -= u_prev
-            h_mat += 2.0 * s.input_rate_weight * self._dbtdb
+            h_mat += self._h_rate  # 2 w_du (DB)ᵀDB
             f_vec += 2.0 * s.input_rate_weight * (self._db.T @ r_rate)
             c0 += s.input_rate_weight * float(r_rate @ r_rate)
         # change from the last answer (moved on by one period): successive answers agree
         if s.solution_change_weight > 0 and u_ref is not None:
             r_sol = u_nom - u_ref
-            h_mat += 2.0 * s.solution_change_weight * self._btb
+            h_mat += self._h_change  # 2 w_sol BᵀB
             f_vec += 2.0 * s.solution_change_weight * (b.T @ r_sol)
             c0 += s.solution_change_weight * float(r_sol @ r_sol)
         # terminal heading
@@ -504,17 +517,15 @@ class LaguerreMPC:
 
     def _input_rows(self, u_nom, u_prev):
         """Rows ``G α ≤ h`` for the yaw-rate bounds (and optional per-sample rate bounds)."""
-        b = self.basis
         u_max = self.u_max
-        g = [b, -b]
         h = [u_max - u_nom, u_max + u_nom]
         if self.step_max is not None:
             r_rate = self._d @ u_nom
             r_rate[0] -= u_prev
             dm = self.step_max
-            g += [self._db, -self._db]
             h += [dm - r_rate, dm + r_rate]
-        return np.vstack(g), np.concatenate(h)
+        # The rows [B; -B; DB; -DB] are the same every step (read-only: made once).
+        return self._g_input, np.concatenate(h)
 
     def _obstacle_rows(self, y_nom, e_mat, env: MPCEnvironment):
         """Linearised clearance rows ``−nᵀE_kα − s_j ≤ nᵀ(ȳ_N,k − c_k) − clearance``.
@@ -579,6 +590,32 @@ class LaguerreMPC:
         need = s.cell_margin_m
         sel = gap < need + s.obstacle_lookout_m
         return nrm[sel], gap[sel] - need, k[sel]
+
+
+def _with_slacks(h_mat, f_vec, g_rows, h_rows, obs_g, obs_h, group, m: int, s: MPCSettings):
+    """The QP in ``x = [α, slacks]`` with ``m`` obstacle slacks: ``H`` padded with the slack
+    weights on its diagonal, the slacks' linear weights, the input rows padded with zeros,
+    the obstacle rows ``[G_obs, −e_group]`` and the rows ``−s ≤ 0``. Filled in place of
+    numpy's pad/stack calls, the same numbers."""
+    nb = h_mat.shape[0]
+    h_new = np.zeros((nb + m, nb + m))
+    h_new[:nb, :nb] = h_mat
+    idx = np.arange(nb, nb + m)
+    h_new[idx, idx] = 0.0 + (2.0 * s.slack_weight + 1e-9)
+    f_new = np.empty(nb + m)
+    f_new[:nb] = f_vec
+    f_new[nb:] = s.slack_linear_weight
+    r_in, r_obs = g_rows.shape[0], obs_g.shape[0]
+    g_new = np.zeros((r_in + r_obs + m, nb + m))
+    g_new[:r_in, :nb] = g_rows
+    g_new[r_in : r_in + r_obs, :nb] = obs_g
+    g_new[r_in:, nb:] = -0.0  # rows of -I: its zeros are negative
+    g_new[r_in + np.arange(r_obs), nb + group] = -1.0
+    g_new[r_in + r_obs + np.arange(m), idx] = -1.0
+    h_new_rows = np.zeros(r_in + r_obs + m)
+    h_new_rows[:r_in] = h_rows
+    h_new_rows[r_in : r_in + r_obs] = obs_h
+    return h_new, f_new, g_new, h_new_rows
 
 
 def _frozen(a: np.ndarray) -> bool:

@@ -41,6 +41,7 @@ from typing import Protocol
 
 import numpy as np
 import yaml
+from numba import njit
 from scipy.linalg import expm
 
 from mtvsim.core.errors import InputError
@@ -328,9 +329,13 @@ class PlanarPredictor(_PredictorBase):
         psi_all = np.concatenate([np.full((m, 1), psi0), psi], axis=1)
         vr_all = np.concatenate([np.full((m, 1), vr0), vr], axis=1)
         s, c = np.sin(psi_all), np.cos(psi_all)
+        half = 0.5 * self.dt_s
+        if self._field is None:
+            e0, n0 = float(x0[ix.east]), float(x0[ix.north])
+            en = _trapezoid_track(s, c, vr_all, ur, float(cur[0]), float(cur[1]), half, e0, n0)
+            return Prediction(en=en, heading=psi)
         ve = ur * s + vr_all * c + cur[1]
         vn = ur * c - vr_all * s + cur[0]
-        half = 0.5 * self.dt_s
         east = float(x0[ix.east]) + np.cumsum(half * (ve[:, :-1] + ve[:, 1:]), axis=1)
         north = float(x0[ix.north]) + np.cumsum(half * (vn[:, :-1] + vn[:, 1:]), axis=1)
         en = np.stack([east, north], axis=-1)
@@ -344,6 +349,37 @@ class PlanarPredictor(_PredictorBase):
             north = float(x0[ix.north]) + np.cumsum(half * (vn[:, :-1] + vn[:, 1:]), axis=1)
             en = np.stack([east, north], axis=-1)
         return Prediction(en=en, heading=psi)
+
+
+@njit(cache=True)
+def _trapezoid_track(s, c, vr, ur, cur_n, cur_e, half, e0, n0):
+    """Positions ``[m, n, 2]`` (east, north) [m] at samples 1…n from the sines and cosines of
+    the heading and the sway ``vr`` at samples 0…n (``[m, n+1]``), the surge ``ur`` and the
+    current (north, east) [m/s]: the ground velocity ``R(ψ)[u_r, v_r] + current`` integrated
+    by the trapezoid rule (``half`` = dt/2 [s]), from ``(e0, n0)`` [m]. The numpy code's
+    operations in its order (``ur·s + vr·c + c_e``; a running sum of the half-step means;
+    the start added last), so the same numbers."""
+    m, n1 = s.shape
+    out = np.empty((m, n1 - 1, 2))
+    for i in range(m):
+        ve_prev = ur * s[i, 0] + vr[i, 0] * c[i, 0] + cur_e
+        vn_prev = ur * c[i, 0] - vr[i, 0] * s[i, 0] + cur_n
+        acc_e = 0.0
+        acc_n = 0.0
+        for k in range(1, n1):
+            ve = ur * s[i, k] + vr[i, k] * c[i, k] + cur_e
+            vn = ur * c[i, k] - vr[i, k] * s[i, k] + cur_n
+            step_e = half * (ve_prev + ve)
+            step_n = half * (vn_prev + vn)
+            if k == 1:
+                acc_e, acc_n = step_e, step_n
+            else:
+                acc_e += step_e
+                acc_n += step_n
+            out[i, k - 1, 0] = e0 + acc_e
+            out[i, k - 1, 1] = n0 + acc_n
+            ve_prev, vn_prev = ve, vn
+    return out
 
 
 # ---------------------------------------------------------------------------- full model

@@ -59,7 +59,7 @@ def _daqp(h_mat, f, g, h, initvals, primal_tol):
         g,
         h,
         np.full(m, -_DAQP_INF),
-        np.zeros(m, dtype=c_int),
+        np.zeros(m, dtype=c_int),  # DAQP keeps its working set in here: a fresh one each call
         primal_start=initvals,
         primal_tol=primal_tol,
     )
@@ -119,13 +119,17 @@ def solve_dense_qp(
         except np.linalg.LinAlgError:
             return QPResult(None, "none", "failed", time.perf_counter() - t0)
         return QPResult(x, "unconstrained", "ok", time.perf_counter() - t0)
-    norms = np.linalg.norm(g, axis=1)
+    norms = np.sqrt(np.add.reduce(g * g, axis=1))  # np.linalg.norm(g, axis=1)'s own code
     keep = norms > 1e-12
-    # A zero row is either always true (h >= 0) or infeasible; drop the true ones.
-    if np.any(~keep & (h < 0.0)):
-        return QPResult(None, "none", "failed", time.perf_counter() - t0)
-    gs = g[keep] / norms[keep, None]
-    hv = h[keep] / norms[keep]
+    if keep.all():  # the usual case, the same numbers without the masks
+        gs = g / norms[:, None]
+        hv = h / norms
+    else:
+        # A zero row is either always true (h >= 0) or infeasible; drop the true ones.
+        if np.any(~keep & (h < 0.0)):
+            return QPResult(None, "none", "failed", time.perf_counter() - t0)
+        gs = g[keep] / norms[keep, None]
+        hv = h[keep] / norms[keep]
     for i, name in enumerate(solvers):
         x = _one(name, hs, fs, gs, hv, initvals, primal_tol)
         if x is not None:

@@ -1,6 +1,7 @@
 """The compiled reference evaluation equals the numpy and scipy code it replaces, bit for bit
 (the golden logs must not change): positions and headings by arc length of every degree, on
-the curve, at its table's nodes and ends, and on the straight continuations past both ends."""
+the curve, at its table's nodes and ends, and on the straight continuations past both ends;
+the passages' weights, mixing and projection."""
 
 import numpy as np
 from hypothesis import given, settings
@@ -8,6 +9,8 @@ from hypothesis import strategies as st
 from scipy.interpolate import BSpline
 
 from mtvsim.guidance.bspline import ReferenceTrajectory
+from mtvsim.guidance.kernels import blend_weights
+from mtvsim.guidance.transition import BlendedReference
 
 coords = st.floats(-500.0, 500.0, allow_nan=False, allow_subnormal=False)
 
@@ -69,3 +72,47 @@ def test_the_numpy_path_is_scipys_spline():
         np.testing.assert_array_equal(ref.point_at(s), public(ref._u_of_s(s)))
         d = public.derivative()(ref._u_of_s(s))
         np.testing.assert_array_equal(ref.heading_at(s), np.arctan2(d[:, 0], d[:, 1]))
+
+
+@settings(deadline=None, max_examples=150)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    degree=st.integers(1, 4),
+    levels=st.integers(1, 3),
+    blend=st.floats(5.0, 80.0),
+)
+def test_passages_equal_the_numpy_path(seed, degree, levels, blend):
+    """Chains of passages (a re-make every waypoint, as the guidance makes them): positions
+    by arc length and projections of nearby points, the same bits as the numpy code."""
+    rng = np.random.default_rng(seed)
+    steps = np.stack([rng.choice([50.0, 100.0], 12), rng.choice([-50.0, 0.0, 50.0], 12)], 1)
+    wp = np.cumsum(steps, axis=0)
+    ref = ReferenceTrajectory(wp[0:5], degree)
+    for lev in range(levels):
+        new = ReferenceTrajectory(wp[lev + 1 : lev + 6], degree)
+        ref = BlendedReference.handover(ref, new, wp[lev + 1] + rng.normal(0.0, 5.0, 2), blend)
+    s = rng.uniform(-30.0, ref.length_m + 30.0, 150)
+    s = np.concatenate([np.sort(s), s[:20], [ref.s_start_m, ref.s_end_m]])
+    np.testing.assert_array_equal(ref.point_at(s), ref.point_at_numpy(s))
+    np.testing.assert_array_equal(ref.weight(s), blend_weights(s, ref.s_start_m, ref.blend_m))
+    for q in wp[:8] + rng.normal(0.0, 20.0, (8, 2)):
+        assert ref.project(q[0], q[1]) == ref.project_numpy(q[0], q[1])
+
+
+@settings(deadline=None, max_examples=200)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    degree=st.integers(2, 4),
+    spread=st.sampled_from([1.0, 30.0, 300.0]),
+)
+def test_projection_newton_equals_the_numpy_path(seed, degree, spread):
+    """The projection's Newton steps from table nodes (ends and random nodes), and the
+    projection itself, against the numpy code."""
+    ref = _curve(seed, degree, 50.0)
+    rng = np.random.default_rng(seed + 7)
+    p = ref.points_en[int(rng.integers(0, 5))] + rng.normal(0.0, spread, 2)
+    nodes = np.unique(np.concatenate([[0, ref._u.size - 1], rng.integers(0, ref._u.size, 5)]))
+    u, dd = ref._newton(p, nodes)
+    u_ref, dd_ref = ref._newton_numpy(p, nodes)
+    np.testing.assert_array_equal(u, u_ref)
+    np.testing.assert_array_equal(dd, dd_ref)

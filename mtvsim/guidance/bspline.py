@@ -17,7 +17,7 @@ import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline
 
 from mtvsim.core.errors import InputError
-from mtvsim.guidance.kernels import SplineTables, ref_points, ref_tangents
+from mtvsim.guidance.kernels import SplineTables, newton_nodes, ref_points, ref_tangents
 
 __all__ = [
     "N_CONTROL_POINTS",
@@ -320,6 +320,12 @@ class ReferenceTrajectory(ArcLengthPath):
         if self._start_dir is None:
             self._start_dir = _direction(pts[1] - pts[0])
         self._tables = self._make_tables(spline)
+        dd = self._ddspline
+        self._ddtables = (  # the second derivative's (t, c, k), for the projection's Newton
+            None
+            if dd is None
+            else (np.ascontiguousarray(dd.t, float), np.ascontiguousarray(dd.c, float), int(dd.k))
+        )
 
     def _make_tables(self, spline: BSpline) -> SplineTables:
         """The arrays the compiled evaluation reads (:class:`SplineTables`)."""
@@ -436,17 +442,28 @@ class ReferenceTrajectory(ArcLengthPath):
         # back can have several close branches), all candidates at once.
         loc = np.nonzero((d2[1:-1] <= d2[:-2]) & (d2[1:-1] <= d2[2:]))[0] + 1
         cand = np.unique(np.concatenate([[j, 0, len(d2) - 1], loc[np.argsort(d2[loc])[:3]]]))
-        u = self._newton(p, cand)
-        dd = np.sum((self._spline(u) - p) ** 2, axis=1)
+        u, dd = self._newton(p, cand)
         k = int(np.argmin(dd))
         best_u, best_d = (
             (float(u[k]), float(dd[k])) if dd[k] < d2[j] else (float(self._u[j]), float(d2[j]))
         )
         return best_d, float(self._s_of_u(best_u))
 
-    def _newton(self, p: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    def _newton(self, p: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Newton steps on the distance from table nodes ``nodes``, each kept in its neighbour
-        interval; vectorized over the nodes (a node whose curvature term vanishes stays put)."""
+        interval (a node whose curvature term vanishes stays put); the parameters reached and
+        their squared distances [m²]. Compiled: :meth:`_newton_numpy`'s numbers."""
+        last = len(self._u) - 1
+        u = self._u[nodes].astype(float)
+        lo = self._u[np.maximum(nodes - 1, 0)]
+        hi = self._u[np.minimum(nodes + 1, last)]
+        tb, dd = self._tables, self._ddtables
+        return newton_nodes(
+            u, lo, hi, float(p[0]), float(p[1]), tb.t, tb.c, tb.k, tb.dt, tb.dc, tb.dk, *dd
+        )
+
+    def _newton_numpy(self, p: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_newton` by numpy and scipy calls (the reference of the compiled one)."""
         last = len(self._u) - 1
         u = self._u[nodes].astype(float)
         lo = self._u[np.maximum(nodes - 1, 0)]
@@ -459,7 +476,7 @@ class ReferenceTrajectory(ArcLengthPath):
             h = np.sum(c1 * c1, axis=1) + np.sum(c * c2, axis=1)
             ok = h > 1e-12
             u = np.where(ok, np.clip(u - g / np.where(ok, h, 1.0), lo, hi), u)
-        return u
+        return u, np.sum((self._spline(u) - p) ** 2, axis=1)
 
     def _project_polyline(self, p: np.ndarray) -> float:
         """Exact projection on the degree-1 curve: the best of the per-leg projections."""

@@ -239,3 +239,89 @@ def ref_tangents(
             out[i, 0] = np.nan
             out[i, 1] = np.nan
     return out
+
+
+# ---------------------------------------------------------------------------- passages
+@njit(cache=True)
+def blend_weights(s, s_start_m, blend_m):
+    """Share of the new curve at arc lengths ``s[n]`` [m] (``BlendedReference.weight``): the
+    quintic smoothstep of ``(s − s_start)/blend`` clipped to ``[0, 1]``, as numpy computes
+    it (``x·x·x·(10 + x·(6x − 15))``)."""
+    w = np.empty(s.size)
+    for i in range(s.size):
+        x = (s[i] - s_start_m) / blend_m
+        if not x >= 0.0:  # np.maximum(x, 0) keeps nan
+            x = x if x != x else 0.0
+        if x > 1.0:
+            x = 1.0
+        w[i] = x * x * x * (10.0 + x * (6.0 * x - 15.0))
+    return w
+
+
+@njit(cache=True)
+def blend_mix(out, part, w, p_old):
+    """``out[part] = (1 − w[part])·p_old + w[part]·out[part]`` in place (``out[n, 2]``,
+    ``part`` indices, ``p_old[len(part), 2]``)."""
+    for j in range(part.size):
+        i = part[j]
+        wi = w[i]
+        for c in range(2):
+            out[i, c] = (1.0 - wi) * p_old[j, c] + wi * out[i, c]
+
+
+@njit(cache=True)
+def polyline_nearest(xy, ab, ab2, p0, p1):
+    """The segment ``i`` of the polyline ``xy[m, 2]`` nearest the point ``(p0, p1)`` [m] and
+    the fraction ``t`` along it (``ab = xy[1:] − xy[:-1]``, ``ab2`` its squared lengths):
+    ``BlendedReference.project``'s numpy code per segment, the first of equal distances."""
+    best = -1
+    best_d2 = 0.0
+    best_t = 0.0
+    for i in range(ab.shape[0]):
+        num = (p0 - xy[i, 0]) * ab[i, 0] + (p1 - xy[i, 1]) * ab[i, 1]
+        den = ab2[i] if ab2[i] >= 1e-12 else 1e-12
+        t = num / den
+        t = t if t > 0.0 else 0.0  # np.clip(t, 0, 1)
+        t = t if t < 1.0 else 1.0
+        e0 = xy[i, 0] + t * ab[i, 0] - p0
+        e1 = xy[i, 1] + t * ab[i, 1] - p1
+        d2 = e0 * e0 + e1 * e1
+        if best < 0 or d2 < best_d2:
+            best, best_d2, best_t = i, d2, t
+    return best, best_t
+
+
+# ---------------------------------------------------------------------------- projection
+@njit(cache=True)
+def newton_nodes(u, lo, hi, p0, p1, t, c, k, dt, dc, dk, ddt, ddc, ddk):
+    """Four Newton steps on the squared distance from ``(p0, p1)`` [m] to the curve
+    ``(t, c, k)`` (derivatives ``(dt, dc, dk)``, ``(ddt, ddc, ddk)``) from each parameter
+    ``u[m]``, each kept in ``[lo, hi]`` (a step whose curvature term ``h <= 1e-12`` is not
+    taken): ``ReferenceTrajectory._newton``'s numpy code per node. Returns the parameters
+    and their squared distances [m²]."""
+    out = u.copy()
+    dd = np.empty(u.size)
+    wrk = np.empty(2 * k + 2)
+    q = np.empty(2)
+    q1 = np.empty(2)
+    q2 = np.empty(2)
+    for i in range(u.size):
+        x = out[i]
+        for _ in range(4):
+            _bspline_at(t, c, k, x, wrk, q)
+            _bspline_at(dt, dc, dk, x, wrk, q1)
+            _bspline_at(ddt, ddc, ddk, x, wrk, q2)
+            e0 = q[0] - p0
+            e1 = q[1] - p1
+            g = e0 * q1[0] + e1 * q1[1]
+            h = (q1[0] * q1[0] + q1[1] * q1[1]) + (e0 * q2[0] + e1 * q2[1])
+            if h > 1e-12:
+                y = x - g / h
+                y = y if y > lo[i] else lo[i]  # np.clip(y, lo, hi)
+                x = y if y < hi[i] else hi[i]
+        out[i] = x
+        _bspline_at(t, c, k, x, wrk, q)
+        e0 = q[0] - p0
+        e1 = q[1] - p1
+        dd[i] = e0 * e0 + e1 * e1
+    return out, dd

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from mtvsim.guidance.bspline import ArcLengthPath, ReferenceTrajectory
+from mtvsim.guidance.kernels import blend_mix, blend_weights, polyline_nearest
 
 __all__ = ["BlendedReference", "smootherstep"]
 
@@ -91,6 +92,8 @@ class BlendedReference(ArcLengthPath):
         hi = self.s_start_m + self.blend_m + _TABLE_PAD_M
         self._s_tab = np.linspace(lo, hi, int(np.ceil((hi - lo) / _TABLE_STEP_M)) + 1)
         self._xy_tab = self.point_at(self._s_tab)
+        self._ab_tab = self._xy_tab[1:] - self._xy_tab[:-1]  # the polyline's segments
+        self._ab2_tab = np.sum(self._ab_tab * self._ab_tab, axis=1)
 
     @classmethod
     def handover(
@@ -134,13 +137,31 @@ class BlendedReference(ArcLengthPath):
         return smootherstep((np.asarray(s_m, dtype=float) - self.s_start_m) / self.blend_m)
 
     def point_at(self, s_m: float | np.ndarray) -> np.ndarray:
-        """Position ``(east, north)`` [m] at arc length ``s_m`` [m]; ndarray[..., 2]."""
+        """Position ``(east, north)`` [m] at arc length ``s_m`` [m]; ndarray[..., 2].
+
+        Compiled weights and mixing (:mod:`mtvsim.guidance.kernels`): the numbers of
+        :meth:`point_at_numpy`, bit for bit.
+        """
+        shape = np.shape(s_m)
+        s = np.asarray(s_m, dtype=float).ravel()
+        w = blend_weights(s, self.s_start_m, self.blend_m)
+        out = np.asarray(self.new.point_at(s), dtype=float).reshape(s.size, 2)
+        part = np.flatnonzero(w < 1.0)
+        if part.size:
+            p_old = np.asarray(self.old.point_at(s[part] + self.old_offset_m)).reshape(-1, 2)
+            blend_mix(out, part, w, np.ascontiguousarray(p_old))
+        return out.reshape((*shape, 2))
+
+    def point_at_numpy(self, s_m: float | np.ndarray) -> np.ndarray:
+        """:meth:`point_at` by numpy calls (the reference of the compiled one); the curves
+        inside are evaluated by their own ``point_at_numpy``."""
         s = np.atleast_1d(np.asarray(s_m, dtype=float))
         w = self.weight(s)
-        out = np.asarray(self.new.point_at(s), dtype=float).reshape(s.size, 2)
+        out = np.asarray(self.new.point_at_numpy(s), dtype=float).reshape(s.size, 2)
         part = w < 1.0
         if part.any():
-            p_old = np.asarray(self.old.point_at(s[part] + self.old_offset_m)).reshape(-1, 2)
+            p_old = self.old.point_at_numpy(s[part] + self.old_offset_m)
+            p_old = np.asarray(p_old).reshape(-1, 2)
             out[part] = (1.0 - w[part])[:, None] * p_old + w[part][:, None] * out[part]
         return out.reshape((*np.shape(s_m), 2))
 
@@ -166,17 +187,29 @@ class BlendedReference(ArcLengthPath):
         On the passage (and ``_TABLE_PAD_M`` either side) the nearest point of a 0.5 m
         polyline; past it the new spline's own projection, behind it the old curve's.
         """
+        i, t = polyline_nearest(
+            self._xy_tab, self._ab_tab, self._ab2_tab, float(east_m), float(north_m)
+        )
+        return self._projected(east_m, north_m, i, t)
+
+    def _projected(self, east_m: float, north_m: float, i: int, t: float) -> float:
+        """Arc length of the point at fraction ``t`` of the table's segment ``i`` [m], or the
+        neighbour curve's projection when that point is the table's first or last."""
+        if i == self._ab_tab.shape[0] - 1 and t == 1.0:
+            return max(self.new.project(east_m, north_m), float(self._s_tab[-1]))
+        if i == 0 and t == 0.0:
+            return min(self.old.project(east_m, north_m) - self.old_offset_m, self._s_tab[0])
+        return float(self._s_tab[i] + t * (self._s_tab[i + 1] - self._s_tab[i]))
+
+    def project_numpy(self, east_m: float, north_m: float) -> float:
+        """:meth:`project` by numpy calls (the reference of the compiled one)."""
         p = np.array([east_m, north_m], dtype=float)
         a, b = self._xy_tab[:-1], self._xy_tab[1:]
         ab = b - a
         t = np.clip(np.sum((p - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-12), 0, 1)
         d2 = np.sum((a + t[:, None] * ab - p) ** 2, axis=1)
         i = int(np.argmin(d2))
-        if i == len(t) - 1 and t[i] == 1.0:
-            return max(self.new.project(east_m, north_m), float(self._s_tab[-1]))
-        if i == 0 and t[0] == 0.0:
-            return min(self.old.project(east_m, north_m) - self.old_offset_m, self._s_tab[0])
-        return float(self._s_tab[i] + t[i] * (self._s_tab[i + 1] - self._s_tab[i]))
+        return self._projected(east_m, north_m, i, float(t[i]))
 
 
 def _ahead(ref, s_m: float):

@@ -268,14 +268,14 @@ class LaguerreMPC:
         if u_prev is None:
             u_prev = float(self.predictor.yaw_rate_of(x_vehicle))
         u_max = self.u_max
-        u_prev = float(np.clip(u_prev, -u_max, u_max))
+        u_prev = min(max(float(u_prev), -u_max), u_max)  # np.clip (bounds not zero: no ±0 ties)
         # The linearisation point: the last answer moved on by one period (consistent with
         # what the vehicle was told to do), or the command held when there is none. Holding
         # the command while the last answer planned a turn puts the point tens of metres from
         # the answer; the linearised step then overshoots and successive answers flip from
         # one yaw-rate bound to the other (measured: 61 flips in four_legs_current).
         u_ref = self._shifted_plan(u_prev) if s.nominal == "shifted" else None
-        u_nom = np.full(n, u_prev) if u_ref is None else np.clip(u_ref, -u_max, u_max)
+        u_nom = np.full(n, u_prev) if u_ref is None else _clip(u_ref, -u_max, u_max)
         it = _Iterate(u_nom=u_nom, alpha=np.zeros(nb))
         sens = None
         while it.count < s.max_iterations:
@@ -307,7 +307,7 @@ class LaguerreMPC:
             e_big = sens[0].reshape(nb, 2 * n).T
             it.y_pred = y_nom + (e_big @ it.alpha).reshape(n, 2)
             du = self.basis @ it.alpha
-            it.u_nom = np.clip(it.u_nom + du, -u_max, u_max)
+            it.u_nom = _clip(it.u_nom + du, -u_max, u_max)
             it.with_slacks = h_mat.shape[0] > nb
             if float(np.max(np.abs(du))) <= s.relinearize_above_rad_s:
                 break
@@ -346,7 +346,7 @@ class LaguerreMPC:
         # Linearise about a nominal pulled inside the bounds by the perturbation size, so
         # that no perturbed rollout is clipped by the autopilot's command limit.
         reach = self._reach  # delta * max |B|
-        u_lin = np.clip(u_nom, -u_max + reach, u_max - reach) if reach < u_max else u_nom
+        u_lin = _clip(u_nom, -u_max + reach, u_max - reach) if reach < u_max else u_nom
         shifted = bool(np.any(u_lin != u_nom))
         central = s.differences == "central" or (s.differences == "auto" and shifted)
         pert = self._pert  # delta * B^T [nb, n]
@@ -616,6 +616,12 @@ def _with_slacks(h_mat, f_vec, g_rows, h_rows, obs_g, obs_h, group, m: int, s: M
     h_new_rows[:r_in] = h_rows
     h_new_rows[r_in : r_in + r_obs] = obs_h
     return h_new, f_new, g_new, h_new_rows
+
+
+def _clip(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """``np.clip(x, lo, hi)`` without its Python-level dispatch: the same numbers for bounds
+    that are not zero (no choice between ±0), nan kept."""
+    return np.minimum(np.maximum(x, lo), hi)
 
 
 def _frozen(a: np.ndarray) -> bool:

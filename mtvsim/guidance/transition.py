@@ -167,8 +167,8 @@ class BlendedReference(ArcLengthPath):
 
     def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
         """Compass heading [rad] of the tangent at arc length ``s_m`` [m]."""
-        s = np.atleast_1d(np.asarray(s_m, dtype=float))
-        inside = self.weight(s) < 1.0
+        s = np.atleast_1d(np.asarray(s_m, dtype=float)).ravel()
+        inside = blend_weights(s, self.s_start_m, self.blend_m) < 1.0  # self.weight(s) < 1
         h = np.empty(s.size)
         if not inside.all():  # the new spline's own tangent where the passage is over
             h[~inside] = np.asarray(self.new.heading_at(s[~inside]), dtype=float).reshape(-1)

@@ -331,7 +331,7 @@ class LaguerreMPC:
 
     def _linearise(self, x_vehicle, u_nom, u_prev: float, current, env, sens):
         """Nominal rollout of ``u_nom`` [rad/s] and the sensitivities ``(E [nb, n, 2] m,
-        E_ψ [nb, n] rad)`` per unit ``α``; with ``sens`` given (a chord step of
+        E_ψ [nb, 1] rad at the last sample)`` per unit ``α``; with ``sens`` given (a chord step of
         ``relinearize="nominal"``) only the nominal is rolled out and ``sens`` kept.
 
         Returns ``(y_nom [n, 2] m, ψ_nom [n] rad, (E, E_ψ))``."""
@@ -356,13 +356,16 @@ class LaguerreMPC:
         elif shifted:
             batch.append(u_lin[None, :])
         pred = self._rollout(x_vehicle, np.vstack(batch), u_prev, current, env)
+        # E_ψ at the last sample only: the terminal heading term is its only use (wrapping
+        # the whole [nb, n] difference cost more than the rest of the step's assembly).
+        head = pred.heading[:, -1:]
         if central:
             e_mat = (pred.en[1 : 1 + nb] - pred.en[1 + nb :]) / (2.0 * delta)
-            e_head = wrap_pi(pred.heading[1 : 1 + nb] - pred.heading[1 + nb :]) / (2 * delta)
+            e_head = wrap_pi(head[1 : 1 + nb] - head[1 + nb :]) / (2 * delta)
         else:
             base = 1 + nb if shifted else 0
             e_mat = (pred.en[1 : 1 + nb] - pred.en[base][None]) / delta
-            e_head = wrap_pi(pred.heading[1 : 1 + nb] - pred.heading[base][None]) / delta
+            e_head = wrap_pi(head[1 : 1 + nb] - head[base][None]) / delta
         return pred.en[0], pred.heading[0], (e_mat, e_head)
 
     def _qp_problem(self, u_nom, u_prev, y_nom, y_ref, h_nom, sens, env, u_ref):

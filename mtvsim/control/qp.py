@@ -76,7 +76,7 @@ def _one(solver: str, h_mat, f, g, h, initvals, primal_tol):
             x = solve_qp(h_mat, f, g, h, solver=solver, initvals=initvals)
     except Exception:  # a solver error is a failed solve here; the caller falls back
         return None
-    if x is None or not np.all(np.isfinite(x)):
+    if x is None or not np.isfinite(x).all():
         return None
     return x
 
@@ -108,7 +108,7 @@ def solve_dense_qp(
         DAQP primal feasibility tolerance (dimensionless, on scaled rows).
     """
     t0 = time.perf_counter()
-    scale = float(np.max(np.abs(np.diag(h_mat))))
+    scale = float(np.abs(h_mat.diagonal()).max())  # np.max(np.abs(np.diag(H))), as methods
     if not np.isfinite(scale) or scale <= 0.0:
         return QPResult(None, "none", "failed", time.perf_counter() - t0)
     hs = 0.5 * (h_mat + h_mat.T) / scale

@@ -276,26 +276,8 @@ def _gaps(p, on, cand_y, cand_x, cell, nx, ny):
 def cell_clearance_numpy(
     points_en: np.ndarray, nearest_blocked: np.ndarray | NearestBlocked, cell_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`cell_clearance` by numpy calls (the reference of the compiled one).
-
-    Parameters
-    ----------
-    points_en : ndarray[k, 2]
-        Positions (east, north) [m].
-    nearest_blocked : ndarray[2, ny+2, nx+2] int or NearestBlocked
-        From :func:`nearest_blocked_cells`, or the same answer computed where asked.
-    cell_m : float
-        Cell size [m].
-
-    Returns
-    -------
-    normal : ndarray[k, 2]
-        Unit vector from the nearest blocked cell toward the point (out through the nearest
-        face for a point inside a blocked cell; back onto the map for a point off it).
-    gap : ndarray[k]
-        Signed clearance [m]: distance to the nearest blocked cell, minus the depth into it;
-        off the map, minus the distance to the map.
-    """
+    """:func:`cell_clearance` by numpy calls (the reference of the compiled one); the same
+    arguments and answer."""
     p = np.asarray(points_en, dtype=float).reshape(-1, 2)
     ny, nx = nearest_blocked.shape[-2] - 2, nearest_blocked.shape[-1] - 2
     size = np.array([nx * cell_m, ny * cell_m])

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline
 
 from mtvsim.core.errors import InputError
-from mtvsim.guidance.kernels import SplineTables, newton_nodes, ref_points, ref_tangents
+from mtvsim.guidance.kernels import SplineTables, newton_nodes, ref_eval
 
 __all__ = [
     "N_CONTROL_POINTS",
@@ -370,12 +370,12 @@ class ReferenceTrajectory(ArcLengthPath):
         :meth:`point_at_numpy`, bit for bit.
         """
         s = np.asarray(s_m, dtype=float)
-        return ref_points(s.ravel(), *self._tables).reshape((*s.shape, 2))
+        return ref_eval(s.ravel(), False, *self._tables).reshape((*s.shape, 2))
 
     def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
         """Compass heading [rad] of the curve's tangent at arc length ``s_m`` [m]."""
         s = np.asarray(s_m, dtype=float)
-        d = ref_tangents(s.ravel(), *self._tables)
+        d = ref_eval(s.ravel(), True, *self._tables)
         return np.arctan2(d[:, 0], d[:, 1]).reshape(s.shape)
 
     def point_at_numpy(self, s_m: float | np.ndarray) -> np.ndarray:

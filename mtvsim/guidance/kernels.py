@@ -27,7 +27,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-__all__ = ["SplineTables", "ref_points", "ref_tangents"]
+__all__ = [
+    "SplineTables",
+    "blend_mix",
+    "blend_weights",
+    "newton_nodes",
+    "polyline_nearest",
+    "ref_eval",
+]
 
 
 class SplineTables(NamedTuple):
@@ -179,15 +186,19 @@ def _u_of_s(s, j, s_tab, u_tab, dt, dc, dk, hc, wrk, d):
     return u, j
 
 
-# The kernels take the tables' fields one by one (``kernel(s, *tables)``): a named tuple
-# handed on to the helpers costs a reference count per array per point.
+# The kernel takes the tables' fields one by one (``ref_eval(s, tangent, *tables)``): a named
+# tuple handed on to the helpers costs a reference count per array per point.
 
 
 @njit(cache=True)
-def ref_points(s, s_tab, u_tab, t, c, k, dt, dc, dk, hc, length_m, first, last, start_dir, end_dir):
-    """Positions ``[n, 2]`` (east, north) [m] at arc lengths ``s[n]`` [m]: the curve on
-    ``[0, length]``, straight along the end tangents beyond (``point_at``); the remaining
-    arguments are a :class:`SplineTables`' fields."""
+def ref_eval(
+    s, tangent, s_tab, u_tab, t, c, k, dt, dc, dk, hc, length_m, first, last, start_dir, end_dir
+):
+    """At arc lengths ``s[n]`` [m], ``[n, 2]``: positions (east, north) [m] on the curve on
+    ``[0, length]`` and straight along the end tangents beyond (``point_at``), or with
+    ``tangent`` the tangents ``C'(u)`` [m] on the curve and the unit end tangents beyond
+    (``heading_at``'s before its ``arctan2``). The remaining arguments are a
+    :class:`SplineTables`' fields."""
     out = np.empty((s.size, 2))
     wrk = np.empty(2 * k + 2)
     d = np.empty(2)
@@ -197,45 +208,25 @@ def ref_points(s, s_tab, u_tab, t, c, k, dt, dc, dk, hc, length_m, first, last, 
         si = s[i]
         if si >= 0.0 and si <= length_m:
             u, j = _u_of_s(si, j, s_tab, u_tab, dt, dc, dk, hc, wrk, d)
-            _bspline_at(t, c, k, u, wrk, p)
+            if tangent:
+                _bspline_at(dt, dc, dk, u, wrk, p)
+            else:
+                _bspline_at(t, c, k, u, wrk, p)
             out[i, 0] = p[0]
             out[i, 1] = p[1]
+        elif si > length_m and tangent:
+            out[i, 0] = end_dir[0]
+            out[i, 1] = end_dir[1]
         elif si > length_m:
             out[i, 0] = last[0] + (si - length_m) * end_dir[0]
             out[i, 1] = last[1] + (si - length_m) * end_dir[1]
+        elif si < 0.0 and tangent:
+            out[i, 0] = start_dir[0]
+            out[i, 1] = start_dir[1]
         elif si < 0.0:
             out[i, 0] = first[0] + si * start_dir[0]
             out[i, 1] = first[1] + si * start_dir[1]
         else:  # nan: numpy's masks leave the row uninitialised; make it nan
-            out[i, 0] = np.nan
-            out[i, 1] = np.nan
-    return out
-
-
-@njit(cache=True)
-def ref_tangents(
-    s, s_tab, u_tab, t, c, k, dt, dc, dk, hc, length_m, first, last, start_dir, end_dir
-):
-    """Tangents ``[n, 2]`` (d east, d north) at arc lengths ``s[n]`` [m]: ``C'(u)`` [m] on
-    the curve, the unit end tangents beyond (``heading_at``'s before its ``arctan2``)."""
-    out = np.empty((s.size, 2))
-    wrk = np.empty(2 * k + 2)
-    d = np.empty(2)
-    j = 0
-    for i in range(s.size):
-        si = s[i]
-        if si >= 0.0 and si <= length_m:
-            u, j = _u_of_s(si, j, s_tab, u_tab, dt, dc, dk, hc, wrk, d)
-            _bspline_at(dt, dc, dk, u, wrk, d)
-            out[i, 0] = d[0]
-            out[i, 1] = d[1]
-        elif si > length_m:
-            out[i, 0] = end_dir[0]
-            out[i, 1] = end_dir[1]
-        elif si < 0.0:
-            out[i, 0] = start_dir[0]
-            out[i, 1] = start_dir[1]
-        else:
             out[i, 0] = np.nan
             out[i, 1] = np.nan
     return out

@@ -59,7 +59,7 @@ def _daqp(h_mat, f, g, h, initvals, primal_tol):
         g,
         h,
         np.full(m, -_DAQP_INF),
-        np.zeros(m, dtype=c_int),
+        np.zeros(m, dtype=c_int),  # DAQP keeps its working set in here: a fresh one each call
         primal_start=initvals,
         primal_tol=primal_tol,
     )
@@ -76,7 +76,7 @@ def _one(solver: str, h_mat, f, g, h, initvals, primal_tol):
             x = solve_qp(h_mat, f, g, h, solver=solver, initvals=initvals)
     except Exception:  # a solver error is a failed solve here; the caller falls back
         return None
-    if x is None or not np.all(np.isfinite(x)):
+    if x is None or not np.isfinite(x).all():
         return None
     return x
 
@@ -108,7 +108,7 @@ def solve_dense_qp(
         DAQP primal feasibility tolerance (dimensionless, on scaled rows).
     """
     t0 = time.perf_counter()
-    scale = float(np.max(np.abs(np.diag(h_mat))))
+    scale = float(np.abs(h_mat.diagonal()).max())  # np.max(np.abs(np.diag(H))), as methods
     if not np.isfinite(scale) or scale <= 0.0:
         return QPResult(None, "none", "failed", time.perf_counter() - t0)
     hs = 0.5 * (h_mat + h_mat.T) / scale
@@ -119,13 +119,17 @@ def solve_dense_qp(
         except np.linalg.LinAlgError:
             return QPResult(None, "none", "failed", time.perf_counter() - t0)
         return QPResult(x, "unconstrained", "ok", time.perf_counter() - t0)
-    norms = np.linalg.norm(g, axis=1)
+    norms = np.sqrt(np.add.reduce(g * g, axis=1))  # np.linalg.norm(g, axis=1)'s own code
     keep = norms > 1e-12
-    # A zero row is either always true (h >= 0) or infeasible; drop the true ones.
-    if np.any(~keep & (h < 0.0)):
-        return QPResult(None, "none", "failed", time.perf_counter() - t0)
-    gs = g[keep] / norms[keep, None]
-    hv = h[keep] / norms[keep]
+    if keep.all():  # the usual case, the same numbers without the masks
+        gs = g / norms[:, None]
+        hv = h / norms
+    else:
+        # A zero row is either always true (h >= 0) or infeasible; drop the true ones.
+        if np.any(~keep & (h < 0.0)):
+            return QPResult(None, "none", "failed", time.perf_counter() - t0)
+        gs = g[keep] / norms[keep, None]
+        hv = h[keep] / norms[keep]
     for i, name in enumerate(solvers):
         x = _one(name, hs, fs, gs, hv, initvals, primal_tol)
         if x is not None:

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline
 
 from mtvsim.core.errors import InputError
+from mtvsim.guidance.kernels import SplineTables, newton_nodes, ref_eval
 
 __all__ = [
     "N_CONTROL_POINTS",
@@ -105,6 +106,11 @@ def clamped_uniform_knots(n_ctrl: int, degree: int) -> np.ndarray:
     n_inner = n_ctrl - degree - 1
     inner = np.linspace(0.0, 1.0, n_inner + 2)[1:-1]
     return np.concatenate([np.zeros(degree + 1), inner, np.ones(degree + 1)])
+
+
+def _or_nan(direction: np.ndarray | None) -> np.ndarray:
+    """A direction, or nan (east, north) where there is none (a curve of one point's end)."""
+    return np.full(2, np.nan) if direction is None else direction
 
 
 def _direction(vec: np.ndarray) -> np.ndarray | None:
@@ -313,6 +319,28 @@ class ReferenceTrajectory(ArcLengthPath):
         self._start_dir = _direction(start_tangent)
         if self._start_dir is None:
             self._start_dir = _direction(pts[1] - pts[0])
+        self._tables = self._make_tables(spline)
+        dd = self._ddspline
+        self._ddtables = (  # the second derivative's (t, c, k), for the projection's Newton
+            None
+            if dd is None
+            else (np.ascontiguousarray(dd.t, float), np.ascontiguousarray(dd.c, float), int(dd.k))
+        )
+
+    def _make_tables(self, spline: BSpline) -> SplineTables:
+        """The arrays the compiled evaluation reads (:class:`SplineTables`)."""
+        deriv = self._dspline  # its t, c and k are the wrapped spline's
+
+        def arr(a) -> np.ndarray:
+            return np.ascontiguousarray(a, dtype=float)
+
+        hc = np.zeros((4, 0)) if self._s_of_u is None else arr(np.reshape(self._s_of_u.c, (4, -1)))
+        return SplineTables(
+            arr(self._s), arr(self._u), arr(spline.t), arr(spline.c), int(spline.k),
+            arr(deriv.t), arr(deriv.c), int(deriv.k), hc, self.length_m,
+            arr(self.points_en[0]), arr(self.points_en[-1]),
+            arr(_or_nan(self._start_dir)), arr(_or_nan(self._end_dir)),
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, u: float | np.ndarray) -> np.ndarray:
@@ -338,8 +366,20 @@ class ReferenceTrajectory(ArcLengthPath):
     def point_at(self, s_m: float | np.ndarray) -> np.ndarray:
         """Position ``(east, north)`` [m] at arc length ``s_m`` [m] (straight past both ends).
 
-        Returns ndarray[..., 2].
+        Returns ndarray[..., 2]. Compiled (:mod:`mtvsim.guidance.kernels`): the numbers of
+        :meth:`point_at_numpy`, bit for bit.
         """
+        s = np.asarray(s_m, dtype=float)
+        return ref_eval(s.ravel(), False, *self._tables).reshape((*s.shape, 2))
+
+    def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
+        """Compass heading [rad] of the curve's tangent at arc length ``s_m`` [m]."""
+        s = np.asarray(s_m, dtype=float)
+        d = ref_eval(s.ravel(), True, *self._tables)
+        return np.arctan2(d[:, 0], d[:, 1]).reshape(s.shape)
+
+    def point_at_numpy(self, s_m: float | np.ndarray) -> np.ndarray:
+        """:meth:`point_at` by numpy and scipy calls (the reference of the compiled one)."""
         s = np.atleast_1d(np.asarray(s_m, dtype=float))
         inside = (s >= 0.0) & (s <= self.length_m)
         if inside.all():
@@ -355,8 +395,8 @@ class ReferenceTrajectory(ArcLengthPath):
             out[before] = self.points_en[0] + s[before][:, None] * self._start_dir
         return out.reshape((*np.shape(s_m), 2))
 
-    def heading_at(self, s_m: float | np.ndarray) -> np.ndarray:
-        """Compass heading [rad] of the curve's tangent at arc length ``s_m`` [m]."""
+    def heading_at_numpy(self, s_m: float | np.ndarray) -> np.ndarray:
+        """:meth:`heading_at` by numpy and scipy calls (the reference of the compiled one)."""
         s = np.atleast_1d(np.asarray(s_m, dtype=float))
         inside = (s >= 0.0) & (s <= self.length_m)
         if inside.all():
@@ -402,17 +442,28 @@ class ReferenceTrajectory(ArcLengthPath):
         # back can have several close branches), all candidates at once.
         loc = np.nonzero((d2[1:-1] <= d2[:-2]) & (d2[1:-1] <= d2[2:]))[0] + 1
         cand = np.unique(np.concatenate([[j, 0, len(d2) - 1], loc[np.argsort(d2[loc])[:3]]]))
-        u = self._newton(p, cand)
-        dd = np.sum((self._spline(u) - p) ** 2, axis=1)
+        u, dd = self._newton(p, cand)
         k = int(np.argmin(dd))
         best_u, best_d = (
             (float(u[k]), float(dd[k])) if dd[k] < d2[j] else (float(self._u[j]), float(d2[j]))
         )
         return best_d, float(self._s_of_u(best_u))
 
-    def _newton(self, p: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    def _newton(self, p: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Newton steps on the distance from table nodes ``nodes``, each kept in its neighbour
-        interval; vectorized over the nodes (a node whose curvature term vanishes stays put)."""
+        interval (a node whose curvature term vanishes stays put); the parameters reached and
+        their squared distances [m²]. Compiled: :meth:`_newton_numpy`'s numbers."""
+        last = len(self._u) - 1
+        u = self._u[nodes].astype(float)
+        lo = self._u[np.maximum(nodes - 1, 0)]
+        hi = self._u[np.minimum(nodes + 1, last)]
+        tb, dd = self._tables, self._ddtables
+        return newton_nodes(
+            u, lo, hi, float(p[0]), float(p[1]), tb.t, tb.c, tb.k, tb.dt, tb.dc, tb.dk, *dd
+        )
+
+    def _newton_numpy(self, p: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_newton` by numpy and scipy calls (the reference of the compiled one)."""
         last = len(self._u) - 1
         u = self._u[nodes].astype(float)
         lo = self._u[np.maximum(nodes - 1, 0)]
@@ -425,7 +476,7 @@ class ReferenceTrajectory(ArcLengthPath):
             h = np.sum(c1 * c1, axis=1) + np.sum(c * c2, axis=1)
             ok = h > 1e-12
             u = np.where(ok, np.clip(u - g / np.where(ok, h, 1.0), lo, hi), u)
-        return u
+        return u, np.sum((self._spline(u) - p) ** 2, axis=1)
 
     def _project_polyline(self, p: np.ndarray) -> float:
         """Exact projection on the degree-1 curve: the best of the per-leg projections."""

@@ -197,9 +197,10 @@ class LatticePlanner:
         return len(changed)
 
     def set_current(self, u_east, v_north) -> int:
-        """Freeze a new current into the time cost (:meth:`HeadingLattice.set_current`);
-        the cells whose move costs changed re-plan incrementally at the next :meth:`plan`,
-        like blocked cells. Returns how many cells changed."""
+        """Freeze a new current (arrays ``[ny, nx]``, or two floats for a uniform one) into
+        the time cost (:meth:`HeadingLattice.set_current`); the cells whose move costs
+        changed re-plan incrementally at the next :meth:`plan`, like blocked cells. Returns
+        how many cells changed."""
         changed = self._lat.set_current(u_east, v_north)
         self._pending.extend(changed)
         return len(changed)

@@ -535,6 +535,26 @@ def ground_turn_radii(
     return np.where(np.isfinite(rg) & (g > 0.0) & (rg > 0.0), rg, r_m)
 
 
+def _given_current(u_east, v_north, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The current given to :meth:`HeadingLattice.set_current`, checked: two float64 arrays
+    of ``shape``, or two 0-d arrays for a uniform current; private, read-only copies."""
+    ue = np.array(u_east, dtype=np.float64)
+    vn = np.array(v_north, dtype=np.float64)
+    if ue.shape != vn.shape or ue.shape not in ((), shape):
+        raise InputError(f"current: shape {ue.shape}/{vn.shape} does not match the map {shape}")
+    if not (np.isfinite(ue).all() and np.isfinite(vn).all()):
+        raise InputError("current: the current at the cell centres must be finite")
+    ue.flags.writeable = vn.flags.writeable = False
+    return ue, vn
+
+
+def _same_current(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Whether two given currents (:func:`_given_current`) are equal at every cell."""
+    if a[0].ndim == 0 and b[0].ndim == 0:
+        return bool(a[0] == b[0] and a[1] == b[1])
+    return bool((a[0] == b[0]).all() and (a[1] == b[1]).all())
+
+
 def _cell_list(cells: Iterable, what: str, nx: int, ny: int) -> list[tuple[int, int]]:
     out = []
     for c in cells:
@@ -615,6 +635,7 @@ class HeadingLattice:
         self._speed = 0.0  # time cost: water speed V [m/s] (0 = distance cost)
         self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
         self._tolerance = 0.0  # time cost: change tolerance of set_current [-]
+        self._given = None  # time cost: the current last given to set_current (its memo)
         self._cell = cell
         self._radius = float(turn_radius_m)
         self._run = hold_moves(self._radius, cell)
@@ -669,6 +690,7 @@ class HeadingLattice:
         new._tolerance = self._tolerance
         if self._speed != 0.0:
             new._current = self._current
+        new._given = self._given
         new._cell = self._cell
         new._radius = self._radius
         new._radii = self._radii
@@ -790,13 +812,15 @@ class HeadingLattice:
             self._run = run
         zero = np.zeros((self.ny, self.nx))
         self._current = (zero, zero)
+        self._given = None
         self._mf = time_move_factor(self._cf, zero, zero, v, c)
 
     def set_current(self, u_east, v_north) -> list[tuple[int, int]]:
         """Freeze the current ``(u_east, v_north)`` [m/s] at the cell centres (arrays
-        ``[ny, nx]``) into the time cost's move factor; returns the cells whose factor changed
-        (to pass to the planners as edge-cost changes, :meth:`LatticePlanner.set_current`).
-        Speeds above the bound ``C`` count as ``C`` in the factor's floor (module docstring).
+        ``[ny, nx]``, or two floats for a uniform current) into the time cost's move factor;
+        returns the cells whose factor changed (to pass to the planners as edge-cost
+        changes, :meth:`LatticePlanner.set_current`). Speeds above the bound ``C`` count as
+        ``C`` in the factor's floor (module docstring).
 
         With a change tolerance ``ε`` (:meth:`use_time_cost`) a cell keeps the factors (and
         the current) it holds unless one of its 8 factors changed by more than ``ε`` of the
@@ -805,23 +829,26 @@ class HeadingLattice:
         ``F`` of the current just given satisfy ``|F_h − F| <= ε·F``: every path's held cost
         is within ``±ε`` of its exact cost, and the planned path's exact cost is at most
         ``(1 + ε) / (1 − ε)`` times the exact optimum. ``ε = 0``: every change passes.
+
+        The same current given twice in a row (equal values; no :meth:`set_cost_factor`
+        between) changes nothing by that rule, so the second call returns ``[]`` at the cost
+        of comparing the two (O(1) for floats): a steady current re-frozen at each re-plan.
         """
         if self._speed == 0.0:
             raise InputError("planner.cost: set_current needs the time cost (use_time_cost)")
-        ue = np.asarray(u_east, dtype=np.float64)
-        vn = np.asarray(v_north, dtype=np.float64)
-        if ue.shape != (self.ny, self.nx) or vn.shape != ue.shape:
-            raise InputError(
-                f"current: shape {ue.shape}/{vn.shape} does not match the map {(self.ny, self.nx)}"
-            )
-        if not (np.isfinite(ue).all() and np.isfinite(vn).all()):
-            raise InputError("current: the current at the cell centres must be finite")
+        given = _given_current(u_east, v_north, (self.ny, self.nx))
+        if self._given is not None and _same_current(self._given, given):
+            if given[0].ndim == 0:
+                self._given = given  # the cheaper form (floats) for the next comparison
+            return []
+        ue, vn = (np.broadcast_to(a, (self.ny, self.nx)) for a in given)
         new = time_move_factor(self._cf, ue, vn, self._speed, self._bound)
         changed = _factor_changed(self._mf, new, self._tolerance)
         held_u, held_v = (a.copy() for a in self._current)
         held_u[changed], held_v[changed] = ue[changed], vn[changed]
         self._current = (held_u, held_v)
         self._mf[changed] = new[changed]
+        self._given = given
         iy, ix = np.nonzero(changed)
         return list(zip(ix.tolist(), iy.tolist(), strict=True))
 
@@ -1023,6 +1050,7 @@ class HeadingLattice:
         iy, ix = np.nonzero(cf != self._cf)
         cf.flags.writeable = False
         self._cf = cf
+        self._given = None  # held factors re-made from the held current: compare afresh
         # the move factor follows the cost factor (a view with the distance cost, the time
         # cost's factor for the frozen current otherwise)
         if self._speed == 0.0:

@@ -148,11 +148,19 @@ class Onboard:
         """``planner.cost: time``: freeze the current of ``t_s`` [s] into each planner's
         costs (passed on as edge-cost changes, like blocked cells); with
         ``planner.current_time: arrival`` and the vehicle's cell ``here``, each planner gets
-        the current at the forecast arrival at each cell (for its goal and speed)."""
+        the current at the forecast arrival at each cell (for its goal and speed).
+
+        A uniform, steady current (``TimeCost.uniform_en``) is passed as its two floats: the
+        lattice then sees in O(1) that it holds it already and changes nothing
+        (:meth:`~mtvsim.planning.lattice.HeadingLattice.set_current`), where re-freezing
+        the whole map at every re-plan took most of this call's time."""
         tc = self.time_cost
         if tc is None:
             return
         for p in planners:
+            if tc.uniform_en is not None:
+                p.set_current(*tc.uniform_en)
+                continue
             lat = p.lattice
             ue, vn = tc.currents(
                 t_s, lat.raw_mask, lat.cell_m, lat.speed_mps, here, tuple(p.goal[:2])

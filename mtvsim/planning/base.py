@@ -23,7 +23,7 @@ import numpy as np
 from mtvsim.core.errors import InputError
 from mtvsim.core.units import mps_to_knots
 from mtvsim.planning import astar_kernel, heap, lattice
-from mtvsim.planning.lattice import HeadingLattice
+from mtvsim.planning.lattice import AFFECTED_OFFSETS, HeadingLattice
 from mtvsim.planning.plan import Plan
 
 __all__ = ["BACKENDS", "LatticePlanner", "kernels"]
@@ -71,15 +71,20 @@ def kernels(
     return types.SimpleNamespace(**pure)
 
 
-def _warm_up(K: types.SimpleNamespace) -> None:
-    """Run every kernel once on a 3 × 3 lattice with the argument types the planners use.
+def _warm_up(K: types.SimpleNamespace, cost: str) -> None:
+    """Run every kernel once on a 3 × 3 lattice with the argument types a planner of the
+    lattice cost ``cost`` (``planner.cost``) uses.
 
     Loading numba's on-disk cache costs a few hundred milliseconds per process on the first
     call of each kernel; doing it here keeps that out of :attr:`Plan.seconds`. Afterwards
-    this takes microseconds.
+    this takes microseconds. Only the cost's own move-factor type is loaded (each type is a
+    compiled version of every kernel, ≈ 85 ms more to load per process); the distance
+    search behind a failed time-cost plan's reason loads its version when it first runs.
     """
-    for cf in (HeadingLattice(np.ones((3, 3), bool), 1.0).move_factor, np.ones((3, 3, 8))):
-        _warm_up_with(K, cf)
+    if cost == "time":
+        _warm_up_with(K, np.ones((3, 3, 8)))
+    else:
+        _warm_up_with(K, HeadingLattice(np.ones((3, 3), bool), 1.0).move_factor)
 
 
 def _warm_up_with(K: types.SimpleNamespace, cf: np.ndarray) -> None:
@@ -91,6 +96,7 @@ def _warm_up_with(K: types.SimpleNamespace, cf: np.ndarray) -> None:
     n, start, goal, inf = 72, 0, 32, np.inf
     affected = np.array([start], dtype=np.int64)
     K.lat_extract_min_succ(mask, cf, run, 3, 3, 1.0, np.full(n, inf), start, goal, n)
+    K.lat_affected_states(np.zeros((1, 2), np.int64), AFFECTED_OFFSETS, 3, 3, np.zeros(n, np.uint8))
     if hasattr(K, "dsl_compute_shortest_path"):
         _warm_up_dstar_lite(K, mask, cf, run, n, start, goal, affected)
     if hasattr(K, "dstar_run"):
@@ -153,7 +159,7 @@ class LatticePlanner:
         # The kernels of the planner's own module (the subclass's), with heap and lattice.
         self._k = kernels(backend, (sys.modules[type(self).__module__],))
         if backend == "numba":
-            _warm_up(self._k)
+            _warm_up(self._k, self._lat.cost)
         self.backend = backend
         self._pending: list[tuple[int, int]] = []
         lat = self._lat

@@ -121,7 +121,6 @@ DY.flags.writeable = False
 STEP.flags.writeable = False
 
 _SQRT2 = math.sqrt(2.0)
-_MANY_CELLS = 256  # more changed cells than this: find the affected states by mask shifts
 _H_SCALE = 1.0 - 1e-12
 
 
@@ -287,6 +286,44 @@ def lat_extract_min_succ(mask, cf, run, nx, ny, cell, g, start, goal, max_len):
         out, n = ids_append(out, n, best_t)
         s = best_t
     return out, n
+
+
+@njit(cache=True)
+def lat_affected_states(cells, off, nx, ny, mark):
+    """Sorted unique flat ids of the states affected by changing the cells ``cells``
+    (``int64[n, 2]`` of ``(ix, iy)``, repeats allowed): ``cell + (ox, oy)`` with heading
+    ``k`` for every offset row ``(ox, oy, k)`` of ``off``, on the map.
+
+    O(n · rows): ``mark`` (``uint8[nx·ny·8]``, all 0) marks the ids found and is all 0
+    again on return. The ids are sorted, or read off ``mark`` in order when there are so
+    many that one pass over it is cheaper than the sort (a current changing everywhere).
+    """
+    n_off = off.shape[0]
+    out = np.empty(cells.shape[0] * n_off, np.int64)
+    m = 0
+    for i in range(cells.shape[0]):
+        cx, cy = cells[i, 0], cells[i, 1]
+        for j in range(n_off):
+            x, y = cx + off[j, 0], cy + off[j, 1]
+            if 0 <= x < nx and 0 <= y < ny:
+                s = (y * nx + x) * 8 + off[j, 2]
+                if mark[s] == 0:
+                    mark[s] = 1
+                    out[m] = s
+                    m += 1
+    if m * 24 < mark.shape[0]:  # about m·log2(m) < a pass over mark
+        res = np.sort(out[:m])
+        for i in range(m):
+            mark[res[i]] = 0
+        return res
+    res = np.empty(m, np.int64)
+    r = 0
+    for s in range(mark.shape[0]):
+        if mark[s] != 0:
+            mark[s] = 0
+            res[r] = s
+            r += 1
+    return res
 
 
 def shift_slices(ox: int, oy: int, nx: int, ny: int) -> tuple[slice, slice, slice, slice]:
@@ -636,6 +673,7 @@ class HeadingLattice:
         self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
         self._tolerance = 0.0  # time cost: change tolerance of set_current [-]
         self._given = None  # time cost: the current last given to set_current (its memo)
+        self._mark = None  # affected_states_of's scratch marks (made on first use)
         self._cell = cell
         self._radius = float(turn_radius_m)
         self._run = hold_moves(self._radius, cell)
@@ -691,6 +729,7 @@ class HeadingLattice:
         if self._speed != 0.0:
             new._current = self._current
         new._given = self._given
+        new._mark = None
         new._cell = self._cell
         new._radius = self._radius
         new._radii = self._radii
@@ -997,29 +1036,14 @@ class HeadingLattice:
         return ((y[ok] * self.nx + x[ok]) * HEADINGS + off[ok, 2]).astype(np.int64)
 
     def affected_states_of(self, cells: Iterable[tuple[int, int]]) -> np.ndarray:
-        """Sorted unique flat ids affected by changing any of ``cells``."""
-        cells = list(cells)
-        if len(cells) > _MANY_CELLS:
-            changed = np.zeros((self.ny, self.nx), dtype=bool)
-            for ix, iy in cells:
-                changed[iy, ix] = True
-            return self._affected_by_mask(changed)
-        parts = [self.affected_states(ix, iy) for ix, iy in cells]
-        if not parts:
-            return np.empty(0, dtype=np.int64)
-        return np.unique(np.concatenate(parts))
-
-    def _affected_by_mask(self, changed: np.ndarray) -> np.ndarray:
-        """:meth:`affected_states_of` for a ``[ny, nx]`` mask of changed cells, by shifting
-        the mask once per offset row (the same set; for a current that changes everywhere)."""
-        ny, nx = self.ny, self.nx
-        out = np.zeros((ny, nx, HEADINGS), dtype=bool)
-        for ox, oy, k in _affected_offsets(tuple(int(v) for v in self._run)):
-            # the state at cell (x, y) is affected by a changed cell (x − ox, y − oy)
-            ys, xs, yd, xd = shift_slices(int(ox), int(oy), nx, ny)
-            if ys.start < ys.stop and xs.start < xs.stop:
-                out[yd, xd, k] |= changed[ys, xs]
-        return np.flatnonzero(out).astype(np.int64)
+        """Sorted unique flat ids affected by changing any of ``cells``: the union of
+        :meth:`affected_states`, in time proportional to the number of cells given (not to
+        the map, :func:`lat_affected_states`)."""
+        xy = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
+        if self._mark is None:  # one byte per state, kept all zero between calls
+            self._mark = np.zeros(self.n_states, dtype=np.uint8)
+        off = _affected_offsets(tuple(int(v) for v in self._run))
+        return lat_affected_states(xy, off, self.nx, self.ny, self._mark)
 
     def set_cells(
         self, cells_blocked: Iterable = (), cells_freed: Iterable = ()

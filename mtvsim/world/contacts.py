@@ -36,6 +36,12 @@ __all__ = [
 
 _EPS_M = 1e-9
 """Overlap tolerance [m]: shapes that only touch (zero-area overlap) do not occupy a cell."""
+_CULL_HORIZON_S = 60.0
+"""How far in time [s] the contacts' reference positions of the far-contact cull
+(:meth:`ContactSet._reach`) may be from the time asked before they are found again."""
+_CULL_SLACK_M = 1e-3
+"""Margin [m] of the cull's bounds, far above their rounding error, so that a contact is
+only skipped where the exact computation could not have picked it."""
 
 
 class GridGeometry(Protocol):
@@ -269,6 +275,15 @@ class Contact:
             return float(self.radius_m)
         return 0.5 * float(np.hypot(self.length_m, self.width_m))
 
+    @property
+    def max_speed_mps(self) -> float:
+        """Fastest speed [m/s] along the track (its fastest segment; 0 when it never
+        moves): the position at two times is at most this × their gap apart."""
+        if self.times_s.size < 2:
+            return 0.0
+        d = np.diff(self.points_en, axis=0)
+        return float((np.hypot(d[:, 0], d[:, 1]) / np.diff(self.times_s)).max())
+
     # ----------------------------------------------------------------------------- geometry
     def distance_m(self, point_en: np.ndarray, t_s: float) -> float:
         """Signed distance [m] from a point ``(east, north)`` [m] to the footprint's edge at
@@ -477,6 +492,11 @@ class ContactSet:
         if len(set(names)) != len(names):
             raise InputError("contacts: names must be unique")
         object.__setattr__(self, "contacts", items)
+        # The far-contact cull (_reach): each contact's fastest speed and bounding radius,
+        # and reference positions found at one time, kept while they are near the times asked.
+        speed = np.array([c.max_speed_mps for c in items], dtype=float)
+        radius = np.array([c.bounding_radius_m for c in items], dtype=float)
+        object.__setattr__(self, "_cull", {"speed": speed, "radius": radius, "t": None})
 
     def __iter__(self) -> Iterator[Contact]:
         return iter(self.contacts)
@@ -547,20 +567,52 @@ class ContactSet:
                 best, name = d, c.name
         return best, name
 
+    def _reach(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(centres [n, 2], reach [n, k])`` [m]: contact ``i``'s position at ``t_s[k]`` [s]
+        is within ``reach[i, k]`` of ``centres[i]`` (its position at a reference time, at
+        most :data:`_CULL_HORIZON_S` away, moved at most at its fastest speed since), with
+        :data:`_CULL_SLACK_M` to spare. One position per contact per horizon, not per call."""
+        cull = self._cull
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        if cull["t"] is None or np.abs(t - cull["t"]).max() > _CULL_HORIZON_S:
+            t_ref = float(t[0])
+            cull["centres"] = np.stack([c.position_en(t_ref) for c in self.contacts])
+            cull["t"] = t_ref
+        reach = cull["speed"][:, None] * np.abs(t - cull["t"])[None, :] + _CULL_SLACK_M
+        return cull["centres"], reach
+
     def separations_m(self, points_en: np.ndarray, t_s: np.ndarray) -> np.ndarray:
         """:meth:`separation_m` of each point ``points_en[k]`` [m] at ``t_s[k]`` [s] (the
         smallest signed distance to any footprint's edge), vectorised over the points: one
-        pass per contact, not one per point and contact; ``inf`` without contacts."""
+        pass per contact, not one per point and contact; ``inf`` without contacts.
+
+        Contacts that cannot be the nearest at any point are skipped unevaluated: a
+        footprint's signed distance lies within its bounding radius of the distance to its
+        position, and the position within :meth:`_reach` of a reference, so a contact whose
+        lower bound exceeds another's upper bound at every point is farther than the nearest
+        (never equal to it); the others are taken in order, so the result is the same.
+        """
         p = np.asarray(points_en, dtype=float).reshape(-1, 2)
         out = np.full(p.shape[0], np.inf)
-        for c in self.contacts:
-            np.minimum(out, c.distances_m(p, t_s), out=out)
+        if not self.contacts:
+            return out
+        keep = range(len(self.contacts))
+        if len(self.contacts) > 1 and p.shape[0] > 0:
+            t = np.broadcast_to(np.asarray(t_s, dtype=float).reshape(-1), (p.shape[0],))
+            centres, reach = self._reach(t)
+            gap = np.hypot(p[None, :, 0] - centres[:, None, 0], p[None, :, 1] - centres[:, None, 1])
+            upper = (gap + reach).min(axis=0)
+            lower = gap - reach - self._cull["radius"][:, None]
+            keep = np.flatnonzero((lower <= upper[None, :]).any(axis=1)).tolist()
+        for i in keep:
+            np.minimum(out, self.contacts[i].distances_m(p, t_s), out=out)
         return out
 
     def occupied_at(self, grid: GridGeometry, t_s: float, ix: np.ndarray, iy: np.ndarray):
         """Whether each cell ``(ix[k], iy[k])`` is overlapped by any footprint at ``t_s``
         [s]: ``occupied_mask(grid, t_s)[iy, ix]`` without rasterising the contacts whose
-        bounding square misses the cells' bounding box (a sonar footprint sees a few)."""
+        bounding square misses the cells' bounding box (a sonar footprint sees a few), nor
+        working out where the contacts are that cannot be near it (:meth:`_reach`)."""
         ix = np.asarray(ix, dtype=np.int64)
         iy = np.asarray(iy, dtype=np.int64)
         out = np.zeros(ix.shape, dtype=bool)
@@ -569,7 +621,16 @@ class ContactSet:
         c = float(grid.cell_m)
         x_lo, x_hi = ix.min() * c, (ix.max() + 1) * c
         y_lo, y_hi = iy.min() * c, (iy.max() + 1) * c
-        for contact in self.contacts:
+        centres, reach = self._reach(np.array([float(t_s)]))
+        far = reach[:, 0] + self._cull["radius"]
+        near = (
+            (centres[:, 0] + far >= x_lo)
+            & (centres[:, 0] - far <= x_hi)
+            & (centres[:, 1] + far >= y_lo)
+            & (centres[:, 1] - far <= y_hi)
+        )
+        for i in np.flatnonzero(near).tolist():
+            contact = self.contacts[i]
             p = contact.position_en(t_s)
             r = contact.bounding_radius_m
             if p[0] + r < x_lo or p[0] - r > x_hi or p[1] + r < y_lo or p[1] - r > y_hi:

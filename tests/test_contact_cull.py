@@ -88,3 +88,19 @@ def test_a_far_contact_is_not_positioned_at_every_call(flat_grid, monkeypatch):
     for c in far:
         assert calls.get((c.name, "distances_m"), 0) == 0
         assert calls.get((c.name, "position_en"), 0) == 1
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 8))
+def test_set_positions_equal_each_contacts_position_bit_for_bit(seed, n):
+    """``ContactSet.positions_en`` (all tracks in one padded pass) is each contact's
+    ``position_en``: before its start, on its vertices, between, after its end (held or
+    extrapolated), for one-point contacts too."""
+    rng = np.random.default_rng(seed)
+    items = [_random_contact(rng, j) for j in range(n)]
+    items.append(Contact("still", np.array([3.0]), np.array([[10.0, 20.0]]), radius_m=5.0))
+    cs = ContactSet(items)
+    ts = np.concatenate([rng.uniform(-50, 2000, 30), *(c.times_s for c in items), [0.0, 1e7]])
+    for t in ts:
+        want = np.stack([c.position_en(float(t)) for c in items])
+        np.testing.assert_array_equal(cs.positions_en(float(t)), want)

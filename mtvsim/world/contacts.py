@@ -531,10 +531,50 @@ class ContactSet:
         return [c.name for c in self.contacts]
 
     def positions_en(self, t_s: float) -> np.ndarray:
-        """Truth positions ``[n, 2]`` ``(east, north)`` [m] at ``t_s`` [s]."""
+        """Truth positions ``[n, 2]`` ``(east, north)`` [m] at ``t_s`` [s]: every contact's
+        :meth:`Contact.position_en` in one vectorised pass over the tracks (padded to the
+        longest), element for element the same arithmetic (so the same numbers)."""
         if not self.contacts:
             return np.zeros((0, 2))
-        return np.stack([c.position_en(t_s) for c in self.contacts])
+        tr = self._tracks()
+        t = float(t_s)
+        i = (tr["times"] <= t).sum(axis=1) - 1  # searchsorted(side="right") - 1, per track
+        n = tr["n"]
+        seg = np.clip(i, 0, np.maximum(n - 2, 0))
+        rows = np.arange(n.size)
+        t0, t1 = tr["times"][rows, seg], tr["times"][rows, seg + 1]
+        a, b = tr["points"][rows, seg], tr["points"][rows, seg + 1]
+        with np.errstate(invalid="ignore", divide="ignore"):  # held rows are replaced below
+            f = (t - t0) / (t1 - t0)
+            out = a + f[:, None] * (b - a)
+        first = (n == 1) | (i < 0)
+        out[first] = tr["first"][first]
+        last = ~first & (i >= n - 1) & ~tr["extrapolate"]
+        out[last] = tr["last"][last]
+        return out
+
+    def _tracks(self) -> dict:
+        """The tracks as padded arrays for :meth:`positions_en` (made on first use): times
+        ``[n, m + 1]`` padded with inf, points ``[n, m + 1, 2]``, and each track's length,
+        first and last point and ``extrapolate``."""
+        tr = self._cull.get("tracks")
+        if tr is None:
+            m = max(c.times_s.size for c in self.contacts) + 1
+            times = np.full((len(self.contacts), m), np.inf)
+            points = np.zeros((len(self.contacts), m, 2))
+            for j, c in enumerate(self.contacts):
+                times[j, : c.times_s.size] = c.times_s
+                points[j, : c.times_s.size] = c.points_en
+            tr = {
+                "times": times,
+                "points": points,
+                "n": np.array([c.times_s.size for c in self.contacts]),
+                "first": np.stack([c.points_en[0] for c in self.contacts]),
+                "last": np.stack([c.points_en[-1] for c in self.contacts]),
+                "extrapolate": np.array([c.extrapolate for c in self.contacts]),
+            }
+            self._cull["tracks"] = tr
+        return tr
 
     def velocities_en(self, t_s: float) -> np.ndarray:
         """Truth velocities ``[n, 2]`` ``(east, north)`` [m/s] at ``t_s`` [s]."""

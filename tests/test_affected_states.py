@@ -17,6 +17,7 @@ from hypothesis.extra.numpy import arrays
 from test_planning_property import RADII_CELLS
 
 from mtvsim.planning import HeadingLattice
+from mtvsim.planning.lattice import DX, DY, _affected_offsets
 
 
 def _transition_costs(lat: HeadingLattice) -> np.ndarray:
@@ -56,3 +57,32 @@ def test_affected_states_of_is_the_union_and_covers_every_changed_transition(mas
     changed = np.flatnonzero((before != _transition_costs(lat)).any(axis=1))
     assert set(changed.tolist()) <= set(got.tolist())
     assert np.array_equal(lat.affected_states_of(cells), got)  # marks reset: same again
+
+
+def _offsets_by_search(run: tuple[int, ...]) -> np.ndarray:
+    """Every ``(ox, oy, k)`` around (0, 0) whose transitions' cells (ends and squeezed
+    cells of each step) include (0, 0), by trying every offset within reach."""
+    reach = max(run) + 1
+    found = set()
+    for k in range(8):
+        for j in (-1, 0, 1):
+            kp = (k + j) % 8
+            n = 1 if kp == k else run[kp]
+            dx, dy = int(DX[kp]), int(DY[kp])
+            for ox in range(-reach, reach + 1):
+                for oy in range(-reach, reach + 1):
+                    cells = set()
+                    for i in range(n):
+                        cx, cy = ox + i * dx, oy + i * dy
+                        cells |= {(cx, cy), (cx + dx, cy + dy)}
+                        if dx and dy:
+                            cells |= {(cx + dx, cy), (cx, cy + dy)}
+                    if (0, 0) in cells:
+                        found.add((ox, oy, k))
+    return np.array(sorted(found), dtype=np.int64)
+
+
+@settings(deadline=None, max_examples=30)
+@given(st.lists(st.integers(1, 6), min_size=8, max_size=8))
+def test_affected_offsets_equal_a_search_of_every_offset(run):
+    assert np.array_equal(_affected_offsets(tuple(run)), _offsets_by_search(tuple(run)))

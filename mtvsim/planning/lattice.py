@@ -388,26 +388,20 @@ def _affected_offsets(run: tuple[int, ...] = (1,) * HEADINGS) -> np.ndarray:
     """Offsets ``(ox, oy, k)`` of every state whose outgoing moves touch the cell (0, 0).
 
     A move from ``(c, k)`` with new heading ``k′`` and ``n`` steps touches the cells
-    ``c + i·d(k′)``, ``i = 0..n``, and, when diagonal, the two cells each step squeezes past.
-    Found by enumeration, so it is exact.
+    ``c + i·d(k′) + e``, ``i = 0..n−1``, for ``e`` = 0 and ``d(k′)`` (the step's ends) and,
+    when diagonal, ``(dx, 0)`` and ``(0, dy)`` (the two cells the step squeezes past); so
+    it touches (0, 0) exactly when ``c = −i·d(k′) − e`` for one of them. Sorted rows.
     """
-    reach = max(run) + 1
     found = set()
     for k in range(HEADINGS):
         for j in (-1, 0, 1):
             kp = (k + j) % HEADINGS
             n = 1 if kp == k else run[kp]
             dx, dy = int(DX[kp]), int(DY[kp])
-            for ox in range(-reach, reach + 1):
-                for oy in range(-reach, reach + 1):
-                    cells = set()
-                    for i in range(n):
-                        cx, cy = ox + i * dx, oy + i * dy
-                        cells |= {(cx, cy), (cx + dx, cy + dy)}
-                        if dx and dy:
-                            cells |= {(cx + dx, cy), (cx, cy + dy)}
-                    if (0, 0) in cells:
-                        found.add((ox, oy, k))
+            ends = [(0, 0), (dx, dy)] + ([(dx, 0), (0, dy)] if dx and dy else [])
+            for i in range(n):
+                for ex, ey in ends:
+                    found.add((-i * dx - ex, -i * dy - ey, k))
     arr = np.array(sorted(found), dtype=np.int64)
     arr.flags.writeable = False
     return arr

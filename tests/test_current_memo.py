@@ -14,7 +14,12 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given
 from test_planning_property import event_cells
-from test_planning_timecost import SETTINGS, check_within_tolerance, random_current
+from test_planning_timecost import (
+    SETTINGS,
+    check_within_tolerance,
+    random_current,
+    scenario_lattice,
+)
 from test_planning_timecost import scenarios as time_scenarios
 
 from mtvsim.planning import ALGORITHMS, HeadingLattice, make_planner
@@ -39,13 +44,8 @@ def _repeat(cur, kind: str, eseed: int):
 @SETTINGS
 @given(time_scenarios(radius=True))
 def test_repeated_current_is_skipped_with_identical_plans(scenario):
-    mask, cf, cell, r_m, speed, kind, strength, start, goal, events, seed, tol = scenario
-    rng = np.random.default_rng(seed)
-    vmax = strength * speed
-    lat = HeadingLattice(mask, cell, cf, turn_radius_m=r_m)
-    lat.use_time_cost(speed, vmax, tolerance=tol)
-    cur = random_current(rng, kind, mask.shape, vmax)
-    lat.set_current(*cur)
+    mask, *_, kind, _strength, start, goal, events, _seed, _tol = scenario
+    lat, cur, vmax = scenario_lattice(scenario)
     memo = [make_planner(a, lat, goal) for a in ALGORITHMS]
     plain = [make_planner(a, lat, goal) for a in ALGORITHMS]
     kinds = ("again", "current", "again", "factor", "again", "block")

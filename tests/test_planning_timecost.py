@@ -80,14 +80,21 @@ def check_within_tolerance(lat: HeadingLattice, cf, current, tol: float) -> None
     assert (np.abs(held[fin] - exact[fin]) <= tol * exact[fin]).all()
 
 
-def check_time_scenario(scenario) -> None:
-    mask, cf, cell, r_m, speed, kind, strength, start, goal, events, seed, tol = scenario
-    rng = np.random.default_rng(seed)
+def scenario_lattice(scenario):
+    """``(lattice, current, vmax)``: the scenario's time-cost lattice holding its first
+    random current."""
+    mask, cf, cell, r_m, speed, kind, strength, _start, _goal, _events, seed, tol = scenario
     vmax = strength * speed
     lat = HeadingLattice(mask, cell, cf, turn_radius_m=r_m)
     lat.use_time_cost(speed, vmax, tolerance=tol)
-    cur = random_current(rng, kind, mask.shape, vmax)
+    cur = random_current(np.random.default_rng(seed), kind, mask.shape, vmax)
     lat.set_current(*cur)
+    return lat, cur, vmax
+
+
+def check_time_scenario(scenario) -> None:
+    mask, cf, *_, kind, _strength, start, goal, events, _seed, tol = scenario
+    lat, cur, vmax = scenario_lattice(scenario)
     check_within_tolerance(lat, cf, cur, tol)
     truth = lat.copy()
     planners = [make_planner(a, lat, goal) for a in ALGORITHMS]

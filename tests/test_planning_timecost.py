@@ -199,12 +199,14 @@ def test_ground_speed_is_the_crab_solution(speed, c, toward):
             assert math.isclose(math.hypot(wx, wy), 1.0, rel_tol=1e-9, abs_tol=1e-9)
         elif not ground_speed(np.array([[ue]]), np.array([[vn]]), 1.02 * speed)[0, 0, k] > 0:
             # clearly no headway (none at a 2 % faster speed either): brute force over
-            # headings, the track along u is never made good with a positive ground speed
+            # headings, the track along u is never made good with a positive ground speed.
+            # The heading grid finds a zero cross-track speed to within V·π/20000, so the
+            # tolerance is a small part of V (the cross current exceeds 1.02·V here).
             th = np.linspace(0, 2 * math.pi, 20001)
             vx, vy = speed * np.sin(th) + ue, speed * np.cos(th) + vn
             along = vx * ux + vy * uy
             cross = np.abs(vx * uy - vy * ux)
-            assert not ((cross < 1e-3 * max(1.0, c)) & (along > 1e-3)).any()
+            assert not ((cross < 1e-3 * speed) & (along > 1e-3)).any()
 
 
 @pytest.mark.parametrize("algorithm", list(ALGORITHMS))

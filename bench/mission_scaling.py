@@ -14,7 +14,11 @@ rules at fine cells are another issue's work); ``--time-limit S`` bounds every r
 figures are per simulated second either way.
 
 Usage: python bench/mission_scaling.py [--cells 100 300 1000] [--missions four_legs_current
-moving_obstacle] [--time-limit S]
+moving_obstacle] [--time-limit S] [--baseline DIR]
+
+``--baseline DIR`` (a source tree, e.g. ``/work/main``) flies every case from that tree too (on
+``PYTHONPATH``), right before this tree's, so that the machine's load falls on both alike; the
+ratios of each tree are to its own 100² run.
 
 Session 5 (perfmpc: the MPC's nearest blocked cells made from a base transform plus a window of
 the cells blocked on top of it), ``--cells 100 1000 --missions moving_obstacle``, load average
@@ -61,14 +65,15 @@ def mission_on(mission: Path, grid: Path, folder: Path, time_limit_s: float | No
     return out
 
 
-def measure(mission: Path, folder: Path) -> dict:
-    """Run ``mtvsim run`` as a child; its figures per simulated second, CPU and peak RSS
-    (the child's own rusage, from ``os.wait4``)."""
+def measure(mission: Path, folder: Path, tree: Path | None = None) -> dict:
+    """Run ``mtvsim run`` as a child (from ``tree`` on ``PYTHONPATH`` if given); its figures
+    per simulated second, CPU and peak RSS (the child's own rusage, from ``os.wait4``)."""
     log = folder / f"{mission.stem}.h5"
     cmd = [sys.executable, "-m", "mtvsim.cli", "run", str(mission), "-o", str(log)]
     cmd += ["--quiet", "--summary-json", str(folder / "summary.json")]
+    env = None if tree is None else dict(os.environ, PYTHONPATH=str(tree))
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
     _pid, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
@@ -96,29 +101,35 @@ def main() -> None:
     ap.add_argument("--cells", type=int, nargs="+", default=[100, 300, 1000])
     ap.add_argument("--missions", nargs="+", default=["four_legs_current", "moving_obstacle"])
     ap.add_argument("--time-limit", type=float, default=None, help="bound every run [s]")
+    ap.add_argument("--baseline", type=Path, default=None, help="source tree to compare")
     args = ap.parse_args()
+    trees: tuple[Path | None, ...] = (None,) if args.baseline is None else (args.baseline, None)
     rows = []
     with tempfile.TemporaryDirectory(prefix="mtvsim-scaling-") as tmp:
         folder = Path(tmp)
         grids = {n: resample(n, folder) for n in args.cells}
         for name in args.missions:
-            base = None
+            base: dict[Path | None, dict] = {}
             for n, grid in grids.items():
                 m = mission_on(REPO / "missions" / f"{name}.yaml", grid, folder, args.time_limit)
-                r = measure(m, folder)
-                base = base or r
-                r["ratio_loop"] = r["loop_ms_per_sim_s"] / base["loop_ms_per_sim_s"]
-                r["ratio_cpu"] = r["cpu_ms_per_sim_s"] / base["cpu_ms_per_sim_s"]
-                rows.append((name, n, r))
-                print(f"  done {name} {n}² ({r['process_wall_s']:.0f} s)", file=sys.stderr)
+                for tree in trees:
+                    r = measure(m, folder, tree)
+                    b = base.setdefault(tree, r)
+                    r["ratio_loop"] = r["loop_ms_per_sim_s"] / b["loop_ms_per_sim_s"]
+                    r["ratio_cpu"] = r["cpu_ms_per_sim_s"] / b["cpu_ms_per_sim_s"]
+                    label = "this tree" if tree is None else str(tree)
+                    rows.append((name, n, label, r))
+                    print(
+                        f"  done {name} {n}² {label} ({r['process_wall_s']:.0f} s)", file=sys.stderr
+                    )
     print(
-        f"{'mission':20s} {'cells':>6s} {'status':>9s} {'sim s':>7s} "
+        f"{'mission':20s} {'cells':>6s} {'tree':>11s} {'status':>9s} {'sim s':>7s} "
         f"{'loop ms/sim-s':>14s} {'x 100²':>7s} {'CPU ms/sim-s':>13s} {'x 100²':>7s} "
         f"{'planner CPU s':>14s} {'peak RSS MB':>12s}"
     )
-    for name, n, r in rows:
+    for name, n, label, r in rows:
         print(
-            f"{name:20s} {n:>5d}² {r['status']:>9s} {r['sim_s']:7.0f} "
+            f"{name:20s} {n:>5d}² {label:>11s} {r['status']:>9s} {r['sim_s']:7.0f} "
             f"{r['loop_ms_per_sim_s']:14.2f} {r['ratio_loop']:7.2f} "
             f"{r['cpu_ms_per_sim_s']:13.2f} {r['ratio_cpu']:7.2f} "
             f"{r['planner_cpu_s']:14.2f} {r['peak_rss_mb']:12.0f}"

@@ -31,7 +31,14 @@ from test_planning_property import (
 )
 
 from mtvsim.planning import ALGORITHMS, HeadingLattice, make_planner
-from mtvsim.planning.lattice import DX, DY, STEP, ground_speed, time_move_factor
+from mtvsim.planning.lattice import (
+    DX,
+    DY,
+    STEP,
+    _still_water_move_factor,
+    ground_speed,
+    time_move_factor,
+)
 
 
 def random_current(rng: np.random.Generator, kind: str, shape, vmax: float):
@@ -246,3 +253,20 @@ def test_shore_penalty_is_priced_as_a_length_at_the_water_speed(seed, speed, str
     assert np.array_equal(fin, np.isfinite(with_pen))
     want = ((cf - 1.0) * (speed + vmax) / speed)[..., None] * np.ones(8)
     np.testing.assert_allclose(with_pen[fin] - without[fin], want[fin], rtol=1e-12, atol=1e-12)
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    st.floats(1e-3, 100.0),
+    st.floats(0.0, 50.0),
+    arrays(np.float64, (3, 4), elements=st.floats(1.0, 1e3)),
+)
+def test_still_water_factor_is_the_time_factor_with_no_current(speed, bound, cf):
+    """``use_time_cost`` starts from the move factor of no current made without the crab
+    formula's temporaries: the same numbers bit for bit (``sqrt(fl(V²)) = V``)."""
+    cf[0, 0] = 1.0  # the exact-cost branch of the formula
+    zero = np.zeros(cf.shape)
+    want = time_move_factor(cf, zero, zero, speed, bound)
+    got = _still_water_move_factor(cf, speed, bound)
+    assert got.flags.c_contiguous and got.flags.writeable and got.shape == want.shape
+    assert np.array_equal(got, want)

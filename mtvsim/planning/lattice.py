@@ -516,6 +516,16 @@ def time_move_factor(cost_factor, u_east, v_north, speed_mps, bound_mps) -> np.n
     return np.ascontiguousarray(np.maximum(f, cf))
 
 
+def _still_water_move_factor(cost_factor: np.ndarray, speed_mps: float, bound_mps: float):
+    """:func:`time_move_factor` with no current, without its per-direction temporaries:
+    ``g = V`` exactly (``sqrt(fl(V²)) = V`` in binary floating point), so ``r_g = r_v`` and
+    ``F = cost_factor · (V + C) / V`` in every direction, the same numbers (and ``>=
+    cost_factor``, so the floor changes nothing). A C-ordered ``[ny, nx, 8]`` array."""
+    r_v = (float(speed_mps) + float(bound_mps)) / float(speed_mps)
+    f = np.asarray(cost_factor, dtype=np.float64) * r_v
+    return np.ascontiguousarray(np.broadcast_to(f[:, :, None], (*f.shape, HEADINGS)))
+
+
 def _factor_changed(held: np.ndarray, new: np.ndarray, tolerance: float) -> np.ndarray:
     """``[ny, nx]`` bool: cells one of whose move factors changed legality (finite ↔ inf)
     or, when finite, by more than ``tolerance`` of the new value (any change when 0)."""
@@ -846,7 +856,7 @@ class HeadingLattice:
         zero = np.zeros((self.ny, self.nx))
         self._current = (zero, zero)
         self._given = None
-        self._mf = time_move_factor(self._cf, zero, zero, v, c)
+        self._mf = _still_water_move_factor(self._cf, v, c)
 
     def set_current(self, u_east, v_north) -> list[tuple[int, int]]:
         """Freeze the current ``(u_east, v_north)`` [m/s] at the cell centres (arrays

@@ -26,6 +26,15 @@ the cells blocked on top of it), ``--cells 100 1000 --missions moving_obstacle``
 second run 5.13 → 11.64 (2.27×); last session 3.50×. The MPC step is 3.2 s of a 68 s CPU profile
 at 1000² (was about a quarter of the run, almost all of it ``distance_transform_edt``); the
 wall-clock column (4.4×, 5.8×) was mostly time spent waiting for a core in these runs.
+
+Session 6 (perfscale: ``affected_states_of`` in O(changed cells), the steady current not
+re-frozen, the still-water factor, far contacts culled), full run, load 6–14 on 2 cores, x 100²
+in loop wall / CPU: four_legs_current 300² 0.89 / 1.08, 1000² 1.29 / 3.08 (planner CPU 9.1 s);
+moving_obstacle 300² 1.80 / 1.15, 1000² 6.08 / 2.23 (planner 3.6 s). With ``--baseline
+/work/main`` (moving_obstacle, 100 and 1000): CPU 2.08× main, 2.17× this tree. In this sandbox
+a process's CPU time leaves out its page faults (one whole-map ``_affected_by_mask`` call:
+5.5 s wall, 0.76 s CPU), so the CPU column hides whole-map memory work and the wall column
+the load: neither is a clean figure here.
 """
 
 from __future__ import annotations

@@ -31,7 +31,14 @@ from test_planning_property import (
 )
 
 from mtvsim.planning import ALGORITHMS, HeadingLattice, make_planner
-from mtvsim.planning.lattice import DX, DY, STEP, ground_speed, time_move_factor
+from mtvsim.planning.lattice import (
+    DX,
+    DY,
+    STEP,
+    _still_water_move_factor,
+    ground_speed,
+    time_move_factor,
+)
 
 
 def random_current(rng: np.random.Generator, kind: str, shape, vmax: float):
@@ -80,14 +87,21 @@ def check_within_tolerance(lat: HeadingLattice, cf, current, tol: float) -> None
     assert (np.abs(held[fin] - exact[fin]) <= tol * exact[fin]).all()
 
 
-def check_time_scenario(scenario) -> None:
-    mask, cf, cell, r_m, speed, kind, strength, start, goal, events, seed, tol = scenario
-    rng = np.random.default_rng(seed)
+def scenario_lattice(scenario):
+    """``(lattice, current, vmax)``: the scenario's time-cost lattice holding its first
+    random current."""
+    mask, cf, cell, r_m, speed, kind, strength, _start, _goal, _events, seed, tol = scenario
     vmax = strength * speed
     lat = HeadingLattice(mask, cell, cf, turn_radius_m=r_m)
     lat.use_time_cost(speed, vmax, tolerance=tol)
-    cur = random_current(rng, kind, mask.shape, vmax)
+    cur = random_current(np.random.default_rng(seed), kind, mask.shape, vmax)
     lat.set_current(*cur)
+    return lat, cur, vmax
+
+
+def check_time_scenario(scenario) -> None:
+    mask, cf, *_, kind, _strength, start, goal, events, _seed, tol = scenario
+    lat, cur, vmax = scenario_lattice(scenario)
     check_within_tolerance(lat, cf, cur, tol)
     truth = lat.copy()
     planners = [make_planner(a, lat, goal) for a in ALGORITHMS]
@@ -192,12 +206,14 @@ def test_ground_speed_is_the_crab_solution(speed, c, toward):
             assert math.isclose(math.hypot(wx, wy), 1.0, rel_tol=1e-9, abs_tol=1e-9)
         elif not ground_speed(np.array([[ue]]), np.array([[vn]]), 1.02 * speed)[0, 0, k] > 0:
             # clearly no headway (none at a 2 % faster speed either): brute force over
-            # headings, the track along u is never made good with a positive ground speed
+            # headings, the track along u is never made good with a positive ground speed.
+            # The heading grid finds a zero cross-track speed to within V·π/20000, so the
+            # tolerance is a small part of V (the cross current exceeds 1.02·V here).
             th = np.linspace(0, 2 * math.pi, 20001)
             vx, vy = speed * np.sin(th) + ue, speed * np.cos(th) + vn
             along = vx * ux + vy * uy
             cross = np.abs(vx * uy - vy * ux)
-            assert not ((cross < 1e-3 * max(1.0, c)) & (along > 1e-3)).any()
+            assert not ((cross < 1e-3 * speed) & (along > 1e-3)).any()
 
 
 @pytest.mark.parametrize("algorithm", list(ALGORITHMS))
@@ -237,3 +253,20 @@ def test_shore_penalty_is_priced_as_a_length_at_the_water_speed(seed, speed, str
     assert np.array_equal(fin, np.isfinite(with_pen))
     want = ((cf - 1.0) * (speed + vmax) / speed)[..., None] * np.ones(8)
     np.testing.assert_allclose(with_pen[fin] - without[fin], want[fin], rtol=1e-12, atol=1e-12)
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    st.floats(1e-3, 100.0),
+    st.floats(0.0, 50.0),
+    arrays(np.float64, (3, 4), elements=st.floats(1.0, 1e3)),
+)
+def test_still_water_factor_is_the_time_factor_with_no_current(speed, bound, cf):
+    """``use_time_cost`` starts from the move factor of no current made without the crab
+    formula's temporaries: the same numbers bit for bit (``sqrt(fl(V²)) = V``)."""
+    cf[0, 0] = 1.0  # the exact-cost branch of the formula
+    zero = np.zeros(cf.shape)
+    want = time_move_factor(cf, zero, zero, speed, bound)
+    got = _still_water_move_factor(cf, speed, bound)
+    assert got.flags.c_contiguous and got.flags.writeable and got.shape == want.shape
+    assert np.array_equal(got, want)

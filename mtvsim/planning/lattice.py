@@ -121,7 +121,6 @@ DY.flags.writeable = False
 STEP.flags.writeable = False
 
 _SQRT2 = math.sqrt(2.0)
-_MANY_CELLS = 256  # more changed cells than this: find the affected states by mask shifts
 _H_SCALE = 1.0 - 1e-12
 
 
@@ -289,6 +288,44 @@ def lat_extract_min_succ(mask, cf, run, nx, ny, cell, g, start, goal, max_len):
     return out, n
 
 
+@njit(cache=True)
+def lat_affected_states(cells, off, nx, ny, mark):
+    """Sorted unique flat ids of the states affected by changing the cells ``cells``
+    (``int64[n, 2]`` of ``(ix, iy)``, repeats allowed): ``cell + (ox, oy)`` with heading
+    ``k`` for every offset row ``(ox, oy, k)`` of ``off``, on the map.
+
+    O(n · rows): ``mark`` (``uint8[nx·ny·8]``, all 0) marks the ids found and is all 0
+    again on return. The ids are sorted, or read off ``mark`` in order when there are so
+    many that one pass over it is cheaper than the sort (a current changing everywhere).
+    """
+    n_off = off.shape[0]
+    out = np.empty(cells.shape[0] * n_off, np.int64)
+    m = 0
+    for i in range(cells.shape[0]):
+        cx, cy = cells[i, 0], cells[i, 1]
+        for j in range(n_off):
+            x, y = cx + off[j, 0], cy + off[j, 1]
+            if 0 <= x < nx and 0 <= y < ny:
+                s = (y * nx + x) * 8 + off[j, 2]
+                if mark[s] == 0:
+                    mark[s] = 1
+                    out[m] = s
+                    m += 1
+    if m * 24 < mark.shape[0]:  # about m·log2(m) < a pass over mark
+        res = np.sort(out[:m])
+        for i in range(m):
+            mark[res[i]] = 0
+        return res
+    res = np.empty(m, np.int64)
+    r = 0
+    for s in range(mark.shape[0]):
+        if mark[s] != 0:
+            mark[s] = 0
+            res[r] = s
+            r += 1
+    return res
+
+
 def shift_slices(ox: int, oy: int, nx: int, ny: int) -> tuple[slice, slice, slice, slice]:
     """``(ys, xs, yd, xd)``: ``a[yd, xd]`` and ``b[ys, xs]`` pair cell ``(x, y)`` of ``a``
     with cell ``(x − ox, y − oy)`` of ``b`` (both ``[ny, nx]``), where both are on the map."""
@@ -351,26 +388,20 @@ def _affected_offsets(run: tuple[int, ...] = (1,) * HEADINGS) -> np.ndarray:
     """Offsets ``(ox, oy, k)`` of every state whose outgoing moves touch the cell (0, 0).
 
     A move from ``(c, k)`` with new heading ``k′`` and ``n`` steps touches the cells
-    ``c + i·d(k′)``, ``i = 0..n``, and, when diagonal, the two cells each step squeezes past.
-    Found by enumeration, so it is exact.
+    ``c + i·d(k′) + e``, ``i = 0..n−1``, for ``e`` = 0 and ``d(k′)`` (the step's ends) and,
+    when diagonal, ``(dx, 0)`` and ``(0, dy)`` (the two cells the step squeezes past); so
+    it touches (0, 0) exactly when ``c = −i·d(k′) − e`` for one of them. Sorted rows.
     """
-    reach = max(run) + 1
     found = set()
     for k in range(HEADINGS):
         for j in (-1, 0, 1):
             kp = (k + j) % HEADINGS
             n = 1 if kp == k else run[kp]
             dx, dy = int(DX[kp]), int(DY[kp])
-            for ox in range(-reach, reach + 1):
-                for oy in range(-reach, reach + 1):
-                    cells = set()
-                    for i in range(n):
-                        cx, cy = ox + i * dx, oy + i * dy
-                        cells |= {(cx, cy), (cx + dx, cy + dy)}
-                        if dx and dy:
-                            cells |= {(cx + dx, cy), (cx, cy + dy)}
-                    if (0, 0) in cells:
-                        found.add((ox, oy, k))
+            ends = [(0, 0), (dx, dy)] + ([(dx, 0), (0, dy)] if dx and dy else [])
+            for i in range(n):
+                for ex, ey in ends:
+                    found.add((-i * dx - ex, -i * dy - ey, k))
     arr = np.array(sorted(found), dtype=np.int64)
     arr.flags.writeable = False
     return arr
@@ -485,6 +516,16 @@ def time_move_factor(cost_factor, u_east, v_north, speed_mps, bound_mps) -> np.n
     return np.ascontiguousarray(np.maximum(f, cf))
 
 
+def _still_water_move_factor(cost_factor: np.ndarray, speed_mps: float, bound_mps: float):
+    """:func:`time_move_factor` with no current, without its per-direction temporaries:
+    ``g = V`` exactly (``sqrt(fl(V²)) = V`` in binary floating point), so ``r_g = r_v`` and
+    ``F = cost_factor · (V + C) / V`` in every direction, the same numbers (and ``>=
+    cost_factor``, so the floor changes nothing). A C-ordered ``[ny, nx, 8]`` array."""
+    r_v = (float(speed_mps) + float(bound_mps)) / float(speed_mps)
+    f = np.asarray(cost_factor, dtype=np.float64) * r_v
+    return np.ascontiguousarray(np.broadcast_to(f[:, :, None], (*f.shape, HEADINGS)))
+
+
 def _factor_changed(held: np.ndarray, new: np.ndarray, tolerance: float) -> np.ndarray:
     """``[ny, nx]`` bool: cells one of whose move factors changed legality (finite ↔ inf)
     or, when finite, by more than ``tolerance`` of the new value (any change when 0)."""
@@ -533,6 +574,26 @@ def ground_turn_radii(
     with np.errstate(invalid="ignore", divide="ignore"):
         rg = r_m * g**3 / (v * (v * v + g * along - (ue * ue + vn * vn)))
     return np.where(np.isfinite(rg) & (g > 0.0) & (rg > 0.0), rg, r_m)
+
+
+def _given_current(u_east, v_north, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The current given to :meth:`HeadingLattice.set_current`, checked: two float64 arrays
+    of ``shape``, or two 0-d arrays for a uniform current; private, read-only copies."""
+    ue = np.array(u_east, dtype=np.float64)
+    vn = np.array(v_north, dtype=np.float64)
+    if ue.shape != vn.shape or ue.shape not in ((), shape):
+        raise InputError(f"current: shape {ue.shape}/{vn.shape} does not match the map {shape}")
+    if not (np.isfinite(ue).all() and np.isfinite(vn).all()):
+        raise InputError("current: the current at the cell centres must be finite")
+    ue.flags.writeable = vn.flags.writeable = False
+    return ue, vn
+
+
+def _same_current(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Whether two given currents (:func:`_given_current`) are equal at every cell."""
+    if a[0].ndim == 0 and b[0].ndim == 0:
+        return bool(a[0] == b[0] and a[1] == b[1])
+    return bool((a[0] == b[0]).all() and (a[1] == b[1]).all())
 
 
 def _cell_list(cells: Iterable, what: str, nx: int, ny: int) -> list[tuple[int, int]]:
@@ -615,6 +676,8 @@ class HeadingLattice:
         self._speed = 0.0  # time cost: water speed V [m/s] (0 = distance cost)
         self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
         self._tolerance = 0.0  # time cost: change tolerance of set_current [-]
+        self._given = None  # time cost: the current last given to set_current (its memo)
+        self._mark = None  # affected_states_of's scratch marks (made on first use)
         self._cell = cell
         self._radius = float(turn_radius_m)
         self._run = hold_moves(self._radius, cell)
@@ -669,6 +732,8 @@ class HeadingLattice:
         new._tolerance = self._tolerance
         if self._speed != 0.0:
             new._current = self._current
+        new._given = self._given
+        new._mark = None
         new._cell = self._cell
         new._radius = self._radius
         new._radii = self._radii
@@ -790,13 +855,15 @@ class HeadingLattice:
             self._run = run
         zero = np.zeros((self.ny, self.nx))
         self._current = (zero, zero)
-        self._mf = time_move_factor(self._cf, zero, zero, v, c)
+        self._given = None
+        self._mf = _still_water_move_factor(self._cf, v, c)
 
     def set_current(self, u_east, v_north) -> list[tuple[int, int]]:
         """Freeze the current ``(u_east, v_north)`` [m/s] at the cell centres (arrays
-        ``[ny, nx]``) into the time cost's move factor; returns the cells whose factor changed
-        (to pass to the planners as edge-cost changes, :meth:`LatticePlanner.set_current`).
-        Speeds above the bound ``C`` count as ``C`` in the factor's floor (module docstring).
+        ``[ny, nx]``, or two floats for a uniform current) into the time cost's move factor;
+        returns the cells whose factor changed (to pass to the planners as edge-cost
+        changes, :meth:`LatticePlanner.set_current`). Speeds above the bound ``C`` count as
+        ``C`` in the factor's floor (module docstring).
 
         With a change tolerance ``ε`` (:meth:`use_time_cost`) a cell keeps the factors (and
         the current) it holds unless one of its 8 factors changed by more than ``ε`` of the
@@ -805,23 +872,26 @@ class HeadingLattice:
         ``F`` of the current just given satisfy ``|F_h − F| <= ε·F``: every path's held cost
         is within ``±ε`` of its exact cost, and the planned path's exact cost is at most
         ``(1 + ε) / (1 − ε)`` times the exact optimum. ``ε = 0``: every change passes.
+
+        The same current given twice in a row (equal values; no :meth:`set_cost_factor`
+        between) changes nothing by that rule, so the second call returns ``[]`` at the cost
+        of comparing the two (O(1) for floats): a steady current re-frozen at each re-plan.
         """
         if self._speed == 0.0:
             raise InputError("planner.cost: set_current needs the time cost (use_time_cost)")
-        ue = np.asarray(u_east, dtype=np.float64)
-        vn = np.asarray(v_north, dtype=np.float64)
-        if ue.shape != (self.ny, self.nx) or vn.shape != ue.shape:
-            raise InputError(
-                f"current: shape {ue.shape}/{vn.shape} does not match the map {(self.ny, self.nx)}"
-            )
-        if not (np.isfinite(ue).all() and np.isfinite(vn).all()):
-            raise InputError("current: the current at the cell centres must be finite")
+        given = _given_current(u_east, v_north, (self.ny, self.nx))
+        if self._given is not None and _same_current(self._given, given):
+            if given[0].ndim == 0:
+                self._given = given  # the cheaper form (floats) for the next comparison
+            return []
+        ue, vn = (np.broadcast_to(a, (self.ny, self.nx)) for a in given)
         new = time_move_factor(self._cf, ue, vn, self._speed, self._bound)
         changed = _factor_changed(self._mf, new, self._tolerance)
         held_u, held_v = (a.copy() for a in self._current)
         held_u[changed], held_v[changed] = ue[changed], vn[changed]
         self._current = (held_u, held_v)
         self._mf[changed] = new[changed]
+        self._given = given
         iy, ix = np.nonzero(changed)
         return list(zip(ix.tolist(), iy.tolist(), strict=True))
 
@@ -980,29 +1050,14 @@ class HeadingLattice:
         return ((y[ok] * self.nx + x[ok]) * HEADINGS + off[ok, 2]).astype(np.int64)
 
     def affected_states_of(self, cells: Iterable[tuple[int, int]]) -> np.ndarray:
-        """Sorted unique flat ids affected by changing any of ``cells``."""
-        cells = list(cells)
-        if len(cells) > _MANY_CELLS:
-            changed = np.zeros((self.ny, self.nx), dtype=bool)
-            for ix, iy in cells:
-                changed[iy, ix] = True
-            return self._affected_by_mask(changed)
-        parts = [self.affected_states(ix, iy) for ix, iy in cells]
-        if not parts:
-            return np.empty(0, dtype=np.int64)
-        return np.unique(np.concatenate(parts))
-
-    def _affected_by_mask(self, changed: np.ndarray) -> np.ndarray:
-        """:meth:`affected_states_of` for a ``[ny, nx]`` mask of changed cells, by shifting
-        the mask once per offset row (the same set; for a current that changes everywhere)."""
-        ny, nx = self.ny, self.nx
-        out = np.zeros((ny, nx, HEADINGS), dtype=bool)
-        for ox, oy, k in _affected_offsets(tuple(int(v) for v in self._run)):
-            # the state at cell (x, y) is affected by a changed cell (x − ox, y − oy)
-            ys, xs, yd, xd = shift_slices(int(ox), int(oy), nx, ny)
-            if ys.start < ys.stop and xs.start < xs.stop:
-                out[yd, xd, k] |= changed[ys, xs]
-        return np.flatnonzero(out).astype(np.int64)
+        """Sorted unique flat ids affected by changing any of ``cells``: the union of
+        :meth:`affected_states`, in time proportional to the number of cells given (not to
+        the map, :func:`lat_affected_states`)."""
+        xy = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
+        if self._mark is None:  # one byte per state, kept all zero between calls
+            self._mark = np.zeros(self.n_states, dtype=np.uint8)
+        off = _affected_offsets(tuple(int(v) for v in self._run))
+        return lat_affected_states(xy, off, self.nx, self.ny, self._mark)
 
     def set_cells(
         self, cells_blocked: Iterable = (), cells_freed: Iterable = ()
@@ -1033,6 +1088,7 @@ class HeadingLattice:
         iy, ix = np.nonzero(cf != self._cf)
         cf.flags.writeable = False
         self._cf = cf
+        self._given = None  # held factors re-made from the held current: compare afresh
         # the move factor follows the cost factor (a view with the distance cost, the time
         # cost's factor for the frozen current otherwise)
         if self._speed == 0.0:

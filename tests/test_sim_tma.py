@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 from helpers import invoke, one_line
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from mtvsim.core.angles import wrap_pi
@@ -303,6 +303,9 @@ def test_the_planner_layer_is_the_estimate_s_sweep_beside_the_tracks_own(e, n, v
     p = np.diag([sigma**2, sigma**2, 0.01, 0.01])
     state = np.array([e, n, ve, vn])
     rng = float(np.hypot(e - own[0], n - own[1]))
+    # an estimate whose range sigma exceeds the keep-out's fraction of its range is not
+    # pictured at all (tested elsewhere); this property is about a pictured one
+    assume(sigma <= KeepOutSettings().max_sigma_fraction * rng)
     tma = _picture_tma(BearingsOnlyEstimate(0.0, state, p, own, rng, sigma, 30))
     tma.estimates(0.0, own)
     (c,) = tma.picture

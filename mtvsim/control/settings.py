@@ -120,7 +120,9 @@ class MPCSettings:
         turn does not (:mod:`mtvsim.control.evasion`).
     evasive_better_m : float
         When every rollout breaks the clearance, a turn replaces the answer only if it keeps
-        this much more clearance [m].
+        this much more clearance [m], or, when the answer and every turn touch a contact or
+        a blocked cell, if its discounted peak penetration is this much smaller [m]
+        (:func:`mtvsim.control.evasion.choose_manoeuvre`).
     solvers : tuple[str, ...]
         qpsolvers names tried in order.
     primal_tol : float

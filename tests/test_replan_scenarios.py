@@ -205,3 +205,230 @@ def test_fig10_front_then_behind(fig10):
     assert turned < 2.0 * np.pi
     assert not _self_crossing(f.vehicle_en[seg])
     assert f.centre_distance().min() >= f.radius + f.mission.sonar.inflate_m
+
+
+# ---------------------------------------------------------------- boxed-in starts (issue 15)
+# Crossing runs of bench/contact_campaign.py (run 192 of seed 8088, run 166 of seed 60606),
+# written out: before the start choice of mtvsim.planning.strategy.start_candidates, 192
+# collided at t = 365.5 s after 45 s of re-plans from a plan state whose three transitions
+# were blocked, and 166 ran out of time after alternate plans that looped round the contact.
+CROSSING = """\
+mission: crossing-{name}
+bathymetry: narragansett
+vehicle: {{model: mtv, speed_knots: 5.0, depth_ft: 20}}
+start: {{east_m: {e0}, north_m: {n0}, heading_deg: {h}}}
+legs:
+- {{name: goal, east_m: {e1}, north_m: {n1}, heading_deg: {h}}}
+contacts:
+- {{name: crosser, east_m: {ce}, north_m: {cn}, course_deg: {course}, speed_knots: {kn},
+  radius_m: {r}}}
+sonar: {{range_m: 400.0, fov_deg: 120, rate_hz: 1, inflate_m: 50.0}}
+planner: {{predicted_motion: true, alternate_behind_m: 150, shore_penalty: 1.0{extra}}}
+time_limit_s: {limit}
+seed: {seed}
+"""
+RUN_8088_192 = dict(
+    name="0192", e0=575.0, n0=3025.0, h=45.0, e1=2025.0, n1=4475.0, ce=1689.9, cn=3567.0,
+    course=288.415, kn=2.46, r=56.1, limit=2194, seed=192, extra="",
+)  # fmt: skip
+RUN_60606_166 = dict(
+    name="0166", e0=3125.0, n0=3025.0, h=180.0, e1=3125.0, n1=1475.0, ce=3329.5, cn=2189.9,
+    course=235.505, kn=1.303, r=58.6, limit=1805, seed=166, extra="",
+)  # fmt: skip
+
+RUN_5151_114 = dict(
+    name="0114", e0=2575.0, n0=1275.0, h=135.0, e1=3675.0, n1=175.0, ce=3600.1, cn=746.9,
+    course=240.283, kn=2.012, r=21.1, limit=1810, seed=114,
+    extra=", alternate_max_turn_deg: 180",
+)  # fmt: skip
+
+
+def _fly_text(text: str, tmp: Path):
+    from mtvsim.io.mission import parse_mission
+
+    path = tmp / "run.h5"
+    summary = run_mission(parse_mission(text, source=str(tmp / "m.yaml")), path)
+    return summary, open_log(path)
+
+
+def test_crossing_8088_192_plans_from_a_state_with_a_move_and_passes(tmp_path):
+    s, r = _fly_text(CROSSING.format(**RUN_8088_192), tmp_path)
+    starts = [e for e in r.events() if e["kind"] == "plan-start"]
+    # About 310 s: the plan's state ahead (23, 72, NE) is boxed in by the contact's predicted
+    # sweep and inflated detection; the plan starts from the vehicle's cell instead.
+    assert any(300.0 <= e["t"] <= 330.0 for e in starts), starts
+    assert not [e for e in r.events() if e["kind"] == "no-path"]
+    assert s.status == "complete" and s.legs[0].reached
+    assert s.min_contact_separation_m > 25.0  # was -1.3 m (a collision at 365.5 s)
+
+
+def test_crossing_60606_166_arrives_before_its_time_limit(tmp_path):
+    # The start choice alone: the re-plan at 733 s starts from the vehicle's state (the
+    # lead-in ahead has no legal move) instead of the plan-to-the-sweep-dropped cycle.
+    s, r = _fly_text(CROSSING.format(**RUN_60606_166), tmp_path)
+    assert any(e["kind"] == "plan-start" for e in r.events())
+    assert s.status == "complete" and s.legs[0].reached  # was the 1805 s time limit
+    assert s.min_contact_separation_m > 50.0
+
+
+def test_crossing_60606_166_gives_up_looping_alternates_with_the_key(tmp_path):
+    run = dict(RUN_60606_166, extra=", alternate_max_turn_deg: 180")
+    s, r = _fly_text(CROSSING.format(**run), tmp_path)
+    loops = [e for e in r.events() if "a loop round the contact" in e["detail"]]
+    assert loops and all(e["kind"] == "strategy:final" for e in loops)
+    assert all(int(re.search(r"turns (\d+) deg", e["detail"]).group(1)) > 180 for e in loops)
+    assert s.status == "complete" and s.legs[0].reached
+    assert s.legs[0].time_s < 1000.0  # three loops before: 385 and 465 s to two alternates
+    assert s.min_contact_separation_m > 50.0
+
+
+# A pilot on its own, on an open square of deep water (no shore in reach), to make the
+# belief box its start in exactly.
+def _open_pilot(tmp: Path, *, predicted: bool):
+    from types import SimpleNamespace
+
+    from mtvsim.io.mission import parse_mission
+    from mtvsim.sim.pilot import Pilot
+    from mtvsim.sim.setup import build_run
+
+    np.savez(
+        tmp / "open.npz",
+        format=np.array("mtvsim-bathymetry"),
+        format_version=np.array(1),
+        depth_m=np.full((30, 40), 30.0),
+        cell_m=np.array(CELL),
+        name=np.array("open"),
+        metadata_json=np.array("{}"),
+    )
+    text = f"""\
+mission: open
+bathymetry: {tmp / "open.npz"}
+vehicle: {{model: mtv, speed_knots: 5, depth_ft: 20}}
+start: {{east_m: 275, north_m: 775, heading_deg: 90}}
+legs:
+  - {{name: east, east_m: 1775, north_m: 775, heading_deg: 90}}
+sonar: {{inflate_m: 50}}
+planner: {{predicted_motion: {str(predicted).lower()}}}
+"""
+    run = build_run(parse_mission(text, source=str(tmp / "m.yaml")), 1)
+    ob = run.onboard
+    ob.tracker = SimpleNamespace(tracks=[])  # the tests give the tracks themselves
+    launch = run.navigator.start(0.0, run.initial_state, run.world.current_ned)
+    cfg = run.settings
+    pilot = Pilot(ob, cfg.legs, cfg.depth_m, cfg.no_path_patience_s, launch)
+    pilot.start_leg(0.0, cfg.legs[0])
+    pilot.journal.drain()
+    return pilot
+
+
+def _predict(pilot, cells) -> None:
+    """Make ``cells`` the belief's predicted layer (inflated by its margin), as a scan does."""
+    b = pilot.onboard.belief
+    blocked, freed = b.apply(predicted_cells=cells, keep_clear=[pilot.lattice_state()[:2]])
+    pilot._update_planners(blocked, freed)
+
+
+def _entries(pilot, what: str):
+    return [e for kind, e in pilot.journal.drain() if kind == what]
+
+
+def _crosses_blocked(pilot, states) -> bool:
+    trav = pilot.onboard.belief.traversable
+    return any(not trav[y, x] for x, y, _ in np.asarray(states)[:, :3])
+
+
+def test_a_plan_state_boxed_in_by_the_sweep_gives_way_to_the_vehicles_own(tmp_path):
+    from mtvsim.planning.strategy import start_candidates
+
+    pilot = _open_pilot(tmp_path, predicted=False)
+    ahead, _ = pilot._plan_ahead("periodic")
+    ax, ay, k = ahead
+    assert k == 2  # heading east
+    # Predicted cells two columns ahead: inflated by one cell they block the three cells east
+    # of the state ahead, so all of its transitions (E; NE or SE held for run[k'] moves) are.
+    _predict(pilot, [(ax + 2, ay + d) for d in (-1, 0, 1)])
+    lat = pilot.active_planner.lattice
+    here = pilot.lattice_state()
+    course = pilot.pose()[2]
+    cands = start_candidates(lat, here[:2], course, ahead, goal=pilot.active_planner.goal)
+    assert cands[0].source == "plan" and not cands[0].has_move
+    assert lat.traversable(ax, ay) and not lat.successors(ahead)
+    pilot.periodic(1.0)
+    entries = pilot.journal.drain()
+    made = [e[2] for kind, e in entries if kind == "plan"]
+    events = [e for kind, e in entries if kind == "event"]
+    # No plan is tried from the boxed-in state; here the vehicle's own state (5, 15, E) has a
+    # move but no path either (its moves lead into the box), and the next candidate, on the
+    # other heading beside the course, has one.
+    assert made[-1].cost is not None and all(p.cost is None for p in made[:-1])
+    assert not any(f"from start {tuple(ahead)}" in p.reason for p in made[:-1])
+    states = made[-1].states
+    assert tuple(states[0][:2]) == here[:2] and tuple(states[0]) != tuple(ahead)
+    assert not _crosses_blocked(pilot, states)
+    assert [e[1] for e in events] == ["plan-start"]
+    assert f"the plan state {tuple(ahead)} has no legal move" in events[0][2]
+    assert pilot.plan is made[-1]
+
+
+class _Sweeper:
+    """A duck-typed track (``planning.strategy.TrackLike``) moving north at ``v`` [m/s]."""
+
+    id = 7
+    t_s = 0.0
+    cells = frozenset()
+
+    def __init__(self, p, v, extent_m):
+        self.position_en = np.asarray(p, dtype=float)
+        self.velocity_en = np.asarray(v, dtype=float)
+        self.extent_m = extent_m
+
+    def predict(self, t_s):
+        return self.position_en + self.velocity_en * (t_s - self.t_s)
+
+
+def test_no_path_under_the_sweep_replans_with_it_shortened_and_holds_it(tmp_path):
+    pilot = _open_pilot(tmp_path, predicted=True)
+    ob, st = pilot.onboard, pilot.onboard.strategy
+    # A fast contact 525 m ahead of the vehicle's meridian going north from the south edge:
+    # over the full horizon (300 s) its sweep closes the whole 1.5 km of water between the
+    # vehicle and the goal; over half of it, only the southern 1.3 km.
+    tr = _Sweeper((800.0, 0.0), (0.0, 8.0), 60.0)
+    ob.tracker.tracks = [tr]
+    t = 1.0
+    pose = np.array(pilot.pose()[:2])
+    _predict(pilot, st.predicted_cells(t, pose, [tr], ob.belief.shape))
+    full = st.sweep_horizon_s
+    assert full == 300.0  # 940 m away: 365 s at 2.57 m/s, capped at prediction_horizon_s
+    rows = {y for x, y in np.argwhere(~ob.belief.traversable)[:, ::-1].tolist() if x == 16}
+    assert rows >= set(range(30))  # the sweep cuts the map in two
+    pilot.periodic(t)
+    entries = pilot.journal.drain()
+    made = [e[2] for kind, e in entries if kind == "plan"]
+    events = [(e[1], e[2]) for kind, e in entries if kind == "event"]
+    assert made[-1].cost is not None and all(p.cost is None for p in made[:-1])
+    kinds = [k for k, _ in events]
+    assert "predicted-sweep-shortened" in kinds and "no-path" not in kinds
+    detail = dict(events)["predicted-sweep-shortened"]
+    h = full / 2.0
+    assert f"over {full:.0f} s" in detail and f"over {h:.0f} s" in detail
+    assert st.sweep_until_s == pytest.approx(t + h)
+    assert not _crosses_blocked(pilot, made[-1].states)
+    # The plan goes round the north end of what the contact sweeps in h seconds.
+    north = (tr.predict(t + h)[1] + tr.extent_m) / CELL
+    assert max(made[-1].states[:, 1]) > north
+    # The next scans sweep up to the same time (so the plan is not boxed in again) ...
+    st.predicted_cells(t + 10.0, pose, [tr], ob.belief.shape)
+    assert st.sweep_horizon_s == pytest.approx(h - 10.0)
+    # ... and once it has passed the sweep is back to its full horizon.
+    st.predicted_cells(t + h + 1.0, pose, [tr], ob.belief.shape)
+    assert st.sweep_until_s is None and st.sweep_horizon_s > h
+
+
+def test_crossing_5151_114_gives_up_an_alternate_it_would_loop_back_to(tmp_path):
+    # Without the key the periodic re-plan at 450 s goes back round a loop to the alternate
+    # point the vehicle has passed (263 -> 1247 m), reached at 860 s; the goal at 1185 s.
+    s, r = _fly_text(CROSSING.format(**RUN_5151_114), tmp_path)
+    loops = [e for e in r.events() if "a loop round the contact" in e["detail"]]
+    assert loops and all(e["kind"] == "strategy:final" for e in loops)
+    assert s.status == "complete" and s.legs[0].time_s < 800.0
+    assert s.min_contact_separation_m > 50.0

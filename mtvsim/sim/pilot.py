@@ -48,6 +48,16 @@ from mtvsim.world.current import current_ned_at
 
 __all__ = ["Journal", "NoPath", "Pilot", "Steering"]
 
+_TIERS = ("plan", "course", "second")  # see Pilot._replan
+
+
+def _tier(source: str) -> str:
+    """The start tier of a candidate's source (:data:`START_SOURCES`): the plan's state, the
+    vehicle's cell on the course's lattice heading, or on the second heading beside it."""
+    if source == "plan":
+        return "plan"
+    return "second" if source.endswith(", second heading") else "course"
+
 
 class NoPath(Exception):
     """No path to the leg's goal: at the leg's start, or for longer than the patience."""
@@ -307,17 +317,20 @@ class Pilot:
             out.append((c, keep))
         return out
 
-    def _make_plan(self, kind: str) -> bool:
+    def _make_plan(self, kind: str, tier: str = "all") -> bool:
         """Plan with the active planner; True on success.
 
         The start is the first of :meth:`_plan_starts` with a legal move
         (:func:`~mtvsim.planning.strategy.choose_start`); if the plan from it finds no path,
         the next candidates with a legal move are tried in order. A plan from another
         candidate than the first is noted as a ``plan-start`` event (which start, and why
-        the first was not used)."""
+        the first was not used). ``tier``: ``"all"``, or only the candidates of one of
+        :data:`_TIERS` (:func:`_tier`; see :meth:`_replan` for their order)."""
         starts = self._plan_starts(kind)
         first = choose_start([c for c, _ in starts])
         order = [first] + [i for i, (c, _) in enumerate(starts) if c.has_move and i != first]
+        if tier != "all":
+            order = [i for i in order if _tier(starts[i][0].source) == tier]
         failed: list[int] = []
         for i in order:
             c = starts[i][0]
@@ -390,20 +403,41 @@ class Pilot:
         return True
 
     def _replan(self, kind: str) -> None:
-        if self._make_plan(kind):
+        """Re-plan; on no path, the fallback to the goal, then the shorter sweeps.
+
+        The start candidates (:meth:`_plan_starts`) are tried tier by tier (:data:`_TIERS`),
+        from the tier of the first one with a legal move: the plan's state ahead, then the
+        vehicle's cell on the lattice heading nearest its course, then on the second heading
+        beside it. The first tier is tried with the full sweep, then (an unreachable
+        alternate point) to the goal, then with the sweep shortened
+        (:meth:`_with_shorter_sweep`); each later tier with the full sweep and then
+        shortened. So a shorter sweep from the plan's state comes before a start in the
+        vehicle's cell, whose plan turns at once, where the vehicle cannot follow it: measured
+        on crossing 7/63, a final plan from the vehicle's cell on SE with the vehicle heading
+        E, turning S one cell on; the vehicle, turning at its limit, ran 55 m wide of the plan
+        into the shallows and grounded at 295.4 s (crossing 7/26 likewise, from its cell on W
+        turning SW at once, at 481.3 s), while the plan's state with the sweep shortened has
+        a path the vehicle flies."""
+        starts = self._plan_starts(kind)
+        first = starts[choose_start([c for c, _ in starts])][0]
+        tiers = _TIERS[_TIERS.index(_tier(first.source)) :]
+        if self._make_plan(kind, tiers[0]):
             return
         fallback = self.onboard.strategy.on_plan_failed(self.t)
         if fallback is not None:  # an unreachable alternate point: plan to the leg's goal
             self.journal.event(self.t, f"strategy:{fallback.kind}", fallback.reason)
             self.active_planner = self.leg_planner
             kind = fallback.kind
-            if self._make_plan(kind):
+            if self._make_plan(kind, tiers[0]):
                 return
-        if self._with_shorter_sweep(kind):
+        if self._with_shorter_sweep(kind, tiers[0]):
             return
+        for tier in tiers[1:]:
+            if self._with_shorter_sweep(kind, tier, full_first=True):
+                return
         self._no_path_now()
 
-    def _with_shorter_sweep(self, kind: str) -> bool:
+    def _with_shorter_sweep(self, kind: str, tier: str, full_first: bool = False) -> bool:
         """No path while the contacts' predicted sweep is blocked: plan again with the sweep
         shortened step by step, rather than follow a plan known to be blocked. True if that
         found a path.
@@ -417,14 +451,25 @@ class Pilot:
         rung with a path is kept until its horizon has passed (the following scans sweep up
         to the same time, so the next scan does not box the plan in again), and noted as a
         ``predicted-sweep-shortened`` event (``predicted-sweep-dropped`` for the last rung);
-        the passive picture's sweeps keep their own horizon on the other rungs."""
+        the passive picture's sweeps keep their own horizon on the other rungs.
+
+        ``tier`` selects the start candidates (:meth:`_make_plan`); ``full_first`` plans
+        first with the full sweep again (the cap lifted), before the rungs."""
         ob = self.onboard
         st = ob.strategy
         if not st.settings.predicted_motion:
-            return False
-        full = st.sweep_horizon_s
+            return full_first and self._make_plan(kind, tier)
         pose = np.array(self.pose()[:2])
         cell = self.lattice_state()[:2]
+        if full_first:
+            st.cap_sweep(self.t, 0.0)  # lifts the cap: the full sweep
+            pred = st.predicted_cells(self.t, pose, ob.tracker.tracks, ob.belief.shape)
+            pred = tma_predicted_cells(ob.tma, st.settings, self.t, pose, pred, ob.belief.shape)
+            blocked, freed = ob.belief.apply(predicted_cells=pred, keep_clear=[cell])
+            self._update_planners(blocked, freed)
+            if self._make_plan(kind, tier):
+                return True
+        full = st.sweep_horizon_s
         for h in sweep_horizons(full):
             st.cap_sweep(self.t, h)
             pred: object = []
@@ -435,7 +480,7 @@ class Pilot:
             if not (blocked or freed):
                 continue
             self._update_planners(blocked, freed)
-            if self._make_plan(kind):
+            if self._make_plan(kind, tier):
                 if h > 0:
                     detail = (
                         f"no path with the predicted sweep over {full:.0f} s; planned with it "

@@ -242,6 +242,19 @@ RUN_5151_114 = dict(
     extra=", alternate_max_turn_deg: 180",
 )  # fmt: skip
 
+# Seed 7 runs 63 and 26: with every start candidate tried under the full sweep before a
+# shorter sweep, their plans started in the vehicle's cell on a heading whose first turn came
+# at once (63: SE then S with the vehicle heading E; 26: W then SW), the vehicle ran wide of
+# them and grounded (63 at 295.4 s, 2.12 m short; 26 at 481.3 s, 1.00 m short).
+RUN_7_63 = dict(
+    name="0063", e0=1175.0, n0=3125.0, h=45.0, e1=2225.0, n1=4175.0, ce=1796.7, cn=3532.4,
+    course=312.019, kn=1.121, r=32.3, limit=1755, seed=63, extra="",
+)  # fmt: skip
+RUN_7_26 = dict(
+    name="0026", e0=775.0, n0=2225.0, h=0.0, e1=775.0, n1=4375.0, ce=985.5, cn=3154.7,
+    course=271.544, kn=1.115, r=68.6, limit=2272, seed=26, extra="",
+)  # fmt: skip
+
 
 def _fly_text(text: str, tmp: Path):
     from mtvsim.io.mission import parse_mission
@@ -260,6 +273,18 @@ def test_crossing_8088_192_plans_from_a_state_with_a_move_and_passes(tmp_path):
     assert not [e for e in r.events() if e["kind"] == "no-path"]
     assert s.status == "complete" and s.legs[0].reached
     assert s.min_contact_separation_m > 25.0  # was -1.3 m (a collision at 365.5 s)
+
+
+@pytest.mark.parametrize("run", [RUN_7_63, RUN_7_26], ids=["7/63", "7/26"])
+def test_crossing_7_shorter_sweep_from_the_plan_state_before_the_vehicles_cell(tmp_path, run):
+    s, r = _fly_text(CROSSING.format(**run), tmp_path)
+    ev = r.events()
+    assert not [e for e in ev if e["kind"] == "failed"], s.status
+    assert s.status == "complete" and s.legs[0].reached
+    # the no-path re-plans are answered from the plan's state with the sweep shortened, not
+    # from the vehicle's cell on another heading under the full sweep
+    assert [e for e in ev if e["kind"].startswith("predicted-sweep-")]
+    assert s.min_contact_separation_m > 100.0  # 203.5 and 185.2 m
 
 
 def test_crossing_60606_166_arrives_before_its_time_limit(tmp_path):

@@ -43,7 +43,11 @@ through blocked cells until it collided at 365.5 s). The candidates are the plan
 ahead, then the vehicle's own cell on the lattice heading nearest its course (a lead-in
 ``lead[k]`` cells ahead, then the cell itself), then the same on the next nearest heading;
 the first with a legal transition is used, and the pilot tries the next ones if it has no
-path (a ``plan-start`` event in the log says which and why).
+path (a ``plan-start`` event in the log says which and why), tier by tier: the plan's state,
+then the cell on the course's heading, then on the second heading, each with the full sweep
+and then the shortened ones below, so that a shorter sweep from the plan's state comes
+before a start in the vehicle's cell whose plan turns at once (measured: crossing 7/63 and
+7/26, whose vehicles ran wide of such plans into the shallows; ``Pilot._replan``).
 
 No path under the predicted sweep (:func:`sweep_horizons`, :meth:`ReplanStrategy.cap_sweep`):
 the pilot re-plans with the sweep's horizon halved step by step, down to 10 s and then none,

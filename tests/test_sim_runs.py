@@ -190,6 +190,10 @@ def test_sigint_leaves_a_readable_interrupted_log(tmp_path):
         env=env,
         stderr=subprocess.PIPE,
         text=True,
+        # as from a terminal: a child inherits an ignored SIGINT (POSIX; Python then installs
+        # no KeyboardInterrupt handler), and this test's worker process may have had SIGINT
+        # ignored by an earlier test (a CI run here flew to the end, exit 0, empty stderr)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     # Flying once the first vehicle rows are on disk (the log is readable while it is being
     # written): not a fixed time, which an empty numba cache (15 s of compiling alone, minutes

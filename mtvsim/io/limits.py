@@ -186,7 +186,6 @@ LIMITS: dict[str, Range] = {
     "PlannerSection.min_depth_m": _pos(11_000.0, "m"),
     "PlannerSection.shore_penalty": _nonneg(1000.0, ""),
     "PlannerSection.alternate_behind_m": _nonneg(10_000.0, "m"),
-    "PlannerSection.alternate_max_turn_deg": Range(45.0, 3600.0, unit="deg"),  # 45: one step
     "PlannerSection.min_turn_radius_m": _pos(100_000.0, "m"),  # beyond it no lattice turns
     "PlannerSection.current_tolerance": Range(0.0, 0.5, unit=""),  # a cost within ±50 %
     "RiskSection.min_success_probability": Range(0.0, 1.0, hi_open=True),  # 1 = no risk at all

@@ -816,11 +816,6 @@ class PlannerSection(_Model):
     point ``alternate_behind_m`` behind the contact; ``soonest`` the usable cell nearest the
     vehicle among those at least ``alternate_behind_m`` behind the contact's position now
     (the contact keeps moving away from it while the vehicle gets there)."""
-    alternate_max_turn_deg: float | None = None
-    """Give up an alternate plan (when made, and at each periodic re-plan to its point) whose
-    net heading change exceeds this [deg] (a loop round the contact's blocked cells, or back
-    to a point the vehicle has passed) for a final plan to the goal, as a detour is; default
-    null = never (``missions/obstacle_replan.yaml``'s alternate, paper Fig. 6, turns 315°)."""
     turn_model: Literal["radius", "paper"] = "radius"
     """``radius`` (default): after a 45° heading change the lattice holds the new heading
     long enough for the vehicle's minimum turn radius (:mod:`mtvsim.planning.lattice`);

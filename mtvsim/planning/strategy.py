@@ -34,27 +34,6 @@ How the runner drives it, each sonar scan (after ``belief.apply`` and ``planner.
     elif d.kind == "final":     plan to the leg goal again
     # new leg: strategy.reset()
 
-Where a plan starts (:func:`start_candidates`, :func:`choose_start`): the planners start
-wherever they are asked to, and a start state whose three transitions are all blocked has
-no path whatever the goal (measured: crossing run 192 of ``bench/contact_campaign.py
---seed 8088``, where from 320 s every re-plan started from the plan's state ahead, boxed in
-by the contact's predicted sweep and inflated detection, and the vehicle flew the old plan
-through blocked cells until it collided at 365.5 s). The candidates are the plan's state
-ahead, then the vehicle's own cell on the lattice heading nearest its course (a lead-in
-``lead[k]`` cells ahead, then the cell itself), then the same on the next nearest heading;
-the first with a legal transition is used, and the pilot tries the next ones if it has no
-path (a ``plan-start`` event in the log says which and why), tier by tier: the plan's state,
-then the cell on the course's heading, then on the second heading, each with the full sweep
-and then the shortened ones below, so that a shorter sweep from the plan's state comes
-before a start in the vehicle's cell whose plan turns at once (measured: crossing 7/63 and
-7/26, whose vehicles ran wide of such plans into the shallows; ``Pilot._replan``).
-
-No path under the predicted sweep (:func:`sweep_horizons`, :meth:`ReplanStrategy.cap_sweep`):
-the pilot re-plans with the sweep's horizon halved step by step, down to 10 s and then none,
-and keeps the first horizon with a path until it has passed (``predicted-sweep-shortened``
-/ ``predicted-sweep-dropped`` events). Only when no path exists even without the sweep does
-it keep its old plan (``no-path``) until ``no_path_patience_s``.
-
 The plan kinds match the log's ``/planner`` kinds: "initial", "replan", "alternate", "final".
 The tracks are duck-typed (``id``, ``t_s``, ``position_en``, ``velocity_en``, ``cells``,
 ``extent_m``, ``predict(t)``) so that planning does not import sensing.
@@ -69,22 +48,16 @@ from typing import Protocol
 import numpy as np
 from scipy import ndimage
 
-from mtvsim.core.angles import heading_to_index
 from mtvsim.core.checks import FieldRules
-from mtvsim.planning.lattice import DX, DY, HEADINGS
+from mtvsim.planning.lattice import DX, DY
 
 __all__ = [
-    "START_SOURCES",
     "Decision",
     "ReplanStrategy",
-    "StartCandidate",
     "StrategySettings",
     "TrackLike",
     "behind_point",
-    "choose_start",
     "path_blocked_ahead",
-    "start_candidates",
-    "sweep_horizons",
     "swept_cells",
 ]
 
@@ -125,10 +98,6 @@ class StrategySettings:
         vehicle among those at least ``alternate_behind_m`` behind the contact's position at
         the time of the plan (the target otherwise); the mission's
         ``planner.alternate_pick``.
-    alternate_max_turn_deg : float or None
-        The runner gives up an alternate plan whose net heading change exceeds this [deg]
-        (a loop round the contact) for a final plan to the goal; None = never; the
-        mission's ``planner.alternate_max_turn_deg``.
     predicted_motion : bool
         Block the cells a tracked contact will sweep while the vehicle reaches it
         (:meth:`ReplanStrategy.predicted_cells`); the mission's ``planner.predicted_motion``.
@@ -164,7 +133,6 @@ class StrategySettings:
     vehicle_speed_mps: float = 2.57222
     alternate_behind_m: float = 200.0
     alternate_pick: str = "target"
-    alternate_max_turn_deg: float | None = None
     predicted_motion: bool = False
     association_m: float = 150.0
     min_track_speed_mps: float = 0.2
@@ -184,11 +152,8 @@ class StrategySettings:
             "clear_radius_m",
             "turn_radius_m",
         ),
-        positive_or_none=("arrival_radius_m", "lookahead_m", "alternate_max_turn_deg"),
-        file_keys={
-            "alternate_behind_m": "planner.alternate_behind_m",
-            "alternate_max_turn_deg": "planner.alternate_max_turn_deg",
-        },
+        positive_or_none=("arrival_radius_m", "lookahead_m"),
+        file_keys={"alternate_behind_m": "planner.alternate_behind_m"},
     )
 
     def __post_init__(self) -> None:
@@ -321,137 +286,6 @@ def path_blocked_ahead(
     return None
 
 
-START_SOURCES = (
-    "plan",
-    "lead-in",
-    "vehicle",
-    "lead-in, second heading",
-    "vehicle, second heading",
-)
-"""Where a plan's start state comes from, in :func:`start_candidates`' order of preference."""
-
-
-@dataclass(frozen=True)
-class StartCandidate:
-    """A lattice state a plan may start from (:func:`start_candidates`).
-
-    Attributes
-    ----------
-    state : (ix, iy, k)
-        The start state.
-    source : str
-        One of :data:`START_SOURCES`.
-    lead_in : ndarray[n, 3] int64 or None
-        For a lead-in: the states from the vehicle's cell up to ``state`` (excluded), flown
-        straight before the plan; None otherwise.
-    has_move : bool
-        Whether ``state`` has at least one legal transition on the lattice (or is the goal).
-    """
-
-    state: State
-    source: str
-    lead_in: np.ndarray | None = None
-    has_move: bool = True
-
-
-def start_candidates(
-    lattice,
-    cell: Cell,
-    course_rad: float,
-    plan_ahead: State | None = None,
-    goal: State | None = None,
-) -> list[StartCandidate]:
-    """The states a plan may start from, in order of preference.
-
-    All candidates lie in the vehicle's own cell ``c`` (or, for the first, on its plan just
-    ahead of it), with one of the two lattice headings either side of its course over
-    ground: ``k0``, the heading nearest the course (within 22.5°), and ``k1``, the next
-    nearest (the lattice heading on the other side of the course, within 45°; ``k0 + 1`` when
-    the course is exactly ``k0``). In order:
-
-    1. ``"plan"``: ``plan_ahead``, the plan's state ahead of the vehicle that the caller
-       keeps the reference continuous with (given only while the vehicle follows its plan);
-    2. ``"lead-in"``: ``(c + lead[k0]·d(k0), k0)``, the state ``lead[k0]`` cells straight
-       ahead (:attr:`HeadingLattice.lead`: the straight the vehicle needs before its first
-       turn), when those ``lead[k0]`` moves are legal (skipped when ``lead[k0] = 0``);
-    3. ``"vehicle"``: ``(c, k0)``;
-    4. and 5. the same two with ``k1``.
-
-    A candidate ``has_move`` when it is the ``goal`` or has at least one of its three
-    transitions (keep the heading, or turn 45° either way and hold the new heading for
-    ``run[k′]`` moves) legal on ``lattice`` (:meth:`HeadingLattice.successors`).
-    :func:`choose_start` takes the first that has one: a start whose three transitions are
-    all blocked (a predicted sweep or an inflated detection closing round the vehicle's
-    cell) has no path whatever the goal, while a state of the same cell on the other
-    heading, or the cell itself instead of the state a lead-in ahead, often has one.
-
-    Parameters
-    ----------
-    lattice : HeadingLattice
-        The planner's lattice (its mask is the belief).
-    cell : (ix, iy)
-        The vehicle's cell.
-    course_rad : float
-        The vehicle's course over ground, compass [rad].
-    plan_ahead : (ix, iy, k) or None
-        The plan's state ahead of the vehicle, if it follows its plan.
-    goal : (ix, iy, k) or None
-        The planner's goal.
-
-    Returns
-    -------
-    list of StartCandidate
-        Distinct states, in the order above.
-    """
-    ix, iy = int(cell[0]), int(cell[1])
-    k0 = heading_to_index(course_rad)
-    off = (float(course_rad) / (np.pi / 4) - k0 + HEADINGS / 2) % HEADINGS - HEADINGS / 2
-    k1 = (k0 + (1 if off >= 0 else -1)) % HEADINGS
-    raw: list[tuple[str, State, np.ndarray | None]] = []
-    if plan_ahead is not None:
-        raw.append(("plan", tuple(int(v) for v in plan_ahead), None))
-    for k, tag in ((k0, ""), (k1, ", second heading")):
-        n = int(lattice.lead[k])
-        dx, dy = int(DX[k]), int(DY[k])
-        if n > 0 and np.isfinite(lattice.run_cost(ix, iy, k, n)):
-            lead = np.array([(ix + m * dx, iy + m * dy, k) for m in range(n)], dtype=np.int64)
-            raw.append(("lead-in" + tag, (ix + n * dx, iy + n * dy, k), lead))
-        raw.append(("vehicle" + tag, (ix, iy, k), None))
-    out: list[StartCandidate] = []
-    seen: set[State] = set()
-    for source, state, lead in raw:
-        if state in seen:
-            continue
-        seen.add(state)
-        has_move = state == goal or (
-            lattice.traversable(state[0], state[1]) and bool(lattice.successors(state))
-        )
-        out.append(StartCandidate(state, source, lead, has_move))
-    return out
-
-
-def choose_start(candidates: list[StartCandidate]) -> int:
-    """Index of the first candidate with a legal move (:func:`start_candidates`' order), or 0
-    when none has one (the plan from it fails and the caller's no-path handling applies)."""
-    for i, c in enumerate(candidates):
-        if c.has_move:
-            return i
-    return 0
-
-
-def sweep_horizons(horizon_s: float, floor_s: float = 10.0) -> list[float]:
-    """The shortened sweep horizons [s] tried, in order, when no plan exists with the
-    predicted sweep over ``horizon_s`` [s]: halves (``horizon_s / 2``, ``/ 4``, …) while at
-    least ``floor_s`` [s], then 0 (no predicted sweep at all)."""
-    out: list[float] = []
-    h = 0.5 * float(horizon_s)
-    while h >= floor_s:
-        out.append(h)
-        h *= 0.5
-    out.append(0.0)
-    return out
-
-
 def behind_point(
     track: TrackLike,
     t_s: float,
@@ -537,21 +371,7 @@ class ReplanStrategy:
         self._passed: set[int] = set()  # tracks already gone behind (final plan made)
         self._alternates: dict[int, int] = {}
         self._predicted: dict[int, set[Cell]] = {}
-        self._horizons: dict[int, float] = {}  # each track's sweep horizon at the last scan [s]
-        self.sweep_until_s: float | None = None  # :meth:`cap_sweep`
         self.history: list[tuple[float, Decision]] = []
-
-    def cap_sweep(self, t_s: float, horizon_s: float) -> None:
-        """Shorten the predicted sweep: until ``t_s + horizon_s`` [s] the sweep of every
-        track ends at that time (its horizon shrinks as time passes), then it is back to
-        normal. The pilot's answer to a plan the full sweep leaves no path for
-        (:mod:`mtvsim.sim.pilot`); ``horizon_s = 0`` leaves the cap off."""
-        self.sweep_until_s = float(t_s) + float(horizon_s) if horizon_s > 0 else None
-
-    @property
-    def sweep_horizon_s(self) -> float:
-        """The longest sweep horizon of the last :meth:`predicted_cells` [s] (0: none)."""
-        return max(self._horizons.values(), default=0.0)
 
     def blocks_by(self, track_id: int) -> int:
         """How many times this track has blocked the path (this leg)."""
@@ -715,29 +535,20 @@ class ReplanStrategy:
 
         For each track at least ``min_track_speed_mps`` fast: the cells within its extent of
         its predicted positions from ``t_s`` until ``distance / vehicle_speed`` later (capped at
-        ``prediction_horizon_s``, and at ``sweep_until_s - t_s`` while :meth:`cap_sweep`'s cap
-        lasts), leaving out the cells within ``clear_radius_m`` of the vehicle. Empty when
-        ``predicted_motion`` is off.
+        ``prediction_horizon_s``), leaving out the cells within ``clear_radius_m`` of the
+        vehicle. Empty when ``predicted_motion`` is off.
         """
         s = self.settings
         self._predicted = {}
-        self._horizons = {}
         if not s.predicted_motion:
             return set()
-        cap = s.prediction_horizon_s
-        if self.sweep_until_s is not None:
-            if t_s < self.sweep_until_s:
-                cap = min(cap, self.sweep_until_s - t_s)
-            else:
-                self.sweep_until_s = None
         p_v = np.asarray(vehicle_en, dtype=float)
         out: set[Cell] = set()
         for tr in tracks:
             if np.hypot(*tr.velocity_en) < s.min_track_speed_mps:
                 continue
             dist = float(np.hypot(*(np.asarray(tr.predict(t_s)) - p_v)))
-            horizon = min(dist / s.vehicle_speed_mps, cap)
-            self._horizons[tr.id] = horizon
+            horizon = min(dist / s.vehicle_speed_mps, s.prediction_horizon_s)
             cells = swept_cells(tr, t_s, horizon, s.cell_m, shape)
             cells = {
                 c

@@ -31,33 +31,18 @@ from mtvsim.guidance import (
 )
 from mtvsim.io.log_tables import PLAN_KINDS
 from mtvsim.planning import make_planner
+from mtvsim.planning.lattice import DX, DY
 from mtvsim.planning.risk_setup import make_risk_planner, refresh_contact_risk
 from mtvsim.planning.shortcut import smooth_plan
-from mtvsim.planning.strategy import (
-    StartCandidate,
-    choose_start,
-    start_candidates,
-    sweep_horizons,
-)
 from mtvsim.sensing.navigator import NavEstimate
 from mtvsim.sim.legs import Leg
 from mtvsim.sim.onboard import Onboard
 from mtvsim.sim.perception import ScanResult
-from mtvsim.sim.tma import tma_contacts, tma_predicted_cells
+from mtvsim.sim.tma import tma_contacts
 from mtvsim.vehicle import IX, Vehicle
 from mtvsim.world.current import current_ned_at
 
 __all__ = ["Journal", "NoPath", "Pilot", "Steering"]
-
-_TIERS = ("plan", "course", "second")  # see Pilot._replan
-
-
-def _tier(source: str) -> str:
-    """The start tier of a candidate's source (:data:`START_SOURCES`): the plan's state, the
-    vehicle's cell on the course's lattice heading, or on the second heading beside it."""
-    if source == "plan":
-        return "plan"
-    return "second" if source.endswith(", second heading") else "course"
 
 
 class NoPath(Exception):
@@ -232,11 +217,6 @@ class Pilot:
         planners = {id(p): p for p in (self.leg_planner, self.active_planner)}
         self.onboard.refresh_current(t, planners.values(), self.lattice_state()[:2])
         self._replan("periodic")
-        if self.onboard.strategy.mode == "alternate":
-            # A vehicle passing its alternate point off the arrival circle gets a plan back
-            # to it round a loop (measured on crossing 5151/114: 263 m -> 1247 m at 450 s,
-            # the point reached 461 s after the alternate plan).
-            self._give_up_alternate(None)
 
     # -- poses --------------------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
@@ -261,9 +241,8 @@ class Pilot:
         return self._lattice_state_memo[1]
 
     # -- plans --------------------------------------------------------------------------------
-    def _plan_ahead(self, kind: str) -> tuple[tuple[int, int, int], tuple[int, int]] | None:
-        """The plan's state to re-plan from while the vehicle follows its plan, and the plan
-        rows ``(i, j)`` to keep before it; None for a new leg or a vehicle off its plan.
+    def _plan_start(self, kind: str) -> tuple[tuple[int, int, int], object]:
+        """Where a plan starts, and what to keep before it.
 
         While the vehicle follows its plan, a re-plan starts from the plan's state just ahead
         of it and keeps the waypoint behind, so the reference curve stays continuous; planning
@@ -271,17 +250,26 @@ class Pilot:
         state ahead is inside the straight run that follows a turn (``HeadingLattice.run``),
         the start moves on to the end of that run and the run is kept, so the re-plan cannot
         turn again sooner than the vehicle can. A new leg, a vehicle off its plan (by more
-        than a cell or half its turn radius), or a blocked state ahead give None.
+        than a cell or half its turn radius), or a blocked state ahead start from the
+        vehicle's own lattice state.
+
+        From the vehicle's own state the plan starts ``HeadingLattice.lead`` cells straight
+        ahead (when they are traversable): the vehicle needs that much straight before the
+        first turn's arc.
+
+        Returns ``(start, prefix)``: the prefix is the plan rows ``(i, j)`` to keep before
+        the new plan, or an array of the lead-in states, or None.
         """
+        here = self._lead_in(self.lattice_state())
         plan = self.plan
         i = self.guidance.i_behind
         if kind == "initial" or plan is None or plan.cost is None or i + 1 >= len(plan.states):
-            return None
+            return here
         lat = self.active_planner.lattice
         j = _end_of_run(plan.states, i + 1, lat.run, lat.lead)
         belief = self.onboard.belief
         if not all(belief.is_traversable(tuple(c[:2])) for c in plan.states[i : j + 1]):
-            return None
+            return here
         e, n, _ = self.pose()
         a, b = plan.waypoints[i, :2], plan.waypoints[i + 1, :2]
         ab = b - a
@@ -292,72 +280,27 @@ class Pilot:
         # looped at End until the time limit).
         off_m = max(self.onboard.chart.cell_m, 0.5 * self.leg.turn_radius_m)
         if np.hypot(*(a + w * ab - [e, n])) > off_m:
-            return None
+            return here
         ahead = plan.states[j]
         return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)
 
-    def _plan_starts(self, kind: str) -> list[tuple[StartCandidate, object]]:
-        """The start states a plan may use (:func:`~mtvsim.planning.strategy.start_candidates`:
-        the plan's state ahead, then the vehicle's cell on the lattice heading nearest its
-        course, ``lead[k]`` cells ahead and then in the cell itself, then both on the next
-        nearest heading), each with what to keep before it: the plan rows ``(i, j)``, the
-        lead-in states, or None (the plan starts at the vehicle)."""
-        ahead = self._plan_ahead(kind)
-        course = Vehicle.course_over_ground(self.est.state, yaw_below_mps=0.1)
-        planner = self.active_planner
-        cands = start_candidates(
-            planner.lattice,
-            self.lattice_state()[:2],
-            course,
-            None if ahead is None else ahead[0],
-            goal=planner.goal,
-        )
-        out = []
-        for c in cands:
-            keep = ahead[1] if c.source == "plan" else c.lead_in
-            out.append((c, keep))
-        return out
+    def _lead_in(self, here: tuple[int, int, int]):
+        """``(start, lead-in states or None)``: the state ``lead[k]`` cells straight ahead of
+        the vehicle's, if every cell up to it is traversable (else the vehicle's own)."""
+        ix, iy, k = here
+        n = int(self.active_planner.lattice.lead[k])
+        if n == 0:
+            return here, None
+        dx, dy = int(DX[k]), int(DY[k])
+        cells = [(ix + m * dx, iy + m * dy) for m in range(n + 1)]
+        if not all(self.onboard.belief.is_traversable(c) for c in cells):
+            return here, None
+        states = np.array([(x, y, k) for x, y in cells[:-1]], dtype=np.int64)
+        return (*cells[-1], k), states
 
-    def _make_plan(self, kind: str, tier: str = "all") -> bool:
-        """Plan with the active planner; True on success.
-
-        The start is the first of :meth:`_plan_starts` with a legal move
-        (:func:`~mtvsim.planning.strategy.choose_start`); if the plan from it finds no path,
-        the next candidates with a legal move are tried in order. A plan from another
-        candidate than the first is noted as a ``plan-start`` event (which start, and why
-        the first was not used). ``tier``: ``"all"``, or only the candidates of one of
-        :data:`_TIERS` (:func:`_tier`; see :meth:`_replan` for their order)."""
-        starts = self._plan_starts(kind)
-        first = choose_start([c for c, _ in starts])
-        order = [first] + [i for i, (c, _) in enumerate(starts) if c.has_move and i != first]
-        if tier != "all":
-            order = [i for i in order if _tier(starts[i][0].source) == tier]
-        failed: list[int] = []
-        for i in order:
-            c = starts[i][0]
-            if self._plan_from(kind, c, starts[i][1]):
-                if i != 0:
-                    c0 = starts[0][0]
-                    why = "has no legal move" if not c0.has_move else "has no path to the goal"
-                    also = "".join(
-                        f"; the {starts[f][0].source} state {starts[f][0].state} has no path"
-                        for f in failed
-                        if f != 0
-                    )
-                    self.journal.event(
-                        self.t,
-                        "plan-start",
-                        f"{kind} from the {c.source} state {c.state}: the {c0.source} state "
-                        f"{c0.state} {why}{also}",
-                    )
-                return True
-            failed.append(i)
-        return False
-
-    def _plan_from(self, kind: str, cand: StartCandidate, keep) -> bool:
-        """Plan with the active planner from ``cand.state``, keeping ``keep`` before it (see
-        :meth:`_plan_starts`); True on success."""
-        start = cand.state
+    def _make_plan(self, kind: str) -> bool:
+        """Plan with the active planner (see :meth:`_plan_start`); True on success."""
+        start, keep = self._plan_start(kind)
         t0 = time.process_time()
         ob = self.onboard
         refresh_contact_risk(
@@ -422,99 +365,35 @@ class Pilot:
         return wp[-1], float(h[-1]), run
 
     def _replan(self, kind: str) -> None:
-        """Re-plan; on no path, the fallback to the goal, then the shorter sweeps.
-
-        The start candidates (:meth:`_plan_starts`) are tried tier by tier (:data:`_TIERS`),
-        from the tier of the first one with a legal move: the plan's state ahead, then the
-        vehicle's cell on the lattice heading nearest its course, then on the second heading
-        beside it. The first tier is tried with the full sweep, then (an unreachable
-        alternate point) to the goal, then with the sweep shortened
-        (:meth:`_with_shorter_sweep`); each later tier with the full sweep and then
-        shortened. So a shorter sweep from the plan's state comes before a start in the
-        vehicle's cell, whose plan turns at once, where the vehicle cannot follow it: measured
-        on crossing 7/63, a final plan from the vehicle's cell on SE with the vehicle heading
-        E, turning S one cell on; the vehicle, turning at its limit, ran 55 m wide of the plan
-        into the shallows and grounded at 295.4 s (crossing 7/26 likewise, from its cell on W
-        turning SW at once, at 481.3 s), while the plan's state with the sweep shortened has
-        a path the vehicle flies."""
-        starts = self._plan_starts(kind)
-        first = starts[choose_start([c for c, _ in starts])][0]
-        tiers = _TIERS[_TIERS.index(_tier(first.source)) :]
-        if self._make_plan(kind, tiers[0]):
+        if self._make_plan(kind):
             return
         fallback = self.onboard.strategy.on_plan_failed(self.t)
         if fallback is not None:  # an unreachable alternate point: plan to the leg's goal
             self.journal.event(self.t, f"strategy:{fallback.kind}", fallback.reason)
             self.active_planner = self.leg_planner
-            kind = fallback.kind
-            if self._make_plan(kind, tiers[0]):
+            if self._make_plan(fallback.kind):
                 return
-        if self._with_shorter_sweep(kind, tiers[0]):
+        if self._without_predicted_sweep(kind):
             return
-        for tier in tiers[1:]:
-            if self._with_shorter_sweep(kind, tier, full_first=True):
-                return
         self._no_path_now()
 
-    def _with_shorter_sweep(self, kind: str, tier: str, full_first: bool = False) -> bool:
-        """No path while the contacts' predicted sweep is blocked: plan again with the sweep
-        shortened step by step, rather than follow a plan known to be blocked. True if that
-        found a path.
-
-        The sweep's horizon ``H`` (the longest of the last scan's,
-        :attr:`ReplanStrategy.sweep_horizon_s`) is halved while at least 10 s
-        (:func:`~mtvsim.planning.strategy.sweep_horizons`): each rung blocks what the
-        contacts sweep over the next ``H / 2``, ``H / 4``, … seconds only
-        (:meth:`ReplanStrategy.cap_sweep`) and plans again; the last rung drops the predicted
-        layer (the passive picture's sweeps too), keeping what the sonar sees. The first
-        rung with a path is kept until its horizon has passed (the following scans sweep up
-        to the same time, so the next scan does not box the plan in again), and noted as a
-        ``predicted-sweep-shortened`` event (``predicted-sweep-dropped`` for the last rung);
-        the passive picture's sweeps keep their own horizon on the other rungs.
-
-        ``tier`` selects the start candidates (:meth:`_make_plan`); ``full_first`` plans
-        first with the full sweep again (the cap lifted), before the rungs."""
-        ob = self.onboard
-        st = ob.strategy
-        if not st.settings.predicted_motion:
-            return full_first and self._make_plan(kind, tier)
-        pose = np.array(self.pose()[:2])
+    def _without_predicted_sweep(self, kind: str) -> bool:
+        """No path while the contacts' predicted sweep is blocked: treat the prediction as
+        advisory, drop that layer (keeping what the sonar sees) and plan again, rather than
+        follow a plan known to be blocked. True if that found a path."""
+        if not self.onboard.strategy.settings.predicted_motion:
+            return False
         cell = self.lattice_state()[:2]
-        if full_first:
-            st.cap_sweep(self.t, 0.0)  # lifts the cap: the full sweep
-            pred = st.predicted_cells(self.t, pose, ob.tracker.tracks, ob.belief.shape)
-            pred = tma_predicted_cells(ob.tma, st.settings, self.t, pose, pred, ob.belief.shape)
-            blocked, freed = ob.belief.apply(predicted_cells=pred, keep_clear=[cell])
-            self._update_planners(blocked, freed)
-            if self._make_plan(kind, tier):
-                return True
-        full = st.sweep_horizon_s
-        for h in sweep_horizons(full):
-            st.cap_sweep(self.t, h)
-            pred: object = []
-            if h > 0:
-                pred = st.predicted_cells(self.t, pose, ob.tracker.tracks, ob.belief.shape)
-                pred = tma_predicted_cells(ob.tma, st.settings, self.t, pose, pred, ob.belief.shape)
-            blocked, freed = ob.belief.apply(predicted_cells=pred, keep_clear=[cell])
-            if not (blocked or freed):
-                continue
-            self._update_planners(blocked, freed)
-            if self._make_plan(kind, tier):
-                if h > 0:
-                    detail = (
-                        f"no path with the predicted sweep over {full:.0f} s; planned with it "
-                        f"over {h:.0f} s (until t = {self.t + h:.0f} s)"
-                    )
-                    self.journal.event(self.t, "predicted-sweep-shortened", detail)
-                else:
-                    self.journal.event(
-                        self.t,
-                        "predicted-sweep-dropped",
-                        f"no path with the predicted sweep over {full:.0f} s or shortened to "
-                        f"10 s; {len(freed)} cells freed",
-                    )
-                return True
-        return False
+        blocked, freed = self.onboard.belief.apply(predicted_cells=[], keep_clear=[cell])
+        if not freed:
+            return False
+        self.journal.event(
+            self.t,
+            "predicted-sweep-dropped",
+            f"no path with the predicted sweep; {len(freed)} cells freed",
+        )
+        self._update_planners(blocked, freed)
+        return self._make_plan(kind)
 
     def _update_planners(self, blocked, freed) -> None:
         """Pass belief changes to the leg's planner and, if another, the alternate's."""
@@ -549,55 +428,21 @@ class Pilot:
         elif d.kind == "final":
             self.active_planner = self.leg_planner
         self._replan(d.kind)
-        if d.kind == "alternate":
-            self._give_up_alternate(before)
-
-    def _give_up_alternate(self, before: float | None) -> None:
-        """Give the plan just made to an alternate point up for a final plan to the goal if it
-        is a detour against the plan to the goal it replaces (cost ``before``; None: not
-        judged) or, with ``planner.alternate_max_turn_deg``, a loop."""
-        ob = self.onboard
-        unit = "s" if ob.time_cost is not None else "m"  # planner.cost: time | distance
-        why = None
-        if self._detour(before):
+        if d.kind == "alternate" and self._detour(before):
             # A point "behind" a contact whose velocity is badly estimated can lie kilometres
             # away round an island (measured: a 10 km plan against 1.6 km to the goal); going
             # there never ends the leg. Give the alternate up for a plan to the goal.
-            why = (
-                f"the alternate plan ({self.plan.cost:.0f} {unit}) is a detour against the "
-                f"{before:.0f} {unit} plan to the goal"
-            )
-        elif (limit := ob.strategy.settings.alternate_max_turn_deg) is not None and (
-            turn := self._alternate_turn_deg()
-        ) > limit:
-            # The point is chosen ahead, at most 90 deg off the vehicle's heading, but the
-            # contact's blocked cells can lie between: the plan then goes round them in a
-            # loop (measured on crossing 60606/166: 315-450 deg of turn to points 150-360 m
-            # away, plans of 1.0-2.0 km taking 385 and 465 s; the run ran out of time).
-            # planner.alternate_max_turn_deg (opt-in: Fig. 6's alternate turns 315 deg).
-            why = (
-                f"the alternate plan ({self.plan.cost:.0f} {unit}) turns {turn:.0f} deg, a loop "
-                "round the contact"
-            )
-        if why is None:
-            return
-        fallback = ob.strategy.on_plan_failed(self.t)
-        if fallback is not None:
-            self.journal.event(
-                self.t, f"strategy:{fallback.kind}", f"{why}; final plan to the goal instead"
-            )
-            self.active_planner = self.leg_planner
-            self._replan(fallback.kind)
-
-    def _alternate_turn_deg(self) -> float:
-        """The net heading change [deg] along the plan just made to an alternate point (0 if
-        that plan was not made): the signed 45° steps of its states summed, so a zig-zag
-        cancels out and a loop counts 360°."""
-        if self.plan is None or self.plan.cost is None or self.onboard.strategy.mode != "alternate":
-            return 0.0
-        k = np.asarray(self.plan.states[:, 2], dtype=np.int64)
-        steps = (np.diff(k) + 4) % 8 - 4
-        return abs(45.0 * float(steps.sum()))
+            fallback = ob.strategy.on_plan_failed(self.t)
+            if fallback is not None:
+                unit = "s" if ob.time_cost is not None else "m"  # planner.cost: time | distance
+                self.journal.event(
+                    self.t,
+                    f"strategy:{fallback.kind}",
+                    f"the alternate plan ({self.plan.cost:.0f} {unit}) is a detour against the "
+                    f"{before:.0f} {unit} plan to the goal; final plan to the goal instead",
+                )
+                self.active_planner = self.leg_planner
+                self._replan(fallback.kind)
 
     def _detour(self, goal_cost_m: float | None) -> bool:
         """Whether the plan just made to an alternate point is longer than twice the plan to

@@ -392,7 +392,6 @@ def _onboard(mission, grid: BathymetryGrid, prior, vehicle: Vehicle, mpc_cfg, pr
                 vehicle_speed_mps=speed0,
                 alternate_behind_m=p.alternate_behind_m,
                 alternate_pick=p.alternate_pick,
-                alternate_max_turn_deg=p.alternate_max_turn_deg,
                 predicted_motion=p.predicted_motion,
                 association_m=s.inflate_m + 2 * grid.cell_m,
                 turn_radius_m=speed0 / vehicle.max_yaw_rate_rad_s,

@@ -40,12 +40,11 @@ def _errors(contact: Contact, fit: str) -> tuple[float, float]:
     return float(np.median(errs)), float(np.max(early))
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_closed_edges_give_the_velocity_of_a_contact_seen_in_part(seed):
-    # Measured (seeds 0-5, 0.5-1.5 m/s): median error 0.08-0.53 m/s with the edges,
-    # 0.87-1.46 m/s with the centroids.
+def _seeded_crossing(seed: int) -> Contact:
+    """A 50 m disc going north at 0.5-1.5 m/s from a seeded point of one cell near
+    (1600, 1400) m, across the sonar's path of :func:`_errors`."""
     rng = np.random.default_rng(seed)
-    c = Contact.constant_velocity(
+    return Contact.constant_velocity(
         "c",
         1600.0 + rng.uniform(0.0, CELL),
         1400.0 + rng.uniform(0.0, CELL),
@@ -53,6 +52,13 @@ def test_closed_edges_give_the_velocity_of_a_contact_seen_in_part(seed):
         rng.uniform(0.5, 1.5),
         radius_m=50.0,
     )
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_closed_edges_give_the_velocity_of_a_contact_seen_in_part(seed):
+    # Measured (seeds 0-5, 0.5-1.5 m/s): median error 0.08-0.53 m/s with the edges,
+    # 0.87-1.46 m/s with the centroids.
+    c = _seeded_crossing(seed)
     edges, _ = _errors(c, "edges")
     centroids, _ = _errors(c, "centroids")
     assert edges < 0.6
@@ -64,15 +70,8 @@ def test_the_censored_fit_is_right_late_and_never_worse_than_zero_early(seed):
     # Measured (bench/tracker_crossings.py, seeds 0-3): median 0.11-0.54 m/s (centroids
     # 0.98-1.46); worst in the first 30 s 0.54-1.31 m/s, at most the contact's speed
     # (no velocity yet), where the edge fit reached 4.28 m/s and the centroids 3.03.
-    rng = np.random.default_rng(seed)
-    c = Contact.constant_velocity(
-        "c",
-        1600.0 + rng.uniform(0.0, CELL),
-        1400.0 + rng.uniform(0.0, CELL),
-        0.0,
-        speed := rng.uniform(0.5, 1.5),
-        radius_m=50.0,
-    )
+    c = _seeded_crossing(seed)
+    speed = float(np.hypot(*c.velocity_en(0.0)))
     late, early = _errors(c, "censored")
     centroids, _ = _errors(c, "centroids")
     assert late < 0.6

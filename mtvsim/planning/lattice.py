@@ -676,6 +676,7 @@ class HeadingLattice:
         self._speed = 0.0  # time cost: water speed V [m/s] (0 = distance cost)
         self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
         self._tolerance = 0.0  # time cost: change tolerance of set_current [-]
+        self._current = None  # time cost: the frozen (u_east, v_north) [m/s] of the factors
         self._given = None  # time cost: the current last given to set_current (its memo)
         self._mark = None  # affected_states_of's scratch marks (made on first use)
         self._cell = cell
@@ -730,8 +731,7 @@ class HeadingLattice:
         new._speed = self._speed
         new._bound = self._bound
         new._tolerance = self._tolerance
-        if self._speed != 0.0:
-            new._current = self._current
+        new._current = self._current if self._speed != 0.0 else None
         new._given = self._given
         new._mark = None
         new._cell = self._cell
@@ -909,11 +909,10 @@ class HeadingLattice:
     def held_current(self) -> tuple[np.ndarray, np.ndarray]:
         """The frozen current ``(u_east, v_north)`` ``[ny, nx]`` [m/s] the time cost's move
         factors are made from (zeros with the distance cost; do not modify)."""
-        held = getattr(self, "_current", None)
-        if self._speed == 0.0 or held is None:
+        if self._speed == 0.0 or self._current is None:
             zero = np.zeros((self.ny, self.nx))
             return zero, zero
-        return held
+        return self._current
 
     def distance_copy(self) -> HeadingLattice:
         """A copy with the distance cost (same mask, cost factor and turn model)."""

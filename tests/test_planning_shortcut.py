@@ -286,3 +286,117 @@ def test_a_lattice_move_as_a_segment_costs_the_lattice_move(seed, cost) -> None:
         want = lat.move_cost(ix, iy, k)
         got = segment_cost(lat, a, b)
         assert got == pytest.approx(want, rel=1e-12) if math.isfinite(want) else got == math.inf
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_a_re_plan_keeps_the_flown_plan_while_it_is_clear_and_no_costlier(scenario) -> None:
+    """``smooth_plan(..., incumbent=...)``: the plan being flown is kept iff it ends on the
+    goal, is clear and costs no more than the new smoothed path (the lattice path itself,
+    never cheaper, is kept only where it is as cheap); with a cell of it blocked the new
+    path (planned round the cell) is taken."""
+    lat, plan, _ = build(scenario)
+    if plan.cost is None or len(plan.states) < 3:
+        return
+    sm = smooth_plan(plan, lat)
+    new = path_cost(lat, sm.waypoints[:, :2])
+    for inc in (plan, sm):
+        got = smooth_plan(plan, lat, incumbent=(inc.states, inc.waypoints))
+        kept = path_cost(lat, inc.waypoints[:, :2])
+        want = inc if kept <= new * (1 + 1e-12) else sm
+        assert np.array_equal(got.waypoints, want.waypoints)
+        assert path_cost(lat, got.waypoints[:, :2]) <= new * (1 + 1e-12)
+    c = sm.states[len(sm.states) // 2]
+    ends = {tuple(plan.states[0][:2]), tuple(plan.states[-1][:2])}
+    if len(sm.states) < 3 or tuple(c[:2]) in ends:
+        return
+    blocked = lat.copy()
+    blocked.set_cells(cells_blocked=[(int(c[0]), int(c[1]))])
+    goal, start = (tuple(int(v) for v in plan.states[i]) for i in (-1, 0))
+    again = make_planner("dstar-lite", blocked, goal).plan(start)
+    got = smooth_plan(again, blocked, incumbent=(sm.states, sm.waypoints))
+    assert not np.array_equal(got.states, sm.states)
+    if again.cost is not None:  # the detour re-smoothed on the open map: the cheaper one
+        other = path_cost(lat, smooth_plan(again, lat).waypoints[:, :2])
+        keep = smooth_plan(again, lat, incumbent=(sm.states, sm.waypoints))
+        assert np.array_equal(keep.waypoints, sm.waypoints) == (new <= other * (1 + 1e-12))
+        assert path_cost(lat, keep.waypoints[:, :2]) == pytest.approx(min(new, other), rel=1e-12)
+    if again.cost is not None:
+        pts = dense_points(got.waypoints[:, :2]) / lat.cell_m
+        assert blocked.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_the_vertices_are_moved_to_a_local_optimum_of_the_plan_s_cost(scenario) -> None:
+    """The refined polyline costs no more than the same vertices at their lattice states'
+    centres, and scipy's Nelder-Mead, started from it over the same vertices (the last
+    interior one along the goal's heading line) under the same rules (clear, listed clear,
+    turn rule), finds less than 2 % to gain (an independent optimiser on the plan's
+    cost)."""
+    from scipy.optimize import minimize
+
+    from mtvsim.planning import shortcut as sc
+
+    lat, plan, _ = build(scenario)
+    if plan.cost is None or len(plan.states) < 3:
+        return
+    _, wp, verts = shortcut(lat, plan.states)
+    if len(verts) == len(plan.states) or len(verts) < 3:
+        return  # kept as planned (no vertex to move)
+    corners = vertices(wp[:, :2])
+    cell = lat.cell_m
+    v = wp[corners, :2] / cell
+    assert len(v) == len(verts)
+    before = path_cost(lat, plan.waypoints[verts, :2])
+    after = path_cost(lat, v * cell)
+    assert after <= before * (1 + 1e-12)
+    hg = float(plan.states[-1][2]) * math.pi / 4
+    g_dir = np.array([math.sin(hg), math.cos(hg)])
+    arrays, radii = sc._cost_arrays(lat), sc.turn_radii(lat)
+    h0 = float(plan.states[0][2]) * math.pi / 4
+    s_last = float(np.dot(v[-1] - v[-2], g_dir))
+
+    def poly(x):
+        p = v.copy()
+        p[1:-2] = x[:-1].reshape(-1, 2)
+        p[-2] = v[-1] - x[-1] * g_dir
+        return p
+
+    def cost(x):
+        p = poly(x)
+        if not sc._polyline_ok(radii, p[:, 0].copy(), p[:, 1].copy(), h0, math.inf, cell):
+            return math.inf
+        return sc._polyline_cost(arrays, cell, p[:, 0].copy(), p[:, 1].copy(), 0, len(p))
+
+    x0 = np.concatenate([v[1:-2].ravel(), [s_last]])
+    assert cost(x0) == pytest.approx(after, rel=1e-9)
+    res = minimize(cost, x0, method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-9})
+    assert res.fun >= after * (1 - 2e-2)  # coordinate descent can stall on a rule's edge
+
+
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_the_faster_of_the_time_route_and_the_shortest_route_is_flown(scenario) -> None:
+    """``smooth_plan(..., alternatives=[shortest route])``: the smoothed path returned costs
+    the least of the two routes smoothed on their own, and keeps the ends, the turn rule and
+    the clear cells."""
+    lat, plan, _ = build(scenario)
+    if plan.cost is None or len(plan.states) < 3:
+        return
+    start, goal = (tuple(int(v) for v in plan.states[i]) for i in (0, -1))
+    alt = make_planner("astar", lat.distance_copy(), goal).plan(start)
+    if alt.cost is None:
+        return
+    own = path_cost(lat, smooth_plan(plan, lat).waypoints[:, :2])
+    other = path_cost(lat, smooth_plan(alt, lat).waypoints[:, :2])
+    got = smooth_plan(plan, lat, alternatives=[alt.states])
+    cost = path_cost(lat, got.waypoints[:, :2])
+    assert cost == pytest.approx(min(own, other), rel=1e-9) or cost <= min(own, other)
+    assert cost <= own * (1 + 1e-12)
+    assert np.array_equal(got.states[[0, -1]], plan.states[[0, -1]])
+    assert np.array_equal(got.waypoints[[0, -1]], plan.waypoints[[0, -1]])
+    pts = dense_points(got.waypoints[:, :2]) / lat.cell_m
+    assert lat.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
+    if not np.array_equal(got.waypoints, plan.waypoints) and len(vertices(got.waypoints)) > 2:
+        check_turns(lat, plan.states, got.waypoints)

@@ -7,8 +7,8 @@ Library errors become one-line messages on stderr with the exit codes of
 
 from __future__ import annotations
 
+import gc
 import importlib
-import sys
 
 import click
 
@@ -130,4 +130,11 @@ def cli() -> None:
 
 def main() -> None:
     """Console-script entry point."""
-    sys.exit(cli.main(prog_name="mtvsim", standalone_mode=True))
+    try:
+        cli.main(prog_name="mtvsim", standalone_mode=True)  # exits through SystemExit
+    finally:
+        # The interpreter's shutdown runs full garbage collections over every object the
+        # imports made (about 150,000: numba's type system, scipy, the schema), 0.3 s of CPU
+        # per run for nothing: frozen, they are freed by reference counting alone as their
+        # modules are cleared (a cycle among them is left to the process's exit).
+        gc.freeze()

@@ -3,12 +3,20 @@
 the curve, at its table's nodes and ends, and on the straight continuations past both ends;
 the passages' weights, mixing and projection."""
 
+import subprocess
+import sys
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.interpolate import BSpline
+from scipy.interpolate import BSpline, PPoly
 
-from mtvsim.guidance.bspline import ReferenceTrajectory
+from mtvsim.guidance.bspline import (
+    ReferenceTrajectory,
+    clamped_uniform_knots,
+    derivative_tck,
+    hermite_value,
+)
 from mtvsim.guidance.kernels import blend_weights
 from mtvsim.guidance.transition import BlendedReference
 
@@ -116,3 +124,103 @@ def test_projection_newton_equals_the_numpy_path(seed, degree, spread):
     u_ref, dd_ref = ref._newton_numpy(p, nodes)
     np.testing.assert_array_equal(u, u_ref)
     np.testing.assert_array_equal(dd, dd_ref)
+
+
+def _scipy_construction(pts: np.ndarray, degree: int) -> dict:
+    """What ``ReferenceTrajectory`` computed with scipy objects before its construction was
+    compiled (the tables a run reads): the reference for the bit-for-bit test below."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    knots = clamped_uniform_knots(pts.shape[0], degree)
+    spline = BSpline(knots, pts, degree, extrapolate=False)
+    deriv = spline.derivative(1)
+    n_spans = pts.shape[0] - degree
+    u = np.linspace(0.0, 1.0, n_spans * max(256, -(-1024 // n_spans)) + 1)
+    xy = spline(u)
+    speed = np.hypot(*deriv(u).T)
+    if degree == 1:
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+        hc = np.zeros((4, 0))
+    else:
+        speed_m = np.hypot(*deriv(0.5 * (u[:-1] + u[1:])).T)
+        seg = np.diff(u) / 6.0 * (speed[:-1] + 4.0 * speed_m + speed[1:])
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        hc = np.reshape(CubicHermiteSpline(u, s, speed).c, (4, -1))
+    out = {"xy": xy, "s": s, "u": u, "t": spline.t, "c": spline.c, "k": spline.k}
+    out |= {"dt": deriv.t, "dc": deriv.c, "dk": deriv.k, "hc": hc}
+    out |= {"start": deriv(0.0), "end": deriv(1.0)}
+    if degree >= 2:
+        dd = spline.derivative(2)
+        out |= {"ddt": dd.t, "ddc": dd.c, "ddk": dd.k}
+    return out
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    degree=st.integers(1, 4),
+    scale=st.sampled_from([1e-3, 1.0, 50.0, 400.0, 1e5]),
+)
+def test_construction_equals_scipys_objects(seed, degree, scale):
+    """The tables the compiled construction makes (curve and derivatives' knots and
+    coefficients, the arc-length table, the Hermite s(u), the end tangents) are the numbers
+    scipy's ``BSpline``, ``derivative`` and ``CubicHermiteSpline`` give, bit for bit; so are
+    ``evaluate`` and the Hermite's value the projection reads."""
+    rng = np.random.default_rng(seed)
+    pts = np.cumsum(rng.normal(0.0, scale, (5, 2)), axis=0)
+    ref = ReferenceTrajectory(pts, degree)
+    want = _scipy_construction(pts, degree)
+    tb = ref._tables
+    eq = np.testing.assert_array_equal
+    eq(ref._xy, want["xy"])
+    eq(ref._s, want["s"])
+    eq(tb.s_tab, want["s"])
+    eq(tb.u_tab, want["u"])
+    eq(tb.t, want["t"])
+    eq(tb.c, want["c"])
+    eq(tb.dt, want["dt"])
+    eq(tb.dc, want["dc"])
+    eq(tb.hc, want["hc"])
+    assert (tb.k, tb.dk) == (want["k"], want["dk"])
+    assert ref.length_m == float(want["s"][-1])
+    for got, raw in ((ref._start_dir, want["start"]), (ref._end_dir, want["end"])):
+        n = float(np.hypot(raw[0], raw[1]))
+        if n >= 1e-9:
+            eq(got, raw / n)
+    if degree >= 2:
+        ddt, ddc, ddk = ref._ddtables
+        eq(ddt, want["ddt"])
+        eq(ddc, want["ddc"])
+        assert ddk == want["ddk"]
+        hermite = PPoly(want["hc"], want["u"])
+        x = np.concatenate([rng.uniform(-0.1, 1.1, 40), ref._u[::97], [0.0, 1.0, np.nan]])
+        got = np.array([hermite_value(tb.hc, ref._u, float(v)) for v in x])
+        eq(got, hermite(x))
+    else:
+        assert ref._ddtables is None
+    u = np.concatenate([rng.uniform(-0.1, 1.1, 30), [0.0, 1.0]])
+    public = BSpline(want["t"], pts, degree, extrapolate=False)
+    eq(ref.evaluate(u), public(np.clip(u, 0.0, 1.0)))
+    eq(ref.evaluate(0.5), public(0.5))
+    for nu in range(1, degree + 1):
+        d = public.derivative(nu)
+        t, c, k = derivative_tck(want["t"], pts, degree, nu)
+        eq(t, d.t)
+        eq(c, d.c)
+        assert k == d.k
+
+
+def test_a_run_imports_no_scipy_interpolate():
+    """The reference is built and evaluated without scipy.interpolate (nor scipy.optimize and
+    scipy.spatial under it): 0.15-0.2 s of every run's start-up."""
+    code = (
+        "import sys, numpy as np\n"
+        "from mtvsim.guidance.bspline import ReferenceTrajectory, control_points_ahead\n"
+        "ref = ReferenceTrajectory(np.cumsum(np.ones((5, 2)) * [50.0, 20.0], axis=0) ** 1.1)\n"
+        "ref.point_at(np.linspace(0, 300, 9)); ref.heading_at(3.0); ref.project(60.0, 10.0)\n"
+        "import mtvsim.cli.run\n"
+        "bad = [m for m in sys.modules if m.split('.')[:2] in (['scipy', 'interpolate'],"
+        " ['scipy', 'optimize'], ['scipy', 'spatial'])]\n"
+        "assert not bad, bad\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -4,8 +4,11 @@ Frame: map frame, ``(east, north)`` in metres from the map's south-west corner; 
 compass angles [rad], clockwise from north.
 
 The curve is a clamped B-spline of degree ``T = 1…4`` whose control points are five waypoints,
-the first being the waypoint just behind the vehicle. It is evaluated with
-:class:`scipy.interpolate.BSpline` (no hand-rolled de Boor). The reference handed to the MPC is
+the first being the waypoint just behind the vehicle. It is evaluated as
+:class:`scipy.interpolate.BSpline` evaluates it, by compiled code that gives scipy's numbers bit
+for bit (:mod:`mtvsim.guidance.kernels`; the ``*_numpy`` methods call scipy itself and are the
+tests' reference), so that a run need not import scipy.interpolate (with scipy.optimize and
+scipy.spatial under it, 0.15-0.2 s of every start-up). The reference handed to the MPC is
 sampled by *arc length* at the commanded speed, starting from the vehicle's projection on the
 curve. Past the curve's last control point the reference continues straight along the end
 tangent, so that a 60 s horizon is always defined.
@@ -13,11 +16,16 @@ tangent, so that a 60 s horizon is always defined.
 
 from __future__ import annotations
 
+from functools import cached_property
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.interpolate import BSpline, CubicHermiteSpline
 
 from mtvsim.core.errors import InputError
-from mtvsim.guidance.kernels import SplineTables, newton_nodes, ref_eval
+from mtvsim.guidance.kernels import SplineTables, bspline_values, newton_nodes, ref_eval
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BSpline, CubicHermiteSpline
 
 __all__ = [
     "N_CONTROL_POINTS",
@@ -43,6 +51,8 @@ class _Evaluator:
     """
 
     def __init__(self, spline: BSpline | CubicHermiteSpline) -> None:
+        from scipy.interpolate import BSpline  # the reference paths only: not at run time
+
         self._spline = spline
         self._fast = None
         self._tail = spline.c.shape[1:] if isinstance(spline, BSpline) else spline.c.shape[2:]
@@ -95,6 +105,53 @@ class _Evaluator:
 def _clip01(u: np.ndarray) -> np.ndarray:
     """``np.clip(u, 0, 1)`` (the same numbers) without its Python-level dispatch."""
     return np.minimum(np.maximum(u, 0.0), 1.0)
+
+
+def derivative_tck(
+    t: np.ndarray, c: np.ndarray, k: int, nu: int
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Knots, coefficients and degree of the ``nu``-th derivative of the B-spline
+    ``(t, c[nc, 2], k)``: ``BSpline(t, c, k).derivative(nu)``'s, by the same operations
+    (coefficients padded with zeros to the knots' length, then per order
+    ``c ← (c[i+1] − c[i])·k / (t[i+k+1] − t[i+1])`` padded again and the end knots dropped;
+    Schumaker, *Spline Functions*, ch. 5), so the same numbers bit for bit. The knots must
+    have no repeated interior knot (clamped uniform knots have none)."""
+    c = np.concatenate([c, np.zeros((t.shape[0] - c.shape[0], c.shape[1]))])
+    for _ in range(nu):
+        dt = (t[k + 1 : -1] - t[1 : -k - 1])[:, None]
+        c = (c[1 : -1 - k] - c[: -2 - k]) * k / dt
+        c = np.concatenate([c, np.zeros((k, c.shape[1]))])
+        t = t[1:-1]
+        k -= 1
+    return np.ascontiguousarray(t), c, k
+
+
+def hermite_coefficients(x: np.ndarray, y: np.ndarray, dydx: np.ndarray) -> np.ndarray:
+    """Per-interval coefficients ``[4, m-1]`` (highest power first) of the C1 cubic through
+    ``y[m]`` with slopes ``dydx[m]`` at ascending ``x[m]``: ``CubicHermiteSpline(x, y,
+    dydx).c``, by the same operations (the same numbers bit for bit)."""
+    dx = np.diff(x)
+    slope = np.diff(y) / dx
+    t = (dydx[:-1] + dydx[1:] - 2 * slope) / dx
+    return np.stack((t / dx, (slope - dydx[:-1]) / dx - t, dydx[:-1], y[:-1]))
+
+
+def hermite_value(hc: np.ndarray, xb: np.ndarray, x: float) -> float:
+    """The piecewise cubic ``(hc[4, m-1], breakpoints xb[m])`` at ``x``, extrapolated past the
+    ends: ``PPoly(hc, xb)(x)``'s number (its interval ``xb[i] <= x < xb[i+1]``, closed on the
+    right at the end, and its sum from the lowest power with the power built by products)."""
+    if x != x:
+        return float("nan")
+    last = xb.size - 2
+    i = last if x >= xb[-1] else max(int(np.searchsorted(xb, x, side="right")) - 1, 0)
+    s = x - float(xb[i])
+    res = 0.0
+    z = 1.0
+    for kp in range(4):
+        res = res + float(hc[3 - kp, i]) * z
+        if kp < 3:
+            z *= s
+    return res
 
 
 def clamped_uniform_knots(n_ctrl: int, degree: int) -> np.ndarray:
@@ -282,70 +339,81 @@ class ReferenceTrajectory(ArcLengthPath):
                 f"guidance.spline_degree: {degree} is not allowed; use an integer 1..4 "
                 f"(at most the number of control points - 1 = {pts.shape[0] - 1})"
             )
-        self.degree = int(degree)
+        self.degree = k = int(degree)
         self.points_en = pts
-        self.knots = clamped_uniform_knots(pts.shape[0], self.degree)
-        spline = BSpline(self.knots, pts, self.degree, extrapolate=False)
-        self._spline = _Evaluator(spline)
-        self._dspline = _Evaluator(spline.derivative(1))
-        self._ddspline = _Evaluator(spline.derivative(2)) if self.degree >= 2 else None
-        n_spans = pts.shape[0] - self.degree
+        self.knots = clamped_uniform_knots(pts.shape[0], k)
+        c = np.ascontiguousarray(pts)
+        dt, dc, dk = derivative_tck(self.knots, c, k, 1)
+        n_spans = pts.shape[0] - k
         # A whole number of table intervals per knot span, so knots fall on table nodes.
         per_span = max(_TABLE_PER_SPAN, -(-1024 // n_spans))
         self._u = np.linspace(0.0, 1.0, n_spans * per_span + 1)
-        self._xy = self._spline(self._u)
-        speed = np.hypot(*self._dspline(self._u).T)
-        if self.degree == 1:
+        self._xy = bspline_values(self.knots, c, k, self._u)
+        self._speed = speed = np.hypot(*bspline_values(dt, dc, dk, self._u).T)
+        if k == 1:
             # Constant speed on each span (knots fall on table nodes): chords are exact.
             seg = np.hypot(*np.diff(self._xy, axis=0).T)
             self._s = np.concatenate([[0.0], np.cumsum(seg)])
-            self._s_of_u = None
+            hc = np.zeros((4, 0))
         else:
             # Simpson's rule on |C'(u)| per table interval, then a C1 cubic Hermite s(u).
             um = 0.5 * (self._u[:-1] + self._u[1:])
-            speed_m = np.hypot(*self._dspline(um).T)
+            speed_m = np.hypot(*bspline_values(dt, dc, dk, um).T)
             h = np.diff(self._u)
             seg = h / 6.0 * (speed[:-1] + 4.0 * speed_m + speed[1:])
             self._s = np.concatenate([[0.0], np.cumsum(seg)])
-            self._s_of_u = _Evaluator(CubicHermiteSpline(self._u, self._s, speed))
+            hc = hermite_coefficients(self._u, self._s, speed)
         self.length_m = float(self._s[-1])
         if self.length_m < 1e-6:
             raise InputError("guidance.points_en: the control points are all at one place")
-        end_tangent = self._dspline(1.0)
-        start_tangent = self._dspline(0.0)
+        start_tangent, end_tangent = bspline_values(dt, dc, dk, np.array([0.0, 1.0]))
         self._end_dir = _direction(end_tangent)
         if self._end_dir is None:
             self._end_dir = _direction(pts[-1] - pts[-2])
         self._start_dir = _direction(start_tangent)
         if self._start_dir is None:
             self._start_dir = _direction(pts[1] - pts[0])
-        self._tables = self._make_tables(spline)
-        dd = self._ddspline
-        self._ddtables = (  # the second derivative's (t, c, k), for the projection's Newton
-            None
-            if dd is None
-            else (np.ascontiguousarray(dd.t, float), np.ascontiguousarray(dd.c, float), int(dd.k))
-        )
-
-    def _make_tables(self, spline: BSpline) -> SplineTables:
-        """The arrays the compiled evaluation reads (:class:`SplineTables`)."""
-        deriv = self._dspline  # its t, c and k are the wrapped spline's
-
-        def arr(a) -> np.ndarray:
-            return np.ascontiguousarray(a, dtype=float)
-
-        hc = np.zeros((4, 0)) if self._s_of_u is None else arr(np.reshape(self._s_of_u.c, (4, -1)))
-        return SplineTables(
-            arr(self._s), arr(self._u), arr(spline.t), arr(spline.c), int(spline.k),
-            arr(deriv.t), arr(deriv.c), int(deriv.k), hc, self.length_m,
-            arr(self.points_en[0]), arr(self.points_en[-1]),
-            arr(_or_nan(self._start_dir)), arr(_or_nan(self._end_dir)),
+        self._tables = SplineTables(
+            self._s, self._u, self.knots, c, k, dt, dc, dk, np.ascontiguousarray(hc),
+            self.length_m, np.ascontiguousarray(pts[0]), np.ascontiguousarray(pts[-1]),
+            _or_nan(self._start_dir), _or_nan(self._end_dir),
         )  # fmt: skip
+        # The second derivative's (t, c, k), for the projection's Newton steps.
+        self._ddtables = derivative_tck(self.knots, c, k, 2) if k >= 2 else None
+
+    # ------------------------------------------------------ scipy's own (the reference)
+    @cached_property
+    def _spline(self) -> _Evaluator:
+        """The curve as scipy's ``BSpline`` (the ``*_numpy`` reference paths and tests)."""
+        from scipy.interpolate import BSpline
+
+        return _Evaluator(BSpline(self.knots, self.points_en, self.degree, extrapolate=False))
+
+    @cached_property
+    def _dspline(self) -> _Evaluator:
+        return _Evaluator(self._spline.derivative(1))
+
+    @cached_property
+    def _ddspline(self) -> _Evaluator | None:
+        return _Evaluator(self._spline.derivative(2)) if self.degree >= 2 else None
+
+    @cached_property
+    def _s_of_u(self) -> _Evaluator | None:
+        """The Hermite ``s(u)`` as scipy's ``CubicHermiteSpline`` (None for degree 1)."""
+        if self.degree == 1:
+            return None
+        from scipy.interpolate import CubicHermiteSpline
+
+        return _Evaluator(CubicHermiteSpline(self._u, self._s, self._speed))
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, u: float | np.ndarray) -> np.ndarray:
         """Curve point(s) ``(east, north)`` [m] at spline parameter(s) ``u`` in ``[0, 1]``."""
-        return self._spline(_clip01(np.asarray(u, dtype=float)))
+        u = _clip01(np.asarray(u, dtype=float))
+        tb = self._tables
+        return bspline_values(tb.t, tb.c, tb.k, np.ascontiguousarray(u.ravel())).reshape(
+            (*u.shape, 2)
+        )
 
     def _u_of_s(self, s: np.ndarray) -> np.ndarray:
         """Curve parameter for arc lengths ``s`` inside ``[0, length]``."""
@@ -447,7 +515,7 @@ class ReferenceTrajectory(ArcLengthPath):
         best_u, best_d = (
             (float(u[k]), float(dd[k])) if dd[k] < d2[j] else (float(self._u[j]), float(d2[j]))
         )
-        return best_d, float(self._s_of_u(best_u))
+        return best_d, hermite_value(self._tables.hc, self._u, best_u)
 
     def _newton(self, p: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Newton steps on the distance from table nodes ``nodes``, each kept in its neighbour

@@ -31,6 +31,7 @@ __all__ = [
     "SplineTables",
     "blend_mix",
     "blend_weights",
+    "bspline_values",
     "newton_nodes",
     "polyline_nearest",
     "ref_eval",
@@ -184,6 +185,21 @@ def _u_of_s(s, j, s_tab, u_tab, dt, dc, dk, hc, wrk, d):
         if u > 1.0:
             u = 1.0
     return u, j
+
+
+@njit(cache=True)
+def bspline_values(t, c, k, x):
+    """The B-spline ``(t, c[nc, 2], k)`` at parameters ``x[n]``: ``[n, 2]``, nan outside
+    ``[t[k], t[nc]]`` (scipy's ``BSpline(t, c, k, extrapolate=False)(x)``, bit for bit). The
+    arrays C-contiguous float64, as :class:`SplineTables` holds them."""
+    out = np.empty((x.size, 2))
+    wrk = np.empty(2 * k + 2)
+    p = np.empty(2)
+    for i in range(x.size):
+        _bspline_at(t, c, k, x[i], wrk, p)
+        out[i, 0] = p[0]
+        out[i, 1] = p[1]
+    return out
 
 
 # The kernel takes the tables' fields one by one (``ref_eval(s, tangent, *tables)``): a named

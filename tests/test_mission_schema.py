@@ -105,8 +105,38 @@ def test_every_field_has_a_docstring():
         mod.MPCSection,
         mod.NavigationSection,
     ):
-        for name, field in cls.model_fields.items():
-            assert field.description, f"{cls.__name__}.{name} has no docstring"
+        docs = _field_docstrings(cls)
+        for name in cls.model_fields:
+            assert docs.get(name, "").strip(), f"{cls.__name__}.{name} has no docstring"
+
+
+def _field_docstrings(cls: type) -> dict[str, str]:
+    """Each field's docstring (the string right under its annotated line) in ``cls`` and its
+    bases, read from the source: the schema does not keep them (pydantic's
+    ``use_attribute_docstrings`` re-reads and tokenises the module at every start-up)."""
+    import ast
+    import inspect
+    import itertools
+    import textwrap
+
+    from pydantic import BaseModel
+
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if not (isinstance(klass, type) and issubclass(klass, BaseModel)) or klass is BaseModel:
+            continue
+        body = ast.parse(textwrap.dedent(inspect.getsource(klass))).body[0].body
+        for a, b in itertools.pairwise(body):
+            doc = getattr(b, "value", None)
+            if (
+                isinstance(a, ast.AnnAssign)
+                and isinstance(a.target, ast.Name)
+                and isinstance(b, ast.Expr)
+                and isinstance(doc, ast.Constant)
+                and isinstance(doc.value, str)
+            ):
+                docs[a.target.id] = doc.value
+    return docs
 
 
 def test_leg_and_contact_names_default_by_position():

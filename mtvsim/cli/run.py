@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import sys
 from importlib import resources
 from pathlib import Path
@@ -64,6 +65,9 @@ def run(
         check_output_file(Path(summary_json), "--summary-json")
     err = Console(stderr=True)
     show_bar = not quiet and err.is_terminal
+    # What the imports and the mission made lives to the process's end: frozen, the loop's
+    # full garbage collections do not walk its ~150,000 objects again (-0.08 s CPU per run).
+    gc.freeze()
     try:
         if show_bar:
             summary = _run_with_bar(mission, log_path, seed, err)

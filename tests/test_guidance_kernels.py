@@ -224,3 +224,29 @@ def test_a_run_imports_no_scipy_interpolate():
         "assert not bad, bad\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@settings(deadline=None, max_examples=150)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    degrees=st.lists(st.integers(1, 4), min_size=2, max_size=5),
+    blend=st.floats(5.0, 120.0),
+)
+def test_chains_of_mixed_degrees_equal_the_numpy_path(seed, degrees, blend):
+    """The one-call chain evaluation (every level's spline tables packed side by side) on
+    passages between splines of different degrees (degree 1's table has no Hermite
+    columns), at unsorted, repeated and far-away arc lengths: the numpy code's bits."""
+    rng = np.random.default_rng(seed)
+    steps = np.stack([rng.choice([50.0, 100.0], 12), rng.choice([-50.0, 0.0, 50.0], 12)], 1)
+    wp = np.cumsum(steps, axis=0)
+    ref = ReferenceTrajectory(wp[0:5], degrees[0])
+    for lev, degree in enumerate(degrees[1:]):
+        new = ReferenceTrajectory(wp[lev + 1 : lev + 6], degree)
+        ref = BlendedReference.handover(ref, new, wp[lev + 1] + rng.normal(0.0, 5.0, 2), blend)
+    s = rng.uniform(-1e3, ref.length_m + 1e3, 60)
+    s = np.concatenate([s, np.repeat(s[:3], 2), [ref.s_start_m, ref.s_end_m, 0.0]])
+    np.testing.assert_array_equal(ref.point_at(s), ref.point_at_numpy(s))
+    # nan: numpy's masks leave its row unset; the compiled path says nan, as ref_eval does
+    assert np.isnan(ref.point_at(np.array([np.nan, 1.0]))[0]).all()
+    np.testing.assert_array_equal(ref.point_at(float(s[1])), ref.point_at_numpy(float(s[1])))
+    assert ref.point_at(s[:68].reshape(-1, 2)).shape == (34, 2, 2)

@@ -29,9 +29,9 @@ from numba import njit
 
 __all__ = [
     "SplineTables",
-    "blend_mix",
     "blend_weights",
     "bspline_values",
+    "chain_points",
     "newton_nodes",
     "polyline_nearest",
     "ref_eval",
@@ -249,6 +249,17 @@ def ref_eval(
 
 
 # ---------------------------------------------------------------------------- passages
+@njit(cache=True, inline="always")
+def _blend_weight(s, s_start_m, blend_m):
+    """The quintic smoothstep of ``(s − s_start)/blend`` clipped to ``[0, 1]`` (nan kept)."""
+    x = (s - s_start_m) / blend_m
+    if not x >= 0.0:  # np.maximum(x, 0) keeps nan
+        x = x if x != x else 0.0
+    if x > 1.0:
+        x = 1.0
+    return x * x * x * (10.0 + x * (6.0 * x - 15.0))
+
+
 @njit(cache=True)
 def blend_weights(s, s_start_m, blend_m):
     """Share of the new curve at arc lengths ``s[n]`` [m] (``BlendedReference.weight``): the
@@ -256,24 +267,85 @@ def blend_weights(s, s_start_m, blend_m):
     it (``x·x·x·(10 + x·(6x − 15))``)."""
     w = np.empty(s.size)
     for i in range(s.size):
-        x = (s[i] - s_start_m) / blend_m
-        if not x >= 0.0:  # np.maximum(x, 0) keeps nan
-            x = x if x != x else 0.0
-        if x > 1.0:
-            x = 1.0
-        w[i] = x * x * x * (10.0 + x * (6.0 * x - 15.0))
+        w[i] = _blend_weight(s[i], s_start_m, blend_m)
     return w
 
 
 @njit(cache=True)
-def blend_mix(out, part, w, p_old):
-    """``out[part] = (1 − w[part])·p_old + w[part]·out[part]`` in place (``out[n, 2]``,
-    ``part`` indices, ``p_old[len(part), 2]``)."""
-    for j in range(part.size):
-        i = part[j]
-        wi = w[i]
-        for c in range(2):
-            out[i, c] = (1.0 - wi) * p_old[j, c] + wi * out[i, c]
+def chain_points(s, levels, meta, imeta, s_all, u_all, t_all, c_all, dt_all, dc_all, hc_all):
+    """Positions ``[n, 2]`` (east, north) [m] at arc lengths ``s[n]`` [m] on a chain of
+    passages (``BlendedReference.point_at`` through every level at once, bit for bit).
+
+    Level ``i`` (``levels[i] = (s_start, blend, old_offset)`` [m]) blends spline ``i`` with
+    what lies under it at ``s + old_offset``: level ``i + 1``, the last spline under the last
+    level. As the levels' numpy code does it, level by level: spline ``i``'s point ``P`` at
+    every element that reaches level ``i`` (in their order, its table-interval guess carried
+    as ``ref_eval`` carries it), the weight ``w``, and the elements with ``w < 1`` on to the
+    next level; then per element, from the deepest level up, ``(1 − w)·P_old + w·P``.
+    ``meta[j]`` = (length, first, last, start_dir, end_dir) and ``imeta[j]`` = (row offsets
+    into the concatenated s/u tables, knots, coefficients, derivative knots and
+    coefficients, Hermite columns; k, dk) of spline ``j``; the ``*_all`` arrays are the
+    splines' :class:`SplineTables` fields concatenated.
+    """
+    depth = levels.shape[0]
+    n = s.size
+    kmax = 0
+    for j in range(depth + 1):
+        kmax = max(kmax, imeta[j, 6])
+    wrk = np.empty(2 * kmax + 2)
+    d = np.empty(2)
+    p = np.empty(2)
+    x = s.copy()
+    top = np.full(n, depth)  # the level whose own point an element's fold starts from
+    pts = np.empty((depth + 1, n, 2))
+    wts = np.empty((depth, n))
+    for j in range(depth + 1):
+        a, b = imeta[j, 0], imeta[j + 1, 0]
+        s_tab, u_tab = s_all[a:b], u_all[a:b]
+        t = t_all[imeta[j, 1] : imeta[j + 1, 1]]
+        c = c_all[imeta[j, 2] : imeta[j + 1, 2]]
+        dt = dt_all[imeta[j, 3] : imeta[j + 1, 3]]
+        dc = dc_all[imeta[j, 4] : imeta[j + 1, 4]]
+        hc = hc_all[:, imeta[j, 5] : imeta[j + 1, 5]]
+        k, dk = imeta[j, 6], imeta[j, 7]
+        length = meta[j, 0]
+        guess = 0
+        for i in range(n):
+            if top[i] < j:
+                continue  # its passage was over at a level above
+            si = x[i]
+            if si >= 0.0 and si <= length:  # ref_eval's point, one element
+                u, guess = _u_of_s(si, guess, s_tab, u_tab, dt, dc, dk, hc, wrk, d)
+                _bspline_at(t, c, k, u, wrk, p)
+                pts[j, i, 0] = p[0]
+                pts[j, i, 1] = p[1]
+            elif si > length:
+                pts[j, i, 0] = meta[j, 3] + (si - length) * meta[j, 7]
+                pts[j, i, 1] = meta[j, 4] + (si - length) * meta[j, 8]
+            elif si < 0.0:
+                pts[j, i, 0] = meta[j, 1] + si * meta[j, 5]
+                pts[j, i, 1] = meta[j, 2] + si * meta[j, 6]
+            else:
+                pts[j, i, 0] = np.nan
+                pts[j, i, 1] = np.nan
+            if j < depth:
+                w = _blend_weight(si, levels[j, 0], levels[j, 1])
+                wts[j, i] = w
+                if w < 1.0:
+                    x[i] = si + levels[j, 2]
+                else:
+                    top[i] = j
+    out = np.empty((n, 2))
+    for i in range(n):
+        q0 = pts[top[i], i, 0]
+        q1 = pts[top[i], i, 1]
+        for j in range(top[i] - 1, -1, -1):
+            wi = wts[j, i]
+            q0 = (1.0 - wi) * q0 + wi * pts[j, i, 0]
+            q1 = (1.0 - wi) * q1 + wi * pts[j, i, 1]
+        out[i, 0] = q0
+        out[i, 1] = q1
+    return out
 
 
 @njit(cache=True)

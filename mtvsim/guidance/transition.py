@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from mtvsim.guidance.bspline import ArcLengthPath, ReferenceTrajectory
-from mtvsim.guidance.kernels import blend_mix, blend_weights, polyline_nearest
+from mtvsim.guidance.kernels import blend_weights, chain_points, polyline_nearest
 
 __all__ = ["BlendedReference", "smootherstep"]
 
@@ -88,6 +88,7 @@ class BlendedReference(ArcLengthPath):
         self.degree = new.degree
         self.points_en = new.points_en
         self.length_m = new.length_m
+        self._chain = _pack_chain(self)
         lo = self.s_start_m - _TABLE_PAD_M
         hi = self.s_start_m + self.blend_m + _TABLE_PAD_M
         self._s_tab = np.linspace(lo, hi, int(np.ceil((hi - lo) / _TABLE_STEP_M)) + 1)
@@ -139,18 +140,13 @@ class BlendedReference(ArcLengthPath):
     def point_at(self, s_m: float | np.ndarray) -> np.ndarray:
         """Position ``(east, north)`` [m] at arc length ``s_m`` [m]; ndarray[..., 2].
 
-        Compiled weights and mixing (:mod:`mtvsim.guidance.kernels`): the numbers of
+        Every level of the chain of passages in one compiled call
+        (:func:`~mtvsim.guidance.kernels.chain_points`): the numbers of
         :meth:`point_at_numpy`, bit for bit.
         """
         shape = np.shape(s_m)
         s = np.asarray(s_m, dtype=float).ravel()
-        w = blend_weights(s, self.s_start_m, self.blend_m)
-        out = np.asarray(self.new.point_at(s), dtype=float).reshape(s.size, 2)
-        part = np.flatnonzero(w < 1.0)
-        if part.size:
-            p_old = np.asarray(self.old.point_at(s[part] + self.old_offset_m)).reshape(-1, 2)
-            blend_mix(out, part, w, np.ascontiguousarray(p_old))
-        return out.reshape((*shape, 2))
+        return chain_points(s, *self._chain).reshape((*shape, 2))
 
     def point_at_numpy(self, s_m: float | np.ndarray) -> np.ndarray:
         """:meth:`point_at` by numpy calls (the reference of the compiled one); the curves
@@ -210,6 +206,48 @@ class BlendedReference(ArcLengthPath):
         d2 = np.sum((a + t[:, None] * ab - p) ** 2, axis=1)
         i = int(np.argmin(d2))
         return self._projected(east_m, north_m, i, float(t[i]))
+
+
+def _pack_chain(ref: BlendedReference) -> tuple[np.ndarray, ...]:
+    """The arrays :func:`~mtvsim.guidance.kernels.chain_points` reads for ``ref``: its levels
+    ``(s_start, blend, old_offset)`` outermost first, and the tables of each level's new
+    spline and of the innermost old one, concatenated with their offsets."""
+    levels, splines = [], []
+    node = ref
+    while isinstance(node, BlendedReference):
+        levels.append((node.s_start_m, node.blend_m, node.old_offset_m))
+        splines.append(node.new)
+        node = node.old
+    splines.append(node)
+    tb = [r._tables for r in splines]
+
+    def offsets(sizes: list[int]) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(sizes)])
+
+    imeta = np.zeros((len(tb) + 1, 8), dtype=np.int64)
+    imeta[:, 0] = offsets([x.s_tab.size for x in tb])
+    imeta[:, 1] = offsets([x.t.size for x in tb])
+    imeta[:, 2] = offsets([x.c.shape[0] for x in tb])
+    imeta[:, 3] = offsets([x.dt.size for x in tb])
+    imeta[:, 4] = offsets([x.dc.shape[0] for x in tb])
+    imeta[:, 5] = offsets([x.hc.shape[1] for x in tb])
+    imeta[:-1, 6] = [x.k for x in tb]
+    imeta[:-1, 7] = [x.dk for x in tb]
+    meta = np.array(
+        [[x.length_m, *x.first, *x.last, *x.start_dir, *x.end_dir] for x in tb], dtype=float
+    )
+    return (
+        np.array(levels, dtype=float).reshape(-1, 3),
+        meta,
+        imeta,
+        np.concatenate([x.s_tab for x in tb]),
+        np.concatenate([x.u_tab for x in tb]),
+        np.concatenate([x.t for x in tb]),
+        np.concatenate([x.c for x in tb]),
+        np.concatenate([x.dt for x in tb]),
+        np.concatenate([x.dc for x in tb]),
+        np.ascontiguousarray(np.concatenate([x.hc for x in tb], axis=1)),
+    )
 
 
 def _ahead(ref, s_m: float):

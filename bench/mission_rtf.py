@@ -123,8 +123,27 @@ def main() -> None:
             f"{s['sim_time_s'] / med_cpu:.0f}x CPU (in-loop factor reported by the run: "
             f"{s['realtime_factor']:.0f}x; target >= 1000x)"
         )
+    note = _bytecode_note()
+    if note:
+        print(note)
     if not args.no_profile:
         profile(mission)
+
+
+def _bytecode_note() -> str | None:
+    """A line when mtvsim's own modules are compiled from source in every process (no
+    ``__pycache__`` and writing it switched off, as ``PYTHONDONTWRITEBYTECODE=1`` does):
+    0.15-0.2 s of each run's CPU that a normal install (or ``python -m compileall mtvsim``
+    once) does not pay."""
+    sources = list((REPO / "mtvsim").rglob("*.py"))
+    cached = [p for p in sources if list((p.parent / "__pycache__").glob(f"{p.stem}.*.pyc"))]
+    if not sys.flags.dont_write_bytecode or len(cached) == len(sources):
+        return None
+    return (
+        f"note: PYTHONDONTWRITEBYTECODE is set and {len(sources) - len(cached)} of "
+        f"{len(sources)} mtvsim modules have no .pyc: each run compiles them from source "
+        "(0.15-0.2 s CPU a normal install does not pay; `python -m compileall mtvsim` once)"
+    )
 
 
 if __name__ == "__main__":

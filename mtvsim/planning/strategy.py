@@ -329,6 +329,14 @@ def swept_cells(
 ) -> set[Cell]:
     """Cells whose centre lies within ``track.extent_m`` [m] of the track's predicted position
     at some time in ``[t_s, t_s + duration_s]`` [s] (sampled every quarter cell of travel)."""
+    ix, iy = _swept_cells_arrays(track, t_s, duration_s, cell_m, shape)
+    return set(zip(ix.tolist(), iy.tolist(), strict=True))
+
+
+def _swept_cells_arrays(
+    track: TrackLike, t_s: float, duration_s: float, cell_m: float, shape: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`swept_cells` as int arrays ``(ix, iy)`` in ``(iy, ix)`` order."""
     ny, nx = shape
     p0 = np.asarray(track.predict(t_s), dtype=float)
     p1 = np.asarray(track.predict(t_s + max(duration_s, 0.0)), dtype=float)
@@ -338,7 +346,8 @@ def swept_cells(
     lo = np.maximum(lo, 0)
     hi = np.minimum(hi, [nx - 1, ny - 1])
     if np.any(hi < lo):
-        return set()
+        e = np.zeros(0, dtype=np.int64)
+        return e, e
     gy, gx = np.mgrid[lo[1] : hi[1] + 1, lo[0] : hi[0] + 1]
     c = np.stack([(gx.ravel() + 0.5) * cell_m, (gy.ravel() + 0.5) * cell_m], axis=1)
     # Distance from each centre to the segment p0–p1 (exact for constant velocity).
@@ -347,7 +356,7 @@ def swept_cells(
     f = np.zeros(len(c)) if L2 == 0 else np.clip((c - p0) @ seg / L2, 0.0, 1.0)
     d = np.hypot(*(c - (p0 + f[:, None] * seg)).T)
     sel = d <= r
-    return set(zip(gx.ravel()[sel].tolist(), gy.ravel()[sel].tolist(), strict=True))
+    return gx.ravel()[sel], gy.ravel()[sel]
 
 
 class ReplanStrategy:
@@ -549,13 +558,12 @@ class ReplanStrategy:
                 continue
             dist = float(np.hypot(*(np.asarray(tr.predict(t_s)) - p_v)))
             horizon = min(dist / s.vehicle_speed_mps, s.prediction_horizon_s)
-            cells = swept_cells(tr, t_s, horizon, s.cell_m, shape)
-            cells = {
-                c
-                for c in cells
-                if np.hypot((c[0] + 0.5) * s.cell_m - p_v[0], (c[1] + 0.5) * s.cell_m - p_v[1])
-                > s.clear_radius_m
-            }
+            ix, iy = _swept_cells_arrays(tr, t_s, horizon, s.cell_m, shape)
+            # One array expression, the same IEEE operations per cell as a loop over them
+            # (tests/test_strategy_fast.py), without a numpy call per cell.
+            far = np.hypot((ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1])
+            keep = far > s.clear_radius_m
+            cells = set(zip(ix[keep].tolist(), iy[keep].tolist(), strict=True))
             self._predicted[tr.id] = cells
             out |= cells
         return out

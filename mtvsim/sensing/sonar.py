@@ -31,6 +31,8 @@ moves.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -44,6 +46,7 @@ from mtvsim.core.errors import InputError
 from mtvsim.world.contacts import ContactSet, disc_mask
 
 __all__ = [
+    "CellSet",
     "Sonar",
     "SonarScan",
     "SonarSettings",
@@ -228,8 +231,9 @@ class SonarScan:
         Vehicle position ``(east, north)`` [m] at the scan.
     heading_rad : float
         Vehicle heading [rad] at the scan.
-    cells_in_view : frozenset[(ix, iy)]
-        Footprint cells with line of sight: what the scan has looked at.
+    cells_in_view : frozenset[(ix, iy)] or CellSet
+        Footprint cells with line of sight: what the scan has looked at (a :class:`CellSet`
+        from :meth:`Sonar.scan`: a set whose tuples are made on first use).
     cells_detected : frozenset[(ix, iy)]
         Cells in view reported blocked (contacts; with ``report_shoals`` also shoals and land
         faces; plus false alarms).
@@ -243,7 +247,7 @@ class SonarScan:
     t_s: float
     position_en: np.ndarray
     heading_rad: float
-    cells_in_view: frozenset[Cell]
+    cells_in_view: AbstractSet[Cell]
     cells_detected: frozenset[Cell]
     cells_false_alarm: frozenset[Cell] = frozenset()
     cells_missed: frozenset[Cell] = frozenset()
@@ -263,6 +267,47 @@ class SonarScan:
         if self._detected is not None:
             return self._detected
         return _cells_array(self.cells_detected)
+
+
+class CellSet(AbstractSet):
+    """The cells ``(ix, iy)`` of an ``[n, 2]`` int array as a read-only set, for a scan's
+    ``cells_in_view``: its size is the array's, and the frozenset of tuples behind membership
+    tests and iteration is made on first use only. A scan has thousands of cells in view on
+    a fine map (~6,700 at 5 m cells), and most scans see nothing that needs the set (the
+    tracker asks only when there are detections); building it every scan was the largest
+    part of a scan's cost. Compares equal to a frozenset of the same cells; iterates in that
+    frozenset's order."""
+
+    __slots__ = ("_cells", "_set")
+
+    def __init__(self, cells: np.ndarray) -> None:
+        self._cells = cells
+        self._set: frozenset[Cell] | None = None
+
+    def frozen(self) -> frozenset[Cell]:
+        """The cells as a frozenset of ``(ix, iy)`` tuples (made once)."""
+        if self._set is None:
+            self._set = frozenset(zip(*self._cells.T.tolist(), strict=True))
+        return self._set
+
+    def __len__(self) -> int:
+        return int(self._cells.shape[0])
+
+    def __contains__(self, cell) -> bool:
+        return cell in self.frozen()
+
+    def __iter__(self):
+        return iter(self.frozen())
+
+    def __hash__(self) -> int:
+        return hash(self.frozen())
+
+    def __repr__(self) -> str:
+        return f"CellSet({set(self.frozen())!r})"
+
+    @classmethod
+    def _from_iterable(cls, it):
+        return frozenset(it)  # set algebra (|, &, -) gives plain frozensets
 
 
 def _cell_set(ix: np.ndarray, iy: np.ndarray) -> frozenset[Cell]:
@@ -472,6 +517,35 @@ def _disc_cells_nb(e, n, range_m, cell, nx, ny, ix, iy, de, dn):
     return k
 
 
+_BEARING_TIE = 1e-9  # [-]: a bearing's cosine this close to the edge's is numpy's to decide
+
+
+@njit(cache=True)
+def _bearing_test_nb(de, dn, heading, half_fov, inside):
+    """``inside[i] = |wrap_pi(atan2(de, dn) - heading)| <= half_fov`` [rad] for the cells
+    clearly inside or outside the sector; returns the indices of the others, for
+    :meth:`Sonar.footprint` to test in numpy.
+
+    The angle between a cell's offset and the heading is at most ``half_fov`` iff its cosine
+    (offset · heading / |offset|) is at least ``cos(half_fov)``. A cosine more than
+    ``_BEARING_TIE`` from the edge's decides it: the angle then differs from the edge by more
+    than that (|d cos| <= |d angle|), far more than numpy's atan2 differs from the exact
+    angle (ulps). The cell at the viewpoint itself (no offset) is left to numpy too. No
+    atan2 per cell: libm's, called per element, is slower than numpy's vector one."""
+    edge = np.empty(de.shape[0], dtype=np.int64)
+    sh, ch = math.sin(heading), math.cos(heading)
+    c_edge = math.cos(half_fov)
+    m = 0
+    for i in range(de.shape[0]):
+        r = math.sqrt(de[i] * de[i] + dn[i] * dn[i])
+        c = (de[i] * sh + dn[i] * ch) / r if r > 0.0 else c_edge
+        inside[i] = c >= c_edge
+        if abs(c - c_edge) <= _BEARING_TIE:
+            edge[m] = i
+            m += 1
+    return edge[:m]
+
+
 class Sonar:
     """A forward-looking sonar with the given settings; it owns no time and no state.
 
@@ -511,8 +585,15 @@ class Sonar:
         k = _disc_cells_nb(e, n, float(s.range_m), c, int(grid.nx), int(grid.ny), ix, iy, de, dn)
         ix, iy = ix[:k], iy[:k]
         if s.fov_rad < 2 * np.pi:
-            off = np.abs(wrap_pi(np.arctan2(de[:k], dn[:k]) - heading_rad))
-            inside = off <= 0.5 * s.fov_rad
+            # The compiled bearing test decides every cell more than _BEARING_TIE from the
+            # sector's edge (libm's atan2 and numpy's differ by ulps, far less); numpy decides
+            # the few cells on the edge, so the sector is numpy's at a fraction of the cost
+            # (a 1000² map has ~20,000 disc cells per scan, of which a few dozen are edge cells).
+            inside = np.empty(k, dtype=np.bool_)
+            edge = _bearing_test_nb(de[:k], dn[:k], float(heading_rad), 0.5 * s.fov_rad, inside)
+            if edge.size:
+                off = np.abs(wrap_pi(np.arctan2(de[edge], dn[edge]) - heading_rad))
+                inside[edge] = off <= 0.5 * s.fov_rad
             return ix[inside], iy[inside]
         return ix, iy
 
@@ -560,7 +641,7 @@ class Sonar:
         view[:, 0] = ix
         view[:, 1] = iy
         view.setflags(write=False)
-        in_view = frozenset(zip(ix.tolist(), iy.tolist(), strict=True))
+        in_view = CellSet(view)
         if not (blocked.any() or (detected is not blocked and detected.any())):
             # most scans: open water, nothing reported
             return SonarScan(

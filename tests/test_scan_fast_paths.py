@@ -1,0 +1,121 @@
+"""The per-scan fast paths equal the straightforward code they replace, cell for cell and bit
+for bit (the golden logs must not change): the strategy's predicted sweep without a numpy
+call per cell, the sonar's compiled bearing test on a sector's edge cells, and a scan's lazy
+set of cells in view."""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mtvsim.planning.strategy import ReplanStrategy, StrategySettings, swept_cells
+from mtvsim.sensing.sonar import CellSet, Sonar, SonarSettings, footprint_numpy
+from mtvsim.world.bathymetry import BathymetryGrid
+
+
+@dataclass
+class _Track:
+    id: int
+    position_en: np.ndarray
+    velocity_en: np.ndarray
+    t_s: float = 0.0
+    extent_m: float = 60.0
+    cells: frozenset = frozenset()
+
+    def predict(self, t_s):
+        return self.position_en + self.velocity_en * (t_s - self.t_s)
+
+
+def _predicted_by_loop(s: StrategySettings, t_s, p_v, tracks, shape):
+    """The predicted sweep as it was written before: a numpy ``hypot`` per cell."""
+    out = set()
+    for tr in tracks:
+        if np.hypot(*tr.velocity_en) < s.min_track_speed_mps:
+            continue
+        dist = float(np.hypot(*(np.asarray(tr.predict(t_s)) - p_v)))
+        horizon = min(dist / s.vehicle_speed_mps, s.prediction_horizon_s)
+        cells = {
+            c
+            for c in swept_cells(tr, t_s, horizon, s.cell_m, shape)
+            if np.hypot((c[0] + 0.5) * s.cell_m - p_v[0], (c[1] + 0.5) * s.cell_m - p_v[1])
+            > s.clear_radius_m
+        }
+        out |= cells
+    return out
+
+
+@settings(deadline=None, max_examples=200)
+@given(
+    cell=st.sampled_from([5.0, 7.3, 16.666666666666668, 50.0]),
+    n_tracks=st.integers(1, 3),
+    seed=st.integers(0, 2**32 - 1),
+    clear=st.floats(0.0, 300.0),
+    snap=st.booleans(),
+)
+def test_predicted_sweep_equals_the_per_cell_loop(cell, n_tracks, seed, clear, snap):
+    """Same cells as the per-cell loop, also with the vehicle on a cell centre and the clear
+    radius an exact multiple of the cell (ties of the ``>`` test) when ``snap``."""
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(20, 200)), int(rng.integers(20, 200)))
+    size = np.array([shape[1], shape[0]]) * cell
+    p_v = rng.uniform(0.0, 1.0, 2) * size
+    if snap:
+        p_v = (np.floor(p_v / cell) + 0.5) * cell
+        clear = float(round(clear / cell)) * cell
+    tracks = [
+        _Track(
+            i,
+            rng.uniform(-0.1, 1.1, 2) * size,
+            rng.normal(0.0, 1.5, 2),
+            t_s=float(rng.uniform(0, 50)),
+            extent_m=float(rng.uniform(1.0, 120.0)),
+        )
+        for i in range(n_tracks)
+    ]
+    s = StrategySettings(
+        cell_m=cell, predicted_motion=True, clear_radius_m=clear, prediction_horizon_s=200.0
+    )
+    got = ReplanStrategy(s).predicted_cells(60.0, p_v, tracks, shape)
+    assert got == _predicted_by_loop(s, 60.0, p_v, tracks, shape)
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    cell=st.sampled_from([1.0, 5.0, 50.0]),
+    range_cells=st.integers(1, 40),
+    fov_deg=st.sampled_from([1.0, 45.0, 90.0, 120.0, 180.0, 270.0, 359.0, 359.999999]),
+    heading_deg=st.sampled_from([0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0, 30.0]),
+    sub=st.sampled_from([0.0, 0.5, 0.25]),
+    jitter=st.floats(-1e-10, 1e-10),
+)
+def test_sector_edge_cells_are_numpy_s(cell, range_cells, fov_deg, heading_deg, sub, jitter):
+    """Sectors whose edges run through cell centres (a viewpoint on a centre or corner,
+    headings and half-angles on the grid's diagonals and axes): the compiled test hands the
+    cells on the edge to numpy, so the sector is the numpy one cell for cell."""
+    n = 2 * range_cells + 5
+    grid = BathymetryGrid(np.full((n, n), 20.0), cell, name="t")
+    s = SonarSettings(range_m=range_cells * cell, fov_rad=math.radians(fov_deg))
+    p = np.array([(n // 2 + sub) * cell, (n // 2 + sub) * cell])
+    heading = math.radians(heading_deg) + jitter
+    ix, iy = Sonar(s).footprint(p, heading, grid)
+    rx, ry = footprint_numpy(s, p, heading, grid)
+    np.testing.assert_array_equal(ix, rx)
+    np.testing.assert_array_equal(iy, ry)
+
+
+@given(st.lists(st.tuples(st.integers(-5, 50), st.integers(-5, 50)), unique=True, max_size=60))
+def test_cell_set_is_the_frozenset_of_its_cells(cells):
+    """Size, membership, iteration order, equality both ways, subsets and set algebra are the
+    frozenset's."""
+    a = np.array(cells, dtype=np.int64).reshape(-1, 2)
+    lazy, ref = CellSet(a), frozenset(cells)
+    assert len(lazy) == len(ref)
+    assert lazy == ref and ref == lazy
+    assert list(lazy) == list(ref)
+    assert all(c in lazy for c in cells) and (51, 51) not in lazy
+    assert ref <= lazy and lazy <= ref and set(cells[:3]) <= lazy
+    assert (lazy | {(99, 99)}) == ref | {(99, 99)}
+    assert (lazy - set(cells[:2])) == ref - set(cells[:2])
+    assert hash(lazy) == hash(ref)

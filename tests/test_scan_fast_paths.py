@@ -10,7 +10,12 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mtvsim.planning.strategy import ReplanStrategy, StrategySettings, swept_cells
+from mtvsim.planning.strategy import (
+    ReplanStrategy,
+    StrategySettings,
+    path_blocked_ahead,
+    swept_cells,
+)
 from mtvsim.sensing.sonar import CellSet, Sonar, SonarSettings, footprint_numpy
 from mtvsim.world.bathymetry import BathymetryGrid
 
@@ -119,3 +124,61 @@ def test_cell_set_is_the_frozenset_of_its_cells(cells):
     assert (lazy | {(99, 99)}) == ref | {(99, 99)}
     assert (lazy - set(cells[:2])) == ref - set(cells[:2])
     assert hash(lazy) == hash(ref)
+
+
+@given(
+    st.lists(st.tuples(st.integers(-5, 50), st.integers(-5, 50)), unique=True, max_size=60),
+    st.lists(st.tuples(st.integers(-8, 53), st.integers(-8, 53)), max_size=40),
+)
+def test_cell_set_membership_is_the_frozenset_s(cells, probes):
+    """The bounding-box mask answers every probe as the frozenset does, also for numpy ints,
+    floats, bools and things that are not cells."""
+    lazy, ref = CellSet(np.array(cells, dtype=np.int64).reshape(-1, 2)), frozenset(cells)
+    for ix, iy in probes:
+        for c in ((ix, iy), (np.int64(ix), np.int32(iy)), (float(ix), iy), (ix == 1, iy)):
+            assert (c in lazy) == (c in ref)
+    for c in (None, (1, 2, 3), "ab", (None, 1)):
+        assert (c in lazy) == (c in ref)
+
+
+def _blocked_ahead_by_loop(states, from_index, cells, max_length_m, cell_m):
+    """:func:`path_blocked_ahead` against a set of cells as it was written before: a Python
+    loop over the moves."""
+    cells = {(int(a), int(b)) for a, b in cells}
+    length = 0.0
+    for i in range(max(int(from_index), 0), states.shape[0] - 1):
+        (ax, ay), (bx, by) = states[i, :2].tolist(), states[i + 1, :2].tolist()
+        dx, dy = bx - ax, by - ay
+        length += cell_m * float(np.hypot(dx, dy))
+        if max_length_m is not None and length > max_length_m + 1e-9:
+            return None
+        if (bx, by) in cells:
+            return i + 1
+        if dx != 0 and dy != 0 and ((ax + dx, ay) in cells or (ax, ay + dy) in cells):
+            return i + 1
+    return None
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(0, 80),
+    n_blocked=st.integers(0, 40),
+    from_index=st.integers(-2, 85),
+    lookahead=st.none() | st.floats(0.0, 4000.0) | st.sampled_from([50.0, 100.0, 150.0]),
+    cell=st.sampled_from([5.0, 50.0, 16.666666666666668]),
+)
+def test_path_blocked_ahead_equals_the_loop(seed, n, n_blocked, from_index, lookahead, cell):
+    """Random lattice walks (straight and diagonal moves, repeats) and blocked cells on and
+    beside them: the same first blocked index, with and without a look-ahead (whose ties fall
+    on whole moves when it is a multiple of the cell)."""
+    rng = np.random.default_rng(seed)
+    steps = rng.integers(-1, 2, (n, 2))
+    xy = np.cumsum(np.vstack([[10, 10], steps]), axis=0)
+    states = np.column_stack([xy, rng.integers(0, 8, n + 1)]).astype(np.int64)
+    near = xy[rng.integers(0, n + 1, n_blocked)] + rng.integers(-1, 2, (n_blocked, 2))
+    blocked = [tuple(c) for c in near.tolist()]
+    if lookahead in (50.0, 100.0, 150.0):
+        lookahead = lookahead / 50.0 * cell
+    got = path_blocked_ahead(states, from_index, blocked, max_length_m=lookahead, cell_m=cell)
+    assert got == _blocked_ahead_by_loop(states, from_index, blocked, lookahead, cell)

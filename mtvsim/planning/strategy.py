@@ -271,6 +271,8 @@ def path_blocked_ahead(
         Index of the target state of the first blocked move.
     """
     s = _states_array(plan_states)
+    if lattice is None and blocked_cells is not None and not isinstance(blocked_cells, np.ndarray):
+        return _first_blocked_move(s, int(from_index), blocked_cells, max_length_m, cell_m)
     blocked = _blocked_lookup(blocked_cells, lattice)
     length = 0.0
     for i in range(max(int(from_index), 0), s.shape[0] - 1):
@@ -284,6 +286,49 @@ def path_blocked_ahead(
         if dx != 0 and dy != 0 and (blocked(ax + dx, ay) or blocked(ax, ay + dy)):
             return i + 1
     return None
+
+
+def _first_blocked_move(
+    s: np.ndarray, from_index: int, blocked_cells, max_length_m: float | None, cell_m: float
+) -> int | None:
+    """:func:`path_blocked_ahead` against a set of cells, in array operations: the moves'
+    cells are looked up in a mask over the blocked cells' bounding box, and the length ahead
+    is the running sum of the same terms in the same order (``cumsum`` adds left to right),
+    so the answer is the loop's (``tests/test_scan_fast_paths.py``)."""
+    a = s[max(from_index, 0) : -1, :2]
+    b = s[max(from_index, 0) + 1 :, :2]
+    if a.shape[0] == 0:
+        return None
+    cells = np.array([(int(x), int(y)) for x, y in blocked_cells], dtype=np.int64).reshape(-1, 2)
+    d = b - a
+    diag = (d[:, 0] != 0) & (d[:, 1] != 0)
+    hit = _in_cells(cells, b[:, 0], b[:, 1])
+    hit |= diag & (
+        _in_cells(cells, a[:, 0] + d[:, 0], a[:, 1]) | _in_cells(cells, a[:, 0], a[:, 1] + d[:, 1])
+    )
+    first_hit = int(np.argmax(hit)) if hit.any() else a.shape[0]
+    if max_length_m is not None:
+        length = np.cumsum(cell_m * np.hypot(d[:, 0], d[:, 1]))
+        over = length > max_length_m + 1e-9
+        if over.any() and int(np.argmax(over)) <= first_hit:
+            return None
+    if first_hit == a.shape[0]:
+        return None
+    return max(from_index, 0) + first_hit + 1
+
+
+def _in_cells(cells: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
+    """Whether each ``(ix[i], iy[i])`` is one of the rows ``(ix, iy)`` of ``cells``."""
+    out = np.zeros(ix.shape, dtype=bool)
+    if cells.shape[0] == 0:
+        return out
+    x0, y0 = cells.min(axis=0)
+    x1, y1 = cells.max(axis=0)
+    box = np.zeros((y1 - y0 + 1, x1 - x0 + 1), dtype=bool)
+    box[cells[:, 1] - y0, cells[:, 0] - x0] = True
+    on = (ix >= x0) & (ix <= x1) & (iy >= y0) & (iy <= y1)
+    out[on] = box[iy[on] - y0, ix[on] - x0]
+    return out
 
 
 def behind_point(

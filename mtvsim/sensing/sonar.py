@@ -32,6 +32,7 @@ moves.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -271,18 +272,19 @@ class SonarScan:
 
 class CellSet(AbstractSet):
     """The cells ``(ix, iy)`` of an ``[n, 2]`` int array as a read-only set, for a scan's
-    ``cells_in_view``: its size is the array's, and the frozenset of tuples behind membership
-    tests and iteration is made on first use only. A scan has thousands of cells in view on
-    a fine map (~6,700 at 5 m cells), and most scans see nothing that needs the set (the
-    tracker asks only when there are detections); building it every scan was the largest
-    part of a scan's cost. Compares equal to a frozenset of the same cells; iterates in that
-    frozenset's order."""
+    ``cells_in_view``. Its size is the array's; a membership test of a cell of ints reads a
+    mask over the cells' bounding box (made on first use); the frozenset of tuples is made only
+    for iteration, hashing or another kind of element. A scan has thousands of cells in view
+    on a fine map (~6,700 at 5 m cells) and building that frozenset at every scan was the
+    largest part of a scan's cost. Compares equal to a frozenset of the same cells; iterates
+    in that frozenset's order."""
 
-    __slots__ = ("_cells", "_set")
+    __slots__ = ("_box", "_cells", "_set")
 
     def __init__(self, cells: np.ndarray) -> None:
         self._cells = cells
         self._set: frozenset[Cell] | None = None
+        self._box: tuple[int, int, np.ndarray] | None = None  # (x0, y0, bool[h, w])
 
     def frozen(self) -> frozenset[Cell]:
         """The cells as a frozenset of ``(ix, iy)`` tuples (made once)."""
@@ -294,7 +296,18 @@ class CellSet(AbstractSet):
         return int(self._cells.shape[0])
 
     def __contains__(self, cell) -> bool:
-        return cell in self.frozen()
+        # A cell of ints is looked up in a mask over the cells' bounding box (the footprint's
+        # size, made once); anything else gets the frozenset's answer.
+        try:
+            ix, iy = cell
+            ix, iy = operator.index(ix), operator.index(iy)
+        except (TypeError, ValueError):
+            return cell in self.frozen()
+        if self._box is None:
+            self._box = _box_mask(self._cells)
+        x0, y0, box = self._box
+        h, w = box.shape
+        return 0 <= ix - x0 < w and 0 <= iy - y0 < h and bool(box[iy - y0, ix - x0])
 
     def __iter__(self):
         return iter(self.frozen())
@@ -308,6 +321,18 @@ class CellSet(AbstractSet):
     @classmethod
     def _from_iterable(cls, it):
         return frozenset(it)  # set algebra (|, &, -) gives plain frozensets
+
+
+def _box_mask(cells: np.ndarray) -> tuple[int, int, np.ndarray]:
+    """``(x0, y0, mask)``: the cells ``(ix, iy)`` as a bool mask over their bounding box, whose
+    corner cell is ``(x0, y0)``."""
+    if cells.shape[0] == 0:
+        return 0, 0, np.zeros((0, 0), dtype=np.bool_)
+    x0, y0 = (int(v) for v in cells.min(axis=0))
+    x1, y1 = (int(v) for v in cells.max(axis=0))
+    box = np.zeros((y1 - y0 + 1, x1 - x0 + 1), dtype=np.bool_)
+    box[cells[:, 1] - y0, cells[:, 0] - x0] = True
+    return x0, y0, box
 
 
 def _cell_set(ix: np.ndarray, iy: np.ndarray) -> frozenset[Cell]:

@@ -208,6 +208,8 @@ class LatticePlanner:
         changed re-plan incrementally at the next :meth:`plan`, like blocked cells. Returns
         how many cells changed."""
         changed = self._lat.set_current(u_east, v_north)
+        lat = self._lat  # its move factor may be a new array (copied on write)
+        self._args = (lat.raw_mask, lat.move_factor, lat.run, lat.nx, lat.ny)
         self._pending.extend(changed)
         return len(changed)
 

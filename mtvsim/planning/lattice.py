@@ -673,6 +673,8 @@ class HeadingLattice:
         self._cf = cf
         # distance cost: F[c, k'] = cost_factor[c], a read-only view (no memory per direction)
         self._mf = _distance_move_factor(cf)
+        # time cost: _mf is shared with a copy (copy()) until one of them changes it
+        self._mf_shared = False
         self._speed = 0.0  # time cost: water speed V [m/s] (0 = distance cost)
         self._bound = 0.0  # time cost: bound C on the current's speed [m/s]
         self._tolerance = 0.0  # time cost: change tolerance of set_current [-]
@@ -723,11 +725,15 @@ class HeadingLattice:
         return lat
 
     def copy(self) -> HeadingLattice:
-        """An independent copy (own mask; the read-only cost factor is shared)."""
+        """An independent copy (own mask; the read-only cost factor is shared, and so is the
+        time cost's move factor until either lattice's :meth:`set_current` changes it: that
+        one then copies it first, so a steady current's 8 factors per cell are not copied
+        for every planner)."""
         new = object.__new__(HeadingLattice)
         new._mask = self._mask.copy()
         new._cf = self._cf
-        new._mf = self._mf if self._speed == 0.0 else self._mf.copy()
+        new._mf = self._mf
+        new._mf_shared = self._mf_shared = self._speed != 0.0
         new._speed = self._speed
         new._bound = self._bound
         new._tolerance = self._tolerance
@@ -738,6 +744,21 @@ class HeadingLattice:
         new._radius = self._radius
         new._radii = self._radii
         new._run = self._run
+        return new
+
+    def with_mask(self, mask) -> HeadingLattice:
+        """A copy with traversability ``mask`` (``[ny, nx]`` bool, this lattice's shape) and
+        this lattice's costs: the lattice that the constructor, :meth:`use_time_cost` and
+        :meth:`set_current` with this one's settings would make for ``mask`` (the move
+        factors do not depend on the mask), without making its move factors again (a whole
+        map times 8 directions: most of a new leg's set-up time on a fine map)."""
+        m = np.asarray(mask)
+        if m.shape != self._mask.shape or m.dtype != np.bool_:
+            raise InputError(
+                f"lattice.mask: {m.dtype} {m.shape}; expected bool {self._mask.shape} (the map)"
+            )
+        new = self.copy()
+        new._mask = np.array(m, dtype=np.uint8, order="C")
         return new
 
     # ------------------------------------------------------------------ properties
@@ -857,6 +878,7 @@ class HeadingLattice:
         self._current = (zero, zero)
         self._given = None
         self._mf = _still_water_move_factor(self._cf, v, c)
+        self._mf_shared = False
 
     def set_current(self, u_east, v_north) -> list[tuple[int, int]]:
         """Freeze the current ``(u_east, v_north)`` [m/s] at the cell centres (arrays
@@ -890,6 +912,9 @@ class HeadingLattice:
         held_u, held_v = (a.copy() for a in self._current)
         held_u[changed], held_v[changed] = ue[changed], vn[changed]
         self._current = (held_u, held_v)
+        if self._mf_shared and changed.any():  # copy on write (copy())
+            self._mf = self._mf.copy()
+            self._mf_shared = False
         self._mf[changed] = new[changed]
         self._given = given
         iy, ix = np.nonzero(changed)
@@ -918,6 +943,7 @@ class HeadingLattice:
         """A copy with the distance cost (same mask, cost factor and turn model)."""
         new = self.copy()
         new._mf = _distance_move_factor(self._cf)
+        new._mf_shared = False
         new._speed = new._bound = 0.0
         return new
 
@@ -1094,6 +1120,7 @@ class HeadingLattice:
             self._mf = _distance_move_factor(cf)
         else:
             self._mf = time_move_factor(cf, *self._current, self._speed, self._bound)
+        self._mf_shared = False
         return [(int(a), int(b)) for a, b in zip(ix, iy, strict=True)]
 
     # ------------------------------------------------------------------ geometry

@@ -8,7 +8,7 @@ north) [m].
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -125,6 +125,9 @@ class Onboard:
     smoothing: str = "none"
     """``planner.smoothing``: ``none`` or ``line_of_sight`` (each plan's any-angle post-pass,
     :mod:`mtvsim.planning.shortcut`)."""
+    _time_lattices: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    """:meth:`lattice`'s lattices with the time cost of a uniform, steady current, by
+    ``(turn radius, speed)``."""
 
     def lattice(self, leg: Leg | None = None, t_s: float = 0.0, speed_mps: float = 0.0, here=None):
         """A lattice over the current belief (for a new leg's or an alternate planner), built
@@ -133,10 +136,17 @@ class Onboard:
         current at ``t_s`` [s] (with ``planner.current_time: arrival`` and the vehicle's cell
         ``here = (ix, iy)``: at each cell's forecast arrival, :meth:`TimeCost.currents`)."""
         radius = 0.0 if leg is None else leg.turn_radius_m
-        lat = HeadingLattice(
-            self.belief.traversable, self.chart.cell_m, self.cost_factor, turn_radius_m=radius
-        )
         tc = self.time_cost
+        mask = self.belief.traversable
+        key = None
+        if tc is not None and tc.uniform_en is not None:
+            # A uniform, steady current: the time cost's move factors depend only on the turn
+            # radius and the speed, so the legs' lattices share them (HeadingLattice.
+            # with_mask); making them again for each leg cost seconds on a fine map.
+            key = (radius, speed_mps if leg is None else leg.speed_mps)
+            if key in self._time_lattices:
+                return self._time_lattices[key].with_mask(mask)
+        lat = HeadingLattice(mask, self.chart.cell_m, self.cost_factor, turn_radius_m=radius)
         if tc is not None:
             speed = speed_mps if leg is None else leg.speed_mps
             radii = None
@@ -145,6 +155,9 @@ class Onboard:
             lat.use_time_cost(speed, tc.bound_mps, tc.uniform_en, tc.tolerance, radii)
             goal = None if leg is None else leg.goal_cell
             lat.set_current(*tc.currents(t_s, lat.raw_mask, lat.cell_m, speed, here, goal))
+        if key is not None:
+            self._time_lattices[key] = lat
+            return lat.with_mask(mask)  # the kept one is never handed out (nor changed)
         return lat
 
     def refresh_current(self, t_s: float, planners, here=None) -> None:

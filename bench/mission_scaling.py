@@ -14,7 +14,11 @@ rules at fine cells are another issue's work); ``--time-limit S`` bounds every r
 figures are per simulated second either way.
 
 Usage: python bench/mission_scaling.py [--cells 100 300 1000] [--missions four_legs_current
-moving_obstacle] [--time-limit S] [--baseline DIR]
+moving_obstacle] [--time-limit S] [--baseline DIR] [--no-warm-up]
+
+Each tree first flies the smallest case once for 60 s, untimed (``--no-warm-up`` skips it): the
+first run in a fresh tree compiles its numba kernels, which once made the first row's figures
+(four_legs_current at 100²) four times the others'.
 
 ``--baseline DIR`` (a source tree, e.g. ``/work/main``) flies every case from that tree too (on
 ``PYTHONPATH``), right before this tree's, so that the machine's load falls on both alike; the
@@ -111,12 +115,23 @@ def main() -> None:
     ap.add_argument("--missions", nargs="+", default=["four_legs_current", "moving_obstacle"])
     ap.add_argument("--time-limit", type=float, default=None, help="bound every run [s]")
     ap.add_argument("--baseline", type=Path, default=None, help="source tree to compare")
+    ap.add_argument(
+        "--no-warm-up", action="store_true", help="skip the untimed first run of each tree"
+    )
     args = ap.parse_args()
     trees: tuple[Path | None, ...] = (None,) if args.baseline is None else (args.baseline, None)
     rows = []
     with tempfile.TemporaryDirectory(prefix="mtvsim-scaling-") as tmp:
         folder = Path(tmp)
         grids = {n: resample(n, folder) for n in args.cells}
+        if not args.no_warm_up:
+            # A tree's first run compiles (or loads) its numba kernels: fly the smallest case
+            # once untimed, so the first timed row is not 10-100 s of compilation.
+            small = mission_on(
+                REPO / "missions" / f"{args.missions[0]}.yaml", grids[min(grids)], folder, 60.0
+            )
+            for tree in trees:
+                measure(small, folder, tree)
         for name in args.missions:
             base: dict[Path | None, dict] = {}
             for n, grid in grids.items():

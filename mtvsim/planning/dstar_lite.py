@@ -18,6 +18,8 @@ Entries whose first key is stale (older ``km`` / start) are handled exactly as i
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from numba import njit
 
@@ -137,6 +139,33 @@ def dsl_apply_changes(
     return hk1, hk2, hid, hn
 
 
+# ---------------------------------------------------------------------------- memory
+_POOL: list[np.ndarray] = []  # state arrays of dropped planners, for the next ones
+_POOL_KEEP = 6  # arrays kept at most (two planners' g, rhs and in_open)
+_POOL_MIN = 1 << 16  # smaller arrays are not worth keeping
+
+
+def _state_array(n: int, dtype, value) -> np.ndarray:
+    """An array of ``n`` states of ``dtype``, every element ``value``: one of a dropped
+    planner's, refilled, when the pool has one that size. On a 1000² map a planner's arrays
+    are 136 MB; memory mapped afresh costs its page faults at first touch (in this sandbox
+    seconds of wall time, not counted as the process's CPU), memory refilled does not."""
+    for i, a in enumerate(_POOL):
+        if a.shape[0] == n and a.dtype == dtype:
+            del _POOL[i]
+            a.fill(value)
+            return a
+    return np.full(n, value, dtype=dtype)
+
+
+def _release(arrays) -> None:
+    """Keep a dropped planner's state arrays for the next planner (at most ``_POOL_KEEP``)."""
+    for a in arrays:
+        if a.shape[0] >= _POOL_MIN:
+            _POOL.append(a)
+    del _POOL[:-_POOL_KEEP]
+
+
 # ---------------------------------------------------------------------------- planner
 class DStarLitePlanner(LatticePlanner):
     """Incremental D* Lite planner (default). See the module docstring.
@@ -155,9 +184,12 @@ class DStarLitePlanner(LatticePlanner):
 
     def _initialize(self, start_id: int) -> None:
         n = self._lat.n_states
-        self._g = np.full(n, np.inf)
-        self._rhs = np.full(n, np.inf)
-        self._in_open = np.zeros(n, dtype=np.uint8)
+        self._g = _state_array(n, np.float64, np.inf)
+        self._rhs = _state_array(n, np.float64, np.inf)
+        self._in_open = _state_array(n, np.uint8, 0)
+        # Handed back for the next planner when this one is dropped (a new leg's or an
+        # alternate's): the memory is filled again instead of mapped afresh.
+        weakref.finalize(self, _release, (self._g, self._rhs, self._in_open))
         self._hk1, self._hk2, self._hid = self._k.heap_new(1024)
         self._hn = 0
         self.km = 0.0

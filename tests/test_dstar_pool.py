@@ -1,0 +1,41 @@
+"""D* Lite's state arrays are reused from dropped planners (no fresh memory per planner on a
+fine map) without changing any plan: a planner on reused, dirty arrays plans exactly as one
+on fresh arrays."""
+
+import gc
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mtvsim.planning import HeadingLattice, dstar_lite, make_planner
+
+
+def _lattice(seed: int, blocked: float) -> HeadingLattice:
+    rng = np.random.default_rng(seed)
+    mask = rng.random((100, 100)) > blocked  # 80,000 states: pooled
+    mask[:3, :3] = mask[-3:, -3:] = mask[:3, 48:53] = True
+    return HeadingLattice(mask, 50.0)
+
+
+@settings(deadline=None, max_examples=15)
+@given(seed=st.integers(0, 2**32 - 1), blocked=st.floats(0.0, 0.3))
+def test_a_planner_on_reused_arrays_plans_as_on_fresh_ones(seed, blocked):
+    lat = _lattice(seed, blocked)
+    start, goal = (1, 1, 0), (98, 98, 2)
+    dstar_lite._POOL.clear()
+    fresh = make_planner("dstar-lite", lat, goal).plan(start)
+    # A dropped planner leaves its arrays dirty (g, rhs, open flags of a whole search) ...
+    other = make_planner("dstar-lite", lat, (50, 2, 4))
+    other.plan((97, 97, 6))  # a search (with or without a path) fills its arrays
+    used = {id(other._g), id(other._rhs), id(other._in_open)}
+    del other
+    gc.collect()
+    assert used <= {id(a) for a in dstar_lite._POOL}
+    # ... and the next planner gets them back, refilled.
+    again = make_planner("dstar-lite", lat, goal)
+    plan = again.plan(start)
+    assert {id(again._g), id(again._rhs), id(again._in_open)} == used
+    assert plan.cost == fresh.cost
+    np.testing.assert_array_equal(plan.states, fresh.states)
+    np.testing.assert_array_equal(plan.waypoints, fresh.waypoints)

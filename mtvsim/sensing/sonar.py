@@ -518,38 +518,16 @@ def footprint_numpy(
     return ix[inside].astype(np.int64), iy[inside].astype(np.int64)
 
 
-@njit(cache=True)
-def _disc_cells_nb(e, n, range_m, cell, nx, ny, ix, iy, de, dn):
-    """The map cells whose centre lies within ``range_m`` [m] of ``(e, n)`` [m], in
-    ``(iy, ix)`` order, written into ``ix, iy`` with their offsets ``de, dn`` [m] from the
-    point (the same arithmetic as :func:`footprint_numpy`); returns how many."""
-    lo_x = max(int(np.floor((e - range_m) / cell)), 0)
-    lo_y = max(int(np.floor((n - range_m) / cell)), 0)
-    hi_x = min(int(np.floor((e + range_m) / cell)), nx - 1)
-    hi_y = min(int(np.floor((n + range_m) / cell)), ny - 1)
-    r2 = range_m * range_m
-    k = 0
-    for y in range(lo_y, hi_y + 1):
-        dy = (y + 0.5) * cell - n
-        for x in range(lo_x, hi_x + 1):
-            dx = (x + 0.5) * cell - e
-            if dx * dx + dy * dy <= r2:
-                ix[k] = x
-                iy[k] = y
-                de[k] = dx
-                dn[k] = dy
-                k += 1
-    return k
-
-
 _BEARING_TIE = 1e-9  # [-]: a bearing's cosine this close to the edge's is numpy's to decide
 
 
 @njit(cache=True)
-def _bearing_test_nb(de, dn, heading, half_fov, inside):
-    """``inside[i] = |wrap_pi(atan2(de, dn) - heading)| <= half_fov`` [rad] for the cells
-    clearly inside or outside the sector; returns the indices of the others, for
-    :meth:`Sonar.footprint` to test in numpy.
+def _sector_cells_nb(e, n, range_m, cell, nx, ny, sector, heading, half_fov, ix, iy, de, dn):
+    """The map cells whose centre lies within ``range_m`` [m] of ``(e, n)`` [m] (the same
+    arithmetic as :func:`footprint_numpy`) and, with ``sector``, not clearly outside
+    ``±half_fov`` [rad] of ``heading``, in ``(iy, ix)`` order, written into ``ix, iy`` with
+    their offsets ``de, dn`` [m] from the point. Returns how many, and the indices of the
+    cells on the sector's edge, whose bearing :meth:`Sonar.footprint` tests in numpy.
 
     The angle between a cell's offset and the heading is at most ``half_fov`` iff its cosine
     (offset · heading / |offset|) is at least ``cos(half_fov)``. A cosine more than
@@ -557,18 +535,36 @@ def _bearing_test_nb(de, dn, heading, half_fov, inside):
     than that (|d cos| <= |d angle|), far more than numpy's atan2 differs from the exact
     angle (ulps). The cell at the viewpoint itself (no offset) is left to numpy too. No
     atan2 per cell: libm's, called per element, is slower than numpy's vector one."""
-    edge = np.empty(de.shape[0], dtype=np.int64)
+    lo_x = max(int(np.floor((e - range_m) / cell)), 0)
+    lo_y = max(int(np.floor((n - range_m) / cell)), 0)
+    hi_x = min(int(np.floor((e + range_m) / cell)), nx - 1)
+    hi_y = min(int(np.floor((n + range_m) / cell)), ny - 1)
+    r2 = range_m * range_m
     sh, ch = math.sin(heading), math.cos(heading)
     c_edge = math.cos(half_fov)
+    edge = np.empty(ix.shape[0], dtype=np.int64)
+    k = 0
     m = 0
-    for i in range(de.shape[0]):
-        r = math.sqrt(de[i] * de[i] + dn[i] * dn[i])
-        c = (de[i] * sh + dn[i] * ch) / r if r > 0.0 else c_edge
-        inside[i] = c >= c_edge
-        if abs(c - c_edge) <= _BEARING_TIE:
-            edge[m] = i
-            m += 1
-    return edge[:m]
+    for y in range(lo_y, hi_y + 1):
+        dy = (y + 0.5) * cell - n
+        for x in range(lo_x, hi_x + 1):
+            dx = (x + 0.5) * cell - e
+            if dx * dx + dy * dy <= r2:
+                if sector:
+                    r = math.sqrt(dx * dx + dy * dy)
+                    c = (dx * sh + dy * ch) / r if r > 0.0 else c_edge
+                    on_edge = abs(c - c_edge) <= _BEARING_TIE
+                    if not (on_edge or c >= c_edge):
+                        continue
+                    if on_edge:
+                        edge[m] = k
+                        m += 1
+                ix[k] = x
+                iy[k] = y
+                de[k] = dx
+                dn[k] = dy
+                k += 1
+    return k, edge[:m]
 
 
 class Sonar:
@@ -594,10 +590,12 @@ class Sonar:
         """Cells of the sector (before shadowing), as int arrays ``(ix, iy)`` in ``(iy, ix)``
         order: cell centre within ``range_m`` [m] and within ``±fov/2`` of the heading [rad].
 
-        The disc's cells come from a compiled loop (:func:`_disc_cells_nb`); the bearing test
-        stays in numpy, whose ``arctan2`` differs from the C library's in the last bit on
+        The disc's cells and the bearing test away from the sector's edge come from a
+        compiled loop (:func:`_sector_cells_nb`); the bearing of the few cells on the edge is
+        tested in numpy, whose ``arctan2`` differs from the C library's in the last bit on
         this machine's vector units, so the sector's edge is numpy's, as in
-        :func:`footprint_numpy`."""
+        :func:`footprint_numpy` (a 1000² map has ~20,000 disc cells per scan, a few dozen of
+        them on the edge)."""
         s = self.settings
         c = float(grid.cell_m)
         side = 2 * int(s.range_m / c) + 4  # at least the disc's bounding box, in cells
@@ -607,19 +605,17 @@ class Sonar:
         de = np.empty(n_box)
         dn = np.empty(n_box)
         e, n = float(position_en[0]), float(position_en[1])
-        k = _disc_cells_nb(e, n, float(s.range_m), c, int(grid.nx), int(grid.ny), ix, iy, de, dn)
+        half = 0.5 * s.fov_rad
+        sector = s.fov_rad < 2 * np.pi
+        k, edge = _sector_cells_nb(
+            e, n, float(s.range_m), c, int(grid.nx), int(grid.ny), sector,
+            float(heading_rad), half, ix, iy, de, dn,
+        )  # fmt: skip
         ix, iy = ix[:k], iy[:k]
-        if s.fov_rad < 2 * np.pi:
-            # The compiled bearing test decides every cell more than _BEARING_TIE from the
-            # sector's edge (libm's atan2 and numpy's differ by ulps, far less); numpy decides
-            # the few cells on the edge, so the sector is numpy's at a fraction of the cost
-            # (a 1000² map has ~20,000 disc cells per scan, of which a few dozen are edge cells).
-            inside = np.empty(k, dtype=np.bool_)
-            edge = _bearing_test_nb(de[:k], dn[:k], float(heading_rad), 0.5 * s.fov_rad, inside)
-            if edge.size:
-                off = np.abs(wrap_pi(np.arctan2(de[edge], dn[edge]) - heading_rad))
-                inside[edge] = off <= 0.5 * s.fov_rad
-            return ix[inside], iy[inside]
+        if edge.size:
+            keep = np.ones(k, dtype=np.bool_)
+            keep[edge] = np.abs(wrap_pi(np.arctan2(de[edge], dn[edge]) - heading_rad)) <= half
+            return ix[keep], iy[keep]
         return ix, iy
 
     def scan(

@@ -85,3 +85,24 @@ def test_a_current_set_on_a_copy_leaves_the_others_alone(c, other):
     assert p1._args[1] is p1.lattice.move_factor  # the kernels read the planner's factors
     _same(kept, _fresh(a, *args))
     _same(p2.lattice, _fresh(a, *args))
+
+
+@settings(deadline=None, max_examples=60)
+@given(cases, st.tuples(st.floats(-1.5, 1.5), st.floats(-1.5, 1.5)))
+def test_a_uniform_current_as_floats_equals_it_as_arrays(c, other):
+    """The same factors, held current and changed cells, from a fresh lattice and after
+    another current."""
+    (a, _), cf, bound = _setup(c)
+    bound = max(bound, float(np.hypot(*other)) + 0.1)
+    ny, nx = a.shape
+    lats = []
+    for as_floats in (True, False):
+        lat = HeadingLattice(a, c["cell"], cf, turn_radius_m=c["radius"])
+        lat.use_time_cost(c["speed"], bound, c["current"], c["tol"])
+        changes = []
+        for u, v in (c["current"], other):
+            arg = (u, v) if as_floats else (np.full((ny, nx), u), np.full((ny, nx), v))
+            changes.append(lat.set_current(*arg))
+        lats.append((lat, changes))
+    _same(lats[0][0], lats[1][0])
+    assert lats[0][1] == lats[1][1]

@@ -907,7 +907,10 @@ class HeadingLattice:
                 self._given = given  # the cheaper form (floats) for the next comparison
             return []
         ue, vn = (np.broadcast_to(a, (self.ny, self.nx)) for a in given)
-        new = time_move_factor(self._cf, ue, vn, self._speed, self._bound)
+        # A uniform current's ground speeds are the 8 directions' only (broadcast over the
+        # cells by the factor's arithmetic: the same numbers, without [ny, nx, 8] temporaries)
+        gu, gv = (ue, vn) if given[0].ndim else (a.reshape(1, 1) for a in given)
+        new = time_move_factor(self._cf, gu, gv, self._speed, self._bound)
         changed = _factor_changed(self._mf, new, self._tolerance)
         held_u, held_v = (a.copy() for a in self._current)
         held_u[changed], held_v[changed] = ue[changed], vn[changed]

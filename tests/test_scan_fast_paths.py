@@ -4,7 +4,7 @@ call per cell, the sonar's compiled bearing test on a sector's edge cells, and a
 set of cells in view."""
 
 import math
-from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 from hypothesis import given, settings
@@ -20,17 +20,11 @@ from mtvsim.sensing.sonar import CellSet, Sonar, SonarSettings, footprint_numpy
 from mtvsim.world.bathymetry import BathymetryGrid
 
 
-@dataclass
-class _Track:
-    id: int
-    position_en: np.ndarray
-    velocity_en: np.ndarray
-    t_s: float = 0.0
-    extent_m: float = 60.0
-    cells: frozenset = frozenset()
-
-    def predict(self, t_s):
-        return self.position_en + self.velocity_en * (t_s - self.t_s)
+def _track(i: int, p: np.ndarray, v: np.ndarray, t0: float, extent_m: float):
+    """A constant-velocity track (what the strategy reads of one)."""
+    return SimpleNamespace(
+        id=i, velocity_en=v, extent_m=extent_m, predict=lambda t: p + v * (t - t0)
+    )
 
 
 def _predicted_by_loop(s: StrategySettings, t_s, p_v, tracks, shape):
@@ -70,12 +64,12 @@ def test_predicted_sweep_equals_the_per_cell_loop(cell, n_tracks, seed, clear, s
         p_v = (np.floor(p_v / cell) + 0.5) * cell
         clear = float(round(clear / cell)) * cell
     tracks = [
-        _Track(
+        _track(
             i,
             rng.uniform(-0.1, 1.1, 2) * size,
             rng.normal(0.0, 1.5, 2),
-            t_s=float(rng.uniform(0, 50)),
-            extent_m=float(rng.uniform(1.0, 120.0)),
+            float(rng.uniform(0, 50)),
+            float(rng.uniform(1.0, 120.0)),
         )
         for i in range(n_tracks)
     ]
@@ -141,24 +135,6 @@ def test_cell_set_membership_is_the_frozenset_s(cells, probes):
         assert (c in lazy) == (c in ref)
 
 
-def _blocked_ahead_by_loop(states, from_index, cells, max_length_m, cell_m):
-    """:func:`path_blocked_ahead` against a set of cells as it was written before: a Python
-    loop over the moves."""
-    cells = {(int(a), int(b)) for a, b in cells}
-    length = 0.0
-    for i in range(max(int(from_index), 0), states.shape[0] - 1):
-        (ax, ay), (bx, by) = states[i, :2].tolist(), states[i + 1, :2].tolist()
-        dx, dy = bx - ax, by - ay
-        length += cell_m * float(np.hypot(dx, dy))
-        if max_length_m is not None and length > max_length_m + 1e-9:
-            return None
-        if (bx, by) in cells:
-            return i + 1
-        if dx != 0 and dy != 0 and ((ax + dx, ay) in cells or (ax, ay + dy) in cells):
-            return i + 1
-    return None
-
-
 @settings(deadline=None, max_examples=300)
 @given(
     seed=st.integers(0, 2**32 - 1),
@@ -170,15 +146,19 @@ def _blocked_ahead_by_loop(states, from_index, cells, max_length_m, cell_m):
 )
 def test_path_blocked_ahead_equals_the_loop(seed, n, n_blocked, from_index, lookahead, cell):
     """Random lattice walks (straight and diagonal moves, repeats) and blocked cells on and
-    beside them: the same first blocked index, with and without a look-ahead (whose ties fall
-    on whole moves when it is a multiple of the cell)."""
+    beside them: the same first blocked index as the move-by-move loop (the path taken for a
+    mask: here one of the same cells, so large that no move leaves it), with and without a
+    look-ahead (whose ties fall on whole moves when it is a multiple of the cell)."""
     rng = np.random.default_rng(seed)
     steps = rng.integers(-1, 2, (n, 2))
-    xy = np.cumsum(np.vstack([[10, 10], steps]), axis=0)
+    xy = np.cumsum(np.vstack([[100, 100], steps]), axis=0)
     states = np.column_stack([xy, rng.integers(0, 8, n + 1)]).astype(np.int64)
     near = xy[rng.integers(0, n + 1, n_blocked)] + rng.integers(-1, 2, (n_blocked, 2))
     blocked = [tuple(c) for c in near.tolist()]
     if lookahead in (50.0, 100.0, 150.0):
         lookahead = lookahead / 50.0 * cell
     got = path_blocked_ahead(states, from_index, blocked, max_length_m=lookahead, cell_m=cell)
-    assert got == _blocked_ahead_by_loop(states, from_index, blocked, lookahead, cell)
+    mask = np.zeros((300, 300), dtype=bool)
+    for x, y in blocked:
+        mask[y, x] = True
+    assert got == path_blocked_ahead(states, from_index, mask, max_length_m=lookahead, cell_m=cell)

@@ -39,6 +39,15 @@ moving_obstacle 300² 1.80 / 1.15, 1000² 6.08 / 2.23 (planner 3.6 s). With ``--
 a process's CPU time leaves out its page faults (one whole-map ``_affected_by_mask`` call:
 5.5 s wall, 0.76 s CPU), so the CPU column hides whole-map memory work and the wall column
 the load: neither is a clean figure here.
+
+Session 7 (perfscale2: the sonar's sector test compiled and its cells in view a lazy set, the
+strategy's sweep and path check in array operations, one time-cost lattice per leg speed shared
+copy-on-write by the planners, D* Lite's state arrays pooled), full run with ``--baseline
+/work/main``, load 7–9 on 2 cores, x 100² in loop wall / CPU, main -> this tree:
+four_legs_current 1000² 2.32 / 1.92 -> 1.64 / 1.68 (loop 6.49 -> 5.05 ms/sim-s),
+moving_obstacle 1000² 4.49 / 1.55 -> 3.49 / 1.51 (loop 12.78 -> 11.77 ms/sim-s). The loop
+column subtracts the planner's CPU but not its wait for a core: at this load the planner's
+wall time is about three times its CPU, and the difference is counted against the loop.
 """
 
 from __future__ import annotations

@@ -23,15 +23,18 @@ def _lattice(seed: int, blocked: float) -> HeadingLattice:
 def test_a_planner_on_reused_arrays_plans_as_on_fresh_ones(seed, blocked):
     lat = _lattice(seed, blocked)
     start, goal = (1, 1, 0), (98, 98, 2)
+    gc.collect()
     dstar_lite._POOL.clear()
-    fresh = make_planner("dstar-lite", lat, goal).plan(start)
+    fresh = make_planner("dstar-lite", lat, goal).plan(start)  # on fresh arrays
     # A dropped planner leaves its arrays dirty (g, rhs, open flags of a whole search) ...
     other = make_planner("dstar-lite", lat, (50, 2, 4))
     other.plan((97, 97, 6))  # a search (with or without a path) fills its arrays
     used = {id(other._g), id(other._rhs), id(other._in_open)}
+    gc.collect()  # other tests' dropped planners first (their arrays would join the pool)
+    dstar_lite._POOL.clear()
     del other
     gc.collect()
-    assert used <= {id(a) for a in dstar_lite._POOL}
+    assert used == {id(a) for a in dstar_lite._POOL}
     # ... and the next planner gets them back, refilled.
     again = make_planner("dstar-lite", lat, goal)
     plan = again.plan(start)

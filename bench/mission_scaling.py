@@ -14,7 +14,11 @@ rules at fine cells are another issue's work); ``--time-limit S`` bounds every r
 figures are per simulated second either way.
 
 Usage: python bench/mission_scaling.py [--cells 100 300 1000] [--missions four_legs_current
-moving_obstacle] [--time-limit S] [--baseline DIR]
+moving_obstacle] [--time-limit S] [--baseline DIR] [--no-warm-up]
+
+Each tree first flies the smallest case once for 60 s, untimed (``--no-warm-up`` skips it): the
+first run in a fresh tree compiles its numba kernels, which once made the first row's figures
+(four_legs_current at 100²) four times the others'.
 
 ``--baseline DIR`` (a source tree, e.g. ``/work/main``) flies every case from that tree too (on
 ``PYTHONPATH``), right before this tree's, so that the machine's load falls on both alike; the
@@ -35,6 +39,15 @@ moving_obstacle 300² 1.80 / 1.15, 1000² 6.08 / 2.23 (planner 3.6 s). With ``--
 a process's CPU time leaves out its page faults (one whole-map ``_affected_by_mask`` call:
 5.5 s wall, 0.76 s CPU), so the CPU column hides whole-map memory work and the wall column
 the load: neither is a clean figure here.
+
+Session 7 (perfscale2: the sonar's sector test compiled and its cells in view a lazy set, the
+strategy's sweep and path check in array operations, one time-cost lattice per leg speed shared
+copy-on-write by the planners, D* Lite's state arrays pooled), full run with ``--baseline
+/work/main``, load 7–9 on 2 cores, x 100² in loop wall / CPU, main -> this tree:
+four_legs_current 1000² 2.32 / 1.92 -> 1.64 / 1.68 (loop 6.49 -> 5.05 ms/sim-s),
+moving_obstacle 1000² 4.49 / 1.55 -> 3.49 / 1.51 (loop 12.78 -> 11.77 ms/sim-s). The loop
+column subtracts the planner's CPU but not its wait for a core: at this load the planner's
+wall time is about three times its CPU, and the difference is counted against the loop.
 """
 
 from __future__ import annotations
@@ -111,12 +124,23 @@ def main() -> None:
     ap.add_argument("--missions", nargs="+", default=["four_legs_current", "moving_obstacle"])
     ap.add_argument("--time-limit", type=float, default=None, help="bound every run [s]")
     ap.add_argument("--baseline", type=Path, default=None, help="source tree to compare")
+    ap.add_argument(
+        "--no-warm-up", action="store_true", help="skip the untimed first run of each tree"
+    )
     args = ap.parse_args()
     trees: tuple[Path | None, ...] = (None,) if args.baseline is None else (args.baseline, None)
     rows = []
     with tempfile.TemporaryDirectory(prefix="mtvsim-scaling-") as tmp:
         folder = Path(tmp)
         grids = {n: resample(n, folder) for n in args.cells}
+        if not args.no_warm_up:
+            # A tree's first run compiles (or loads) its numba kernels: fly the smallest case
+            # once untimed, so the first timed row is not 10-100 s of compilation.
+            small = mission_on(
+                REPO / "missions" / f"{args.missions[0]}.yaml", grids[min(grids)], folder, 60.0
+            )
+            for tree in trees:
+                measure(small, folder, tree)
         for name in args.missions:
             base: dict[Path | None, dict] = {}
             for n, grid in grids.items():

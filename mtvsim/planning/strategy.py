@@ -271,6 +271,8 @@ def path_blocked_ahead(
         Index of the target state of the first blocked move.
     """
     s = _states_array(plan_states)
+    if lattice is None and blocked_cells is not None and not isinstance(blocked_cells, np.ndarray):
+        return _first_blocked_move(s, int(from_index), blocked_cells, max_length_m, cell_m)
     blocked = _blocked_lookup(blocked_cells, lattice)
     length = 0.0
     for i in range(max(int(from_index), 0), s.shape[0] - 1):
@@ -284,6 +286,49 @@ def path_blocked_ahead(
         if dx != 0 and dy != 0 and (blocked(ax + dx, ay) or blocked(ax, ay + dy)):
             return i + 1
     return None
+
+
+def _first_blocked_move(
+    s: np.ndarray, from_index: int, blocked_cells, max_length_m: float | None, cell_m: float
+) -> int | None:
+    """:func:`path_blocked_ahead` against a set of cells, in array operations: the moves'
+    cells are looked up in a mask over the blocked cells' bounding box, and the length ahead
+    is the running sum of the same terms in the same order (``cumsum`` adds left to right),
+    so the answer is the loop's (``tests/test_scan_fast_paths.py``)."""
+    a = s[max(from_index, 0) : -1, :2]
+    b = s[max(from_index, 0) + 1 :, :2]
+    if a.shape[0] == 0:
+        return None
+    cells = np.array([(int(x), int(y)) for x, y in blocked_cells], dtype=np.int64).reshape(-1, 2)
+    d = b - a
+    diag = (d[:, 0] != 0) & (d[:, 1] != 0)
+    hit = _in_cells(cells, b[:, 0], b[:, 1])
+    hit |= diag & (
+        _in_cells(cells, a[:, 0] + d[:, 0], a[:, 1]) | _in_cells(cells, a[:, 0], a[:, 1] + d[:, 1])
+    )
+    first_hit = int(np.argmax(hit)) if hit.any() else a.shape[0]
+    if max_length_m is not None:
+        length = np.cumsum(cell_m * np.hypot(d[:, 0], d[:, 1]))
+        over = length > max_length_m + 1e-9
+        if over.any() and int(np.argmax(over)) <= first_hit:
+            return None
+    if first_hit == a.shape[0]:
+        return None
+    return max(from_index, 0) + first_hit + 1
+
+
+def _in_cells(cells: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
+    """Whether each ``(ix[i], iy[i])`` is one of the rows ``(ix, iy)`` of ``cells``."""
+    out = np.zeros(ix.shape, dtype=bool)
+    if cells.shape[0] == 0:
+        return out
+    x0, y0 = cells.min(axis=0)
+    x1, y1 = cells.max(axis=0)
+    box = np.zeros((y1 - y0 + 1, x1 - x0 + 1), dtype=bool)
+    box[cells[:, 1] - y0, cells[:, 0] - x0] = True
+    on = (ix >= x0) & (ix <= x1) & (iy >= y0) & (iy <= y1)
+    out[on] = box[iy[on] - y0, ix[on] - x0]
+    return out
 
 
 def behind_point(
@@ -329,6 +374,14 @@ def swept_cells(
 ) -> set[Cell]:
     """Cells whose centre lies within ``track.extent_m`` [m] of the track's predicted position
     at some time in ``[t_s, t_s + duration_s]`` [s] (sampled every quarter cell of travel)."""
+    ix, iy = _swept_cells_arrays(track, t_s, duration_s, cell_m, shape)
+    return set(zip(ix.tolist(), iy.tolist(), strict=True))
+
+
+def _swept_cells_arrays(
+    track: TrackLike, t_s: float, duration_s: float, cell_m: float, shape: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`swept_cells` as int arrays ``(ix, iy)`` in ``(iy, ix)`` order."""
     ny, nx = shape
     p0 = np.asarray(track.predict(t_s), dtype=float)
     p1 = np.asarray(track.predict(t_s + max(duration_s, 0.0)), dtype=float)
@@ -338,7 +391,8 @@ def swept_cells(
     lo = np.maximum(lo, 0)
     hi = np.minimum(hi, [nx - 1, ny - 1])
     if np.any(hi < lo):
-        return set()
+        e = np.zeros(0, dtype=np.int64)
+        return e, e
     gy, gx = np.mgrid[lo[1] : hi[1] + 1, lo[0] : hi[0] + 1]
     c = np.stack([(gx.ravel() + 0.5) * cell_m, (gy.ravel() + 0.5) * cell_m], axis=1)
     # Distance from each centre to the segment p0–p1 (exact for constant velocity).
@@ -347,7 +401,7 @@ def swept_cells(
     f = np.zeros(len(c)) if L2 == 0 else np.clip((c - p0) @ seg / L2, 0.0, 1.0)
     d = np.hypot(*(c - (p0 + f[:, None] * seg)).T)
     sel = d <= r
-    return set(zip(gx.ravel()[sel].tolist(), gy.ravel()[sel].tolist(), strict=True))
+    return gx.ravel()[sel], gy.ravel()[sel]
 
 
 class ReplanStrategy:
@@ -549,13 +603,12 @@ class ReplanStrategy:
                 continue
             dist = float(np.hypot(*(np.asarray(tr.predict(t_s)) - p_v)))
             horizon = min(dist / s.vehicle_speed_mps, s.prediction_horizon_s)
-            cells = swept_cells(tr, t_s, horizon, s.cell_m, shape)
-            cells = {
-                c
-                for c in cells
-                if np.hypot((c[0] + 0.5) * s.cell_m - p_v[0], (c[1] + 0.5) * s.cell_m - p_v[1])
-                > s.clear_radius_m
-            }
+            ix, iy = _swept_cells_arrays(tr, t_s, horizon, s.cell_m, shape)
+            # One array expression, the same IEEE operations per cell as a loop over them
+            # (tests/test_strategy_fast.py), without a numpy call per cell.
+            far = np.hypot((ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1])
+            keep = far > s.clear_radius_m
+            cells = set(zip(ix[keep].tolist(), iy[keep].tolist(), strict=True))
             self._predicted[tr.id] = cells
             out |= cells
         return out

@@ -31,6 +31,9 @@ moves.
 
 from __future__ import annotations
 
+import math
+import operator
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -44,6 +47,7 @@ from mtvsim.core.errors import InputError
 from mtvsim.world.contacts import ContactSet, disc_mask
 
 __all__ = [
+    "CellSet",
     "Sonar",
     "SonarScan",
     "SonarSettings",
@@ -228,8 +232,9 @@ class SonarScan:
         Vehicle position ``(east, north)`` [m] at the scan.
     heading_rad : float
         Vehicle heading [rad] at the scan.
-    cells_in_view : frozenset[(ix, iy)]
-        Footprint cells with line of sight: what the scan has looked at.
+    cells_in_view : frozenset[(ix, iy)] or CellSet
+        Footprint cells with line of sight: what the scan has looked at (a :class:`CellSet`
+        from :meth:`Sonar.scan`: a set whose tuples are made on first use).
     cells_detected : frozenset[(ix, iy)]
         Cells in view reported blocked (contacts; with ``report_shoals`` also shoals and land
         faces; plus false alarms).
@@ -243,7 +248,7 @@ class SonarScan:
     t_s: float
     position_en: np.ndarray
     heading_rad: float
-    cells_in_view: frozenset[Cell]
+    cells_in_view: AbstractSet[Cell]
     cells_detected: frozenset[Cell]
     cells_false_alarm: frozenset[Cell] = frozenset()
     cells_missed: frozenset[Cell] = frozenset()
@@ -263,6 +268,71 @@ class SonarScan:
         if self._detected is not None:
             return self._detected
         return _cells_array(self.cells_detected)
+
+
+class CellSet(AbstractSet):
+    """The cells ``(ix, iy)`` of an ``[n, 2]`` int array as a read-only set, for a scan's
+    ``cells_in_view``. Its size is the array's; a membership test of a cell of ints reads a
+    mask over the cells' bounding box (made on first use); the frozenset of tuples is made only
+    for iteration, hashing or another kind of element. A scan has thousands of cells in view
+    on a fine map (~6,700 at 5 m cells) and building that frozenset at every scan was the
+    largest part of a scan's cost. Compares equal to a frozenset of the same cells; iterates
+    in that frozenset's order."""
+
+    __slots__ = ("_box", "_cells", "_set")
+
+    def __init__(self, cells: np.ndarray) -> None:
+        self._cells = cells
+        self._set: frozenset[Cell] | None = None
+        self._box: tuple[int, int, np.ndarray] | None = None  # (x0, y0, bool[h, w])
+
+    def frozen(self) -> frozenset[Cell]:
+        """The cells as a frozenset of ``(ix, iy)`` tuples (made once)."""
+        if self._set is None:
+            self._set = frozenset(zip(*self._cells.T.tolist(), strict=True))
+        return self._set
+
+    def __len__(self) -> int:
+        return int(self._cells.shape[0])
+
+    def __contains__(self, cell) -> bool:
+        # A cell of ints is looked up in a mask over the cells' bounding box (the footprint's
+        # size, made once); anything else gets the frozenset's answer.
+        try:
+            ix, iy = cell
+            ix, iy = operator.index(ix), operator.index(iy)
+        except (TypeError, ValueError):
+            return cell in self.frozen()
+        if self._box is None:
+            self._box = _box_mask(self._cells)
+        x0, y0, box = self._box
+        h, w = box.shape
+        return 0 <= ix - x0 < w and 0 <= iy - y0 < h and bool(box[iy - y0, ix - x0])
+
+    def __iter__(self):
+        return iter(self.frozen())
+
+    def __hash__(self) -> int:
+        return hash(self.frozen())
+
+    def __repr__(self) -> str:
+        return f"CellSet({set(self.frozen())!r})"
+
+    @classmethod
+    def _from_iterable(cls, it):
+        return frozenset(it)  # set algebra (|, &, -) gives plain frozensets
+
+
+def _box_mask(cells: np.ndarray) -> tuple[int, int, np.ndarray]:
+    """``(x0, y0, mask)``: the cells ``(ix, iy)`` as a bool mask over their bounding box, whose
+    corner cell is ``(x0, y0)``."""
+    if cells.shape[0] == 0:
+        return 0, 0, np.zeros((0, 0), dtype=np.bool_)
+    x0, y0 = (int(v) for v in cells.min(axis=0))
+    x1, y1 = (int(v) for v in cells.max(axis=0))
+    box = np.zeros((y1 - y0 + 1, x1 - x0 + 1), dtype=np.bool_)
+    box[cells[:, 1] - y0, cells[:, 0] - x0] = True
+    return x0, y0, box
 
 
 def _cell_set(ix: np.ndarray, iy: np.ndarray) -> frozenset[Cell]:
@@ -448,28 +518,53 @@ def footprint_numpy(
     return ix[inside].astype(np.int64), iy[inside].astype(np.int64)
 
 
+_BEARING_TIE = 1e-9  # [-]: a bearing's cosine this close to the edge's is numpy's to decide
+
+
 @njit(cache=True)
-def _disc_cells_nb(e, n, range_m, cell, nx, ny, ix, iy, de, dn):
-    """The map cells whose centre lies within ``range_m`` [m] of ``(e, n)`` [m], in
-    ``(iy, ix)`` order, written into ``ix, iy`` with their offsets ``de, dn`` [m] from the
-    point (the same arithmetic as :func:`footprint_numpy`); returns how many."""
+def _sector_cells_nb(e, n, range_m, cell, nx, ny, sector, heading, half_fov, ix, iy, de, dn):
+    """The map cells whose centre lies within ``range_m`` [m] of ``(e, n)`` [m] (the same
+    arithmetic as :func:`footprint_numpy`) and, with ``sector``, not clearly outside
+    ``±half_fov`` [rad] of ``heading``, in ``(iy, ix)`` order, written into ``ix, iy`` with
+    their offsets ``de, dn`` [m] from the point. Returns how many, and the indices of the
+    cells on the sector's edge, whose bearing :meth:`Sonar.footprint` tests in numpy.
+
+    The angle between a cell's offset and the heading is at most ``half_fov`` iff its cosine
+    (offset · heading / |offset|) is at least ``cos(half_fov)``. A cosine more than
+    ``_BEARING_TIE`` from the edge's decides it: the angle then differs from the edge by more
+    than that (|d cos| <= |d angle|), far more than numpy's atan2 differs from the exact
+    angle (ulps). The cell at the viewpoint itself (no offset) is left to numpy too. No
+    atan2 per cell: libm's, called per element, is slower than numpy's vector one."""
     lo_x = max(int(np.floor((e - range_m) / cell)), 0)
     lo_y = max(int(np.floor((n - range_m) / cell)), 0)
     hi_x = min(int(np.floor((e + range_m) / cell)), nx - 1)
     hi_y = min(int(np.floor((n + range_m) / cell)), ny - 1)
     r2 = range_m * range_m
+    sh, ch = math.sin(heading), math.cos(heading)
+    c_edge = math.cos(half_fov)
+    edge = np.empty(ix.shape[0], dtype=np.int64)
     k = 0
+    m = 0
     for y in range(lo_y, hi_y + 1):
         dy = (y + 0.5) * cell - n
         for x in range(lo_x, hi_x + 1):
             dx = (x + 0.5) * cell - e
             if dx * dx + dy * dy <= r2:
+                if sector:
+                    r = math.sqrt(dx * dx + dy * dy)
+                    c = (dx * sh + dy * ch) / r if r > 0.0 else c_edge
+                    on_edge = abs(c - c_edge) <= _BEARING_TIE
+                    if not (on_edge or c >= c_edge):
+                        continue
+                    if on_edge:
+                        edge[m] = k
+                        m += 1
                 ix[k] = x
                 iy[k] = y
                 de[k] = dx
                 dn[k] = dy
                 k += 1
-    return k
+    return k, edge[:m]
 
 
 class Sonar:
@@ -495,10 +590,12 @@ class Sonar:
         """Cells of the sector (before shadowing), as int arrays ``(ix, iy)`` in ``(iy, ix)``
         order: cell centre within ``range_m`` [m] and within ``±fov/2`` of the heading [rad].
 
-        The disc's cells come from a compiled loop (:func:`_disc_cells_nb`); the bearing test
-        stays in numpy, whose ``arctan2`` differs from the C library's in the last bit on
+        The disc's cells and the bearing test away from the sector's edge come from a
+        compiled loop (:func:`_sector_cells_nb`); the bearing of the few cells on the edge is
+        tested in numpy, whose ``arctan2`` differs from the C library's in the last bit on
         this machine's vector units, so the sector's edge is numpy's, as in
-        :func:`footprint_numpy`."""
+        :func:`footprint_numpy` (a 1000² map has ~20,000 disc cells per scan, a few dozen of
+        them on the edge)."""
         s = self.settings
         c = float(grid.cell_m)
         side = 2 * int(s.range_m / c) + 4  # at least the disc's bounding box, in cells
@@ -508,12 +605,17 @@ class Sonar:
         de = np.empty(n_box)
         dn = np.empty(n_box)
         e, n = float(position_en[0]), float(position_en[1])
-        k = _disc_cells_nb(e, n, float(s.range_m), c, int(grid.nx), int(grid.ny), ix, iy, de, dn)
+        half = 0.5 * s.fov_rad
+        sector = s.fov_rad < 2 * np.pi
+        k, edge = _sector_cells_nb(
+            e, n, float(s.range_m), c, int(grid.nx), int(grid.ny), sector,
+            float(heading_rad), half, ix, iy, de, dn,
+        )  # fmt: skip
         ix, iy = ix[:k], iy[:k]
-        if s.fov_rad < 2 * np.pi:
-            off = np.abs(wrap_pi(np.arctan2(de[:k], dn[:k]) - heading_rad))
-            inside = off <= 0.5 * s.fov_rad
-            return ix[inside], iy[inside]
+        if edge.size:
+            keep = np.ones(k, dtype=np.bool_)
+            keep[edge] = np.abs(wrap_pi(np.arctan2(de[edge], dn[edge]) - heading_rad)) <= half
+            return ix[keep], iy[keep]
         return ix, iy
 
     def scan(
@@ -560,7 +662,7 @@ class Sonar:
         view[:, 0] = ix
         view[:, 1] = iy
         view.setflags(write=False)
-        in_view = frozenset(zip(ix.tolist(), iy.tolist(), strict=True))
+        in_view = CellSet(view)
         if not (blocked.any() or (detected is not blocked and detected.any())):
             # most scans: open water, nothing reported
             return SonarScan(

@@ -34,6 +34,19 @@ The choice (:func:`choose_manoeuvre`), in tiers; row 0 is the QP's answer:
    Rows equal in every key are interchangeable (the first is taken), so the choice does not
    depend on the order of the manoeuvres.
 
+   Given the shore apart (the blocked cells' clearance, ``shore_free_m``), a shore is ranked
+   by *how soon* it is touched, not how deep: the chart is certain and a touch is a grounding,
+   while a blocked cell's depth saturates at half a cell, so its discounted depth made a touch
+   30 s later score under ``better_m`` better. A shore first touched at ``t_s`` counts as a
+   penetration of :data:`SHORE_TOUCH_M` from then on, the **shore risk**
+   ``R_s = SHORE_TOUCH_M · w(t_s)`` [m] (0 if never), and a rollout's **overlap risk** is
+   ``R = max(P_c, R_s)``, ``P_c`` the discounted peak into the contacts alone. A rollout
+   replaces the answer when ``R`` is ``better_m`` smaller, or when it goes no deeper into
+   any contact (``P_c ≤ P_c`` of the answer) and touches the shore later (or never): the
+   hysteresis stands for the contact estimate's doubt, which the chart does not share. Of
+   those, the least ``R`` wins, then the latest shore touch, then ``S``, clearance, tracking.
+   With no shore touched this is the rule above, unchanged.
+
    ``w`` stands for how far the prediction can be trusted: the position error of a contact's
    estimate grows about linearly with look-ahead (a velocity error of ``σ_v`` [m/s] on a
    position error of ``σ_0`` [m]), so ``p_k / (σ_0 + σ_v·t_k)`` is the overlap in units of its
@@ -47,6 +60,13 @@ that also touches nothing, and in tier 4, by ``better_m`` [m] of clearance or of
 answer is the QP's trade-off, continuous from one period to the next, while the manoeuvres are
 coarse; the estimate they are judged on is least sure exactly when they disagree, so a small
 predicted gain is no reason to swing the command.
+
+Ranking shores by their discounted depth instead ran the bundled crossing campaign's run 66
+(seed 800112536) aground at 547.9 s: from 522 s every rollout touched the east shore and no
+contact was within 67 m; the answer (a gentle starboard turn) touched a blocked cell 3.8 m
+deep from 28.5 s ahead (P = 1.6 m), a 60 s full port turn 4.4 m deep only from 58 s
+(P = 1.5 m). Not 5 m better, the answer was kept, and two seconds later even the full turn
+touched at 24.5 s. With the shore risk (12.8 m against 8.5 m) the turn is taken.
 
 The old rule of tier 4 — the latest first touch — let a touch one sample later beat a far
 shallower overlap. Seed 8088, run 192 of the crossing campaign, at 320 s: a full starboard
@@ -62,7 +82,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["OVERLAP_HALF_WEIGHT_S", "choose_manoeuvre", "manoeuvre_inputs", "overlap_risk"]
+__all__ = [
+    "OVERLAP_HALF_WEIGHT_S",
+    "SHORE_TOUCH_M",
+    "choose_manoeuvre",
+    "manoeuvre_inputs",
+    "overlap_risk",
+    "shore_touch_s",
+]
 
 TURN_FRACTIONS = (-1.0, -0.5, 0.5, 1.0)
 """Yaw-rate commands of the turns, as fractions of the limit."""
@@ -76,6 +103,11 @@ contact's estimate: about half a 50 m cell of position error (the blob's cells) 
 1 m/s of velocity error at the edge of the view (crossing campaign, seed 8088, run 192:
 (+1.18, +0.86) against the true (−1.20, +0.40) m/s at entry, 1.1 m/s north later) gives
 about 25 s; taken as 30 s, half the paper's 60 s horizon."""
+
+SHORE_TOUCH_M = 25.0
+"""Penetration [m] that a touch of a blocked cell counts as in tier 4, from its first touch
+on: the charted shore is a wall (a touch is a grounding, however shallow), and a blocked
+cell's gap saturates at half a cell, 25 m on the paper's 50 m grid."""
 
 
 def manoeuvre_inputs(u_max_rad_s: float, n: int, dt_s: float) -> np.ndarray:
@@ -122,6 +154,26 @@ def overlap_risk(
     return weighted.max(axis=1), weighted.sum(axis=1) * (1.0 if dt_s is None else dt_s)
 
 
+def shore_touch_s(shore_free_m: np.ndarray, dt_s: float | None) -> np.ndarray:
+    """Look-ahead of each rollout's first touch of a blocked cell [s] (``inf``: none).
+
+    Parameters
+    ----------
+    shore_free_m : ndarray[m, n] (or ndarray[m])
+        Clearance from the blocked cells at each horizon sample [m] (negative: inside one).
+        A 1-D array is one sample at ``t = 0``.
+    dt_s : float | None
+        Sample interval [s]; sample ``k`` lies ``(k+1)·dt_s`` ahead (``None``: at ``t = 0``).
+    """
+    gap = np.asarray(shore_free_m, dtype=float)
+    if gap.ndim == 1:
+        gap = gap[:, None]
+    n = gap.shape[1]
+    t = np.zeros(n) if dt_s is None else dt_s * np.arange(1, n + 1)
+    touching = gap < 0.0
+    return np.where(touching.any(axis=1), t[np.argmax(touching, axis=1)], np.inf)
+
+
 def choose_manoeuvre(
     clearance_m: np.ndarray,
     tracking_cost: np.ndarray,
@@ -129,6 +181,7 @@ def choose_manoeuvre(
     contact_free_m: np.ndarray | None = None,
     dt_s: float | None = None,
     half_weight_s: float = OVERLAP_HALF_WEIGHT_S,
+    shore_free_m: np.ndarray | None = None,
 ) -> int:
     """Which rollout to fly: 0 (the QP's answer) unless it breaks the clearance (the tiers of
     the module docstring).
@@ -143,15 +196,19 @@ def choose_manoeuvre(
     better_m : float
         When every rollout breaks the clearance, one replaces the answer only if it keeps at
         least this much more clearance [m], or, when the answer and it both touch, has a
-        discounted peak penetration at least this much smaller [m].
+        discounted peak penetration (with ``shore_free_m``: overlap risk) at least this much
+        smaller [m].
     contact_free_m : ndarray[m, n] (or ndarray[m]), optional
         The clearance without the margins [m] at each horizon sample (or its smallest value
-        over the horizon, taken as one sample now): negative means touching a contact or a
-        blocked cell. Without it, the largest clearance wins.
+        over the horizon, taken as one sample now): negative means touching a contact (or,
+        without ``shore_free_m``, a blocked cell). Without it, the largest clearance wins.
     dt_s : float | None
         Sample interval of ``contact_free_m`` [s] (:func:`overlap_risk`).
     half_weight_s : float
         Look-ahead at which an overlap counts half [s] (:data:`OVERLAP_HALF_WEIGHT_S`).
+    shore_free_m : ndarray[m, n] (or ndarray[m]), optional
+        The clearance from the blocked cells without the margin [m], same samples as
+        ``contact_free_m``: tier 4 then ranks a shore by its first touch (module docstring).
 
     Returns
     -------
@@ -168,13 +225,39 @@ def choose_manoeuvre(
     rows = np.arange(clear.size)
     if contact_free_m is not None:
         free = np.asarray(contact_free_m, dtype=float).reshape(clear.size, -1)
-        untouched = np.all(free >= 0.0, axis=1)
+        shore = None
+        if shore_free_m is not None:
+            shore = np.asarray(shore_free_m, dtype=float).reshape(clear.size, -1)
+        every = free if shore is None else np.minimum(free, shore)
+        untouched = np.all(every >= 0.0, axis=1)
         if not untouched.any():
-            peak, integral = overlap_risk(free, dt_s, half_weight_s)
-            best = int(np.lexsort((rows, cost, -clear, integral, peak))[0])
-            return best if peak[best] <= peak[0] - better_m else 0
+            return _least_overlap(clear, cost, better_m, free, shore, dt_s, half_weight_s)
         if not untouched[0]:
             better_m = -np.inf  # the answer touches: any that does not replaces it
         rows = rows[untouched]
     best = int(rows[np.lexsort((rows, cost[rows], -clear[rows]))[0]])
     return best if clear[best] >= clear[0] + better_m else 0
+
+
+def _least_overlap(clear, cost, better_m, free, shore, dt_s, half_weight_s) -> int:
+    """Tier 4 (every rollout touches): the index to fly (module docstring)."""
+    rows = np.arange(clear.size)
+    every = free if shore is None else np.minimum(free, shore)
+    peak, integral = overlap_risk(every, dt_s, half_weight_s)
+    if shore is None:
+        best = int(np.lexsort((rows, cost, -clear, integral, peak))[0])
+        return best if peak[best] <= peak[0] - better_m else 0
+    contact_peak, _ = overlap_risk(free, dt_s, half_weight_s)
+    touch_s = shore_touch_s(shore, dt_s)
+    shore_risk = np.where(
+        np.isfinite(touch_s), SHORE_TOUCH_M / (1.0 + touch_s / half_weight_s), 0.0
+    )
+    risk = np.maximum(contact_peak, shore_risk)
+    clearly = (risk <= risk[0] - better_m) | (
+        (contact_peak <= contact_peak[0]) & (touch_s > touch_s[0])
+    )
+    if not clearly.any():
+        return 0
+    rows = rows[clearly]
+    key = (rows, cost[rows], -clear[rows], integral[rows], -touch_s[rows], risk[rows])
+    return int(rows[np.lexsort(key)[0]])

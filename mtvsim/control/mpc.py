@@ -451,9 +451,9 @@ class LaguerreMPC:
             [u_nom[None, :], _slewed(self._manoeuvres, u_prev, self.step_max, s.block_samples)]
         )
         en = self._rollout(x_vehicle, inputs, u_prev, current, env).en
-        clear, free = self._clearance(en, env)
+        clear, free, shore = self._clearance(en, env)
         cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
-        j = choose_manoeuvre(clear, cost, s.evasive_better_m, free, s.dt_s)
+        j = choose_manoeuvre(clear, cost, s.evasive_better_m, free, s.dt_s, shore_free_m=shore)
         return j, clear, inputs[j], en[j]
 
     def _clearance(self, en: np.ndarray, env: MPCEnvironment):
@@ -461,18 +461,19 @@ class LaguerreMPC:
 
         Returns: per trajectory, the smallest clearance beyond the margins (radius +
         ``obstacle_margin_m``, ``cell_margin_m``) [m]; and the clearance without them at every
-        sample ``[m, n]`` [m] (negative = touching).
+        sample ``[m, n]`` [m] (negative = touching), from the contacts and, apart, from the
+        blocked cells (None without a map): the evasive choice ranks a shore by its first touch.
         """
         s = self.settings
         m, n = en.shape[:2]
         free_k = contact_clearance(en, s.dt_s * np.arange(1, n + 1), env.contacts, 0.0)
         soft_k = free_k - s.obstacle_margin_m
+        gap = None
         if env.traversable is not None:
             _, gap = cell_clearance(en.reshape(-1, 2), self._mask_cache[1], env.cell_m)
             gap = gap.reshape(m, n)
             soft_k = np.minimum(soft_k, gap - s.cell_margin_m)
-            free_k = np.minimum(free_k, gap)
-        return soft_k.min(axis=1), free_k
+        return soft_k.min(axis=1), free_k, gap
 
     # ------------------------------------------------------------------ QP pieces
     def _cost(self, u_nom, u_prev, y_nom, y_ref, e_big, h_nom, e_head, u_ref=None):

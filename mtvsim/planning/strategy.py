@@ -596,12 +596,15 @@ class ReplanStrategy:
             target = behind_point(
                 track, t_s, p_v, s.vehicle_speed_mps, s.alternate_behind_m, s.prediction_horizon_s
             )
-            if float(np.hypot(*(target - p_v))) >= s.vehicle_speed_mps * s.prediction_horizon_s:
-                # No point behind it within the horizon: the contact, as estimated, outruns
-                # the vehicle along its line, and the capped prediction is a far extrapolation
-                # (crossing campaign run 72: a track at 3.0 m/s, truly 1.5, put the point
-                # 300 s ahead at the channel's far shore; the vehicle got there first, boxed
-                # between the shore and the contact, and grounded). Re-plan simply instead.
+            reach_m = s.vehicle_speed_mps * s.prediction_horizon_s
+            capped = float(np.hypot(*(target - p_v))) >= reach_m
+            if capped and float(np.hypot(*track.velocity_en)) >= s.vehicle_speed_mps:
+                # No point behind it is ever reached: the contact, as estimated, is as fast as
+                # the vehicle and moving away, and the horizon-capped prediction is a far
+                # extrapolation (bundled crossing campaign, run 72: a track at 3.0 m/s, truly
+                # 1.5, put the point 300 s ahead at the channel's far shore; the vehicle got
+                # there first, boxed between the shore and the contact, and grounded).
+                # Re-plan simply instead.
                 return None
         mask = np.asarray(traversable, dtype=bool)
         labels, _ = ndimage.label(mask)

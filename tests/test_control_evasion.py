@@ -26,11 +26,13 @@ from mtvsim.control.clearance import (
 )
 from mtvsim.control.evasion import (
     OVERLAP_HALF_WEIGHT_S,
+    SHORE_TOUCH_M,
     TURN_FRACTIONS,
     TURN_SECONDS,
     choose_manoeuvre,
     manoeuvre_inputs,
     overlap_risk,
+    shore_touch_s,
 )
 from mtvsim.vehicle.state import IX
 
@@ -263,6 +265,165 @@ def test_the_same_saturated_overlap_later_wins_when_it_is_clearly_later():
     assert choose_manoeuvre(_soft(free), np.zeros(3), 5.0, free, DT) == 1
     # a touch 1 s later is no reason to swing the command
     assert choose_manoeuvre(_soft(free[[0, 2]]), np.zeros(2), 5.0, free[[0, 2]], DT) == 0
+
+
+# -- the shore apart: ranked by its first touch (crossing_contacts run 66) ------------------
+def _shore_profiles(draw, m, n):
+    """``m`` blocked-cell clearance profiles [m] of ``n`` samples: clear (up to 60 m) until a
+    random first touch (or never), then inside a blocked cell up to half a 50 m cell, the most
+    a cell's gap gives."""
+    gap = draw(arrays(np.float64, (m, n), elements=st.floats(0.0, 60.0)))
+    at = draw(arrays(np.int64, m, elements=st.integers(0, n)))  # n: never
+    depth = draw(arrays(np.float64, (m, n), elements=st.floats(0.01, 25.0)))
+    k = np.arange(n)[None, :]
+    return np.where(k >= at[:, None], -depth, gap)
+
+
+def _oracle_shore_rule(contact, shore, better, dt_s=DT, half_s=OVERLAP_HALF_WEIGHT_S):
+    """Tier 4 of the module docstring in plain loops: the set of rows that may replace the
+    answer, and each row's overlap risk R [m] and first shore touch [s]."""
+    risks, touches, peaks = [], [], []
+    for c_row, s_row in zip(contact, shore, strict=True):
+        peaks.append(_peak_and_integral(c_row, dt_s, half_s)[0])
+        first = next(((k + 1) * dt_s for k, g in enumerate(s_row) if g < 0), np.inf)
+        touches.append(first)
+        shore_risk = 0.0 if first == np.inf else SHORE_TOUCH_M / (1.0 + first / half_s)
+        risks.append(max(peaks[-1], shore_risk))
+    may = {
+        i
+        for i in range(len(risks))
+        if risks[i] <= risks[0] - better or (peaks[i] <= peaks[0] and touches[i] > touches[0])
+    }
+    return may, np.array(risks), np.array(touches)
+
+
+@st.composite
+def contact_and_shore(draw, touching=True):
+    """Contact and shore clearance profiles ``[m, n]`` [m] of rollouts that all touch
+    something (``touching``), with exact copies of contact profiles (equal overlaps)."""
+    n = draw(st.integers(1, 30))
+    m = draw(st.integers(2, 14))
+    contact = _touching_profiles(draw, m, n)
+    contact[draw(arrays(np.bool_, m))] = np.inf  # no contact in reach of some rollouts
+    for _ in range(draw(st.integers(0, 4))):
+        contact[draw(st.integers(0, m - 1))] = contact[draw(st.integers(0, m - 1))]
+    shore = _shore_profiles(draw, m, n)
+    if touching:  # a rollout clear of the contact touches the shore at the end at least
+        clear_of_it = np.all(contact >= 0.0, axis=1) & np.all(shore >= 0.0, axis=1)
+        shore[clear_of_it, -1] = -1.0
+    return contact, shore
+
+
+@settings(max_examples=400, deadline=None)
+@given(pair=contact_and_shore(touching=False), data=st.data(), better=st.floats(0.0, 20.0))
+def test_of_two_with_the_same_contact_overlap_the_later_shore_touch_is_never_lost(
+    pair, data, better
+):
+    # Row a and row b overlap the contact alike; a touches the shore sooner than b (which
+    # may not touch it at all): a is never flown, whichever tier decides and whichever rows
+    # (the answer among them) the two are.
+    contact, shore = pair
+    m, n = contact.shape
+    a, b = data.draw(st.permutations(range(m)))[:2]
+    contact[b] = contact[a]
+    t_a = data.draw(st.integers(0, n - 1))
+    shore[a, t_a:] = np.minimum(shore[a, t_a:], -data.draw(st.floats(0.01, 25.0)))
+    shore[a, :t_a] = np.abs(shore[a, :t_a])
+    if data.draw(st.booleans()):
+        shore[b] = np.abs(shore[b])  # b never touches
+    else:
+        t_b = data.draw(st.integers(t_a + 1, n)) if t_a + 1 <= n else n
+        shore[b, :t_b] = np.abs(shore[b, :t_b])
+    free = np.minimum(contact, shore)
+    cost = data.draw(arrays(np.float64, m, elements=st.floats(0.0, 1e6)))
+    j = choose_manoeuvre(_soft(free), cost, better, contact, DT, shore_free_m=shore)
+    assert j != a
+
+
+@settings(max_examples=400, deadline=None)
+@given(pair=contact_and_shore(), better=st.floats(0.0, 20.0), data=st.data())
+def test_when_every_rollout_touches_the_choice_follows_the_shore_rule(pair, better, data):
+    # Oracle: the documented rule in loops. The answer is kept exactly when no rollout is
+    # `better` smaller in overlap risk or both no deeper into a contact and later on the shore
+    # (so the hysteresis never keeps an answer that touches the shore sooner than one that
+    # overlaps no contact more); otherwise the least risk, then the latest shore touch, wins.
+    contact, shore = pair
+    m = contact.shape[0]
+    cost = data.draw(arrays(np.float64, m, elements=st.floats(0.0, 1e6)))
+    j = choose_manoeuvre(
+        _soft(np.minimum(contact, shore)), cost, better, contact, DT, shore_free_m=shore
+    )
+    may, risk, touch = _oracle_shore_rule(contact, shore, better)
+    if not may:
+        assert j == 0
+        return
+    assert j in may
+    least = min(risk[i] for i in may)
+    assert risk[j] == pytest.approx(least, abs=1e-12)
+    assert touch[j] == max(touch[i] for i in may if abs(risk[i] - least) <= 1e-12)
+    np.testing.assert_array_equal(shore_touch_s(shore, DT), touch)
+
+
+@settings(max_examples=300, deadline=None)
+@given(pair=contact_and_shore(touching=False), better=st.floats(0.0, 20.0), data=st.data())
+def test_with_no_shore_touched_the_rule_is_the_contact_rule(pair, better, data):
+    # The shore apart changes nothing while no rollout touches it: the choice is the one made
+    # from the clearance of everything at once (session 6's rule, 8088/192 and 4711/196).
+    contact, shore = pair
+    shore = np.abs(shore)
+    m = contact.shape[0]
+    cost = data.draw(arrays(np.float64, m, elements=st.sampled_from([0.0, 1.0, 1e3])))
+    free = np.minimum(contact, shore)
+    clear = _soft(free, data.draw(st.floats(0.0, 60.0)))
+    apart = choose_manoeuvre(clear, cost, better, contact, DT, shore_free_m=shore)
+    assert apart == choose_manoeuvre(clear, cost, better, free, DT)
+
+
+@settings(max_examples=300, deadline=None)
+@given(pair=contact_and_shore(), better=st.floats(0.0, 20.0), data=st.data())
+def test_the_shore_rule_does_not_depend_on_the_order_of_the_manoeuvres(pair, better, data):
+    contact, shore = pair
+    m = contact.shape[0]
+    for _ in range(data.draw(st.integers(0, 3))):  # exact duplicates: ties in every key
+        i, k = data.draw(st.integers(1, m - 1)), data.draw(st.integers(0, m - 1))
+        contact[i], shore[i] = contact[k], shore[k]
+    clear = _soft(np.minimum(contact, shore))
+    cost = data.draw(arrays(np.float64, m, elements=st.sampled_from([0.0, 1.0, 2.5])))
+    j = choose_manoeuvre(clear, cost, better, contact, DT, shore_free_m=shore)
+    perm = [0, *data.draw(st.permutations(range(1, m)))]  # the answer stays row 0
+    k = choose_manoeuvre(
+        clear[perm], cost[perm], better, contact[perm], DT, shore_free_m=shore[perm]
+    )
+    # the same rollout, or one equal to it in every key the ranking uses
+    _, risk, touch = _oracle_shore_rule(contact, shore, better)
+    keys = [(*key, risk[i], touch[i]) for i, key in enumerate(_keys(contact, clear, cost))]
+    s_all = overlap_risk(np.minimum(contact, shore), DT)[1]
+    keys = [(*key, round(s_all[i], 9)) for i, key in enumerate(keys)]
+    assert keys[perm[k]] == pytest.approx(keys[j], abs=1e-9)
+    assert (k == 0) == (j == 0)
+
+
+def test_crossing_contacts_run_66_turns_away_from_the_shore_it_touches_later():
+    # The bundled crossing campaign's run 66 at 522 s: no contact within 67 m; the answer (a
+    # gentle starboard turn) goes 3.8 m into a blocked cell from 28.5 s ahead, a 60 s full
+    # port turn 4.4 m from 58 s. By discounted depth the turn is 0.1 m better (P = 1.6 against
+    # 1.5 m), not 5 m, and the answer was kept; two seconds later every turn touched by 24.5 s
+    # and the vehicle grounded at 547.9 s.
+    t = DT * np.arange(1, 121)
+    answer = np.where(t >= 28.5, -np.minimum(3.8, 0.5 * (t - 28.0)), 20.0)
+    turn = np.where(t >= 58.0, -np.minimum(4.4, 2.2 * (t - 57.5)), 30.0)
+    shore = np.vstack([answer, turn])
+    contact = np.full_like(shore, 67.1)
+    free = np.minimum(contact, shore)
+    peak, _ = overlap_risk(free, DT)
+    assert peak[0] - peak[1] < 5.0  # so, shores mixed in with contacts: the answer is kept
+    assert choose_manoeuvre(_soft(free), np.zeros(2), 5.0, free, DT) == 0
+    # the shore apart: touched 29.5 s later, the turn is flown
+    assert choose_manoeuvre(_soft(free), np.zeros(2), 5.0, contact, DT, shore_free_m=shore) == 1
+    # and a turn into the contact instead is not (1.6 m deeper into it than the answer)
+    into = contact.copy()
+    into[1] = np.where(t >= 20.0, -5.0, 40.0)
+    assert choose_manoeuvre(_soft(free), np.zeros(2), 5.0, into, DT, shore_free_m=shore) == 0
 
 
 def test_contact_clearance_matches_a_loop():

@@ -44,7 +44,8 @@ The choice (:func:`choose_manoeuvre`), in tiers; row 0 is the QP's answer:
    replaces the answer when ``R`` is ``better_m`` smaller, or when it goes no deeper into
    any contact (``P_c ≤ P_c`` of the answer) and touches the shore later (or never): the
    hysteresis stands for the contact estimate's doubt, which the chart does not share. Of
-   those, the least ``R`` wins, then the latest shore touch, then ``S``, clearance, tracking.
+   those, the least ``R`` wins, then the latest shore touch, ``P_c``, ``S``, clearance,
+   tracking.
    With no shore touched this is the rule above, unchanged.
 
    ``w`` stands for how far the prediction can be trusted: the position error of a contact's
@@ -259,5 +260,5 @@ def _least_overlap(clear, cost, better_m, free, shore, dt_s, half_weight_s) -> i
     if not clearly.any():
         return 0
     rows = rows[clearly]
-    key = (rows, cost[rows], -clear[rows], integral[rows], -touch_s[rows], risk[rows])
-    return int(rows[np.lexsort(key)[0]])
+    order = (-clear, integral, contact_peak, -touch_s, risk)  # the last is the first key
+    return int(rows[np.lexsort((rows, cost[rows], *(k[rows] for k in order)))[0]])

@@ -26,6 +26,7 @@ from mtvsim.control.clearance import (
 )
 from mtvsim.control.evasion import (
     OVERLAP_HALF_WEIGHT_S,
+    SHORE_LATER_S,
     SHORE_TOUCH_M,
     TURN_FRACTIONS,
     TURN_SECONDS,
@@ -292,7 +293,9 @@ def _oracle_shore_rule(contact, shore, better, dt_s=DT, half_s=OVERLAP_HALF_WEIG
     may = {
         i
         for i in range(len(risks))
-        if risks[i] <= risks[0] - better or (peaks[i] <= peaks[0] and touches[i] > touches[0])
+        if risks[i] <= risks[0] - better
+        or (peaks[i] <= peaks[0] and touches[0] < np.inf <= touches[i])
+        or (peaks[i] <= peaks[0] and touches[0] + SHORE_LATER_S <= touches[i] < np.inf)
     }
     return may, np.array(risks), np.array(touches)
 
@@ -319,9 +322,9 @@ def contact_and_shore(draw, touching=True):
 def test_of_two_with_the_same_contact_overlap_the_later_shore_touch_is_never_lost(
     pair, data, better
 ):
-    # Row a and row b overlap the contact alike; a touches the shore sooner than b (which
-    # may not touch it at all): a is never flown, whichever tier decides and whichever rows
-    # (the answer among them) the two are.
+    # Row a and row b overlap the contact alike; a touches the shore SHORE_LATER_S or more
+    # sooner than b (which may not touch it at all): a is never flown, whichever tier decides
+    # and whichever rows (the answer among them) the two are.
     contact, shore = pair
     m, n = contact.shape
     a, b = data.draw(st.permutations(range(m)))[:2]
@@ -332,7 +335,8 @@ def test_of_two_with_the_same_contact_overlap_the_later_shore_touch_is_never_los
     if data.draw(st.booleans()):
         shore[b] = np.abs(shore[b])  # b never touches
     else:
-        t_b = data.draw(st.integers(t_a + 1, n)) if t_a + 1 <= n else n
+        later = round(SHORE_LATER_S / DT)
+        t_b = data.draw(st.integers(t_a + later, n)) if t_a + later <= n else n
         shore[b, :t_b] = np.abs(shore[b, :t_b])
     free = np.minimum(contact, shore)
     cost = data.draw(arrays(np.float64, m, elements=st.floats(0.0, 1e6)))
@@ -344,9 +348,10 @@ def test_of_two_with_the_same_contact_overlap_the_later_shore_touch_is_never_los
 @given(pair=contact_and_shore(), better=st.floats(0.0, 20.0), data=st.data())
 def test_when_every_rollout_touches_the_choice_follows_the_shore_rule(pair, better, data):
     # Oracle: the documented rule in loops. The answer is kept exactly when no rollout is
-    # `better` smaller in overlap risk or both no deeper into a contact and later on the shore
-    # (so the hysteresis never keeps an answer that touches the shore sooner than one that
-    # overlaps no contact more); otherwise the least risk, then the latest shore touch, wins.
+    # `better` smaller in overlap risk or both no deeper into a contact and SHORE_LATER_S
+    # later on the shore (so the hysteresis never keeps an answer that touches the shore
+    # sooner than one that overlaps no contact more); otherwise the least risk, then the
+    # latest shore touch, wins.
     contact, shore = pair
     m = contact.shape[0]
     cost = data.draw(arrays(np.float64, m, elements=st.floats(0.0, 1e6)))
@@ -420,6 +425,10 @@ def test_crossing_contacts_run_66_turns_away_from_the_shore_it_touches_later():
     assert choose_manoeuvre(_soft(free), np.zeros(2), 5.0, free, DT) == 0
     # the shore apart: touched 29.5 s later, the turn is flown
     assert choose_manoeuvre(_soft(free), np.zeros(2), 5.0, contact, DT, shore_free_m=shore) == 1
+    # a touch 1 s later than the answer's is no reason to swing the command
+    soon = shore.copy()
+    soon[1] = np.where(t >= 29.5, -4.4, 30.0)
+    assert choose_manoeuvre(_soft(free), np.zeros(2), 5.0, contact, DT, shore_free_m=soon) == 0
     # and a turn into the contact instead is not (1.6 m deeper into it than the answer)
     into = contact.copy()
     into[1] = np.where(t >= 20.0, -5.0, 40.0)

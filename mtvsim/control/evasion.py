@@ -42,8 +42,9 @@ The choice (:func:`choose_manoeuvre`), in tiers; row 0 is the QP's answer:
    ``R_s = SHORE_TOUCH_M · w(t_s)`` [m] (0 if never), and a rollout's **overlap risk** is
    ``R = max(P_c, R_s)``, ``P_c`` the discounted peak into the contacts alone. A rollout
    replaces the answer when ``R`` is ``better_m`` smaller, or when it goes no deeper into
-   any contact (``P_c ≤ P_c`` of the answer) and touches the shore later (or never): the
-   hysteresis stands for the contact estimate's doubt, which the chart does not share. Of
+   any contact (``P_c ≤ P_c`` of the answer) and touches the shore :data:`SHORE_LATER_S`
+   later (or never): the ``better_m`` hysteresis stands for the contact estimate's doubt,
+   which the chart does not share. Of
    those, the least ``R`` wins, then the latest shore touch, ``P_c``, ``S``, clearance,
    tracking.
    With no shore touched this is the rule above, unchanged.
@@ -85,6 +86,7 @@ import numpy as np
 
 __all__ = [
     "OVERLAP_HALF_WEIGHT_S",
+    "SHORE_LATER_S",
     "SHORE_TOUCH_M",
     "choose_manoeuvre",
     "manoeuvre_inputs",
@@ -109,6 +111,13 @@ SHORE_TOUCH_M = 25.0
 """Penetration [m] that a touch of a blocked cell counts as in tier 4, from its first touch
 on: the charted shore is a wall (a touch is a grounding, however shallow), and a blocked
 cell's gap saturates at half a cell, 25 m on the paper's 50 m grid."""
+
+SHORE_LATER_S = 2.0
+"""How much later [s] a rollout must first touch the shore than the answer to replace it
+for that alone. The MPC's period: the next answer comes before a smaller difference tells
+(crossing campaign run 84 at 398 s: a touch 0.5 s later swung the command to straight on,
+and the contact passed 31 m off instead of 52), and about ``evasive_better_m`` (5 m) of run
+at 5 kn."""
 
 
 def manoeuvre_inputs(u_max_rad_s: float, n: int, dt_s: float) -> np.ndarray:
@@ -254,9 +263,8 @@ def _least_overlap(clear, cost, better_m, free, shore, dt_s, half_weight_s) -> i
         np.isfinite(touch_s), SHORE_TOUCH_M / (1.0 + touch_s / half_weight_s), 0.0
     )
     risk = np.maximum(contact_peak, shore_risk)
-    clearly = (risk <= risk[0] - better_m) | (
-        (contact_peak <= contact_peak[0]) & (touch_s > touch_s[0])
-    )
+    later = np.isfinite(touch_s[0]) & (touch_s >= touch_s[0] + SHORE_LATER_S)
+    clearly = (risk <= risk[0] - better_m) | ((contact_peak <= contact_peak[0]) & later)
     if not clearly.any():
         return 0
     rows = rows[clearly]

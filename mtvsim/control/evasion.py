@@ -44,10 +44,9 @@ The choice (:func:`choose_manoeuvre`), in tiers; row 0 is the QP's answer:
    replaces the answer when ``R`` is ``better_m`` smaller, or when it goes no deeper into
    any contact (``P_c ≤ P_c`` of the answer) and touches the shore :data:`SHORE_LATER_S`
    later (or never): the ``better_m`` hysteresis stands for the contact estimate's doubt,
-   which the chart does not share. Of
-   those, the least ``R`` wins, then the latest shore touch, ``P_c``, ``S``, clearance,
-   tracking.
-   With no shore touched this is the rule above, unchanged.
+   which the chart does not share. Of those, the least ``R`` wins, then the latest shore
+   touch, ``P_c``, ``S``, clearance, tracking. With no shore touched this is the rule above,
+   unchanged.
 
    ``w`` stands for how far the prediction can be trusted: the position error of a contact's
    estimate grows about linearly with look-ahead (a velocity error of ``σ_v`` [m/s] on a

@@ -587,7 +587,9 @@ class ReplanStrategy:
         among the cells the vehicle can reach (its 4-connected water region: a diagonal
         lattice move needs both orthogonal neighbours, so 4-connectivity is exact), that can
         be entered with heading ``k``, preferring cells on the vehicle's side of the contact's
-        line of motion and then cells whose eight neighbours are open too."""
+        line of motion and then cells whose eight neighbours are open too. None when the
+        contact, as estimated, is as fast as the vehicle and the point behind it is only
+        reached at the prediction horizon (it outruns the vehicle)."""
         s = self.settings
         if s.predicted_motion:
             # The sweep ahead of the contact is blocked already: go behind where it is now.

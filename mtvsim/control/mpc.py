@@ -452,6 +452,8 @@ class LaguerreMPC:
         )
         en = self._rollout(x_vehicle, inputs, u_prev, current, env).en
         clear, free = self._clearance(en, env)
+        if clear[0] >= -s.evasive_tolerance_m:  # on its margin, within the linearisation's error
+            return 0, clear, inputs[0], en[0]
         cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
         j = choose_manoeuvre(clear, cost, s.evasive_better_m, free, s.dt_s)
         return j, clear, inputs[j], en[j]

@@ -16,7 +16,14 @@ Each step:
    nominal prediction, with one penalised slack per contact and one for the cells;
 5. solve with qpsolvers (DAQP, quadprog fallback); optionally re-linearise about the answer;
 6. apply the first sample ``ū_N(0) + B(0)α*`` (eq. (16)). If every solver fails the previous
-   command is held and the result's ``status`` says so.
+   command is held and the result's ``status`` says so;
+7. with obstacle rows, the evasive check (:mod:`mtvsim.control.evasion`): the answer and the
+   fixed manoeuvres rolled out through the prediction model. An answer whose rollout comes
+   no more than ``evasive_tolerance_m`` inside its margins is flown as it is: the soft rows
+   put an answer that presses against a margin on it, and the rollout lands on either side
+   by the linearisation's error. Judged at 0 m the answer and a manoeuvre took turns every
+   period (0 ↔ +1.5 °/s on crossing-contacts run 20), and the fins hit their stops after
+   each step.
 """
 
 from __future__ import annotations

@@ -18,12 +18,14 @@ Each step:
 6. apply the first sample ``ū_N(0) + B(0)α*`` (eq. (16)). If every solver fails the previous
    command is held and the result's ``status`` says so;
 7. with obstacle rows, the evasive check (:mod:`mtvsim.control.evasion`): the answer and the
-   fixed manoeuvres rolled out through the prediction model. An answer whose rollout comes
-   no more than ``evasive_tolerance_m`` inside its margins is flown as it is: the soft rows
-   put an answer that presses against a margin on it, and the rollout lands on either side
-   by the linearisation's error. Judged at 0 m the answer and a manoeuvre took turns every
-   period (0 ↔ +1.5 °/s on crossing-contacts run 20), and the fins hit their stops after
-   each step.
+   fixed manoeuvres rolled out through the prediction model, with hysteresis. A manoeuvre
+   replaces the answer when the answer's rollout breaks a margin (below 0 m); once one is
+   flown, the answer takes over again only when its rollout keeps every margin by
+   ``evasive_return_m`` — until then it is judged that much closer. The soft rows put an
+   answer that presses against a margin exactly on it, and its rollout lands on either side
+   by the linearisation's error (±1 mm): judged at 0 m both ways, the answer and a
+   manoeuvre took turns every period (0 ↔ +1.5 °/s on crossing-contacts run 20 from 250 to
+   266 s) and each full-limit step put a fin on its stop 0.4 s later.
 """
 
 from __future__ import annotations
@@ -197,6 +199,7 @@ class LaguerreMPC:
         self.u_prev: float | None = None
         self._alpha_prev: np.ndarray | None = None
         self._u_plan: np.ndarray | None = None  # the last answer's input over the horizon
+        self._evading = False  # the command in force is an evasive manoeuvre's
         self._mask_cache: tuple[np.ndarray, NearestBlocked] | None = None
         self._manoeuvres = manoeuvre_inputs(u_max, n, settings.dt_s)
         self._constants(settings)
@@ -236,6 +239,7 @@ class LaguerreMPC:
         self.u_prev = None if u_prev is None else float(u_prev)
         self._alpha_prev = None
         self._u_plan = None
+        self._evading = False
 
     def _shifted_plan(self, u_prev: float) -> np.ndarray | None:
         """The last answer's input moved on by one call period (its tail held), or None when
@@ -425,8 +429,10 @@ class LaguerreMPC:
             and it.with_slacks
             and self._clearance(it.y_pred[None], env)[0][0] < s.evasive_better_m
         ):
+            self._evading = False
             return command
         j, clear, u_j, y_j = self._manoeuvre_check(x_vehicle, it.u_nom, u_prev, current, y_ref, env)
+        self._evading = bool(j)
         if j:
             it.status = (
                 f"evasive: the QP answer comes {-clear[0]:.0f} m inside the clearance, "
@@ -459,10 +465,14 @@ class LaguerreMPC:
         )
         en = self._rollout(x_vehicle, inputs, u_prev, current, env).en
         clear, free = self._clearance(en, env)
-        if clear[0] >= -s.evasive_tolerance_m:  # on its margin, within the linearisation's error
-            return 0, clear, inputs[0], en[0]
         cost = np.sum((en - y_ref[None, :, :]) ** 2, axis=(1, 2))
-        j = choose_manoeuvre(clear, cost, s.evasive_better_m, free, s.dt_s)
+        # Hysteresis: while a manoeuvre is flown, the answer takes over again only once it
+        # keeps its margins by evasive_return_m (module docstring, step 7).
+        judged = clear
+        if self._evading and clear[0] < s.evasive_return_m:
+            judged = clear.copy()
+            judged[0] -= s.evasive_return_m
+        j = choose_manoeuvre(judged, cost, s.evasive_better_m, free, s.dt_s)
         return j, clear, inputs[j], en[j]
 
     def _clearance(self, en: np.ndarray, env: MPCEnvironment):

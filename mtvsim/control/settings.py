@@ -123,13 +123,15 @@ class MPCSettings:
         this much more clearance [m], or, when the answer and every turn touch a contact or
         a blocked cell, if its discounted peak penetration is this much smaller [m]
         (:func:`mtvsim.control.evasion.choose_manoeuvre`).
-    evasive_tolerance_m : float
-        The QP's answer keeps its margins when its rollout comes no more than this far inside
-        them [m]. The soft clearance rows put an answer that presses against a margin exactly
-        on it, and its nonlinear rollout then lands on either side by the linearisation's
-        error (±1 mm on crossing-contacts run 20): judged at 0 m, the answer and a manoeuvre
-        took turns every period, the command stepped by the whole yaw-rate limit each time
-        (0 ↔ +1.5 °/s) and a fin hit its stop 0.4 s after each step.
+    evasive_return_m : float
+        Hysteresis of the evasive check [m]: while a manoeuvre is flown, the QP's answer takes
+        over again only when its rollout keeps every margin by this much (it is judged this
+        much closer until then); a manoeuvre replaces the answer as soon as the answer breaks
+        a margin. The soft clearance rows put an answer that presses against a margin
+        exactly on it, and its nonlinear rollout lands on either side by the linearisation's
+        error (±1 mm on crossing-contacts run 20): with no hysteresis the answer and a
+        manoeuvre took turns every period, the command stepped by the whole yaw-rate limit
+        each time (0 ↔ +1.5 °/s) and a fin hit its stop 0.4 s after each step.
     solvers : tuple[str, ...]
         qpsolvers names tried in order.
     primal_tol : float
@@ -167,7 +169,7 @@ class MPCSettings:
     slack_linear_weight: float = 1.0e2
     evasive_check: bool = True
     evasive_better_m: float = 5.0
-    evasive_tolerance_m: float = 1.0
+    evasive_return_m: float = 1.0
     solvers: tuple[str, ...] = ("daqp", "quadprog")
     primal_tol: float = 1e-9
     warm_start: bool = False
@@ -187,7 +189,7 @@ class MPCSettings:
             "slack_weight",
             "slack_linear_weight",
             "evasive_better_m",
-            "evasive_tolerance_m",
+            "evasive_return_m",
             "relinearize_above_rad_s",
         ),
         positive_or_none=(

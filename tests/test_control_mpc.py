@@ -223,7 +223,10 @@ def toy_planar() -> PlanarPredictor:
 
 
 def test_contact_ahead_is_kept_a_margin_away_softly(cruising_state, straight_north):
-    s = MPCSettings(obstacle_margin_m=20.0)
+    # The QP's soft rows alone: the evasive check (tests/test_control_evasion.py,
+    # test_control_evasive_hysteresis.py) would keep flying its turn after the first call
+    # while the answer sits on its margin.
+    s = MPCSettings(obstacle_margin_m=20.0, evasive_check=False)
     mpc = LaguerreMPC(s, toy_planar())
     x = cruising_state()
     y_ref = straight_north(s.n_samples, x)

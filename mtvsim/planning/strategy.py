@@ -640,7 +640,9 @@ class ReplanStrategy:
         among the cells the vehicle can reach (its 4-connected water region: a diagonal
         lattice move needs both orthogonal neighbours, so 4-connectivity is exact), that can
         be entered with heading ``k``, preferring cells on the vehicle's side of the contact's
-        line of motion and then cells whose eight neighbours are open too."""
+        line of motion and then cells whose eight neighbours are open too. None when the
+        contact, as estimated, is as fast as the vehicle and the point behind it is only
+        reached at the prediction horizon (it outruns the vehicle)."""
         s = self.settings
         if s.predicted_motion:
             # The sweep ahead of the contact is blocked already: go behind where it is now.
@@ -649,6 +651,16 @@ class ReplanStrategy:
             target = behind_point(
                 track, t_s, p_v, s.vehicle_speed_mps, s.alternate_behind_m, s.prediction_horizon_s
             )
+            reach_m = s.vehicle_speed_mps * s.prediction_horizon_s
+            capped = float(np.hypot(*(target - p_v))) >= reach_m
+            if capped and float(np.hypot(*track.velocity_en)) >= s.vehicle_speed_mps:
+                # No point behind it is ever reached: the contact, as estimated, is as fast as
+                # the vehicle and moving away, and the horizon-capped prediction is a far
+                # extrapolation (bundled crossing campaign, run 72: a track at 3.0 m/s, truly
+                # 1.5, put the point 300 s ahead at the channel's far shore; the vehicle got
+                # there first, boxed between the shore and the contact, and grounded).
+                # Re-plan simply instead.
+                return None
         mask = np.asarray(traversable, dtype=bool)
         labels, _ = ndimage.label(mask)
         ny, nx = mask.shape

@@ -18,6 +18,7 @@ Entries whose first key is stale (older ``km`` / start) are handled exactly as i
 
 from __future__ import annotations
 
+import mmap
 import weakref
 
 import numpy as np
@@ -155,7 +156,24 @@ def _state_array(n: int, dtype, value) -> np.ndarray:
             del _POOL[i]
             a.fill(value)
             return a
-    return np.full(n, value, dtype=dtype)
+    if n < _POOL_MIN:
+        return np.full(n, value, dtype=dtype)
+    return _small_pages(n, dtype, value)
+
+
+def _small_pages(n: int, dtype, value) -> np.ndarray:
+    """``np.full(n, value, dtype)`` in memory of base pages. numpy advises the kernel to back
+    a large array with huge pages; where free huge pages are scarce (a shared machine, a VM
+    whose free memory went back to its host) each 2 MB fault then waits for the kernel to
+    compact memory: 0.3-1 s of wall time per 64 MB array here (4.5 s for four, mostly not
+    the process's CPU), against 0.02-0.03 s in base pages. The same values either way."""
+    dtype = np.dtype(dtype)
+    buf = mmap.mmap(-1, n * dtype.itemsize, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+    if hasattr(mmap, "MADV_NOHUGEPAGE"):  # a kernel with THP "always" would use them too
+        buf.madvise(mmap.MADV_NOHUGEPAGE)
+    a = np.frombuffer(buf, dtype=dtype)  # writable: the map is; it lives as long as ``a``
+    a.fill(value)
+    return a
 
 
 def _release(arrays) -> None:

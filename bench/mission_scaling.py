@@ -87,13 +87,39 @@ def mission_on(mission: Path, grid: Path, folder: Path, time_limit_s: float | No
     return out
 
 
+# The child: ``mtvsim run`` with the pilot's planning call (``Pilot._make_plan``, the region
+# whose CPU the summary's ``planner_cpu_s`` counts, plus its start and the kept states'
+# stacking) timed in wall-clock seconds too, written to the file named by the environment.
+# The product is not touched; the bench wraps the method in its own child process.
+_CHILD = """
+import atexit, os, sys, time
+from mtvsim.sim import pilot
+make_plan, wall = pilot.Pilot._make_plan, [0.0]
+def timed(self, kind):
+    t0 = time.perf_counter()
+    try:
+        return make_plan(self, kind)
+    finally:
+        wall[0] += time.perf_counter() - t0
+pilot.Pilot._make_plan = timed
+out = os.environ["MTVSIM_BENCH_PLANNER_WALL"]
+atexit.register(lambda: open(out, "w").write(repr(wall[0])))
+from mtvsim.cli.main import main
+sys.argv[0] = "mtvsim"
+main()
+"""
+
+
 def measure(mission: Path, folder: Path, tree: Path | None = None) -> dict:
     """Run ``mtvsim run`` as a child (from ``tree`` on ``PYTHONPATH`` if given); its figures
     per simulated second, CPU and peak RSS (the child's own rusage, from ``os.wait4``)."""
     log = folder / f"{mission.stem}.h5"
-    cmd = [sys.executable, "-m", "mtvsim.cli", "run", str(mission), "-o", str(log)]
+    cmd = [sys.executable, "-c", _CHILD, "run", str(mission), "-o", str(log)]
     cmd += ["--quiet", "--summary-json", str(folder / "summary.json")]
-    env = None if tree is None else dict(os.environ, PYTHONPATH=str(tree))
+    wall_file = folder / "planner_wall.txt"
+    env = dict(os.environ, MTVSIM_BENCH_PLANNER_WALL=str(wall_file))
+    if tree is not None:
+        env["PYTHONPATH"] = str(tree)
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
     _pid, status, usage = os.wait4(proc.pid, 0)
@@ -106,11 +132,14 @@ def measure(mission: Path, folder: Path, tree: Path | None = None) -> dict:
     log.unlink(missing_ok=True)
     sim = max(float(s["sim_time_s"]), 1e-9)
     planner = float(s.get("planner_cpu_s") or 0.0)
+    planner_wall = float(wall_file.read_text())
     cpu = usage.ru_utime + usage.ru_stime
     return {
         "status": s["status"],
         "sim_s": sim,
         "loop_ms_per_sim_s": 1e3 * (float(s["wall_time_s"]) - planner) / sim,
+        "loop_wall_ms_per_sim_s": 1e3 * (float(s["wall_time_s"]) - planner_wall) / sim,
+        "planner_wall_s": planner_wall,
         "cpu_ms_per_sim_s": 1e3 * (cpu - planner) / sim,
         "planner_cpu_s": planner,
         "process_wall_s": wall,
@@ -150,6 +179,7 @@ def main() -> None:
                     b = base.setdefault(tree, r)
                     r["ratio_loop"] = r["loop_ms_per_sim_s"] / b["loop_ms_per_sim_s"]
                     r["ratio_cpu"] = r["cpu_ms_per_sim_s"] / b["cpu_ms_per_sim_s"]
+                    r["ratio_wall"] = r["loop_wall_ms_per_sim_s"] / b["loop_wall_ms_per_sim_s"]
                     label = "this tree" if tree is None else str(tree)
                     rows.append((name, n, label, r))
                     print(
@@ -158,18 +188,22 @@ def main() -> None:
     print(
         f"{'mission':20s} {'cells':>6s} {'tree':>11s} {'status':>9s} {'sim s':>7s} "
         f"{'loop ms/sim-s':>14s} {'x 100²':>7s} {'CPU ms/sim-s':>13s} {'x 100²':>7s} "
-        f"{'planner CPU s':>14s} {'peak RSS MB':>12s}"
+        f"{'planner CPU s':>14s} {'loop-pw':>8s} {'x 100²':>7s} {'planner wall s':>15s} "
+        f"{'peak RSS MB':>12s}"
     )
     for name, n, label, r in rows:
         print(
             f"{name:20s} {n:>5d}² {label:>11s} {r['status']:>9s} {r['sim_s']:7.0f} "
             f"{r['loop_ms_per_sim_s']:14.2f} {r['ratio_loop']:7.2f} "
             f"{r['cpu_ms_per_sim_s']:13.2f} {r['ratio_cpu']:7.2f} "
-            f"{r['planner_cpu_s']:14.2f} {r['peak_rss_mb']:12.0f}"
+            f"{r['planner_cpu_s']:14.2f} {r['loop_wall_ms_per_sim_s']:8.2f} "
+            f"{r['ratio_wall']:7.2f} {r['planner_wall_s']:15.2f} {r['peak_rss_mb']:12.0f}"
         )
     print(
         "loop ms/sim-s: the run's in-loop wall time minus the planner's CPU, per simulated "
-        "second; CPU ms/sim-s: the whole process's CPU (start-up included) minus the planner's."
+        "second (issue 21's figure); CPU ms/sim-s: the whole process's CPU (start-up included) "
+        "minus the planner's; loop-pw: the in-loop wall time minus the planner's wall time "
+        "(its page faults and its waits for a core included), per simulated second."
     )
 
 

@@ -42,3 +42,21 @@ def test_a_planner_on_reused_arrays_plans_as_on_fresh_ones(seed, blocked):
     assert plan.cost == fresh.cost
     np.testing.assert_array_equal(plan.states, fresh.states)
     np.testing.assert_array_equal(plan.waypoints, fresh.waypoints)
+
+
+@settings(deadline=None, max_examples=10)
+@given(
+    n=st.integers(dstar_lite._POOL_MIN, 3 * dstar_lite._POOL_MIN),
+    kind=st.sampled_from([(np.float64, np.inf), (np.float64, -1.5), (np.uint8, 0), (np.uint8, 7)]),
+)
+def test_a_fresh_state_array_is_np_full(n, kind):
+    """A fresh array (empty pool: base-page memory, not numpy's) holds what np.full would,
+    bit for bit, and is an ordinary writable array of its own."""
+    dtype, value = kind
+    dstar_lite._POOL.clear()
+    a = dstar_lite._state_array(n, dtype, value)
+    ref = np.full(n, value, dtype=dtype)
+    assert a.dtype == ref.dtype and a.shape == ref.shape and a.flags.writeable
+    assert a.tobytes() == ref.tobytes()
+    a[n // 2] = 1
+    assert a[n // 2] == 1 and ref[n // 2] == value

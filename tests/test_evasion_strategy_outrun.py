@@ -77,3 +77,24 @@ def test_a_slower_contact_still_gets_its_alternate_point():
     # and at 3 m/s coming toward the vehicle (a fixed point exists): also an alternate
     d, _ = _second_block((-3.0, 0.0))
     assert d is not None and d.kind in ("alternate", "replan")
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    ny=st.integers(1, 30),
+    nx=st.integers(1, 30),
+    land=st.floats(0.0, 0.6),
+)
+def test_roomy_cells_are_the_masks_erosion_at_those_cells(seed, ny, nx, land):
+    """The alternate point's 'open water all round' test on its candidates only equals
+    scipy's 3x3 binary erosion of the whole mask (off the map: land) read at them."""
+    from scipy import ndimage
+
+    from mtvsim.planning.strategy import _roomy
+
+    rng = np.random.default_rng(seed)
+    mask = rng.random((ny, nx)) >= land
+    iy, ix = np.nonzero(rng.random((ny, nx)) < 0.5)
+    ref = ndimage.binary_erosion(mask, structure=np.ones((3, 3), dtype=bool))[iy, ix]
+    np.testing.assert_array_equal(_roomy(mask, ix, iy), ref)

@@ -690,6 +690,11 @@ class ReplanStrategy:
         r = s.turn_radius_m
         outside = np.hypot(fwd, np.abs(lat) - r) >= r
         sel &= (fwd > 0.0) & outside & (np.hypot(de, dn) > s.arrival_m + s.cell_m)
+        # The tests below on these candidates only (in the same order: the same choice), not
+        # on every water cell of the map (at 5 m cells: 780,000).
+        keep = np.flatnonzero(sel)
+        ix, iy, fwd, lat = ix[keep], iy[keep], fwd[keep], lat[keep]
+        sel = np.ones(keep.size, dtype=bool)
         # The goal's predecessor c - d(k_cell) (and, for a diagonal heading, both orthogonal
         # neighbours between them) must be water.
         kc = (k + np.clip(np.rint(np.arctan2(lat, fwd) / (np.pi / 4)), -2, 2).astype(int)) % 8
@@ -709,7 +714,7 @@ class ReplanStrategy:
             same = (v[0] * cn - v[1] * ce) * np.sign(side_v) / speed >= -0.5 * s.cell_m
             if np.any(sel & same):
                 sel &= same
-        roomy = ndimage.binary_erosion(mask, structure=np.ones((3, 3), dtype=bool))[iy, ix]
+        roomy = _roomy(mask, ix, iy)
         if np.any(sel & roomy):
             sel &= roomy
         ix, iy, kc = ix[sel], iy[sel], kc[sel]
@@ -778,6 +783,16 @@ def _water(mask: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
     ok = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
     out = np.zeros(ix.shape, dtype=bool)
     out[ok] = mask[iy[ok], ix[ok]]
+    return out
+
+
+def _roomy(mask: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
+    """Whether the cells ``(ix, iy)`` and their eight neighbours are all ``mask`` (off the
+    map: False): ``binary_erosion(mask, 3x3)[iy, ix]`` at these cells only."""
+    out = np.ones(ix.shape, dtype=bool)
+    for oy in (-1, 0, 1):
+        for ox in (-1, 0, 1):
+            out &= _water(mask, ix + ox, iy + oy)
     return out
 
 

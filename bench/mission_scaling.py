@@ -48,6 +48,24 @@ four_legs_current 1000² 2.32 / 1.92 -> 1.64 / 1.68 (loop 6.49 -> 5.05 ms/sim-s)
 moving_obstacle 1000² 4.49 / 1.55 -> 3.49 / 1.51 (loop 12.78 -> 11.77 ms/sim-s). The loop
 column subtracts the planner's CPU but not its wait for a core: at this load the planner's
 wall time is about three times its CPU, and the difference is counted against the loop.
+
+Session 7 (perfscale3: D* Lite's fresh state arrays in base pages, ``_alternate_goal``'s later
+tests on its candidates only; the bench now also reports the planner's wall time, ``loop-pw``
+= in-loop wall minus the planner's wall, beside issue 21's figure). The "page faults" of the
+notes above were numpy's huge-page advice: a fresh 64 MB array's 2 MB faults wait for the
+kernel to compact memory when free huge pages are scarce (four 64 MB ``np.full`` in a fresh
+process: 4.6-7.2 s wall, 2.3 s CPU, against 0.1-0.3 s in base pages; at other moments 0.05 s
+either way), which is why the 1000² rows swing between runs. Full run with ``--baseline
+/work/main`` (8a7f191), load 3-4, x 100² loop / CPU / loop-pw, main -> this tree:
+four_legs_current 1000² 1.42 / 1.77 / 1.41 -> 1.13 / 1.64 / 1.11, moving_obstacle 1000²
+2.12 / 1.46 / 2.10 -> 2.25 / 1.46 / 2.15; a second run at load 4-6: four_legs_current 2.63 /
+1.93 / 2.17 -> 2.79 / 2.05 / 2.27, moving_obstacle 2.40 / 1.50 / 2.12 -> 2.90 / 1.69 / 2.55:
+the two trees within the load's noise of each other when huge pages are at hand. Four
+alternated repeats of moving_obstacle (100², 1000²) against this branch's base, load 6, medians:
+loop 2.64x -> 2.57x, CPU 1.55x -> 1.49x. At 1000² the planner's wall is 1.5x its CPU (2.67 vs
+1.77 s) at that load. Left above 2x: the sonar's footprint and rays (``_apply_nb``,
+``_line_of_sight_nb``, ``_sector_cells_nb``: O(footprint cells), 100x more at 5 m cells), the
+MPC's obstacle rows and the guidance's B-spline set-up (other helpers' files).
 """
 
 from __future__ import annotations

@@ -674,7 +674,6 @@ class ReplanStrategy:
             dv = np.hypot((ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1])
             j = int(np.argmin(dv))
             region = labels[iy[j], ix[j]]
-        sel = labels[iy, ix] == region
         # Ahead of the vehicle in its direction of travel, outside the turning circles either
         # side of it and beyond the arrival circle, entered on the lattice heading nearest the
         # bearing from the vehicle (at most 90° off its own): the plan there is one turn and
@@ -682,18 +681,17 @@ class ReplanStrategy:
         # beside or behind it, is reached only round a loop (measured in moving_obstacle: a
         # point 150 m to the right of a vehicle heading east entered heading east, a full
         # 360° and 266 s to the final plan).
-        ux, uy = int(DX[k % 8]), int(DY[k % 8])
-        norm = float(np.hypot(ux, uy))
-        de, dn = (ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1]
-        fwd = (de * ux + dn * uy) / norm
-        lat = (de * uy - dn * ux) / norm  # positive to starboard
-        r = s.turn_radius_m
-        outside = np.hypot(fwd, np.abs(lat) - r) >= r
-        sel &= (fwd > 0.0) & outside & (np.hypot(de, dn) > s.arrival_m + s.cell_m)
-        # The tests below on these candidates only (in the same order: the same choice), not
-        # on every water cell of the map (at 5 m cells: 780,000).
-        keep = np.flatnonzero(sel)
-        ix, iy, fwd, lat = ix[keep], iy[keep], fwd[keep], lat[keep]
+        # The tests below run on these candidates only (in the same order: the same choice),
+        # not on every water cell of the map (at 5 m cells: 780,000).
+        in_region = labels == region
+        keep = np.concatenate(
+            [
+                a + np.flatnonzero(_ahead(s, p_v, k, in_region, ix[a:b], iy[a:b]))
+                for a, b in ((a, a + _BLOCK) for a in range(0, ix.size, _BLOCK))
+            ]
+        )
+        ix, iy = ix[keep], iy[keep]
+        _, _, fwd, lat = _offsets(s, p_v, k, ix, iy)
         sel = np.ones(keep.size, dtype=bool)
         # The goal's predecessor c - d(k_cell) (and, for a diagonal heading, both orthogonal
         # neighbours between them) must be water.
@@ -784,6 +782,28 @@ def _water(mask: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
     out = np.zeros(ix.shape, dtype=bool)
     out[ok] = mask[iy[ok], ix[ok]]
     return out
+
+
+_BLOCK = 1 << 16  # cells per block of _alternate_goal's first filter: small temporaries
+
+
+def _offsets(s: StrategySettings, p_v, k: int, ix, iy) -> tuple:
+    """Cells ``(ix, iy)`` from the vehicle at ``p_v`` heading ``k``: east, north, forward and
+    lateral (positive to starboard) offsets [m]."""
+    ux, uy = int(DX[k % 8]), int(DY[k % 8])
+    norm = float(np.hypot(ux, uy))
+    de, dn = (ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1]
+    return de, dn, (de * ux + dn * uy) / norm, (de * uy - dn * ux) / norm
+
+
+def _ahead(s: StrategySettings, p_v, k: int, region: np.ndarray, ix, iy) -> np.ndarray:
+    """Whether cells ``(ix, iy)`` are in ``region`` (a mask), ahead of the vehicle, outside
+    its turning circles either side and beyond the arrival circle."""
+    de, dn, fwd, lat = _offsets(s, p_v, k, ix, iy)
+    r = s.turn_radius_m
+    outside = np.hypot(fwd, np.abs(lat) - r) >= r
+    ok = (fwd > 0.0) & outside & (np.hypot(de, dn) > s.arrival_m + s.cell_m)
+    return ok & region[iy, ix]
 
 
 def _roomy(mask: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:

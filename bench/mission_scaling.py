@@ -48,6 +48,24 @@ four_legs_current 1000² 2.32 / 1.92 -> 1.64 / 1.68 (loop 6.49 -> 5.05 ms/sim-s)
 moving_obstacle 1000² 4.49 / 1.55 -> 3.49 / 1.51 (loop 12.78 -> 11.77 ms/sim-s). The loop
 column subtracts the planner's CPU but not its wait for a core: at this load the planner's
 wall time is about three times its CPU, and the difference is counted against the loop.
+
+Session 7 (perfscale3: D* Lite's fresh state arrays in base pages, ``_alternate_goal``'s later
+tests on its candidates only; the bench now also reports the planner's wall time, ``loop-pw``
+= in-loop wall minus the planner's wall, beside issue 21's figure). The "page faults" of the
+notes above were numpy's huge-page advice: a fresh 64 MB array's 2 MB faults wait for the
+kernel to compact memory when free huge pages are scarce (four 64 MB ``np.full`` in a fresh
+process: 4.6-7.2 s wall, 2.3 s CPU, against 0.1-0.3 s in base pages; at other moments 0.05 s
+either way), which is why the 1000² rows swing between runs. Full run with ``--baseline
+/work/main`` (8a7f191), load 3-4, x 100² loop / CPU / loop-pw, main -> this tree:
+four_legs_current 1000² 1.42 / 1.77 / 1.41 -> 1.13 / 1.64 / 1.11, moving_obstacle 1000²
+2.12 / 1.46 / 2.10 -> 2.25 / 1.46 / 2.15; a second run at load 4-6: four_legs_current 2.63 /
+1.93 / 2.17 -> 2.79 / 2.05 / 2.27, moving_obstacle 2.40 / 1.50 / 2.12 -> 2.90 / 1.69 / 2.55:
+the two trees within the load's noise of each other when huge pages are at hand. Four
+alternated repeats of moving_obstacle (100², 1000²) against this branch's base, load 6, medians:
+loop 2.64x -> 2.57x, CPU 1.55x -> 1.49x. At 1000² the planner's wall is 1.5x its CPU (2.67 vs
+1.77 s) at that load. Left above 2x: the sonar's footprint and rays (``_apply_nb``,
+``_line_of_sight_nb``, ``_sector_cells_nb``: O(footprint cells), 100x more at 5 m cells), the
+MPC's obstacle rows and the guidance's B-spline set-up (other helpers' files).
 """
 
 from __future__ import annotations
@@ -87,13 +105,39 @@ def mission_on(mission: Path, grid: Path, folder: Path, time_limit_s: float | No
     return out
 
 
+# The child: ``mtvsim run`` with the pilot's planning call (``Pilot._make_plan``, the region
+# whose CPU the summary's ``planner_cpu_s`` counts, plus its start and the kept states'
+# stacking) timed in wall-clock seconds too, written to the file named by the environment.
+# The product is not touched; the bench wraps the method in its own child process.
+_CHILD = """
+import atexit, os, sys, time
+from mtvsim.sim import pilot
+make_plan, wall = pilot.Pilot._make_plan, [0.0]
+def timed(self, kind):
+    t0 = time.perf_counter()
+    try:
+        return make_plan(self, kind)
+    finally:
+        wall[0] += time.perf_counter() - t0
+pilot.Pilot._make_plan = timed
+out = os.environ["MTVSIM_BENCH_PLANNER_WALL"]
+atexit.register(lambda: open(out, "w").write(repr(wall[0])))
+from mtvsim.cli.main import main
+sys.argv[0] = "mtvsim"
+main()
+"""
+
+
 def measure(mission: Path, folder: Path, tree: Path | None = None) -> dict:
     """Run ``mtvsim run`` as a child (from ``tree`` on ``PYTHONPATH`` if given); its figures
     per simulated second, CPU and peak RSS (the child's own rusage, from ``os.wait4``)."""
     log = folder / f"{mission.stem}.h5"
-    cmd = [sys.executable, "-m", "mtvsim.cli", "run", str(mission), "-o", str(log)]
+    cmd = [sys.executable, "-c", _CHILD, "run", str(mission), "-o", str(log)]
     cmd += ["--quiet", "--summary-json", str(folder / "summary.json")]
-    env = None if tree is None else dict(os.environ, PYTHONPATH=str(tree))
+    wall_file = folder / "planner_wall.txt"
+    env = dict(os.environ, MTVSIM_BENCH_PLANNER_WALL=str(wall_file))
+    if tree is not None:
+        env["PYTHONPATH"] = str(tree)
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
     _pid, status, usage = os.wait4(proc.pid, 0)
@@ -106,11 +150,14 @@ def measure(mission: Path, folder: Path, tree: Path | None = None) -> dict:
     log.unlink(missing_ok=True)
     sim = max(float(s["sim_time_s"]), 1e-9)
     planner = float(s.get("planner_cpu_s") or 0.0)
+    planner_wall = float(wall_file.read_text())
     cpu = usage.ru_utime + usage.ru_stime
     return {
         "status": s["status"],
         "sim_s": sim,
         "loop_ms_per_sim_s": 1e3 * (float(s["wall_time_s"]) - planner) / sim,
+        "loop_wall_ms_per_sim_s": 1e3 * (float(s["wall_time_s"]) - planner_wall) / sim,
+        "planner_wall_s": planner_wall,
         "cpu_ms_per_sim_s": 1e3 * (cpu - planner) / sim,
         "planner_cpu_s": planner,
         "process_wall_s": wall,
@@ -150,6 +197,7 @@ def main() -> None:
                     b = base.setdefault(tree, r)
                     r["ratio_loop"] = r["loop_ms_per_sim_s"] / b["loop_ms_per_sim_s"]
                     r["ratio_cpu"] = r["cpu_ms_per_sim_s"] / b["cpu_ms_per_sim_s"]
+                    r["ratio_wall"] = r["loop_wall_ms_per_sim_s"] / b["loop_wall_ms_per_sim_s"]
                     label = "this tree" if tree is None else str(tree)
                     rows.append((name, n, label, r))
                     print(
@@ -158,18 +206,22 @@ def main() -> None:
     print(
         f"{'mission':20s} {'cells':>6s} {'tree':>11s} {'status':>9s} {'sim s':>7s} "
         f"{'loop ms/sim-s':>14s} {'x 100²':>7s} {'CPU ms/sim-s':>13s} {'x 100²':>7s} "
-        f"{'planner CPU s':>14s} {'peak RSS MB':>12s}"
+        f"{'planner CPU s':>14s} {'loop-pw':>8s} {'x 100²':>7s} {'planner wall s':>15s} "
+        f"{'peak RSS MB':>12s}"
     )
     for name, n, label, r in rows:
         print(
             f"{name:20s} {n:>5d}² {label:>11s} {r['status']:>9s} {r['sim_s']:7.0f} "
             f"{r['loop_ms_per_sim_s']:14.2f} {r['ratio_loop']:7.2f} "
             f"{r['cpu_ms_per_sim_s']:13.2f} {r['ratio_cpu']:7.2f} "
-            f"{r['planner_cpu_s']:14.2f} {r['peak_rss_mb']:12.0f}"
+            f"{r['planner_cpu_s']:14.2f} {r['loop_wall_ms_per_sim_s']:8.2f} "
+            f"{r['ratio_wall']:7.2f} {r['planner_wall_s']:15.2f} {r['peak_rss_mb']:12.0f}"
         )
     print(
         "loop ms/sim-s: the run's in-loop wall time minus the planner's CPU, per simulated "
-        "second; CPU ms/sim-s: the whole process's CPU (start-up included) minus the planner's."
+        "second (issue 21's figure); CPU ms/sim-s: the whole process's CPU (start-up included) "
+        "minus the planner's; loop-pw: the in-loop wall time minus the planner's wall time "
+        "(its page faults and its waits for a core included), per simulated second."
     )
 
 

@@ -674,7 +674,6 @@ class ReplanStrategy:
             dv = np.hypot((ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1])
             j = int(np.argmin(dv))
             region = labels[iy[j], ix[j]]
-        sel = labels[iy, ix] == region
         # Ahead of the vehicle in its direction of travel, outside the turning circles either
         # side of it and beyond the arrival circle, entered on the lattice heading nearest the
         # bearing from the vehicle (at most 90° off its own): the plan there is one turn and
@@ -682,14 +681,18 @@ class ReplanStrategy:
         # beside or behind it, is reached only round a loop (measured in moving_obstacle: a
         # point 150 m to the right of a vehicle heading east entered heading east, a full
         # 360° and 266 s to the final plan).
-        ux, uy = int(DX[k % 8]), int(DY[k % 8])
-        norm = float(np.hypot(ux, uy))
-        de, dn = (ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1]
-        fwd = (de * ux + dn * uy) / norm
-        lat = (de * uy - dn * ux) / norm  # positive to starboard
-        r = s.turn_radius_m
-        outside = np.hypot(fwd, np.abs(lat) - r) >= r
-        sel &= (fwd > 0.0) & outside & (np.hypot(de, dn) > s.arrival_m + s.cell_m)
+        # The tests below run on these candidates only (in the same order: the same choice),
+        # not on every water cell of the map (at 5 m cells: 780,000).
+        in_region = labels == region
+        keep = np.concatenate(
+            [
+                a + np.flatnonzero(_ahead(s, p_v, k, in_region, ix[a:b], iy[a:b]))
+                for a, b in ((a, a + _BLOCK) for a in range(0, ix.size, _BLOCK))
+            ]
+        )
+        ix, iy = ix[keep], iy[keep]
+        _, _, fwd, lat = _offsets(s, p_v, k, ix, iy)
+        sel = np.ones(keep.size, dtype=bool)
         # The goal's predecessor c - d(k_cell) (and, for a diagonal heading, both orthogonal
         # neighbours between them) must be water.
         kc = (k + np.clip(np.rint(np.arctan2(lat, fwd) / (np.pi / 4)), -2, 2).astype(int)) % 8
@@ -709,7 +712,7 @@ class ReplanStrategy:
             same = (v[0] * cn - v[1] * ce) * np.sign(side_v) / speed >= -0.5 * s.cell_m
             if np.any(sel & same):
                 sel &= same
-        roomy = ndimage.binary_erosion(mask, structure=np.ones((3, 3), dtype=bool))[iy, ix]
+        roomy = _roomy(mask, ix, iy)
         if np.any(sel & roomy):
             sel &= roomy
         ix, iy, kc = ix[sel], iy[sel], kc[sel]
@@ -778,6 +781,38 @@ def _water(mask: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
     ok = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
     out = np.zeros(ix.shape, dtype=bool)
     out[ok] = mask[iy[ok], ix[ok]]
+    return out
+
+
+_BLOCK = 1 << 16  # cells per block of _alternate_goal's first filter: small temporaries
+
+
+def _offsets(s: StrategySettings, p_v, k: int, ix, iy) -> tuple:
+    """Cells ``(ix, iy)`` from the vehicle at ``p_v`` heading ``k``: east, north, forward and
+    lateral (positive to starboard) offsets [m]."""
+    ux, uy = int(DX[k % 8]), int(DY[k % 8])
+    norm = float(np.hypot(ux, uy))
+    de, dn = (ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1]
+    return de, dn, (de * ux + dn * uy) / norm, (de * uy - dn * ux) / norm
+
+
+def _ahead(s: StrategySettings, p_v, k: int, region: np.ndarray, ix, iy) -> np.ndarray:
+    """Whether cells ``(ix, iy)`` are in ``region`` (a mask), ahead of the vehicle, outside
+    its turning circles either side and beyond the arrival circle."""
+    de, dn, fwd, lat = _offsets(s, p_v, k, ix, iy)
+    r = s.turn_radius_m
+    outside = np.hypot(fwd, np.abs(lat) - r) >= r
+    ok = (fwd > 0.0) & outside & (np.hypot(de, dn) > s.arrival_m + s.cell_m)
+    return ok & region[iy, ix]
+
+
+def _roomy(mask: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
+    """Whether the cells ``(ix, iy)`` and their eight neighbours are all ``mask`` (off the
+    map: False): ``binary_erosion(mask, 3x3)[iy, ix]`` at these cells only."""
+    out = np.ones(ix.shape, dtype=bool)
+    for oy in (-1, 0, 1):
+        for ox in (-1, 0, 1):
+            out &= _water(mask, ix + ox, iy + oy)
     return out
 
 

@@ -6,7 +6,8 @@ event sequences — new currents, the same current again (as a copy, and as two 
 it is uniform, the form ``Onboard.refresh_current`` passes a steady current in), blocks,
 frees and a new cost factor — both sets of planners must hold the same move factors and
 return the same plans (cost, states, states expanded) after every event, and a repeated
-current must change no cell.
+current must change no cell (unless a new cost factor came between: it re-makes the held
+factors, and the memo then compares afresh, as ``set_current`` documents).
 """
 
 from __future__ import annotations
@@ -49,10 +50,12 @@ def test_repeated_current_is_skipped_with_identical_plans(scenario):
     memo = [make_planner(a, lat, goal) for a in ALGORITHMS]
     plain = [make_planner(a, lat, goal) for a in ALGORITHMS]
     kinds = ("again", "current", "again", "factor", "again", "block")
+    factor_since = False  # a new cost factor re-makes the held factors: the memo compares afresh
     for i, (ev, eseed, steps) in enumerate([(None, 0, 0), *events]):
         if ev is not None:
             what = kinds[(eseed + i) % len(kinds)] if ev == "current" else ev
             if what in ("again", "current"):
+                repeat_after_factor, factor_since = factor_since, False
                 if what == "current":
                     cur = random_current(np.random.default_rng(eseed), kind, mask.shape, vmax)
                     given_cur = cur
@@ -63,9 +66,10 @@ def test_repeated_current_is_skipped_with_identical_plans(scenario):
                     _forget(p)
                 n_plain = [p.set_current(*given_cur) for p in plain]
                 assert n_memo == n_plain
-                if what == "again":
+                if what == "again" and not repeat_after_factor:
                     assert n_memo == [0] * len(memo)
             elif what == "factor":
+                factor_since = True
                 new_cf = 1.0 + np.random.default_rng(eseed).uniform(0, 2, mask.shape)
                 for p in (*memo, *plain):
                     p.update_cost_factor(new_cf)

@@ -23,38 +23,30 @@ its time in the field as it is when the vehicle gets to each cell, and the flown
 
 Run: ``python bench/current_planning.py [--only CASE ...] [--variants V ...]``.
 
-Measured 2026-12-15 (session 7, machine shared; arrival [s]; every run complete, none
-grounded, least water under the keel 1.37-18 m). ``los`` = ``planner.smoothing:
-line_of_sight`` (:mod:`mtvsim.planning.shortcut`). The first two columns are main's and
-unchanged (no bundled mission's log changed); "before" is session 6's smoothing:
+Measured 2026-12-15 (session 6, the machine shared by 7 helpers; arrival [s]; none
+grounded, least water under the keel 1.4-18 m). ``los`` = ``planner.smoothing:
+line_of_sight`` (:mod:`mtvsim.planning.shortcut`); the first two columns are main's
+figures, identical on this branch (the smoothing is opt-in):
 
-==============  ========  ======  ============  ========  ===================  ==================
-case            distance  time    distance+los  time+los  time+los vs d+los    before (d+los/t+los)
-==============  ========  ======  ============  ========  ===================  ==================
-bay-flood       2792.2    2801.7  2696.0        2700.6    +4.6 s later         2708.3 / 2728.0
-bay-ebb         3374.9    3370.6  3292.3        3292.4    +0.1 s later         3325.4 / 3746.3
-direct-flood    2826.9    2797.6  2663.9        2668.3    +4.4 s later         2716.0 / 2726.6
-direct-ebb      3385.5    3346.8  3247.8        3243.2    4.6 s sooner         3355.2 / 3257.1
-jet             2472.1    1702.1  2513.4        1665.4    848.1 s sooner       2466.4 / 1726.8
-==============  ========  ======  ============  ========  ===================  ==================
+==============  ========  ======  ============  ========  ===========================
+case            distance  time    distance+los  time+los  time+los vs distance+los
+==============  ========  ======  ============  ========  ===========================
+bay-flood       2792.2    2801.7  2708.3        2728.0    +19.7 s later (run 3: +5.7 s)
+bay-ebb         3374.9    3370.6  3325.4        3746.3    +421 s later (run 3: +440 s) *
+direct-flood    2826.9    2797.6  2716.0        2726.6    +10.6 s later
+direct-ebb      3385.5    3346.8  3355.2        3257.1    98.1 s sooner
+jet             2472.1    1702.1  2466.4        1726.8    739.6 s sooner
+==============  ========  ======  ============  ========  ===========================
 
-What changed in the smoothing (``planner.smoothing`` only): the vertices are moved to a
-local optimum of the plan's cost; a periodic re-plan replaces the smoothed plan being flown
-only where its own smoothed path is cheaper (bay-ebb's time+los looped 1.1 km at Fort Adams
-because the lattice, re-planned from a smoothed plan's cell, could not reach the goal on its
-heading without a loop: 1421 s flown against 997 s planned); a time plan's first plan of a
-leg is smoothed from the shortest lattice route too and the faster is flown; the vehicle on
-a smoothed plan is off it only if it is off the next segments too (the jet's time+los cut a
-corner and re-planned into a loop at the goal); no periodic re-plan while the arrival is
-judged past the plan's end (bay-flood's time+los looped 1.3 km under the bridge).
-
-On the bay the tide leaves nothing for the time cost to win once the metrication is gone:
-the smoothed plans' times in the frozen field differ by 0.1-3 s (0.01-0.1 %; e.g. bay-flood
-castle-hill 897.0 s time against 894.7 s distance, direct-flood 2669.5 against 2666.6), and
-the flown differences (+-5 s) are of that order. The flow along the East Passage is nearly
-uniform across it, so the fastest polyline is the shortest one. Without smoothing, bay-flood's
-time plan is the faster by its own measure on every leg but flown 9.5 s later (the lattice's
-L against a zig-zag, session 5).
+The smoothing takes 65-110 s off the bay missions with either cost (the metrication the
+lattice paid), so the lattice's time-optimal route through a 0.1-0.4 m/s tide is no longer
+the deciding term: in the frozen field the smoothed distance plan is as fast as the smoothed
+time plan (bay-flood castle-hill 896.0 against 898.3 s), because the pass keeps the fewest
+vertices that cost no more than the lattice path, not the fastest polyline. bay-ebb's
+time+los loses 430 s in flight on fort-adams (*: flown 1430 s, planned 997 s; not
+diagnosed). Without smoothing the table is
+session 5's: on bay-flood the time plan is the faster by the planner's own measure on every
+leg but flown 9.5 s later (the lattice's L against a zig-zag).
 """
 
 from __future__ import annotations

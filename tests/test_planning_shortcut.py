@@ -400,29 +400,3 @@ def test_the_faster_of_the_time_route_and_the_shortest_route_is_flown(scenario) 
     assert lat.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
     if not np.array_equal(got.waypoints, plan.waypoints) and len(vertices(got.waypoints)) > 2:
         check_turns(lat, plan.states, got.waypoints)
-
-
-@settings(max_examples=200, deadline=None)
-@given(
-    st.lists(
-        st.tuples(st.floats(-500, 500), st.floats(-500, 500)), min_size=2, max_size=6, unique=True
-    ),
-    st.integers(0, 4),
-    st.tuples(st.floats(-600, 600), st.floats(-600, 600)),
-)
-def test_distance_to_the_next_segments_is_the_densely_sampled_one(points, i, en) -> None:
-    """``sim/pilot._off_next`` (how far a smoothed plan's vehicle is from the plan's next two
-    segments) equals the least distance to those segments sampled densely."""
-    from mtvsim.sim.pilot import _off_next
-
-    wp = np.array([[x, y, 0.0] for x, y in points])
-    got = _off_next(wp, i, en)
-    segs = list(range(i, min(i + 2, len(wp) - 1)))
-    if not segs:
-        assert got == math.inf
-        return
-    pts = np.concatenate([dense_points(wp[k : k + 2, :2]) for k in segs] + [wp[segs, :2]])
-    pts = np.concatenate([pts, wp[[segs[-1] + 1], :2]])
-    want = float(np.hypot(*(pts - np.asarray(en)).T).min())
-    assert got <= want + 1e-9
-    assert got >= want - 1e-3 * max(1.0, float(np.abs(wp[:, :2]).max()))

@@ -597,30 +597,21 @@ def smooth_plan(
     st, wp, _ = shortcut(lattice, plan.states, start_en, start_heading_rad, start_run_m)
     if start_en is None:
         wp[0, :2] = plan.waypoints[0, :2]
-    if len(alternatives):
-        st, wp = _fastest(lattice, st, wp, alternatives, (start_en, start_heading_rad, start_run_m))
-    if incumbent is not None and _keeps(lattice, incumbent, st, wp):
-        return replace(plan, states=incumbent[0], waypoints=incumbent[1])
-    return replace(plan, states=st, waypoints=wp)
-
-
-def _fastest(lattice, st, wp, alternatives, start):
-    """``(states, waypoints)`` of the cheapest by :func:`path_cost` of the smoothed path
-    ``(st, wp)`` and the alternatives' smoothed paths (:func:`smooth_plan`; ``start`` =
-    :func:`shortcut`'s start arguments)."""
-    best = path_cost(lattice, wp[:, :2])
+    best = path_cost(lattice, wp[:, :2]) if len(alternatives) else math.inf
     for alt in alternatives:
         a = np.asarray(alt, dtype=np.int64).reshape(-1, 3)
         if len(a) < 3 or not (np.array_equal(a[0], st[0]) and np.array_equal(a[-1], st[-1])):
             continue
-        ast, awp, verts = shortcut(lattice, a, *start)
+        ast, awp, verts = shortcut(lattice, a, start_en, start_heading_rad, start_run_m)
         if len(verts) == len(a) and lattice.turn_violations(a):
             continue  # returned unsmoothed, and not a path of this lattice's turn rule
         awp[0, :2] = wp[0, :2]
         c = path_cost(lattice, awp[:, :2])
         if c < best * (1.0 - _SLACK):
             st, wp, best = ast, awp, c
-    return st, wp
+    if incumbent is not None and _keeps(lattice, incumbent, st, wp):
+        return replace(plan, states=incumbent[0], waypoints=incumbent[1])
+    return replace(plan, states=st, waypoints=wp)
 
 
 def _keeps(lattice, incumbent, states, waypoints) -> bool:

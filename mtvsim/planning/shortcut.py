@@ -56,18 +56,9 @@ The pass (:func:`shortcut`)
     after ``4·n²`` segment checks it gives up and keeps the lattice path, which no random
     map of the property tests needed). The cost comparison makes the pass the same for both
     costs: with ``cost: distance`` it shortens the path; with ``cost: time`` it never makes
-    it slower in the frozen field (the shore penalty counts as on the lattice).
-
-The fastest polyline (:func:`_refine_kernel`)
-    The search above minimises the number of vertices, not the cost. The vertices found are
-    then moved off the cell centres to lower the plan's cost (coordinate descent, steps of
-    half a cell halved down to 1/32 cell, each interior vertex tried in the 8 lattice
-    directions, the last one only along the goal's heading line): a move is taken if every
-    segment stays clear and listed clear, the turn rule above still holds and the polyline
-    costs less. So with ``cost: time`` the flown polyline is a local optimum of its time in
-    the frozen field, with ``cost: distance`` of its length (the same pipeline for both);
-    it still never costs more than the lattice path. Moving the vertices only lowers the
-    cost, so every guarantee of the search holds for the result.
+    it slower in the frozen field (the shore penalty counts as on the lattice). It
+    minimises the number of vertices, not the cost: on the bay the smoothed time plan is
+    within seconds of the smoothed distance plan (``bench/current_planning.py``).
 
 The smoothed plan
     Per-cell states, as a lattice plan holds them, so everything that walks a plan's cells

@@ -15,7 +15,6 @@ NED layout is :data:`mtvsim.vehicle.IX`.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, replace
 
@@ -114,23 +113,6 @@ def _end_of_run(states: np.ndarray, j: int, run: np.ndarray, lead: np.ndarray) -
         t = int(turns[-1])
         need = t + int(run[int(k[t])]) - 1
     return min(max(j, need), len(states) - 1)
-
-
-def _off_next(waypoints: np.ndarray, i: int, en) -> float:
-    """Distance [m] from ``en`` to the plan's next two segments after row ``i`` (inf if
-    none). A smoothed plan's corners can be a few tens of metres apart, and the reference
-    cuts them before the guidance moves on, so the vehicle on the next segment reads as off
-    segment ``i`` (measured: ``bench/current_planning.py`` jet with ``cost: time``, 50.3 m
-    off a corner it had cut, re-planned from its own state into a 1.3 km loop at the goal).
-    """
-    best = math.inf
-    p = np.asarray(en, dtype=float)
-    for k in range(i, min(i + 2, len(waypoints) - 1)):
-        a, b = waypoints[k, :2], waypoints[k + 1, :2]
-        ab = b - a
-        w = float(np.clip(np.dot(p - a, ab) / max(float(ab @ ab), 1e-9), 0.0, 1.0))
-        best = min(best, float(np.hypot(*(a + w * ab - p))))
-    return best
 
 
 class Pilot:
@@ -316,10 +298,7 @@ class Pilot:
         # and drops the run the plan is in (measured: four_legs_current on 12.5 m cells
         # looped at End until the time limit).
         off_m = max(self.onboard.chart.cell_m, 0.5 * self.leg.turn_radius_m)
-        off = float(np.hypot(*(a + w * ab - [e, n])))
-        if off > off_m and self.onboard.smoothing != "none":
-            off = min(off, _off_next(plan.waypoints, i + 1, (e, n)))
-        if off > off_m:
+        if np.hypot(*(a + w * ab - [e, n])) > off_m:
             return here
         ahead = plan.states[j]
         return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)

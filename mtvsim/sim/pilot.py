@@ -216,26 +216,7 @@ class Pilot:
         self.t = t
         planners = {id(p): p for p in (self.leg_planner, self.active_planner)}
         self.onboard.refresh_current(t, planners.values(), self.lattice_state()[:2])
-        if self._judging_arrival():
-            return
         self._replan("periodic")
-
-    def _judging_arrival(self) -> bool:
-        """True while the vehicle is past the last waypoint of a plan that ends on the leg's
-        goal, inside the leg's arrival circle: the arrival is being judged (the closest
-        approach to the leg point may lie a little beyond the goal cell's centre), and a
-        periodic re-plan from there could only go round a loop back to the goal (measured:
-        ``bench/current_planning.py`` bay-flood with ``cost: time`` and ``planner.smoothing``,
-        a re-plan 2 s before the closest approach flew a 1.3 km loop)."""
-        plan, leg = self.plan, self.leg
-        if plan is None or plan.cost is None or leg is None:
-            return False
-        if self.guidance.i_behind + 1 < len(plan.states):
-            return False
-        if tuple(int(v) for v in plan.states[-1]) != tuple(leg.goal_state):
-            return False
-        e, n, _ = self.pose()
-        return bool(np.hypot(e - leg.point_en[0], n - leg.point_en[1]) <= leg.arrival_radius_m)
 
     # -- poses --------------------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
@@ -328,11 +309,7 @@ class Pilot:
         )  # fmt: skip
         plan = self.active_planner.plan(start)
         if ob.smoothing != "none" and ob.risk is None:  # planner.smoothing (a post-pass)
-            lat, kept = self.active_planner.lattice, self._kept_rest(keep)
-            alts = self._shortest_route(kind, start) if plan.cost is not None else ()
-            plan = smooth_plan(
-                plan, lat, *self._smooth_from(keep), incumbent=kept, alternatives=alts
-            )
+            plan = smooth_plan(plan, self.active_planner.lattice, *self._smooth_from(keep))
         self.planner_cpu += time.process_time() - t0
         if isinstance(keep, np.ndarray) and plan.cost is not None:
             lat = self.active_planner.lattice
@@ -370,29 +347,6 @@ class Pilot:
         self.guidance.set_plan(plan.waypoints[:, :2], 0)
         self.no_path_since = None
         return True
-
-    def _shortest_route(self, kind: str, start) -> tuple:
-        """With ``planner.cost: time``, a leg's initial plan is smoothed from the shortest
-        lattice route too (the same lattice with the distance cost), and the faster of the
-        two smoothed routes is flown (:func:`~mtvsim.planning.shortcut.smooth_plan`); the
-        periodic re-plans then replace it only where they are faster. Why: in a weak,
-        nearly uniform tide the time-optimal lattice route is not the time-optimal
-        polyline (the lattice's metrication is worth more than the flow), and the smoothed
-        shortest route can be the faster one. Empty otherwise."""
-        lat = self.active_planner.lattice
-        if kind != "initial" or lat.cost != "time":
-            return ()
-        alt = make_planner("astar", lat.distance_copy(), self.active_planner.goal).plan(start)
-        return () if alt.cost is None else (alt.states,)
-
-    def _kept_rest(self, keep):
-        """The rest of the plan being flown from a re-plan's start (rows ``j`` on of a plan
-        kept up to row ``j``): the smoothing keeps it unless the new path is better
-        (:func:`~mtvsim.planning.shortcut.smooth_plan`); None otherwise."""
-        if not isinstance(keep, tuple):
-            return None
-        j = keep[1]
-        return self.plan.states[j:], self.plan.waypoints[j:]
 
     def _smooth_from(self, keep) -> tuple:
         """``(start point, heading, straight before it [m])`` of a re-plan's smoothing: a

@@ -50,6 +50,7 @@ from scipy import ndimage
 
 from mtvsim.core.checks import FieldRules
 from mtvsim.planning.lattice import DX, DY
+from mtvsim.world.cell_box import cell_box, in_cell_box
 
 __all__ = [
     "Decision",
@@ -300,11 +301,12 @@ def _first_blocked_move(
     if a.shape[0] == 0:
         return None
     cells = np.array([(int(x), int(y)) for x, y in blocked_cells], dtype=np.int64).reshape(-1, 2)
+    box = cell_box(cells)
     d = b - a
     diag = (d[:, 0] != 0) & (d[:, 1] != 0)
-    hit = _in_cells(cells, b[:, 0], b[:, 1])
+    hit = in_cell_box(box, b[:, 0], b[:, 1])
     hit |= diag & (
-        _in_cells(cells, a[:, 0] + d[:, 0], a[:, 1]) | _in_cells(cells, a[:, 0], a[:, 1] + d[:, 1])
+        in_cell_box(box, a[:, 0] + d[:, 0], a[:, 1]) | in_cell_box(box, a[:, 0], a[:, 1] + d[:, 1])
     )
     first_hit = int(np.argmax(hit)) if hit.any() else a.shape[0]
     if max_length_m is not None:
@@ -315,20 +317,6 @@ def _first_blocked_move(
     if first_hit == a.shape[0]:
         return None
     return max(from_index, 0) + first_hit + 1
-
-
-def _in_cells(cells: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
-    """Whether each ``(ix[i], iy[i])`` is one of the rows ``(ix, iy)`` of ``cells``."""
-    out = np.zeros(ix.shape, dtype=bool)
-    if cells.shape[0] == 0:
-        return out
-    x0, y0 = cells.min(axis=0)
-    x1, y1 = cells.max(axis=0)
-    box = np.zeros((y1 - y0 + 1, x1 - x0 + 1), dtype=bool)
-    box[cells[:, 1] - y0, cells[:, 0] - x0] = True
-    on = (ix >= x0) & (ix <= x1) & (iy >= y0) & (iy <= y1)
-    out[on] = box[iy[on] - y0, ix[on] - x0]
-    return out
 
 
 def behind_point(
@@ -605,7 +593,7 @@ class ReplanStrategy:
             horizon = min(dist / s.vehicle_speed_mps, s.prediction_horizon_s)
             ix, iy = _swept_cells_arrays(tr, t_s, horizon, s.cell_m, shape)
             # One array expression, the same IEEE operations per cell as a loop over them
-            # (tests/test_strategy_fast.py), without a numpy call per cell.
+            # (tests/test_scan_fast_paths.py), without a numpy call per cell.
             far = np.hypot((ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1])
             keep = far > s.clear_radius_m
             cells = set(zip(ix[keep].tolist(), iy[keep].tolist(), strict=True))

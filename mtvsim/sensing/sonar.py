@@ -44,6 +44,7 @@ from numba.extending import register_jitable
 from mtvsim.core.angles import wrap_pi
 from mtvsim.core.checks import FieldRules
 from mtvsim.core.errors import InputError
+from mtvsim.world.cell_box import CellBox, cell_box
 from mtvsim.world.contacts import ContactSet, disc_mask
 
 __all__ = [
@@ -284,7 +285,7 @@ class CellSet(AbstractSet):
     def __init__(self, cells: np.ndarray) -> None:
         self._cells = cells
         self._set: frozenset[Cell] | None = None
-        self._box: tuple[int, int, np.ndarray] | None = None  # (x0, y0, bool[h, w])
+        self._box: CellBox | None = None
 
     def frozen(self) -> frozenset[Cell]:
         """The cells as a frozenset of ``(ix, iy)`` tuples (made once)."""
@@ -304,7 +305,7 @@ class CellSet(AbstractSet):
         except (TypeError, ValueError):
             return cell in self.frozen()
         if self._box is None:
-            self._box = _box_mask(self._cells)
+            self._box = cell_box(self._cells)
         x0, y0, box = self._box
         h, w = box.shape
         return 0 <= ix - x0 < w and 0 <= iy - y0 < h and bool(box[iy - y0, ix - x0])
@@ -321,18 +322,6 @@ class CellSet(AbstractSet):
     @classmethod
     def _from_iterable(cls, it):
         return frozenset(it)  # set algebra (|, &, -) gives plain frozensets
-
-
-def _box_mask(cells: np.ndarray) -> tuple[int, int, np.ndarray]:
-    """``(x0, y0, mask)``: the cells ``(ix, iy)`` as a bool mask over their bounding box, whose
-    corner cell is ``(x0, y0)``."""
-    if cells.shape[0] == 0:
-        return 0, 0, np.zeros((0, 0), dtype=np.bool_)
-    x0, y0 = (int(v) for v in cells.min(axis=0))
-    x1, y1 = (int(v) for v in cells.max(axis=0))
-    box = np.zeros((y1 - y0 + 1, x1 - x0 + 1), dtype=np.bool_)
-    box[cells[:, 1] - y0, cells[:, 0] - x0] = True
-    return x0, y0, box
 
 
 def _cell_set(ix: np.ndarray, iy: np.ndarray) -> frozenset[Cell]:

@@ -138,17 +138,17 @@ class Onboard:
         radius = 0.0 if leg is None else leg.turn_radius_m
         tc = self.time_cost
         mask = self.belief.traversable
+        speed = speed_mps if leg is None else leg.speed_mps
         key = None
         if tc is not None and tc.uniform_en is not None:
             # A uniform, steady current: the time cost's move factors depend only on the turn
             # radius and the speed, so the legs' lattices share them (HeadingLattice.
             # with_mask); making them again for each leg cost seconds on a fine map.
-            key = (radius, speed_mps if leg is None else leg.speed_mps)
+            key = (radius, speed)
             if key in self._time_lattices:
                 return self._time_lattices[key].with_mask(mask)
         lat = HeadingLattice(mask, self.chart.cell_m, self.cost_factor, turn_radius_m=radius)
         if tc is not None:
-            speed = speed_mps if leg is None else leg.speed_mps
             radii = None
             if tc.uniform_en is None and radius > 0.0:
                 radii = tc.cells.ground_turn_radii(radius, speed, tc.horizon_s)

@@ -68,9 +68,41 @@ class NearestBlocked:
             self._set_base(self._base & blocked)
         self.shape = blocked.shape
         self._extra = blocked & ~self._base  # blocked on top of the base
-        self._has_extra = bool(self._extra.any())
+        self._n_extra = int(np.count_nonzero(self._extra))
+        self._has_extra = self._n_extra > 0
         self._window: tuple[int, int, int, int] | None = None
         self._window_idx: np.ndarray | None = None  # nearest extra cell in the window
+
+    def update_cells(self, traversable: np.ndarray, flat: np.ndarray) -> None:
+        """Take a new map (same shape) that differs from the last one taken at most at the
+        cells ``flat`` (row-major indices into ``[ny, nx]``, any order, repeats allowed): the
+        state :meth:`update` would reach, in O(len(flat)) unless a base cell was freed.
+
+        The window of extra cells is kept unless one of its cells changed: its transform is
+        then the transform of the extra cells it holds now.
+        """
+        t = np.asarray(traversable, dtype=bool)
+        if t.ndim != 2 or (t.shape[0] + 2, t.shape[1] + 2) != self.shape:
+            self.update(t)
+            return
+        iy, ix = np.divmod(np.unique(np.asarray(flat, dtype=np.intp)), t.shape[1])
+        py, px = iy + 1, ix + 1
+        blocked = ~t[iy, ix]
+        base = self._base[py, px]
+        if np.any(base & ~blocked):  # a base cell was freed: re-make the base
+            self.update(t)
+            return
+        extra = blocked & ~base
+        moved = self._extra[py, px] != extra
+        if not moved.any():
+            return
+        py, px, extra = py[moved], px[moved], extra[moved]
+        self._extra[py, px] = extra
+        self._n_extra += 2 * int(np.count_nonzero(extra)) - extra.size
+        self._has_extra = self._n_extra > 0
+        w = self._window
+        if w is not None and np.any((py >= w[0]) & (py < w[1]) & (px >= w[2]) & (px < w[3])):
+            self._window, self._window_idx = None, None
 
     def _set_base(self, blocked: np.ndarray) -> None:
         self._base = blocked

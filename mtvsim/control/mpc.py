@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -71,6 +71,13 @@ class MPCEnvironment:
         Speed command [m/s] for the ``full`` predictor (default: the vehicle's surge speed).
     depth_cmd_m : float | None
         Depth command [m] for the ``full`` predictor (default: the vehicle's depth).
+    traversable_version : int | None
+        A version of ``traversable`` (equal versions: the same mask); None = unknown, the
+        masks are compared.
+    traversable_changed : callable(int) -> ndarray[k] int | None
+        Given an earlier ``traversable_version``, the flat (row-major ``[ny, nx]``) indices
+        of every cell changed since (None: unknown): the MPC then updates its nearest blocked
+        cells from those cells instead of comparing the whole maps.
     """
 
     current_ned: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -79,6 +86,8 @@ class MPCEnvironment:
     cell_m: float = 50.0
     speed_cmd_mps: float | None = None
     depth_cmd_m: float | None = None
+    traversable_version: int | None = None
+    traversable_changed: Callable[[int], np.ndarray | None] | None = None
 
 
 @dataclass(frozen=True)
@@ -200,7 +209,7 @@ class LaguerreMPC:
         self._alpha_prev: np.ndarray | None = None
         self._u_plan: np.ndarray | None = None  # the last answer's input over the horizon
         self._evading = False  # the command in force is an evasive manoeuvre's
-        self._mask_cache: tuple[np.ndarray, NearestBlocked] | None = None
+        self._mask_cache: tuple[np.ndarray, NearestBlocked, int | None] | None = None
         self._manoeuvres = manoeuvre_inputs(u_max, n, settings.dt_s)
         self._constants(settings)
 
@@ -597,20 +606,51 @@ class LaguerreMPC:
         cell = float(env.cell_m)
         if mask.ndim != 2 or cell <= 0:
             raise InputError("mpc.environment.traversable: need a 2-D bool array and cell_m > 0")
-        if self._mask_cache is None or not _same_mask(self._mask_cache[0], mask):
-            # The nearest blocked cells follow the map's changes (detections) without a
-            # whole-map transform each time (the same answer, cell for cell).
-            kept = mask if _frozen(mask) else mask.copy()
-            if self._mask_cache is None:
-                self._mask_cache = (kept, NearestBlocked(mask))
-            else:
-                self._mask_cache[1].update(mask)
-                self._mask_cache = (kept, self._mask_cache[1])
+        self._follow_mask(mask, env)
         nrm, gap = cell_clearance(y_nom, self._mask_cache[1], cell)
         k = np.arange(y_nom.shape[0])
         need = s.cell_margin_m
         sel = gap < need + s.obstacle_lookout_m
         return nrm[sel], gap[sel] - need, k[sel]
+
+    def _follow_mask(self, mask: np.ndarray, env: MPCEnvironment) -> None:
+        """Keep the nearest blocked cells of ``mask`` at hand. They follow the map's changes
+        (detections) without a whole-map transform each time, and from the changed cells
+        alone when ``env`` names them (the same answer, cell for cell)."""
+        cache = self._mask_cache
+        version = env.traversable_version
+        if cache is not None:
+            moved = _follow_mask_changes(cache, mask, env)
+            if moved is not None:
+                self._mask_cache = moved
+                return
+            if _same_mask(cache[0], mask):
+                if cache[2] != version:
+                    self._mask_cache = (cache[0], cache[1], version)
+                return
+        kept = mask if _frozen(mask) else mask.copy()
+        if cache is None:
+            self._mask_cache = (kept, NearestBlocked(mask), version)
+        else:
+            cache[1].update(mask)
+            self._mask_cache = (kept, cache[1], version)
+
+
+def _follow_mask_changes(cache, mask: np.ndarray, env: MPCEnvironment):
+    """The mask cache ``(kept mask, NearestBlocked, version)`` moved on to ``mask``, or None
+    when ``env`` cannot say what changed (the caller compares the masks)."""
+    version = env.traversable_version
+    if version is None or cache[2] is None:
+        return None
+    if version == cache[2]:  # the same version: the same mask
+        return cache
+    if env.traversable_changed is None:
+        return None
+    cells = env.traversable_changed(cache[2])
+    if cells is None:
+        return None
+    cache[1].update_cells(mask, cells)
+    return (mask if _frozen(mask) else mask.copy(), cache[1], version)
 
 
 def _with_slacks(h_mat, f_vec, g_rows, h_rows, obs_g, obs_h, group, m: int, s: MPCSettings):

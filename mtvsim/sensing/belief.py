@@ -101,6 +101,11 @@ class BeliefMap:
         self._cover = np.zeros(prior.shape, dtype=np.int32)
         self._kept_flat = np.zeros(0, dtype=np.int64)
         self._snapshot: np.ndarray | None = None  # read-only copy of _traversable, if current
+        # The mask's version (bumped by every update that changes it) and the flat cells each
+        # of the last updates changed: a consumer holding an older version learns what changed
+        # without comparing whole maps (the MPC's nearest blocked cells).
+        self._version = 0
+        self._changes: list[np.ndarray] = []
 
     # ----------------------------------------------------------------------------- queries
     @property
@@ -122,6 +127,20 @@ class BeliefMap:
             self._snapshot = self._traversable.copy()
             self._snapshot.setflags(write=False)
         return self._snapshot
+
+    @property
+    def version(self) -> int:
+        """How many updates have changed :attr:`traversable` (equal versions: the same mask)."""
+        return self._version
+
+    def changed_since(self, version: int) -> np.ndarray | None:
+        """Flat indices (row-major in ``[ny, nx]``, unsorted, may repeat) of every cell whose
+        traversability changed since :attr:`version` was ``version``; ``None`` when that is
+        older than the last ``_CHANGES_KEPT`` changing updates (compare the masks instead)."""
+        n = self._version - int(version)
+        if n < 0 or n > len(self._changes):
+            return None
+        return np.concatenate([_NO_CELLS, *self._changes[len(self._changes) - n :]])
 
     @property
     def detected(self) -> np.ndarray:
@@ -210,10 +229,14 @@ class BeliefMap:
         self._det_flat, self._pred_flat, self._kept_flat = det_flat, pred_flat, kc
         if changed:
             self._snapshot = None
+            self._version += 1
+            self._changes.append(np.concatenate((blocked, freed)))
+            del self._changes[:-_CHANGES_KEPT]
         return _flat_to_cells(blocked, nx), _flat_to_cells(freed, nx)
 
 
 _NO_CELLS = np.zeros(0, dtype=np.int64)  # never written (every write goes to its cells)
+_CHANGES_KEPT = 64  # changing updates whose cells BeliefMap.changed_since can report
 
 
 @njit(cache=True)

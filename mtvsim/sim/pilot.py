@@ -545,6 +545,8 @@ class Pilot:
                 for tr in [*ob.tracker.tracks, *tma_contacts(ob.tma)]
             ],
             traversable=ob.belief.traversable,
+            traversable_version=ob.belief.version,
+            traversable_changed=ob.belief.changed_since,
             cell_m=ob.chart.cell_m,
             speed_cmd_mps=self.command[1],
             depth_cmd_m=self.command[2],

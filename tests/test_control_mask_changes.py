@@ -15,7 +15,14 @@ from mtvsim.control import (
     PlanarPredictor,
     load_planar_model,
 )
-from mtvsim.control.clearance import NearestBlocked, cell_clearance, nearest_blocked_cells
+from mtvsim.control.clearance import (
+    _BLOCK,
+    NearestBlocked,
+    _block_counts_nb,
+    _extent_nb,
+    cell_clearance,
+    nearest_blocked_cells,
+)
 from mtvsim.sensing.belief import _CHANGES_KEPT, BeliefMap
 from mtvsim.sensing.sonar import SonarScan
 from mtvsim.vehicle.state import IX, NX
@@ -84,7 +91,34 @@ def test_nearest_blocked_from_changed_cells_equals_the_whole_map(ny, nx, density
         mask = new
         np.testing.assert_array_equal(by_cells._extra, by_mask._extra)
         np.testing.assert_array_equal(by_cells._base, by_mask._base)
+        np.testing.assert_array_equal(by_cells._blocks, by_mask._blocks)
         assert by_cells._has_extra == by_mask._has_extra == bool(by_mask._extra.any())
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    ny=st.integers(1, 70),
+    nx=st.integers(1, 70),
+    density=st.sampled_from([0.0, 0.001, 0.01, 0.1, 0.5]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_extent_by_blocks_equals_the_rows_and_columns_numpy_finds(ny, nx, density, seed):
+    # The rows and columns holding the extra cells of a box, found through the per-block
+    # counts: those of numpy's any() over the box (what the window search did before).
+    rng = np.random.default_rng(seed)
+    extra = rng.random((ny, nx)) < density
+    blocks = _block_counts_nb(extra, _BLOCK)
+    assert blocks.sum() == extra.sum()
+    for _ in range(10):
+        y0, y1 = np.sort(rng.integers(0, ny + 1, 2))
+        x0, x1 = np.sort(rng.integers(0, nx + 1, 2))
+        found, r0, r1, c0, c1 = _extent_nb(extra, blocks, _BLOCK, y0, y1, x0, x1)
+        near = extra[y0:y1, x0:x1]
+        rows, cols = np.flatnonzero(near.any(axis=1)), np.flatnonzero(near.any(axis=0))
+        assert found == (rows.size > 0)
+        if found:
+            assert (r0, r1) == (y0 + rows[0], y0 + rows[-1] + 1)
+            assert (c0, c1) == (x0 + cols[0], x0 + cols[-1] + 1)
 
 
 def _random_updates(belief: BeliefMap, rng: np.random.Generator, n: int, box=None):

@@ -69,6 +69,7 @@ class NearestBlocked:
         self.shape = blocked.shape
         self._extra = blocked & ~self._base  # blocked on top of the base
         self._n_extra = int(np.count_nonzero(self._extra))
+        self._blocks = _block_counts_nb(self._extra, _BLOCK)  # extra cells per block
         self._has_extra = self._n_extra > 0
         self._window: tuple[int, int, int, int] | None = None
         self._window_idx: np.ndarray | None = None  # nearest extra cell in the window
@@ -85,23 +86,17 @@ class NearestBlocked:
         if t.ndim != 2 or (t.shape[0] + 2, t.shape[1] + 2) != self.shape:
             self.update(t)
             return
-        iy, ix = np.divmod(np.unique(np.asarray(flat, dtype=np.intp)), t.shape[1])
-        py, px = iy + 1, ix + 1
-        blocked = ~t[iy, ix]
-        base = self._base[py, px]
-        if np.any(base & ~blocked):  # a base cell was freed: re-make the base
+        w = (-1, -1, -1, -1) if self._window is None else self._window
+        freed, moved, in_window = _update_extra_nb(
+            np.asarray(flat, dtype=np.int64).reshape(-1),
+            t, self._base, self._extra, self._blocks, _BLOCK, *w,
+        )  # fmt: skip
+        if freed:  # a base cell was freed: re-make the base
             self.update(t)
             return
-        extra = blocked & ~base
-        moved = self._extra[py, px] != extra
-        if not moved.any():
-            return
-        py, px, extra = py[moved], px[moved], extra[moved]
-        self._extra[py, px] = extra
-        self._n_extra += 2 * int(np.count_nonzero(extra)) - extra.size
+        self._n_extra += moved
         self._has_extra = self._n_extra > 0
-        w = self._window
-        if w is not None and np.any((py >= w[0]) & (py < w[1]) & (px >= w[2]) & (px < w[3])):
+        if in_window:
             self._window, self._window_idx = None, None
 
     def _set_base(self, blocked: np.ndarray) -> None:
@@ -139,17 +134,10 @@ class NearestBlocked:
         r = int(np.ceil(np.sqrt(float(d2.max()))))
         q = (int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1)
         box = (max(q[0] - r, 0), min(q[1] + r, ny), max(q[2] - r, 0), min(q[3] + r, nx))
-        near = self._extra[box[0] : box[1], box[2] : box[3]]
-        rows = np.flatnonzero(near.any(axis=1))
-        if rows.size == 0:
+        found, r0, r1, c0, c1 = _extent_nb(self._extra, self._blocks, _BLOCK, *box)
+        if not found:
             return None
-        cols = np.flatnonzero(near.any(axis=0))
-        need = (
-            min(q[0], box[0] + int(rows[0])),
-            max(q[1], box[0] + int(rows[-1]) + 1),
-            min(q[2], box[2] + int(cols[0])),
-            max(q[3], box[2] + int(cols[-1]) + 1),
-        )
+        need = (min(q[0], r0), max(q[1], r1), min(q[2], c0), max(q[3], c1))
         w = self._window
         if not (w and w[0] <= need[0] and w[1] >= need[1] and w[2] <= need[2] and w[3] >= need[3]):
             # Some slack round the queries: the next steps' horizon, a few cells on, fits.
@@ -170,6 +158,66 @@ class NearestBlocked:
             self._window, self._window_idx = w, idx
         return self._window
 
+
+@njit(cache=True)
+def _update_extra_nb(flat, trav, base, extra, blocks, b, w0, w1, w2, w3):
+    """:meth:`NearestBlocked.update_cells` on the padded ``base`` and ``extra`` and the
+    extra cells' counts per ``b``-cell block (in place):
+    whether a base cell in ``flat`` is traversable in ``trav`` (then nothing is written),
+    the change in the number of extra cells, and whether one changed inside the window
+    ``[w0, w1) × [w2, w3)`` (rows, columns of the padded map)."""
+    nx = trav.shape[1]
+    for c in flat:
+        iy, ix = c // nx, c % nx
+        if base[iy + 1, ix + 1] and trav[iy, ix]:
+            return True, 0, False
+    moved = 0
+    in_window = False
+    for c in flat:
+        iy, ix = c // nx, c % nx
+        py, px = iy + 1, ix + 1
+        now = not trav[iy, ix] and not base[py, px]
+        if extra[py, px] != now:  # a repeated cell is found unchanged the second time
+            extra[py, px] = now
+            moved += 1 if now else -1
+            blocks[py // b, px // b] += 1 if now else -1
+            in_window |= w0 <= py < w1 and w2 <= px < w3
+    return False, moved, in_window
+
+
+@njit(cache=True)
+def _block_counts_nb(extra, b):
+    """How many ``True`` cells of ``extra`` each ``b × b`` block holds."""
+    ny, nx = extra.shape
+    out = np.zeros(((ny + b - 1) // b, (nx + b - 1) // b), dtype=np.int64)
+    for y in range(ny):
+        for x in range(nx):
+            if extra[y, x]:
+                out[y // b, x // b] += 1
+    return out
+
+
+@njit(cache=True)
+def _extent_nb(extra, blocks, b, y0, y1, x0, x1):
+    """Whether ``extra`` has a ``True`` cell in rows ``[y0, y1)`` × columns ``[x0, x1)``,
+    and the rows ``[r0, r1)`` and columns ``[c0, c1)`` that hold them all: the cells of the
+    blocks that hold any (``blocks``, per ``b × b`` block) looked at, the rest skipped."""
+    r0, r1, c0, c1 = y1, y0, x1, x0
+    for by in range(y0 // b, (y1 + b - 1) // b):
+        for bx in range(x0 // b, (x1 + b - 1) // b):
+            if blocks[by, bx] == 0:
+                continue
+            for y in range(max(by * b, y0), min(by * b + b, y1)):
+                for x in range(max(bx * b, x0), min(bx * b + b, x1)):
+                    if extra[y, x]:
+                        r0, r1 = min(r0, y), max(r1, y + 1)
+                        c0, c1 = min(c0, x), max(c1, x + 1)
+    return r0 < r1, r0, r1, c0, c1
+
+
+_BLOCK = 16
+"""Side of the blocks [cells] whose extra cells are counted: the search for the extra cells
+near the queries skips empty blocks."""
 
 _WINDOW_SLACK = 16
 """Cells added round the queries when a window of extra cells is made."""

@@ -174,12 +174,14 @@ def test_belief_version_and_changed_cells_cover_every_difference(seed, margin):
 
 
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), margin=st.sampled_from([0.0, 50.0]))
-def test_mpc_told_the_changes_answers_as_the_mpc_comparing_masks(seed, margin):
+@given(seed=st.integers(0, 2**32 - 1), margin=st.sampled_from([0.0, 50.0]), live=st.booleans())
+def test_mpc_told_the_changes_answers_as_the_mpc_comparing_masks(seed, margin, live):
     # A belief that gains and loses detections near the track: the MPC told its versions and
     # changed cells gives every step's answer bit for bit as one given plain masks (copies,
     # compared whole each step). Some steps skip the belief's history (an MPC that asks for
-    # a version the belief no longer keeps compares the masks).
+    # a version the belief no longer keeps compares the masks). ``live``: the MPC is handed
+    # the belief's own mask, which the next updates overwrite (no snapshot, and the MPC
+    # keeps no copy of it).
     rng = np.random.default_rng(seed)
     s = MPCSettings()
     told = LaguerreMPC(s, PlanarPredictor(load_planar_model("mtv"), IX))
@@ -196,7 +198,7 @@ def test_mpc_told_the_changes_answers_as_the_mpc_comparing_masks(seed, margin):
         for _ in range(int(rng.integers(0, 3)) if rng.random() < 0.9 else _CHANGES_KEPT + 1):
             next(updates)
         env = MPCEnvironment(
-            traversable=belief.traversable,
+            traversable=belief._traversable if live else belief.traversable,
             traversable_version=belief.version,
             traversable_changed=belief.changed_since,
         )

@@ -209,7 +209,8 @@ class LaguerreMPC:
         self._alpha_prev: np.ndarray | None = None
         self._u_plan: np.ndarray | None = None  # the last answer's input over the horizon
         self._evading = False  # the command in force is an evasive manoeuvre's
-        self._mask_cache: tuple[np.ndarray, NearestBlocked, int | None] | None = None
+        # (the mask kept or None, its nearest blocked cells, its version or None)
+        self._mask_cache: tuple[np.ndarray | None, NearestBlocked, int | None] | None = None
         self._manoeuvres = manoeuvre_inputs(u_max, n, settings.dt_s)
         self._constants(settings)
 
@@ -624,11 +625,11 @@ class LaguerreMPC:
             if moved is not None:
                 self._mask_cache = moved
                 return
-            if _same_mask(cache[0], mask):
+            if cache[0] is not None and _same_mask(cache[0], mask):
                 if cache[2] != version:
                     self._mask_cache = (cache[0], cache[1], version)
                 return
-        kept = mask if _frozen(mask) else mask.copy()
+        kept = _kept(mask, version)
         if cache is None:
             self._mask_cache = (kept, NearestBlocked(mask), version)
         else:
@@ -650,7 +651,16 @@ def _follow_mask_changes(cache, mask: np.ndarray, env: MPCEnvironment):
     if cells is None:
         return None
     cache[1].update_cells(mask, cells)
-    return (mask if _frozen(mask) else mask.copy(), cache[1], version)
+    return (_kept(mask, version), cache[1], version)
+
+
+def _kept(mask: np.ndarray, version: int | None) -> np.ndarray | None:
+    """The mask kept to compare the next one with: the frozen array itself, else a copy;
+    None (no copy of a whole map) when a version names it: a later mask is then compared
+    by its version, or taken whole."""
+    if _frozen(mask):
+        return mask
+    return None if version is not None else mask.copy()
 
 
 def _with_slacks(h_mat, f_vec, g_rows, h_rows, obs_g, obs_h, group, m: int, s: MPCSettings):

@@ -10,7 +10,9 @@ too), as for ``mission_schema_walk``.
 - :func:`campaign_base`: the inline base mission of the campaign tests;
 - :func:`edited`: a mission text with dotted-path edits, :data:`DELETE` removing a key;
 - :func:`invoke` / :func:`one_line`: run the CLI, and check a refusal (exit 2, one line on
-  stderr, no traceback).
+  stderr, no traceback);
+- :func:`random_shore`: a random traversable mask, now and then with many exact ties (the
+  MPC's nearest-blocked-cell tests).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from click.testing import CliRunner, Result
 
@@ -141,3 +144,17 @@ def one_line(result: Result, *needles: str) -> str:
     for needle in needles:
         assert needle in lines[0], (needle, lines[0])
     return lines[0]
+
+
+# ----------------------------------------------------------------------------- masks
+
+
+def random_shore(ny: int, nx: int, density: float, rng: np.random.Generator) -> np.ndarray:
+    """A traversable mask ``[ny, nx]`` with a fraction ``density`` of cells blocked at random,
+    or (three times in ten) blocked cells on a lattice, which makes many equally near ones."""
+    mask = rng.random((ny, nx)) >= density
+    if rng.random() < 0.3:
+        mask[:] = True
+        step = int(rng.integers(2, 6))
+        mask[::step, ::step] = rng.random(mask[::step, ::step].shape) > 0.5
+    return mask

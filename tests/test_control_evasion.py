@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from helpers import random_shore
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -532,11 +533,7 @@ def test_incremental_nearest_blocked_equals_the_whole_map_cell_for_cell(ny, nx, 
     # discs (detections) and sometimes free a cell of the shore, on maps with many equally
     # near blocked cells, queried where a horizon would ask.
     rng = np.random.default_rng(seed)
-    mask = rng.random((ny, nx)) >= density
-    if rng.random() < 0.3:  # blocked cells on a lattice: many exact ties
-        mask[:] = True
-        step = int(rng.integers(2, 6))
-        mask[::step, ::step] = rng.random(mask[::step, ::step].shape) > 0.5
+    mask = random_shore(ny, nx, density, rng)  # now and then a lattice: many exact ties
     shore = mask.copy()
     nearest = NearestBlocked(mask)
     yy, xx = np.mgrid[:ny, :nx]

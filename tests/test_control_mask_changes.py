@@ -5,6 +5,7 @@ whole-map transform; the belief's version and changed cells cover every cell tha
 from __future__ import annotations
 
 import numpy as np
+from helpers import random_shore
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -60,11 +61,7 @@ def test_nearest_blocked_from_changed_cells_equals_the_whole_map(ny, nx, density
     # cells; queried between the maps where a horizon would ask (so windows are kept across
     # updates), both must give scipy's whole-map cell, ties included.
     rng = np.random.default_rng(seed)
-    shore = rng.random((ny, nx)) >= density
-    if rng.random() < 0.3:  # blocked cells on a lattice: many exact ties
-        shore[:] = True
-        step = int(rng.integers(2, 6))
-        shore[::step, ::step] = rng.random(shore[::step, ::step].shape) > 0.5
+    shore = random_shore(ny, nx, density, rng)  # now and then a lattice: many exact ties
     mask = _disc_map(shore, rng)
     by_mask, by_cells = NearestBlocked(mask), NearestBlocked(mask)
     for _ in range(8):

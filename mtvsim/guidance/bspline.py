@@ -16,13 +16,20 @@ tangent, so that a 60 s horizon is always defined.
 
 from __future__ import annotations
 
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mtvsim.core.errors import InputError
-from mtvsim.guidance.kernels import SplineTables, bspline_values, newton_nodes, ref_eval
+from mtvsim.guidance.kernels import (
+    SplineTables,
+    bspline_values,
+    curve_nearest,
+    newton_nodes,
+    ref_eval,
+    spline_setup,
+)
 
 if TYPE_CHECKING:
     from scipy.interpolate import BSpline, CubicHermiteSpline
@@ -163,6 +170,48 @@ def clamped_uniform_knots(n_ctrl: int, degree: int) -> np.ndarray:
     n_inner = n_ctrl - degree - 1
     inner = np.linspace(0.0, 1.0, n_inner + 2)[1:-1]
     return np.concatenate([np.zeros(degree + 1), inner, np.ones(degree + 1)])
+
+
+@lru_cache(maxsize=16)
+def _knots(n_ctrl: int, degree: int) -> np.ndarray:
+    """:func:`clamped_uniform_knots`, made once per size and degree (read-only, shared)."""
+    t = clamped_uniform_knots(n_ctrl, degree)
+    t.flags.writeable = False
+    return t
+
+
+@lru_cache(maxsize=8)
+def _parameter_table(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The arc-length table's curve parameters ``u[m]`` on ``[0, 1]`` and their interval
+    midpoints (read-only: every spline of the same size shares them; each re-make used to
+    build them afresh)."""
+    u = np.linspace(0.0, 1.0, m)
+    um = 0.5 * (u[:-1] + u[1:])
+    u.flags.writeable = False
+    um.flags.writeable = False
+    return u, um
+
+
+def arc_length_tables_numpy(
+    t: np.ndarray, c: np.ndarray, k: int, dt: np.ndarray, dc: np.ndarray, dk: int, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`~mtvsim.guidance.kernels.arc_length_tables` by numpy calls (the reference of the
+    compiled one, and the construction it replaced): the curve ``(t, c, k)`` at ``u``, the
+    speed ``|C'(u)|`` of its derivative ``(dt, dc, dk)``, the arc length ``s(u)`` (exact
+    chords for degree 1, Simpson's rule per interval otherwise) and the Hermite ``s(u)``."""
+    xy = bspline_values(t, c, k, u)
+    speed = np.hypot(*bspline_values(dt, dc, dk, u).T)
+    if k == 1:
+        # Constant speed on each span (knots fall on table nodes): chords are exact.
+        seg = np.hypot(*np.diff(xy, axis=0).T)
+        return xy, speed, np.concatenate([[0.0], np.cumsum(seg)]), np.zeros((4, 0))
+    # Simpson's rule on |C'(u)| per table interval, then a C1 cubic Hermite s(u).
+    um = 0.5 * (u[:-1] + u[1:])
+    speed_m = np.hypot(*bspline_values(dt, dc, dk, um).T)
+    h = np.diff(u)
+    seg = h / 6.0 * (speed[:-1] + 4.0 * speed_m + speed[1:])
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    return xy, speed, s, hermite_coefficients(u, s, speed)
 
 
 def _or_nan(direction: np.ndarray | None) -> np.ndarray:
@@ -341,32 +390,22 @@ class ReferenceTrajectory(ArcLengthPath):
             )
         self.degree = k = int(degree)
         self.points_en = pts
-        self.knots = clamped_uniform_knots(pts.shape[0], k)
+        self.knots = _knots(pts.shape[0], k)
         c = np.ascontiguousarray(pts)
-        dt, dc, dk = derivative_tck(self.knots, c, k, 1)
         n_spans = pts.shape[0] - k
         # A whole number of table intervals per knot span, so knots fall on table nodes.
         per_span = max(_TABLE_PER_SPAN, -(-1024 // n_spans))
-        self._u = np.linspace(0.0, 1.0, n_spans * per_span + 1)
-        self._xy = bspline_values(self.knots, c, k, self._u)
-        self._speed = speed = np.hypot(*bspline_values(dt, dc, dk, self._u).T)
-        if k == 1:
-            # Constant speed on each span (knots fall on table nodes): chords are exact.
-            seg = np.hypot(*np.diff(self._xy, axis=0).T)
-            self._s = np.concatenate([[0.0], np.cumsum(seg)])
-            hc = np.zeros((4, 0))
-        else:
-            # Simpson's rule on |C'(u)| per table interval, then a C1 cubic Hermite s(u).
-            um = 0.5 * (self._u[:-1] + self._u[1:])
-            speed_m = np.hypot(*bspline_values(dt, dc, dk, um).T)
-            h = np.diff(self._u)
-            seg = h / 6.0 * (speed[:-1] + 4.0 * speed_m + speed[1:])
-            self._s = np.concatenate([[0.0], np.cumsum(seg)])
-            hc = hermite_coefficients(self._u, self._s, speed)
+        self._u, um = _parameter_table(n_spans * per_span + 1)
+        # One compiled call (spline_setup) does what derivative_tck, arc_length_tables_numpy
+        # and the end tangents' bspline_values did in numpy, with the same numbers.
+        dt, dc, ddt, ddc, self._xy, self._speed, self._s, hc, ends = spline_setup(
+            self.knots, c, k, self._u, um
+        )
+        dk = k - 1
         self.length_m = float(self._s[-1])
         if self.length_m < 1e-6:
             raise InputError("guidance.points_en: the control points are all at one place")
-        start_tangent, end_tangent = bspline_values(dt, dc, dk, np.array([0.0, 1.0]))
+        start_tangent, end_tangent = ends
         self._end_dir = _direction(end_tangent)
         if self._end_dir is None:
             self._end_dir = _direction(pts[-1] - pts[-2])
@@ -374,12 +413,23 @@ class ReferenceTrajectory(ArcLengthPath):
         if self._start_dir is None:
             self._start_dir = _direction(pts[1] - pts[0])
         self._tables = SplineTables(
-            self._s, self._u, self.knots, c, k, dt, dc, dk, np.ascontiguousarray(hc),
+            self._s, self._u, self.knots, c, k, dt, dc, dk, hc,
             self.length_m, np.ascontiguousarray(pts[0]), np.ascontiguousarray(pts[-1]),
             _or_nan(self._start_dir), _or_nan(self._end_dir),
         )  # fmt: skip
         # The second derivative's (t, c, k), for the projection's Newton steps.
-        self._ddtables = derivative_tck(self.knots, c, k, 2) if k >= 2 else None
+        self._ddtables = (ddt, ddc, k - 2) if k >= 2 else None
+
+    @cached_property
+    def chain_pack(self) -> tuple[tuple[int, ...], tuple[int, int], list[float]]:
+        """This spline's part of a packed chain of passages (``transition._pack_chain``; a
+        spline sits in the chains of several passages): its tables' sizes (s/u table, knots,
+        coefficients, derivative knots and coefficients, Hermite columns), ``(k, dk)`` and
+        its row of end data (length, first, last, start_dir, end_dir) [m]."""
+        x = self._tables
+        sizes = (x.s_tab.size, x.t.size, x.c.shape[0], x.dt.size, x.dc.shape[0], x.hc.shape[1])
+        ends = [x.length_m, *x.first.tolist(), *x.last.tolist()]
+        return sizes, (int(x.k), int(x.dk)), [*ends, *x.start_dir.tolist(), *x.end_dir.tolist()]
 
     # ------------------------------------------------------ scipy's own (the reference)
     @cached_property
@@ -483,8 +533,6 @@ class ReferenceTrajectory(ArcLengthPath):
         Searches the arc-length table, then refines by Newton steps on the curve parameter.
         """
         p = np.array([east_m, north_m], dtype=float)
-        d2 = np.sum((self._xy - p) ** 2, axis=1)
-        j = int(np.argmin(d2))
         # Candidates on the straight extensions past both ends: (distance², arc length).
         ext = []
         t = float(np.dot(p - self.points_en[-1], self._end_dir))
@@ -495,17 +543,31 @@ class ReferenceTrajectory(ArcLengthPath):
         if t < 0.0:
             q = self.points_en[0] + t * self._start_dir
             ext.append((float(np.sum((q - p) ** 2)), t))
-        d_curve, s_curve = self._project_curve(p, d2, j)
+        d_curve, s_curve = self._project_curve(p)
         for d_ext, s_ext in ext:
             if d_ext < d_curve:
                 d_curve, s_curve = d_ext, s_ext
         return s_curve
 
-    def _project_curve(self, p: np.ndarray, d2: np.ndarray, j: int) -> tuple[float, float]:
-        """(distance², arc length) of the nearest point of the curve itself."""
+    def _project_curve(self, p: np.ndarray) -> tuple[float, float]:
+        """(distance², arc length) of the nearest point of the curve itself: compiled
+        (:func:`~mtvsim.guidance.kernels.curve_nearest`, the numbers of
+        :meth:`_project_curve_numpy`) unless the table has more than three local minima."""
         if self.degree == 1:
             s_best = self._project_polyline(p)
             return float(np.sum((self.point_at(s_best) - p) ** 2)), s_best
+        tb = self._tables
+        done, d, s = curve_nearest(
+            self._xy, self._u, tb.hc, float(p[0]), float(p[1]),
+            tb.t, tb.c, tb.k, tb.dt, tb.dc, tb.dk, *self._ddtables,
+        )  # fmt: skip
+        return (float(d), float(s)) if done else self._project_curve_numpy(p)
+
+    def _project_curve_numpy(self, p: np.ndarray) -> tuple[float, float]:
+        """:meth:`_project_curve` for degree >= 2 by numpy calls (the reference of the compiled
+        one, and its path when the table has more than three local minima)."""
+        d2 = np.sum((self._xy - p) ** 2, axis=1)
+        j = int(np.argmin(d2))
         # Newton refinement from the best few local minima of the table (a curve that folds
         # back can have several close branches), all candidates at once.
         loc = np.nonzero((d2[1:-1] <= d2[:-2]) & (d2[1:-1] <= d2[2:]))[0] + 1

@@ -29,12 +29,15 @@ from numba import njit
 
 __all__ = [
     "SplineTables",
+    "arc_length_tables",
     "blend_weights",
     "bspline_values",
     "chain_points",
+    "curve_nearest",
     "newton_nodes",
     "polyline_nearest",
     "ref_eval",
+    "spline_setup",
 ]
 
 
@@ -404,3 +407,211 @@ def newton_nodes(u, lo, hi, p0, p1, t, c, k, dt, dc, dk, ddt, ddc, ddk):
         e1 = q[1] - p1
         dd[i] = e0 * e0 + e1 * e1
     return out, dd
+
+
+# ---------------------------------------------------------------------------- construction
+@njit(cache=True, inline="always")
+def _deboor_step(prev, lo, hi, x, xa, xb, i0, i1):
+    """One term of de Boor's recursion on the points ``x[i0:i1]`` of one knot span:
+    ``w = prev/(xb − xa)``, ``lo += w·(xb − x)``, ``hi = w·(x − xa)`` (:func:`_bspline_at`'s
+    operations; a loop over 1-D arrays, so that it vectorises)."""
+    den = xb - xa
+    for i in range(i0, i1):
+        w = prev[i] / den
+        lo[i] += w * (xb - x[i])
+        hi[i] = w * (x[i] - xa)
+
+
+@njit(cache=True)
+def _sorted_values(t, c, k, x, o0, o1, basis, prev):
+    """The B-spline ``(t, c[nc, 2], k)`` at ascending parameters ``x[n]`` inside
+    ``[t[k], t[nc]]``, east into ``o0[n]`` and north into ``o1[n]``: :func:`_bspline_at`'s
+    interval, de Boor recursion and sum per point, done span by span over the points of each
+    knot span (the same operations on each point, so the same numbers, in loops over points
+    that vectorise). ``basis`` and ``prev`` are ``[k + 1, n]`` work arrays."""
+    n = t.size - k - 1
+    size = x.size
+    i0 = 0
+    while i0 < size:
+        ell = k + 1
+        while x[i0] >= t[ell] and ell != n:
+            ell += 1
+        ell -= 1
+        # The points of span ``ell``: those whose own interval search ends at it too.
+        i1 = i0 + 1
+        hi = t[ell + 1]
+        while i1 < size and (x[i1] < hi or ell + 1 == n):
+            i1 += 1
+        basis[0, i0:i1] = 1.0
+        for j in range(1, k + 1):
+            for q in range(j):
+                prev[q, i0:i1] = basis[q, i0:i1]
+            basis[0, i0:i1] = 0.0
+            for m in range(1, j + 1):
+                xb = t[ell + m]
+                xa = t[ell + m - j]
+                if xb == xa:
+                    basis[m, i0:i1] = 0.0
+                else:
+                    _deboor_step(prev[m - 1], basis[m - 1], basis[m], x, xa, xb, i0, i1)
+        for jp in range(2):
+            o = o0 if jp == 0 else o1
+            o[i0:i1] = 0.0
+            for a in range(k + 1):
+                ca = c[ell + a - k, jp]
+                b = basis[a]
+                for i in range(i0, i1):
+                    o[i] += ca * b[i]
+        i0 = i1
+
+
+@njit(cache=True)
+def arc_length_tables(t, c, k, dt, dc, dk, u, um):
+    """A :class:`~mtvsim.guidance.bspline.ReferenceTrajectory`'s tables in one call, the
+    numbers of :func:`~mtvsim.guidance.bspline.arc_length_tables_numpy` bit for bit: on the
+    parameter table ``u[m]`` (ascending, in ``[0, 1]``; ``um`` its interval midpoints) the
+    curve ``(t, c, k)`` ``xy[m, 2]`` [m], the speed ``|C'(u)|`` [m] of its derivative
+    ``(dt, dc, dk)``, the arc length ``s[m]`` [m] (exact chords for degree 1, else Simpson's
+    rule per interval, summed in order as ``np.cumsum`` does) and the cubic Hermite ``s(u)``'s
+    coefficients ``hc[4, m-1]`` (``[4, 0]`` for degree 1)."""
+    m = u.size
+    kmax = max(k, dk)
+    basis = np.empty((kmax + 1, m))
+    prev = np.empty((kmax + 1, m))
+    e = np.empty(m)
+    nn = np.empty(m)
+    _sorted_values(t, c, k, u, e, nn, basis, prev)
+    xy = np.empty((m, 2))
+    xy[:, 0] = e
+    xy[:, 1] = nn
+    d0 = np.empty(m)
+    d1 = np.empty(m)
+    _sorted_values(dt, dc, dk, u, d0, d1, basis, prev)
+    speed = np.empty(m)
+    for i in range(m):
+        speed[i] = np.hypot(d0[i], d1[i])
+    s = np.empty(m)
+    s[0] = 0.0
+    if k == 1:
+        # np.concatenate([[0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+        acc = 0.0
+        for i in range(m - 1):
+            seg = np.hypot(e[i + 1] - e[i], nn[i + 1] - nn[i])
+            acc = seg if i == 0 else acc + seg
+            s[i + 1] = acc
+        return xy, speed, s, np.zeros((4, 0))
+    _sorted_values(dt, dc, dk, um, d0, d1, basis, prev)  # the first m - 1 entries
+    acc = 0.0
+    for i in range(m - 1):
+        # Simpson: h / 6 * (speed[:-1] + 4 speed_m + speed[1:]), then the running sum.
+        h = u[i + 1] - u[i]
+        seg = h / 6.0 * (speed[i] + 4.0 * np.hypot(d0[i], d1[i]) + speed[i + 1])
+        acc = seg if i == 0 else acc + seg
+        s[i + 1] = acc
+    hc = np.empty((4, m - 1))
+    for i in range(m - 1):
+        # hermite_coefficients(u, s, speed), per interval
+        dx = u[i + 1] - u[i]
+        slope = (s[i + 1] - s[i]) / dx
+        tt = (speed[i] + speed[i + 1] - 2 * slope) / dx
+        hc[0, i] = tt / dx
+        hc[1, i] = (slope - speed[i]) / dx - tt
+        hc[2, i] = speed[i]
+        hc[3, i] = s[i]
+    return xy, speed, s, hc
+
+
+@njit(cache=True, error_model="numpy")
+def _derivative(t, c, k):
+    """Knots and coefficients of the first derivative of the B-spline ``(t, c[len(t), 2], k)``
+    (coefficients padded with zero rows to the knots' length), padded likewise: one order of
+    :func:`~mtvsim.guidance.bspline.derivative_tck`, by the same operations."""
+    n = t.size
+    out = np.zeros((n - 2, 2))
+    for i in range(n - k - 2):
+        d = t[i + k + 1] - t[i + 1]
+        for j in range(2):
+            out[i, j] = (c[i + 1, j] - c[i, j]) * k / d
+    return t[1 : n - 1].copy(), out
+
+
+@njit(cache=True)
+def spline_setup(t, c, k, u, um):
+    """Everything a :class:`~mtvsim.guidance.bspline.ReferenceTrajectory` computes from its
+    knots ``t``, control points ``c[nc, 2]`` and degree ``k``, in one call (a re-make used to
+    take about twenty numpy calls): the first derivative's ``(dt, dc)`` and the second's
+    ``(ddt, ddc)`` (empty for ``k < 2``) as ``derivative_tck`` gives them, the tables of
+    :func:`arc_length_tables` on ``u`` / ``um``, and the tangents ``C'(0)``, ``C'(1)``
+    ``[2, 2]`` (``bspline_values``' numbers)."""
+    cp = np.zeros((t.size, 2))
+    cp[: c.shape[0]] = c
+    dt, dc = _derivative(t, cp, k)
+    if k >= 2:
+        ddt, ddc = _derivative(dt, dc, k - 1)
+    else:
+        ddt, ddc = np.empty(0), np.empty((0, 2))
+    xy, speed, s, hc = arc_length_tables(t, c, k, dt, dc, k - 1, u, um)
+    ends = np.empty((2, 2))
+    wrk = np.empty(2 * k + 2)
+    p = np.empty(2)
+    for i in range(2):
+        _bspline_at(dt, dc, k - 1, float(i), wrk, p)
+        ends[i, 0] = p[0]
+        ends[i, 1] = p[1]
+    return dt, dc, ddt, ddc, xy, speed, s, hc, ends
+
+
+@njit(cache=True)
+def curve_nearest(xy, u_tab, hc, p0, p1, t, c, k, dt, dc, dk, ddt, ddc, ddk):
+    """The nearest point of a spline of degree ``k >= 2`` to ``(p0, p1)`` [m] from its table
+    ``xy[m, 2]`` at parameters ``u_tab[m]``: ``ReferenceTrajectory._project_curve_numpy``'s
+    steps in one call (squared distances to the table, its first least, its local minima,
+    Newton steps from those and the ends (:func:`newton_nodes`), the best, and its arc length
+    by the Hermite ``s(u)`` ``hc``). Returns ``(done, distance² [m²], arc length [m])``;
+    ``done`` is False, and the rest meaningless, when the table has more than three local
+    minima: numpy's ``argsort`` then picks three of them, and the numpy path is taken."""
+    n = xy.shape[0]
+    d2 = np.empty(n)
+    for i in range(n):
+        a = xy[i, 0] - p0
+        b = xy[i, 1] - p1
+        d2[i] = a * a + b * b  # np.sum((xy - p) ** 2, axis=1)
+    j = 0  # np.argmin: the first least, or the first nan
+    for i in range(1, n):
+        if d2[j] != d2[j]:
+            break
+        if d2[i] < d2[j] or d2[i] != d2[i]:
+            j = i
+    loc = np.empty(3, dtype=np.int64)
+    n_loc = 0
+    for i in range(1, n - 1):
+        if d2[i] <= d2[i - 1] and d2[i] <= d2[i + 1]:
+            if n_loc == 3:
+                return False, 0.0, 0.0
+            loc[n_loc] = i
+            n_loc += 1
+    # np.unique of [j, 0, n - 1] and the local minima: ascending, each once.
+    cand = np.empty(3 + n_loc, dtype=np.int64)
+    cand[0], cand[1], cand[2] = j, 0, n - 1
+    cand[3:] = loc[:n_loc]
+    cand = np.unique(cand)
+    last = n - 1
+    u = np.empty(cand.size)
+    lo = np.empty(cand.size)
+    hi = np.empty(cand.size)
+    for q in range(cand.size):
+        u[q] = u_tab[cand[q]]
+        lo[q] = u_tab[max(cand[q] - 1, 0)]
+        hi[q] = u_tab[min(cand[q] + 1, last)]
+    u, dd = newton_nodes(u, lo, hi, p0, p1, t, c, k, dt, dc, dk, ddt, ddc, ddk)
+    kk = 0  # np.argmin again
+    for q in range(1, dd.size):
+        if dd[kk] != dd[kk]:
+            break
+        if dd[q] < dd[kk] or dd[q] != dd[q]:
+            kk = q
+    if dd[kk] < d2[j]:
+        best_u, best_d = u[kk], dd[kk]
+    else:
+        best_u, best_d = u_tab[j], d2[j]
+    return True, best_d, _hermite_at(hc, u_tab, best_u, j)

@@ -19,6 +19,8 @@ stays arc length to second order in the (small) angle between the curves.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from mtvsim.guidance.bspline import ArcLengthPath, ReferenceTrajectory
@@ -88,13 +90,31 @@ class BlendedReference(ArcLengthPath):
         self.degree = new.degree
         self.points_en = new.points_en
         self.length_m = new.length_m
-        self._chain = _pack_chain(self)
+
+    # The packed chain and the projection table are made when first asked for: a passage
+    # that :meth:`ahead_of` makes to stand inside a newer one as its old curve is only read
+    # through the newer one's chain, so it never needs either.
+    @cached_property
+    def _chain(self) -> tuple[np.ndarray, ...]:
+        return _pack_chain(self)
+
+    @cached_property
+    def _s_tab(self) -> np.ndarray:
         lo = self.s_start_m - _TABLE_PAD_M
         hi = self.s_start_m + self.blend_m + _TABLE_PAD_M
-        self._s_tab = np.linspace(lo, hi, int(np.ceil((hi - lo) / _TABLE_STEP_M)) + 1)
-        self._xy_tab = self.point_at(self._s_tab)
-        self._ab_tab = self._xy_tab[1:] - self._xy_tab[:-1]  # the polyline's segments
-        self._ab2_tab = np.sum(self._ab_tab * self._ab_tab, axis=1)
+        return np.linspace(lo, hi, int(np.ceil((hi - lo) / _TABLE_STEP_M)) + 1)
+
+    @cached_property
+    def _xy_tab(self) -> np.ndarray:
+        return self.point_at(self._s_tab)
+
+    @cached_property
+    def _ab_tab(self) -> np.ndarray:
+        return self._xy_tab[1:] - self._xy_tab[:-1]  # the polyline's segments
+
+    @cached_property
+    def _ab2_tab(self) -> np.ndarray:
+        return np.sum(self._ab_tab * self._ab_tab, axis=1)
 
     @classmethod
     def handover(
@@ -211,7 +231,42 @@ class BlendedReference(ArcLengthPath):
 def _pack_chain(ref: BlendedReference) -> tuple[np.ndarray, ...]:
     """The arrays :func:`~mtvsim.guidance.kernels.chain_points` reads for ``ref``: its levels
     ``(s_start, blend, old_offset)`` outermost first, and the tables of each level's new
-    spline and of the innermost old one, concatenated with their offsets."""
+    spline and of the innermost old one, concatenated with their offsets.
+
+    Each spline's sizes and end data are read once (``ReferenceTrajectory.chain_pack``) and
+    the offsets summed in Python: a re-make packs a chain of one or two levels, where numpy's
+    per-call cost was most of the packing. :func:`_pack_chain_numpy` is the reference."""
+    levels, splines = [], []
+    node = ref
+    while isinstance(node, BlendedReference):
+        levels.append((node.s_start_m, node.blend_m, node.old_offset_m))
+        splines.append(node.new)
+        node = node.old
+    splines.append(node)
+    packs = [r.chain_pack for r in splines]
+    offsets = [0] * 6
+    imeta = []
+    for sizes, kk, _meta in packs:
+        imeta.append([*offsets, *kk])
+        offsets = [a + b for a, b in zip(offsets, sizes, strict=True)]
+    imeta.append([*offsets, 0, 0])
+    tb = [r._tables for r in splines]
+    return (
+        np.array(levels, dtype=float).reshape(-1, 3),
+        np.array([m for _, _, m in packs], dtype=float),
+        np.array(imeta, dtype=np.int64),
+        np.concatenate([x.s_tab for x in tb]),
+        np.concatenate([x.u_tab for x in tb]),
+        np.concatenate([x.t for x in tb]),
+        np.concatenate([x.c for x in tb]),
+        np.concatenate([x.dt for x in tb]),
+        np.concatenate([x.dc for x in tb]),
+        np.ascontiguousarray(np.concatenate([x.hc for x in tb], axis=1)),
+    )
+
+
+def _pack_chain_numpy(ref: BlendedReference) -> tuple[np.ndarray, ...]:
+    """:func:`_pack_chain` as it was first written, by numpy calls (its tests' reference)."""
     levels, splines = [], []
     node = ref
     while isinstance(node, BlendedReference):

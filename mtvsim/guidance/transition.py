@@ -230,19 +230,14 @@ class BlendedReference(ArcLengthPath):
 
 def _pack_chain(ref: BlendedReference) -> tuple[np.ndarray, ...]:
     """The arrays :func:`~mtvsim.guidance.kernels.chain_points` reads for ``ref``: its levels
-    ``(s_start, blend, old_offset)`` outermost first, and the tables of each level's new
-    spline and of the innermost old one, concatenated with their offsets.
+    ``(s_start, blend, old_offset)`` outermost first, the splines' ``meta`` and ``imeta``
+    rows, and the tables of each level's new spline and of the innermost old one,
+    concatenated.
 
     Each spline's sizes and end data are read once (``ReferenceTrajectory.chain_pack``) and
     the offsets summed in Python: a re-make packs a chain of one or two levels, where numpy's
     per-call cost was most of the packing. :func:`_pack_chain_numpy` is the reference."""
-    levels, splines = [], []
-    node = ref
-    while isinstance(node, BlendedReference):
-        levels.append((node.s_start_m, node.blend_m, node.old_offset_m))
-        splines.append(node.new)
-        node = node.old
-    splines.append(node)
+    levels, splines = _walk(ref)
     packs = [r.chain_pack for r in splines]
     offsets = [0] * 6
     imeta = []
@@ -250,30 +245,14 @@ def _pack_chain(ref: BlendedReference) -> tuple[np.ndarray, ...]:
         imeta.append([*offsets, *kk])
         offsets = [a + b for a, b in zip(offsets, sizes, strict=True)]
     imeta.append([*offsets, 0, 0])
-    tb = [r._tables for r in splines]
-    return (
-        np.array(levels, dtype=float).reshape(-1, 3),
-        np.array([m for _, _, m in packs], dtype=float),
-        np.array(imeta, dtype=np.int64),
-        np.concatenate([x.s_tab for x in tb]),
-        np.concatenate([x.u_tab for x in tb]),
-        np.concatenate([x.t for x in tb]),
-        np.concatenate([x.c for x in tb]),
-        np.concatenate([x.dt for x in tb]),
-        np.concatenate([x.dc for x in tb]),
-        np.ascontiguousarray(np.concatenate([x.hc for x in tb], axis=1)),
-    )
+    meta = np.array([m for _, _, m in packs], dtype=float)
+    return (levels, meta, np.array(imeta, dtype=np.int64), *_side_by_side(splines))
 
 
 def _pack_chain_numpy(ref: BlendedReference) -> tuple[np.ndarray, ...]:
-    """:func:`_pack_chain` as it was first written, by numpy calls (its tests' reference)."""
-    levels, splines = [], []
-    node = ref
-    while isinstance(node, BlendedReference):
-        levels.append((node.s_start_m, node.blend_m, node.old_offset_m))
-        splines.append(node.new)
-        node = node.old
-    splines.append(node)
+    """:func:`_pack_chain` with ``meta`` and ``imeta`` made by numpy calls, as it was first
+    written (its tests' reference)."""
+    levels, splines = _walk(ref)
     tb = [r._tables for r in splines]
 
     def offsets(sizes: list[int]) -> np.ndarray:
@@ -291,10 +270,27 @@ def _pack_chain_numpy(ref: BlendedReference) -> tuple[np.ndarray, ...]:
     meta = np.array(
         [[x.length_m, *x.first, *x.last, *x.start_dir, *x.end_dir] for x in tb], dtype=float
     )
+    return (levels, meta, imeta, *_side_by_side(splines))
+
+
+def _walk(ref: BlendedReference) -> tuple[np.ndarray, list[ReferenceTrajectory]]:
+    """``ref``'s levels ``[n, 3]`` (s_start, blend, old_offset) [m], outermost first, and
+    its splines: each level's new one, then the innermost old one."""
+    levels, splines = [], []
+    node = ref
+    while isinstance(node, BlendedReference):
+        levels.append((node.s_start_m, node.blend_m, node.old_offset_m))
+        splines.append(node.new)
+        node = node.old
+    splines.append(node)
+    return np.array(levels, dtype=float).reshape(-1, 3), splines
+
+
+def _side_by_side(splines: list[ReferenceTrajectory]) -> tuple[np.ndarray, ...]:
+    """The splines' tables concatenated, field by field (s and u tables, knots, coefficients,
+    derivative knots and coefficients, Hermite columns), as ``chain_points`` reads them."""
+    tb = [r._tables for r in splines]
     return (
-        np.array(levels, dtype=float).reshape(-1, 3),
-        meta,
-        imeta,
         np.concatenate([x.s_tab for x in tb]),
         np.concatenate([x.u_tab for x in tb]),
         np.concatenate([x.t for x in tb]),

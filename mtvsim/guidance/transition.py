@@ -19,6 +19,8 @@ stays arc length to second order in the (small) angle between the curves.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from mtvsim.guidance.bspline import ArcLengthPath, ReferenceTrajectory
@@ -88,13 +90,31 @@ class BlendedReference(ArcLengthPath):
         self.degree = new.degree
         self.points_en = new.points_en
         self.length_m = new.length_m
-        self._chain = _pack_chain(self)
+
+    # The packed chain and the projection table are made when first asked for: a passage
+    # that :meth:`ahead_of` makes to stand inside a newer one as its old curve is only read
+    # through the newer one's chain, so it never needs either.
+    @cached_property
+    def _chain(self) -> tuple[np.ndarray, ...]:
+        return _pack_chain(self)
+
+    @cached_property
+    def _s_tab(self) -> np.ndarray:
         lo = self.s_start_m - _TABLE_PAD_M
         hi = self.s_start_m + self.blend_m + _TABLE_PAD_M
-        self._s_tab = np.linspace(lo, hi, int(np.ceil((hi - lo) / _TABLE_STEP_M)) + 1)
-        self._xy_tab = self.point_at(self._s_tab)
-        self._ab_tab = self._xy_tab[1:] - self._xy_tab[:-1]  # the polyline's segments
-        self._ab2_tab = np.sum(self._ab_tab * self._ab_tab, axis=1)
+        return np.linspace(lo, hi, int(np.ceil((hi - lo) / _TABLE_STEP_M)) + 1)
+
+    @cached_property
+    def _xy_tab(self) -> np.ndarray:
+        return self.point_at(self._s_tab)
+
+    @cached_property
+    def _ab_tab(self) -> np.ndarray:
+        return self._xy_tab[1:] - self._xy_tab[:-1]  # the polyline's segments
+
+    @cached_property
+    def _ab2_tab(self) -> np.ndarray:
+        return np.sum(self._ab_tab * self._ab_tab, axis=1)
 
     @classmethod
     def handover(
@@ -210,15 +230,29 @@ class BlendedReference(ArcLengthPath):
 
 def _pack_chain(ref: BlendedReference) -> tuple[np.ndarray, ...]:
     """The arrays :func:`~mtvsim.guidance.kernels.chain_points` reads for ``ref``: its levels
-    ``(s_start, blend, old_offset)`` outermost first, and the tables of each level's new
-    spline and of the innermost old one, concatenated with their offsets."""
-    levels, splines = [], []
-    node = ref
-    while isinstance(node, BlendedReference):
-        levels.append((node.s_start_m, node.blend_m, node.old_offset_m))
-        splines.append(node.new)
-        node = node.old
-    splines.append(node)
+    ``(s_start, blend, old_offset)`` outermost first, the splines' ``meta`` and ``imeta``
+    rows, and the tables of each level's new spline and of the innermost old one,
+    concatenated.
+
+    Each spline's sizes and end data are read once (``ReferenceTrajectory.chain_pack``) and
+    the offsets summed in Python: a re-make packs a chain of one or two levels, where numpy's
+    per-call cost was most of the packing. :func:`_pack_chain_numpy` is the reference."""
+    levels, splines = _walk(ref)
+    packs = [r.chain_pack for r in splines]
+    offsets = [0] * 6
+    imeta = []
+    for sizes, kk, _meta in packs:
+        imeta.append([*offsets, *kk])
+        offsets = [a + b for a, b in zip(offsets, sizes, strict=True)]
+    imeta.append([*offsets, 0, 0])
+    meta = np.array([m for _, _, m in packs], dtype=float)
+    return (levels, meta, np.array(imeta, dtype=np.int64), *_side_by_side(splines))
+
+
+def _pack_chain_numpy(ref: BlendedReference) -> tuple[np.ndarray, ...]:
+    """:func:`_pack_chain` with ``meta`` and ``imeta`` made by numpy calls, as it was first
+    written (its tests' reference)."""
+    levels, splines = _walk(ref)
     tb = [r._tables for r in splines]
 
     def offsets(sizes: list[int]) -> np.ndarray:
@@ -236,10 +270,27 @@ def _pack_chain(ref: BlendedReference) -> tuple[np.ndarray, ...]:
     meta = np.array(
         [[x.length_m, *x.first, *x.last, *x.start_dir, *x.end_dir] for x in tb], dtype=float
     )
+    return (levels, meta, imeta, *_side_by_side(splines))
+
+
+def _walk(ref: BlendedReference) -> tuple[np.ndarray, list[ReferenceTrajectory]]:
+    """``ref``'s levels ``[n, 3]`` (s_start, blend, old_offset) [m], outermost first, and
+    its splines: each level's new one, then the innermost old one."""
+    levels, splines = [], []
+    node = ref
+    while isinstance(node, BlendedReference):
+        levels.append((node.s_start_m, node.blend_m, node.old_offset_m))
+        splines.append(node.new)
+        node = node.old
+    splines.append(node)
+    return np.array(levels, dtype=float).reshape(-1, 3), splines
+
+
+def _side_by_side(splines: list[ReferenceTrajectory]) -> tuple[np.ndarray, ...]:
+    """The splines' tables concatenated, field by field (s and u tables, knots, coefficients,
+    derivative knots and coefficients, Hermite columns), as ``chain_points`` reads them."""
+    tb = [r._tables for r in splines]
     return (
-        np.array(levels, dtype=float).reshape(-1, 3),
-        meta,
-        imeta,
         np.concatenate([x.s_tab for x in tb]),
         np.concatenate([x.u_tab for x in tb]),
         np.concatenate([x.t for x in tb]),

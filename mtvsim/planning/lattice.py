@@ -120,6 +120,9 @@ DX.flags.writeable = False
 DY.flags.writeable = False
 STEP.flags.writeable = False
 
+_UX = DX / STEP  # the unit move directions of ground_speed, east and north components
+_UY = DY / STEP
+_NO_FLAT = np.zeros(0, dtype=np.int64)  # never written
 _SQRT2 = math.sqrt(2.0)
 _H_SCALE = 1.0 - 1e-12
 
@@ -526,6 +529,58 @@ def _still_water_move_factor(cost_factor: np.ndarray, speed_mps: float, bound_mp
     return np.ascontiguousarray(np.broadcast_to(f[:, :, None], (*f.shape, HEADINGS)))
 
 
+@njit(cache=True)
+def _freeze_current_nb(cf, ue, vn, uniform, ux, uy, v, vref, r_v, tol, mf, held_u, held_v, out):
+    """:func:`time_move_factor` of the current ``(ue, vn)`` [m/s] (``[ny, nx]``, or with
+    ``uniform`` the ``[1, 1]`` value of every cell) and :func:`_factor_changed` against the
+    held move factor ``mf``, cell by cell, in one pass without a whole-map temporary per
+    direction: the same operations on the same numbers as the numpy code (element-wise
+    IEEE arithmetic, no fused multiply-add), so the same factors bit for bit.
+
+    With ``out`` of size 0 nothing is written: the count of cells that would change (at
+    most 1: it stops at the first). Otherwise every changed cell gets the exact new factors
+    in ``mf`` and its current in ``held_u``, ``held_v``, and its flat index ``iy·nx + ix``
+    goes to ``out`` in row-major order (``np.nonzero``'s); returns how many."""
+    ny, nx = cf.shape
+    new = np.empty(ux.shape[0])
+    write = out.shape[0] > 0
+    n = 0
+    for iy in range(ny):
+        for ix in range(nx):
+            if uniform:
+                u, w = ue[0, 0], vn[0, 0]
+            else:
+                u, w = ue[iy, ix], vn[iy, ix]
+            c = cf[iy, ix]
+            changed = False
+            for k in range(ux.shape[0]):
+                along = u * ux[k] + w * uy[k]
+                cross = u * uy[k] - w * ux[k]
+                g = along + np.sqrt(v * v - cross * cross)
+                r_g = vref / g if g > 0.0 else np.inf
+                f = r_g if c == 1.0 else c * r_v + (r_g - r_v)
+                f = f if f >= c else c  # np.maximum(f, cf): f is never NaN
+                new[k] = f
+                h = mf[iy, ix, k]
+                if tol == 0.0:
+                    changed = changed or f != h
+                else:
+                    fin_new, fin_held = np.isfinite(f), np.isfinite(h)
+                    far = abs(h - f) > tol * f
+                    changed = changed or fin_new != fin_held or (fin_new and far)
+            if not changed:
+                continue
+            if not write:
+                return 1
+            for k in range(ux.shape[0]):
+                mf[iy, ix, k] = new[k]
+            held_u[iy, ix] = u
+            held_v[iy, ix] = w
+            out[n] = iy * nx + ix
+            n += 1
+    return n
+
+
 def _factor_changed(held: np.ndarray, new: np.ndarray, tolerance: float) -> np.ndarray:
     """``[ny, nx]`` bool: cells one of whose move factors changed legality (finite ↔ inf)
     or, when finite, by more than ``tolerance`` of the new value (any change when 0)."""
@@ -906,22 +961,45 @@ class HeadingLattice:
             if given[0].ndim == 0:
                 self._given = given  # the cheaper form (floats) for the next comparison
             return []
-        ue, vn = (np.broadcast_to(a, (self.ny, self.nx)) for a in given)
-        # A uniform current's ground speeds are the 8 directions' only (broadcast over the
-        # cells by the factor's arithmetic: the same numbers, without [ny, nx, 8] temporaries)
-        gu, gv = (ue, vn) if given[0].ndim else (a.reshape(1, 1) for a in given)
-        new = time_move_factor(self._cf, gu, gv, self._speed, self._bound)
-        changed = _factor_changed(self._mf, new, self._tolerance)
+        flat = self._freeze_current(given)
+        iy, ix = np.divmod(flat, self.nx)
+        return list(zip(ix.tolist(), iy.tolist(), strict=True))
+
+    def freeze_current(self, u_east, v_north) -> int:
+        """:meth:`set_current` without the list of changed cells (for a lattice no planner
+        has yet: on a 1000² map a uniform current changes a million cells, and their list
+        of tuples would cost more than the factors); returns how many cells changed."""
+        if self._speed == 0.0:
+            raise InputError("planner.cost: set_current needs the time cost (use_time_cost)")
+        given = _given_current(u_east, v_north, (self.ny, self.nx))
+        if self._given is not None and _same_current(self._given, given):
+            if given[0].ndim == 0:
+                self._given = given
+            return 0
+        return int(self._freeze_current(given).size)
+
+    def _freeze_current(self, given: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """Freeze a checked current (:func:`_given_current`) into the move factor (the rule
+        of :meth:`set_current`, compiled: :func:`_freeze_current_nb`); the flat indices of
+        the cells that changed, row-major."""
+        uniform = given[0].ndim == 0
+        ue, vn = (np.ascontiguousarray(a.reshape(1, 1) if uniform else a) for a in given)
+        args = (
+            self._cf, ue, vn, uniform, _UX, _UY, self._speed, self._speed + self._bound,
+            (self._speed + self._bound) / self._speed, self._tolerance,
+        )  # fmt: skip
         held_u, held_v = (a.copy() for a in self._current)
-        held_u[changed], held_v[changed] = ue[changed], vn[changed]
-        self._current = (held_u, held_v)
-        if self._mf_shared and changed.any():  # copy on write (copy())
+        if self._mf_shared:  # copy on write (copy()), only if a cell changes
+            if _freeze_current_nb(*args, self._mf, held_u, held_v, _NO_FLAT) == 0:
+                self._given = given
+                return _NO_FLAT
             self._mf = self._mf.copy()
             self._mf_shared = False
-        self._mf[changed] = new[changed]
+        out = np.empty(self.nx * self.ny, dtype=np.int64)  # pages touched as written
+        n = _freeze_current_nb(*args, self._mf, held_u, held_v, out)
+        self._current = (held_u, held_v)
         self._given = given
-        iy, ix = np.nonzero(changed)
-        return list(zip(ix.tolist(), iy.tolist(), strict=True))
+        return out[:n]
 
     @property
     def current_tolerance(self) -> float:

@@ -154,10 +154,11 @@ class Onboard:
                 radii = tc.cells.ground_turn_radii(radius, speed, tc.horizon_s)
             lat.use_time_cost(speed, tc.bound_mps, tc.uniform_en, tc.tolerance, radii)
             goal = None if leg is None else leg.goal_cell
+            # No planner has this lattice yet: the changed cells need no list (freeze_current)
             if key is not None:  # uniform: its two floats (HeadingLattice.set_current)
-                lat.set_current(*tc.uniform_en)
+                lat.freeze_current(*tc.uniform_en)
             else:
-                lat.set_current(*tc.currents(t_s, lat.raw_mask, lat.cell_m, speed, here, goal))
+                lat.freeze_current(*tc.currents(t_s, lat.raw_mask, lat.cell_m, speed, here, goal))
         if key is not None:
             self._time_lattices[key] = lat
             return lat.with_mask(mask)  # the kept one is never handed out (nor changed)

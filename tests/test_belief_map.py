@@ -233,6 +233,7 @@ def test_local_update_equals_the_whole_map_computation(story):
         np.testing.assert_array_equal(local.traversable, whole.traversable)
         np.testing.assert_array_equal(local.detected, ~np.isnan(whole.detected_t))
         np.testing.assert_array_equal(local.predicted, whole.predicted)
+        assert not local._mark.any()  # the update's scratch marks are left cleared
 
 
 def test_confirmation_one_of_one_passes_every_scan_through():

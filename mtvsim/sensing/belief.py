@@ -100,6 +100,7 @@ class BeliefMap:
         self._layer = np.zeros(prior.shape, dtype=bool)
         self._cover = np.zeros(prior.shape, dtype=np.int32)
         self._kept_flat = np.zeros(0, dtype=np.int64)
+        self._mark = np.zeros(prior.size, dtype=np.uint8)  # _apply_nb's scratch, kept zero
         self._snapshot: np.ndarray | None = None  # read-only copy of _traversable, if current
 
     # ----------------------------------------------------------------------------- queries
@@ -206,6 +207,7 @@ class BeliefMap:
             self._pred_flat,
             kc,
             self._kept_flat,
+            self._mark,
         )
         self._det_flat, self._pred_flat, self._kept_flat = det_flat, pred_flat, kc
         if changed:
@@ -241,6 +243,7 @@ def _apply_nb(
     pred_flat,
     kc,
     kept_flat,
+    mark,
 ):
     """:meth:`BeliefMap.apply` on the flat layers, in place (one compiled call: an update
     that changes nothing costs microseconds, not numpy's per-call overhead).
@@ -270,7 +273,7 @@ def _apply_nb(
         parts.append(pred_flat)
         parts.append(pcu)
         pred_flat = pcu
-    touched = _fold_layer_changes_nb(parts, dt, pred, layer, cover, off_y, off_x, nx, ny)
+    touched = _fold_layer_changes_nb(parts, dt, pred, layer, cover, off_y, off_x, nx, ny, mark)
     # Only cells whose inflated layer changed, or that are (or were) kept clear, can change.
     cells = np.unique(np.concatenate((touched, kept_flat, kc)))
     blocked, freed = _refresh_traversable_nb(cells, kc, prior, cover, trav)
@@ -314,9 +317,16 @@ def _refresh_traversable_nb(cells, kc, prior, cover, trav):
 
 
 @njit(cache=True)
-def _fold_layer_changes_nb(parts, dt, pred, layer, cover, off_y, off_x, nx, ny):
+def _fold_layer_changes_nb(parts, dt, pred, layer, cover, off_y, off_x, nx, ny, mark):
     """Update the layer and its inflation counts at the candidate cells (``parts``, may
-    repeat cells); return the flat cells whose inflated value (``cover > 0``) changed."""
+    repeat cells); return the flat cells whose inflated value (``cover > 0``) changed, in no
+    particular order (the caller sorts them with the kept-clear cells).
+
+    ``mark`` (one byte per cell, all zero between calls) stands in for sorting: a cell's
+    layer is updated when it is first found changed, so a repeat finds nothing to do, and
+    a count cell is recorded with its old value (``cover > 0``) when the disc of a changed
+    cell first reaches it. A predicted sweep that moves changes hundreds of cells, each a
+    disc of hundreds of counts on a fine map: sorting those was most of an update's cost."""
     n = 0
     for a in parts:
         n += a.size
@@ -324,40 +334,39 @@ def _fold_layer_changes_nb(parts, dt, pred, layer, cover, off_y, off_x, nx, ny):
     m = 0
     for a in parts:
         for c in a:
-            if (not np.isnan(dt[c]) or pred[c]) != layer[c]:
+            now = not np.isnan(dt[c]) or pred[c]
+            if now != layer[c]:
+                layer[c] = now
                 changed[m] = c
                 m += 1
-    changed = np.unique(changed[:m])
-    if changed.size == 0:
-        return changed
+    if m == 0:
+        return changed[:0]
     k = off_y.size
-    flat = np.empty(changed.size * k, dtype=np.int64)
-    weight = np.empty(changed.size * k, dtype=np.int32)
+    seen = np.empty(min(m * k, cover.size), dtype=np.int64)  # count cells reached, once each
     q = 0
-    for c in changed:
-        now = not np.isnan(dt[c]) or pred[c]
-        layer[c] = now
+    for i in range(m):
+        c = changed[i]
+        w = 1 if layer[c] else -1
         cy, cx = c // nx, c % nx
         for o in range(k):
             ty, tx = cy + off_y[o], cx + off_x[o]
             if 0 <= ty < ny and 0 <= tx < nx:
-                flat[q] = ty * nx + tx
-                weight[q] = 1 if now else -1
-                q += 1
-    flat = flat[:q]
-    before = np.empty(q, dtype=np.bool_)
-    for i in range(q):
-        before[i] = cover[flat[i]] > 0
-    for i in range(q):
-        cover[flat[i]] += weight[i]
+                f = ty * nx + tx
+                if mark[f] == 0:
+                    mark[f] = 2 if cover[f] > 0 else 1
+                    seen[q] = f
+                    q += 1
+                cover[f] += w
     out = np.empty(q, dtype=np.int64)
     r = 0
     for i in range(q):
-        if before[i] != (cover[flat[i]] > 0):
-            out[r] = flat[i]
+        f = seen[i]
+        # Only cells whose count crossed zero changed their inflated value.
+        if (mark[f] == 2) != (cover[f] > 0):
+            out[r] = f
             r += 1
-    # Only cells whose count crossed zero changed their inflated value.
-    return np.unique(out[:r])
+        mark[f] = 0
+    return out[:r]
 
 
 class DetectionConfirmation:

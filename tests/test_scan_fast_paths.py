@@ -162,3 +162,38 @@ def test_path_blocked_ahead_equals_the_loop(seed, n, n_blocked, from_index, look
     for x, y in blocked:
         mask[y, x] = True
     assert got == path_blocked_ahead(states, from_index, mask, max_length_m=lookahead, cell_m=cell)
+
+
+@settings(deadline=None, max_examples=400)
+@given(
+    cell=st.sampled_from([1.0, 5.0, 7.3, 50.0]),
+    range_cells=st.floats(0.3, 90.0),
+    half_deg=st.sampled_from([0.5, 30.0, 45.0, 60.0, 89.9, 90.0, 90.1, 135.0])
+    | st.floats(0.01, 180.0),
+    heading_deg=st.sampled_from([0.0, 90.0, 180.0, 270.0, 45.0]) | st.floats(-720.0, 720.0),
+    edge_on_axis=st.booleans(),
+    jitter=st.sampled_from([0.0, 1e-12, -1e-12, 1e-7, -1e-7, 1e-4, -1e-4]),
+    fe=st.floats(-0.2, 1.2),
+    fn=st.floats(-0.2, 1.2),
+    snap=st.booleans(),
+)
+def test_sector_row_spans_keep_every_cell(
+    cell, range_cells, half_deg, heading_deg, edge_on_axis, jitter, fe, fn, snap
+):
+    """The compiled footprint scans each row only over the span the disc and the sector's two
+    edges leave (``_row_span``); on fine grids, with edges along or near the grid's rows
+    (east-west, where a row's crossing is least determined) and viewpoints on centres and
+    corners, it still finds the numpy sector's cells, in the same order."""
+    n = int(2 * range_cells) + 6
+    grid = BathymetryGrid(np.full((n, n), 20.0), cell, name="t")
+    if edge_on_axis:  # the left edge along east-west (or nearly, by the jitter)
+        heading_deg = 90.0 + half_deg
+    s = SonarSettings(range_m=range_cells * cell, fov_rad=math.radians(2 * half_deg))
+    p = np.array([fe * n * cell, fn * n * cell])
+    if snap:
+        p = np.round(p / cell * 2.0) / 2.0 * cell
+    heading = math.radians(heading_deg) + jitter
+    ix, iy = Sonar(s).footprint(p, heading, grid)
+    rx, ry = footprint_numpy(s, p, heading, grid)
+    np.testing.assert_array_equal(ix, rx)
+    np.testing.assert_array_equal(iy, ry)

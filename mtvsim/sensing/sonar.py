@@ -508,6 +508,38 @@ def footprint_numpy(
 
 
 _BEARING_TIE = 1e-9  # [-]: a bearing's cosine this close to the edge's is numpy's to decide
+_FLAT_EDGE = 1e-3  # [-]: an edge this close to east-west bounds no row's span
+
+
+@register_jitable
+def _row_span(e, dy, r2, cell, convex, lx, ly, rx, ry, lo_x, hi_x):
+    """``(x0, x1)``: the columns of the row at ``dy`` [m] from the viewpoint (east ``e``
+    [m]) that may hold sector cells, a cell wider than the exact bounds each way, within
+    ``lo_x..hi_x``; the cells outside it fail the disc test, or the bearing test by far
+    more than its tie (their centres lie a cell or more outside the sector; within the
+    margin the exact tests decide, so the cells found are the same). The disc's chord
+    bounds every row; with ``convex`` so do the two edges' half-planes (``(lx, ly)`` and
+    ``(rx, ry)``: the edges' unit vectors, east and north, the sector clockwise from the
+    first to the second), except an edge within ``_FLAT_EDGE`` of east-west, where a tiny
+    error in its direction would move the row's crossing far."""
+    half = math.sqrt(max(r2 - dy * dy, 0.0))
+    lo, hi = -half, half  # the offsets east [m] of the row's cells in the disc
+    if convex:
+        # right of the left edge: lx*dy - ly*dx <= 0; left of the right edge: rx*dy - ry*dx >= 0
+        if ly >= _FLAT_EDGE:
+            lo = max(lo, lx * dy / ly)
+        elif ly <= -_FLAT_EDGE:
+            hi = min(hi, lx * dy / ly)
+        if ry >= _FLAT_EDGE:
+            hi = min(hi, rx * dy / ry)
+        elif ry <= -_FLAT_EDGE:
+            lo = max(lo, rx * dy / ry)
+    if lo > hi + 2.0 * cell:  # misses the row by more than a cell: no centre within a tie
+        return lo_x, lo_x - 1
+    lo, hi = min(lo, hi), max(lo, hi)  # a row that grazes the sector's tip
+    x0 = max(int(np.floor((e + lo) / cell - 0.5)) - 1, lo_x)
+    x1 = min(int(np.ceil((e + hi) / cell - 0.5)) + 1, hi_x)
+    return x0, x1
 
 
 @njit(cache=True)
@@ -531,12 +563,18 @@ def _sector_cells_nb(e, n, range_m, cell, nx, ny, sector, heading, half_fov, ix,
     r2 = range_m * range_m
     sh, ch = math.sin(heading), math.cos(heading)
     c_edge = math.cos(half_fov)
+    # A sector of at most a half-plane is the cells right of one edge and left of the other
+    # (two half-planes through the viewpoint): each row then meets it in one span of cells.
+    convex = sector and half_fov <= 0.5 * math.pi
+    lx, ly = math.sin(heading - half_fov), math.cos(heading - half_fov)  # left edge, unit
+    rx, ry = math.sin(heading + half_fov), math.cos(heading + half_fov)  # right edge
     edge = np.empty(ix.shape[0], dtype=np.int64)
     k = 0
     m = 0
     for y in range(lo_y, hi_y + 1):
         dy = (y + 0.5) * cell - n
-        for x in range(lo_x, hi_x + 1):
+        x0, x1 = _row_span(e, dy, r2, cell, convex, lx, ly, rx, ry, lo_x, hi_x)
+        for x in range(x0, x1 + 1):
             dx = (x + 0.5) * cell - e
             if dx * dx + dy * dy <= r2:
                 if sector:

@@ -42,6 +42,7 @@ The tracks are duck-typed (``id``, ``t_s``, ``position_en``, ``velocity_en``, ``
 from __future__ import annotations
 
 from collections.abc import Iterable
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -50,7 +51,7 @@ from scipy import ndimage
 
 from mtvsim.core.checks import FieldRules
 from mtvsim.planning.lattice import DX, DY
-from mtvsim.world.cell_box import cell_box, in_cell_box
+from mtvsim.world.cell_box import CellSet, cell_box, in_cell_box
 
 __all__ = [
     "Decision",
@@ -412,7 +413,7 @@ class ReplanStrategy:
         self._blocks: dict[int, int] = {}
         self._passed: set[int] = set()  # tracks already gone behind (final plan made)
         self._alternates: dict[int, int] = {}
-        self._predicted: dict[int, set[Cell]] = {}
+        self._predicted: dict[int, AbstractSet[Cell]] = {}
         self.history: list[tuple[float, Decision]] = []
 
     def blocks_by(self, track_id: int) -> int:
@@ -572,20 +573,21 @@ class ReplanStrategy:
         vehicle_en: np.ndarray,
         tracks: Iterable[TrackLike],
         shape: tuple[int, int],
-    ) -> set[Cell]:
+    ) -> AbstractSet[Cell]:
         """Cells the moving tracks will sweep while the vehicle gets to them.
 
         For each track at least ``min_track_speed_mps`` fast: the cells within its extent of
         its predicted positions from ``t_s`` until ``distance / vehicle_speed`` later (capped at
         ``prediction_horizon_s``), leaving out the cells within ``clear_radius_m`` of the
-        vehicle. Empty when ``predicted_motion`` is off.
+        vehicle. Empty when ``predicted_motion`` is off. A read-only set backed by the
+        cells' array (:class:`~mtvsim.world.cell_box.CellSet`) when a track sweeps any.
         """
         s = self.settings
         self._predicted = {}
         if not s.predicted_motion:
             return set()
         p_v = np.asarray(vehicle_en, dtype=float)
-        out: set[Cell] = set()
+        swept = []
         for tr in tracks:
             if np.hypot(*tr.velocity_en) < s.min_track_speed_mps:
                 continue
@@ -596,10 +598,17 @@ class ReplanStrategy:
             # (tests/test_scan_fast_paths.py), without a numpy call per cell.
             far = np.hypot((ix + 0.5) * s.cell_m - p_v[0], (iy + 0.5) * s.cell_m - p_v[1])
             keep = far > s.clear_radius_m
-            cells = set(zip(ix[keep].tolist(), iy[keep].tolist(), strict=True))
+            # As an array-backed set: the belief takes the array as it is, and a fine map's
+            # sweep of thousands of cells is not made into tuples at every scan.
+            cells = CellSet(np.column_stack([ix[keep], iy[keep]]))
             self._predicted[tr.id] = cells
-            out |= cells
-        return out
+            swept.append(cells.array())
+        if not swept:
+            return set()
+        if len(swept) == 1:
+            return self._predicted[next(iter(self._predicted))]
+        flat = np.unique(np.concatenate([c[:, 1] * shape[1] + c[:, 0] for c in swept]))
+        return CellSet(np.column_stack([flat % shape[1], flat // shape[1]]))
 
     # ----------------------------------------------------------------------------- helpers
     def _blame(self, states, idx, blocked_new: set, tracks) -> TrackLike | None:

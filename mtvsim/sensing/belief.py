@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from mtvsim.core.errors import InputError
+from mtvsim.world.cell_box import CellSet
 
 __all__ = ["BeliefMap", "DetectionConfirmation", "inflation_offsets"]
 
@@ -471,6 +472,8 @@ def _scan_cells(scan, which: str):
 
 def _cells_to_flat(cells, nx: int, ny: int) -> np.ndarray:
     """Flat indices ``iy * nx + ix`` of the cells on the map (off-map cells dropped)."""
+    if isinstance(cells, CellSet):  # an array-backed set: no tuples to convert
+        cells = cells.array()
     if isinstance(cells, np.ndarray):
         a = cells.astype(np.int64, copy=False).reshape(-1, 2)
     else:

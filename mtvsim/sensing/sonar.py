@@ -32,7 +32,6 @@ moves.
 from __future__ import annotations
 
 import math
-import operator
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -44,7 +43,7 @@ from numba.extending import register_jitable
 from mtvsim.core.angles import wrap_pi
 from mtvsim.core.checks import FieldRules
 from mtvsim.core.errors import InputError
-from mtvsim.world.cell_box import CellBox, cell_box
+from mtvsim.world.cell_box import CellSet
 from mtvsim.world.contacts import ContactSet, disc_mask
 
 __all__ = [
@@ -269,59 +268,6 @@ class SonarScan:
         if self._detected is not None:
             return self._detected
         return _cells_array(self.cells_detected)
-
-
-class CellSet(AbstractSet):
-    """The cells ``(ix, iy)`` of an ``[n, 2]`` int array as a read-only set, for a scan's
-    ``cells_in_view``. Its size is the array's; a membership test of a cell of ints reads a
-    mask over the cells' bounding box (made on first use); the frozenset of tuples is made only
-    for iteration, hashing or another kind of element. A scan has thousands of cells in view
-    on a fine map (~6,700 at 5 m cells) and building that frozenset at every scan was the
-    largest part of a scan's cost. Compares equal to a frozenset of the same cells; iterates
-    in that frozenset's order."""
-
-    __slots__ = ("_box", "_cells", "_set")
-
-    def __init__(self, cells: np.ndarray) -> None:
-        self._cells = cells
-        self._set: frozenset[Cell] | None = None
-        self._box: CellBox | None = None
-
-    def frozen(self) -> frozenset[Cell]:
-        """The cells as a frozenset of ``(ix, iy)`` tuples (made once)."""
-        if self._set is None:
-            self._set = frozenset(zip(*self._cells.T.tolist(), strict=True))
-        return self._set
-
-    def __len__(self) -> int:
-        return int(self._cells.shape[0])
-
-    def __contains__(self, cell) -> bool:
-        # A cell of ints is looked up in a mask over the cells' bounding box (the footprint's
-        # size, made once); anything else gets the frozenset's answer.
-        try:
-            ix, iy = cell
-            ix, iy = operator.index(ix), operator.index(iy)
-        except (TypeError, ValueError):
-            return cell in self.frozen()
-        if self._box is None:
-            self._box = cell_box(self._cells)
-        x0, y0, box = self._box
-        h, w = box.shape
-        return 0 <= ix - x0 < w and 0 <= iy - y0 < h and bool(box[iy - y0, ix - x0])
-
-    def __iter__(self):
-        return iter(self.frozen())
-
-    def __hash__(self) -> int:
-        return hash(self.frozen())
-
-    def __repr__(self) -> str:
-        return f"CellSet({set(self.frozen())!r})"
-
-    @classmethod
-    def _from_iterable(cls, it):
-        return frozenset(it)  # set algebra (|, &, -) gives plain frozensets
 
 
 def _cell_set(ix: np.ndarray, iy: np.ndarray) -> frozenset[Cell]:

@@ -1,15 +1,22 @@
-"""A set of map cells as a bool mask over its bounding box.
+"""A set of map cells as a bool mask over its bounding box, and as a set backed by an array.
 
 Membership of many cells in a set of cells ``(ix, iy)`` (a scan's cells in view, the cells a
 plan must avoid) is one array lookup in this mask instead of a tuple hash per cell. The mask
 covers the cells' bounding box only, so it is as large as the set's extent, not the map's.
+:class:`CellSet` is a read-only set of cells held as their ``[n, 2]`` array, whose tuples are
+made only when something iterates it.
 """
 
 from __future__ import annotations
 
+import operator
+from collections.abc import Set as AbstractSet
+
 import numpy as np
 
-__all__ = ["CellBox", "cell_box", "in_cell_box"]
+__all__ = ["CellBox", "CellSet", "cell_box", "in_cell_box"]
+
+Cell = tuple[int, int]
 
 CellBox = tuple[int, int, np.ndarray]
 """``(x0, y0, mask)``: ``mask[iy - y0, ix - x0]`` is True for the cells of the set; the
@@ -37,3 +44,62 @@ def in_cell_box(box: CellBox, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
     out = np.zeros(np.shape(ix), dtype=bool)
     out[on] = mask[dy[on], dx[on]]
     return out
+
+
+class CellSet(AbstractSet):
+    """The cells ``(ix, iy)`` of an ``[n, 2]`` int array of distinct rows as a read-only set
+    (a scan's ``cells_in_view``, the strategy's predicted sweep). Its size is the array's; a
+    membership test of a cell of ints reads a mask over the cells' bounding box (made on
+    first use); the frozenset of tuples is made only for iteration, hashing or another kind
+    of element; :meth:`array` hands the cells to array code as they are. A scan has
+    thousands of cells in view on a fine map (~6,700 at 5 m cells) and building that
+    frozenset at every scan was the largest part of a scan's cost. Compares equal to a
+    frozenset of the same cells; iterates in that frozenset's order."""
+
+    __slots__ = ("_box", "_cells", "_set")
+
+    def __init__(self, cells: np.ndarray) -> None:
+        self._cells = cells
+        self._set: frozenset[Cell] | None = None
+        self._box: CellBox | None = None
+
+    def array(self) -> np.ndarray:
+        """The ``[n, 2]`` int array of ``(ix, iy)`` rows the set was made from (do not
+        modify)."""
+        return self._cells
+
+    def frozen(self) -> frozenset[Cell]:
+        """The cells as a frozenset of ``(ix, iy)`` tuples (made once)."""
+        if self._set is None:
+            self._set = frozenset(zip(*self._cells.T.tolist(), strict=True))
+        return self._set
+
+    def __len__(self) -> int:
+        return int(self._cells.shape[0])
+
+    def __contains__(self, cell) -> bool:
+        # A cell of ints is looked up in a mask over the cells' bounding box (the footprint's
+        # size, made once); anything else gets the frozenset's answer.
+        try:
+            ix, iy = cell
+            ix, iy = operator.index(ix), operator.index(iy)
+        except (TypeError, ValueError):
+            return cell in self.frozen()
+        if self._box is None:
+            self._box = cell_box(self._cells)
+        x0, y0, box = self._box
+        h, w = box.shape
+        return 0 <= ix - x0 < w and 0 <= iy - y0 < h and bool(box[iy - y0, ix - x0])
+
+    def __iter__(self):
+        return iter(self.frozen())
+
+    def __hash__(self) -> int:
+        return hash(self.frozen())
+
+    def __repr__(self) -> str:
+        return f"CellSet({set(self.frozen())!r})"
+
+    @classmethod
+    def _from_iterable(cls, it):
+        return frozenset(it)  # set algebra (|, &, -) gives plain frozensets

@@ -91,6 +91,7 @@ import numpy as np
 from numba import njit
 
 from mtvsim.core.errors import InputError
+from mtvsim.world.cell_box import CellList
 
 __all__ = [
     "COSTS",
@@ -123,6 +124,7 @@ STEP.flags.writeable = False
 _UX = DX / STEP  # the unit move directions of ground_speed, east and north components
 _UY = DY / STEP
 _NO_FLAT = np.zeros(0, dtype=np.int64)  # never written
+_ARRAY_CELLS = 32  # set_cells takes this many cells or more as arrays, when they carry them
 _SQRT2 = math.sqrt(2.0)
 _H_SCALE = 1.0 - 1e-12
 
@@ -1172,6 +1174,10 @@ class HeadingLattice:
 
         A cell in both lists ends blocked. Off-map cells raise InputError.
         """
+        both = (cells_blocked, cells_freed)
+        if all(isinstance(c, CellList) or (isinstance(c, list | tuple) and not c) for c in both):
+            if len(cells_blocked) + len(cells_freed) >= _ARRAY_CELLS:
+                return self._set_cell_arrays(cells_blocked, cells_freed)
         blocked = _cell_list(cells_blocked, "cells_blocked", self.nx, self.ny)
         freed = _cell_list(cells_freed, "cells_freed", self.nx, self.ny)
         before = {c: int(self._mask[c[1], c[0]]) for c in (*blocked, *freed)}
@@ -1180,6 +1186,30 @@ class HeadingLattice:
         for ix, iy in blocked:
             self._mask[iy, ix] = 0
         return [c for c, v in before.items() if int(self._mask[c[1], c[0]]) != v]
+
+    def _set_cell_arrays(self, cells_blocked, cells_freed) -> list[tuple[int, int]]:
+        """:meth:`set_cells` of cell lists that carry their arrays (``CellList``, as the
+        belief's changes come), in array operations: the same cells changed, listed in the
+        same order (first appearance among the blocked, then the freed)."""
+        nx, ny = self.nx, self.ny
+        parts = [c.array() for c in (cells_blocked, cells_freed) if isinstance(c, CellList)]
+        for what, c in (("cells_blocked", cells_blocked), ("cells_freed", cells_freed)):
+            if isinstance(c, CellList):
+                a = c.array()
+                off = (a[:, 0] < 0) | (a[:, 0] >= nx) | (a[:, 1] < 0) | (a[:, 1] >= ny)
+                if off.any():  # the loop's message, for the first cell off the map
+                    _cell_list([c[int(np.argmax(off))]], what, nx, ny)
+        flat = np.concatenate([a[:, 1] * nx + a[:, 0] for a in parts])
+        first = np.sort(np.unique(flat, return_index=True)[1])
+        cells = flat[first]  # each once, in order of first appearance
+        cy, cx = np.divmod(cells, nx)
+        before = self._mask[cy, cx]
+        n_blocked = len(cells_blocked)
+        fy, fx = np.divmod(flat, nx)
+        self._mask[fy[n_blocked:], fx[n_blocked:]] = 1
+        self._mask[fy[:n_blocked], fx[:n_blocked]] = 0
+        now = self._mask[cy, cx] != before
+        return list(zip(cx[now].tolist(), cy[now].tolist(), strict=True))
 
     def set_cost_factor(self, cost_factor) -> list[tuple[int, int]]:
         """Replace the per-cell cost factor (``>= 1``, shape of the mask); returns the cells

@@ -51,7 +51,7 @@ from scipy import ndimage
 
 from mtvsim.core.checks import FieldRules
 from mtvsim.planning.lattice import DX, DY
-from mtvsim.world.cell_box import CellSet, cell_box, in_cell_box
+from mtvsim.world.cell_box import CellList, CellSet, cell_box, in_cell_box
 
 __all__ = [
     "Decision",
@@ -301,7 +301,11 @@ def _first_blocked_move(
     b = s[max(from_index, 0) + 1 :, :2]
     if a.shape[0] == 0:
         return None
-    cells = np.array([(int(x), int(y)) for x, y in blocked_cells], dtype=np.int64).reshape(-1, 2)
+    if isinstance(blocked_cells, CellList):  # the belief's changes: as their array
+        cells = blocked_cells.array()
+    else:
+        cells = np.array([(int(x), int(y)) for x, y in blocked_cells], dtype=np.int64)
+        cells = cells.reshape(-1, 2)
     box = cell_box(cells)
     d = b - a
     diag = (d[:, 0] != 0) & (d[:, 1] != 0)
@@ -464,7 +468,9 @@ class ReplanStrategy:
         -------
         Decision or None
         """
-        blocked_new = list(changes[0]) if changes is not None else []
+        blocked_new = changes[0] if changes is not None else []
+        if not isinstance(blocked_new, CellList):  # (a CellList keeps its array)
+            blocked_new = list(blocked_new)
         states = _states_array(plan)
         if not blocked_new or states.shape[0] < 2:
             return None

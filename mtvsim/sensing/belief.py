@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from mtvsim.core.errors import InputError
-from mtvsim.world.cell_box import CellSet
+from mtvsim.world.cell_box import CellList, CellSet
 
 __all__ = ["BeliefMap", "DetectionConfirmation", "inflation_offsets"]
 
@@ -495,8 +495,9 @@ def _flat_on_map_nb(a, nx, ny):
 
 
 def _flat_to_cells(flat: np.ndarray, nx: int) -> list[Cell]:
-    """``(ix, iy)`` of sorted flat indices: sorted by ``(iy, ix)``."""
+    """``(ix, iy)`` of sorted flat indices: sorted by ``(iy, ix)`` (a :class:`CellList`:
+    the planners take its array)."""
     if flat.size == 0:  # most updates change nothing
         return []
     iy, ix = np.divmod(flat, nx)
-    return list(zip(ix.tolist(), iy.tolist(), strict=True))
+    return CellList(np.column_stack([ix, iy]))

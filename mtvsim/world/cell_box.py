@@ -4,7 +4,8 @@ Membership of many cells in a set of cells ``(ix, iy)`` (a scan's cells in view,
 plan must avoid) is one array lookup in this mask instead of a tuple hash per cell. The mask
 covers the cells' bounding box only, so it is as large as the set's extent, not the map's.
 :class:`CellSet` is a read-only set of cells held as their ``[n, 2]`` array, whose tuples are
-made only when something iterates it.
+made only when something iterates it; :class:`CellList` a list of cells that keeps their array
+beside it, for code that can take the cells as an array.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from collections.abc import Set as AbstractSet
 
 import numpy as np
 
-__all__ = ["CellBox", "CellSet", "cell_box", "in_cell_box"]
+__all__ = ["CellBox", "CellList", "CellSet", "cell_box", "in_cell_box"]
 
 Cell = tuple[int, int]
 
@@ -103,3 +104,21 @@ class CellSet(AbstractSet):
     @classmethod
     def _from_iterable(cls, it):
         return frozenset(it)  # set algebra (|, &, -) gives plain frozensets
+
+
+class CellList(list):
+    """A list of cells ``(ix, iy)`` (tuples of ints) that also keeps them as the ``[n, 2]``
+    int array it was made from (:meth:`array`): what ``BeliefMap.apply`` returns, so that
+    the planners' lattices and the strategy can take a fine map's thousands of changed cells
+    as an array instead of one tuple at a time. It is a list in every other way (changing
+    it does not change the array: use it read-only)."""
+
+    __slots__ = ("_array",)
+
+    def __init__(self, cells: np.ndarray) -> None:
+        super().__init__(zip(*cells.T.tolist(), strict=True))
+        self._array = cells
+
+    def array(self) -> np.ndarray:
+        """The cells as an ``[n, 2]`` int array of ``(ix, iy)`` rows (do not modify)."""
+        return self._array

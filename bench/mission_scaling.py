@@ -14,7 +14,11 @@ rules at fine cells are another issue's work); ``--time-limit S`` bounds every r
 figures are per simulated second either way.
 
 Usage: python bench/mission_scaling.py [--cells 100 300 1000] [--missions four_legs_current
-moving_obstacle] [--time-limit S] [--baseline DIR] [--no-warm-up]
+moving_obstacle] [--time-limit S] [--baseline DIR] [--no-warm-up] [--repeat N]
+
+``--repeat N`` flies every case N times, the trees alternating, and reports the median of each
+figure: on a machine shared with other jobs one run's wall time can be several times
+another's (session 8: a 100² row of 49 ms/sim-s beside 10 in the same run).
 
 Each tree first flies the smallest case once for 60 s, untimed (``--no-warm-up`` skips it): the
 first run in a fresh tree compiles its numba kernels, which once made the first row's figures
@@ -73,6 +77,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -107,21 +112,29 @@ def mission_on(mission: Path, grid: Path, folder: Path, time_limit_s: float | No
 
 # The child: ``mtvsim run`` with the pilot's planning call (``Pilot._make_plan``, the region
 # whose CPU the summary's ``planner_cpu_s`` counts, plus its start and the kept states'
-# stacking) timed in wall-clock seconds too, written to the file named by the environment.
-# The product is not touched; the bench wraps the method in its own child process.
+# stacking) timed in wall-clock seconds too, and the loop (``_Loop.fly``) in CPU seconds,
+# written to the file named by the environment. The product is not touched; the bench wraps
+# the methods in its own child process.
 _CHILD = """
-import atexit, os, sys, time
-from mtvsim.sim import pilot
-make_plan, wall = pilot.Pilot._make_plan, [0.0]
+import atexit, json, os, sys, time
+from mtvsim.sim import pilot, runner
+make_plan, fly, wall, cpu = pilot.Pilot._make_plan, runner._Loop.fly, [0.0], [0.0]
 def timed(self, kind):
     t0 = time.perf_counter()
     try:
         return make_plan(self, kind)
     finally:
         wall[0] += time.perf_counter() - t0
+def timed_fly(self):
+    c0 = time.process_time()
+    try:
+        return fly(self)
+    finally:
+        cpu[0] += time.process_time() - c0
 pilot.Pilot._make_plan = timed
+runner._Loop.fly = timed_fly
 out = os.environ["MTVSIM_BENCH_PLANNER_WALL"]
-atexit.register(lambda: open(out, "w").write(repr(wall[0])))
+atexit.register(lambda: open(out, "w").write(json.dumps([wall[0], cpu[0]])))
 from mtvsim.cli.main import main
 sys.argv[0] = "mtvsim"
 main()
@@ -150,12 +163,13 @@ def measure(mission: Path, folder: Path, tree: Path | None = None) -> dict:
     log.unlink(missing_ok=True)
     sim = max(float(s["sim_time_s"]), 1e-9)
     planner = float(s.get("planner_cpu_s") or 0.0)
-    planner_wall = float(wall_file.read_text())
+    planner_wall, loop_cpu = json.loads(wall_file.read_text())
     cpu = usage.ru_utime + usage.ru_stime
     return {
         "status": s["status"],
         "sim_s": sim,
         "loop_ms_per_sim_s": 1e3 * (float(s["wall_time_s"]) - planner) / sim,
+        "loop_cpu_ms_per_sim_s": 1e3 * (loop_cpu - planner) / sim,
         "loop_wall_ms_per_sim_s": 1e3 * (float(s["wall_time_s"]) - planner_wall) / sim,
         "planner_wall_s": planner_wall,
         "cpu_ms_per_sim_s": 1e3 * (cpu - planner) / sim,
@@ -173,6 +187,9 @@ def main() -> None:
     ap.add_argument("--baseline", type=Path, default=None, help="source tree to compare")
     ap.add_argument(
         "--no-warm-up", action="store_true", help="skip the untimed first run of each tree"
+    )
+    ap.add_argument(
+        "--repeat", type=int, default=1, help="fly each case N times (trees alternating): medians"
     )
     args = ap.parse_args()
     trees: tuple[Path | None, ...] = (None,) if args.baseline is None else (args.baseline, None)
@@ -192,22 +209,24 @@ def main() -> None:
             base: dict[Path | None, dict] = {}
             for n, grid in grids.items():
                 m = mission_on(REPO / "missions" / f"{name}.yaml", grid, folder, args.time_limit)
+                runs: dict[Path | None, list[dict]] = {tree: [] for tree in trees}
+                for _ in range(max(args.repeat, 1)):  # the trees alternate: the load falls alike
+                    for tree in trees:
+                        runs[tree].append(measure(m, folder, tree))
+                        label = "this tree" if tree is None else str(tree)
+                        took = runs[tree][-1]["process_wall_s"]
+                        print(f"  done {name} {n}² {label} ({took:.0f} s)", file=sys.stderr)
                 for tree in trees:
-                    r = measure(m, folder, tree)
+                    r = _median(runs[tree])
                     b = base.setdefault(tree, r)
-                    r["ratio_loop"] = r["loop_ms_per_sim_s"] / b["loop_ms_per_sim_s"]
-                    r["ratio_cpu"] = r["cpu_ms_per_sim_s"] / b["cpu_ms_per_sim_s"]
-                    r["ratio_wall"] = r["loop_wall_ms_per_sim_s"] / b["loop_wall_ms_per_sim_s"]
-                    label = "this tree" if tree is None else str(tree)
-                    rows.append((name, n, label, r))
-                    print(
-                        f"  done {name} {n}² {label} ({r['process_wall_s']:.0f} s)", file=sys.stderr
-                    )
+                    for key, col in _RATIOS.items():
+                        r[key] = r[col] / b[col]
+                    rows.append((name, n, "this tree" if tree is None else str(tree), r))
     print(
         f"{'mission':20s} {'cells':>6s} {'tree':>11s} {'status':>9s} {'sim s':>7s} "
         f"{'loop ms/sim-s':>14s} {'x 100²':>7s} {'CPU ms/sim-s':>13s} {'x 100²':>7s} "
         f"{'planner CPU s':>14s} {'loop-pw':>8s} {'x 100²':>7s} {'planner wall s':>15s} "
-        f"{'peak RSS MB':>12s}"
+        f"{'loop CPU':>9s} {'x 100²':>7s} {'peak RSS MB':>12s}"
     )
     for name, n, label, r in rows:
         print(
@@ -215,14 +234,34 @@ def main() -> None:
             f"{r['loop_ms_per_sim_s']:14.2f} {r['ratio_loop']:7.2f} "
             f"{r['cpu_ms_per_sim_s']:13.2f} {r['ratio_cpu']:7.2f} "
             f"{r['planner_cpu_s']:14.2f} {r['loop_wall_ms_per_sim_s']:8.2f} "
-            f"{r['ratio_wall']:7.2f} {r['planner_wall_s']:15.2f} {r['peak_rss_mb']:12.0f}"
+            f"{r['ratio_wall']:7.2f} {r['planner_wall_s']:15.2f} "
+            f"{r['loop_cpu_ms_per_sim_s']:9.2f} {r['ratio_loop_cpu']:7.2f} {r['peak_rss_mb']:12.0f}"
         )
     print(
         "loop ms/sim-s: the run's in-loop wall time minus the planner's CPU, per simulated "
         "second (issue 21's figure); CPU ms/sim-s: the whole process's CPU (start-up included) "
         "minus the planner's; loop-pw: the in-loop wall time minus the planner's wall time "
-        "(its page faults and its waits for a core included), per simulated second."
+        "(its page faults and its waits for a core included), per simulated second; loop CPU: "
+        "the loop's CPU time minus the planner's, per simulated second (the loop figure without "
+        "the waits for a core). With --repeat, each figure is the median of the repeats."
     )
+
+
+_RATIOS = {
+    "ratio_loop": "loop_ms_per_sim_s",
+    "ratio_cpu": "cpu_ms_per_sim_s",
+    "ratio_wall": "loop_wall_ms_per_sim_s",
+    "ratio_loop_cpu": "loop_cpu_ms_per_sim_s",
+}
+
+
+def _median(runs: list[dict]) -> dict:
+    """One row of the repeats of a case: the median of each figure (the first run's status)."""
+    out = dict(runs[0])
+    for key, value in runs[0].items():
+        if isinstance(value, float):
+            out[key] = statistics.median(r[key] for r in runs)
+    return out
 
 
 if __name__ == "__main__":

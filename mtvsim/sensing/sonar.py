@@ -32,7 +32,6 @@ moves.
 from __future__ import annotations
 
 import math
-import operator
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -44,7 +43,7 @@ from numba.extending import register_jitable
 from mtvsim.core.angles import wrap_pi
 from mtvsim.core.checks import FieldRules
 from mtvsim.core.errors import InputError
-from mtvsim.world.cell_box import CellBox, cell_box
+from mtvsim.world.cell_box import CellSet
 from mtvsim.world.contacts import ContactSet, disc_mask
 
 __all__ = [
@@ -271,59 +270,6 @@ class SonarScan:
         return _cells_array(self.cells_detected)
 
 
-class CellSet(AbstractSet):
-    """The cells ``(ix, iy)`` of an ``[n, 2]`` int array as a read-only set, for a scan's
-    ``cells_in_view``. Its size is the array's; a membership test of a cell of ints reads a
-    mask over the cells' bounding box (made on first use); the frozenset of tuples is made only
-    for iteration, hashing or another kind of element. A scan has thousands of cells in view
-    on a fine map (~6,700 at 5 m cells) and building that frozenset at every scan was the
-    largest part of a scan's cost. Compares equal to a frozenset of the same cells; iterates
-    in that frozenset's order."""
-
-    __slots__ = ("_box", "_cells", "_set")
-
-    def __init__(self, cells: np.ndarray) -> None:
-        self._cells = cells
-        self._set: frozenset[Cell] | None = None
-        self._box: CellBox | None = None
-
-    def frozen(self) -> frozenset[Cell]:
-        """The cells as a frozenset of ``(ix, iy)`` tuples (made once)."""
-        if self._set is None:
-            self._set = frozenset(zip(*self._cells.T.tolist(), strict=True))
-        return self._set
-
-    def __len__(self) -> int:
-        return int(self._cells.shape[0])
-
-    def __contains__(self, cell) -> bool:
-        # A cell of ints is looked up in a mask over the cells' bounding box (the footprint's
-        # size, made once); anything else gets the frozenset's answer.
-        try:
-            ix, iy = cell
-            ix, iy = operator.index(ix), operator.index(iy)
-        except (TypeError, ValueError):
-            return cell in self.frozen()
-        if self._box is None:
-            self._box = cell_box(self._cells)
-        x0, y0, box = self._box
-        h, w = box.shape
-        return 0 <= ix - x0 < w and 0 <= iy - y0 < h and bool(box[iy - y0, ix - x0])
-
-    def __iter__(self):
-        return iter(self.frozen())
-
-    def __hash__(self) -> int:
-        return hash(self.frozen())
-
-    def __repr__(self) -> str:
-        return f"CellSet({set(self.frozen())!r})"
-
-    @classmethod
-    def _from_iterable(cls, it):
-        return frozenset(it)  # set algebra (|, &, -) gives plain frozensets
-
-
 def _cell_set(ix: np.ndarray, iy: np.ndarray) -> frozenset[Cell]:
     return frozenset(zip(ix.tolist(), iy.tolist(), strict=True))
 
@@ -508,6 +454,38 @@ def footprint_numpy(
 
 
 _BEARING_TIE = 1e-9  # [-]: a bearing's cosine this close to the edge's is numpy's to decide
+_FLAT_EDGE = 1e-3  # [-]: an edge this close to east-west bounds no row's span
+
+
+@register_jitable
+def _row_span(e, dy, r2, cell, convex, lx, ly, rx, ry, lo_x, hi_x):
+    """``(x0, x1)``: the columns of the row at ``dy`` [m] from the viewpoint (east ``e``
+    [m]) that may hold sector cells, a cell wider than the exact bounds each way, within
+    ``lo_x..hi_x``; the cells outside it fail the disc test, or the bearing test by far
+    more than its tie (their centres lie a cell or more outside the sector; within the
+    margin the exact tests decide, so the cells found are the same). The disc's chord
+    bounds every row; with ``convex`` so do the two edges' half-planes (``(lx, ly)`` and
+    ``(rx, ry)``: the edges' unit vectors, east and north, the sector clockwise from the
+    first to the second), except an edge within ``_FLAT_EDGE`` of east-west, where a tiny
+    error in its direction would move the row's crossing far."""
+    half = math.sqrt(max(r2 - dy * dy, 0.0))
+    lo, hi = -half, half  # the offsets east [m] of the row's cells in the disc
+    if convex:
+        # right of the left edge: lx*dy - ly*dx <= 0; left of the right edge: rx*dy - ry*dx >= 0
+        if ly >= _FLAT_EDGE:
+            lo = max(lo, lx * dy / ly)
+        elif ly <= -_FLAT_EDGE:
+            hi = min(hi, lx * dy / ly)
+        if ry >= _FLAT_EDGE:
+            hi = min(hi, rx * dy / ry)
+        elif ry <= -_FLAT_EDGE:
+            lo = max(lo, rx * dy / ry)
+    if lo > hi + 2.0 * cell:  # misses the row by more than a cell: no centre within a tie
+        return lo_x, lo_x - 1
+    lo, hi = min(lo, hi), max(lo, hi)  # a row that grazes the sector's tip
+    x0 = max(int(np.floor((e + lo) / cell - 0.5)) - 1, lo_x)
+    x1 = min(int(np.ceil((e + hi) / cell - 0.5)) + 1, hi_x)
+    return x0, x1
 
 
 @njit(cache=True)
@@ -531,12 +509,18 @@ def _sector_cells_nb(e, n, range_m, cell, nx, ny, sector, heading, half_fov, ix,
     r2 = range_m * range_m
     sh, ch = math.sin(heading), math.cos(heading)
     c_edge = math.cos(half_fov)
+    # A sector of at most a half-plane is the cells right of one edge and left of the other
+    # (two half-planes through the viewpoint): each row then meets it in one span of cells.
+    convex = sector and half_fov <= 0.5 * math.pi
+    lx, ly = math.sin(heading - half_fov), math.cos(heading - half_fov)  # left edge, unit
+    rx, ry = math.sin(heading + half_fov), math.cos(heading + half_fov)  # right edge
     edge = np.empty(ix.shape[0], dtype=np.int64)
     k = 0
     m = 0
     for y in range(lo_y, hi_y + 1):
         dy = (y + 0.5) * cell - n
-        for x in range(lo_x, hi_x + 1):
+        x0, x1 = _row_span(e, dy, r2, cell, convex, lx, ly, rx, ry, lo_x, hi_x)
+        for x in range(x0, x1 + 1):
             dx = (x + 0.5) * cell - e
             if dx * dx + dy * dy <= r2:
                 if sector:

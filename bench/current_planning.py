@@ -66,6 +66,7 @@ from mtvsim.io.mission import parse_mission
 from mtvsim.planning import HeadingLattice
 from mtvsim.planning.current_cost import path_time_s
 from mtvsim.planning.shortcut import path_cost as shortcut_path_cost
+from mtvsim.planning.shortcut import smoothing_for
 from mtvsim.sim.runner import run_mission
 from mtvsim.sim.setup import build_run
 from mtvsim.world.tide import quonset_point
@@ -138,6 +139,7 @@ VARIANTS = {
     "distance": {"cost": "distance"},
     "time eps=0": {"cost": "time", "current_tolerance": 0.0},
     "time": {"cost": "time"},
+    "time lattice": {"cost": "time", "smoothing": "none"},
     "time+arrival": {"cost": "time", "current_time": "arrival"},
     "distance+los": {"cost": "distance", "smoothing": "line_of_sight"},
     "time+los": {"cost": "time", "smoothing": "line_of_sight"},
@@ -191,7 +193,7 @@ def predicted_vs_flown(mission, log: Path, s) -> list[tuple]:
     run = build_run(mission, mission.seed)
     field, cell = run.world.current_field, run.world.cell_m
     legs = run.settings.legs
-    smoothed = mission.planner.smoothing != "none"
+    smoothed = smoothing_for(mission.planner.smoothing, mission.planner.cost) != "none"
 
     def currents(t, e, n):
         if field is None:  # uniform: the world's NED current

@@ -286,3 +286,163 @@ def test_a_lattice_move_as_a_segment_costs_the_lattice_move(seed, cost) -> None:
         want = lat.move_cost(ix, iy, k)
         got = segment_cost(lat, a, b)
         assert got == pytest.approx(want, rel=1e-12) if math.isfinite(want) else got == math.inf
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_a_re_plan_keeps_the_flown_plan_while_it_is_clear_and_no_costlier(scenario) -> None:
+    """``smooth_plan(..., incumbent=...)``: the plan being flown is kept iff it ends on the
+    goal, is clear and costs no more than the new smoothed path (the lattice path itself,
+    never cheaper, is kept only where it is as cheap); with a cell of it blocked the new
+    path (planned round the cell) is taken."""
+    lat, plan, _ = build(scenario)
+    if plan.cost is None or len(plan.states) < 3:
+        return
+    sm = smooth_plan(plan, lat)
+    new = path_cost(lat, sm.waypoints[:, :2])
+    for inc in (plan, sm):
+        got = smooth_plan(plan, lat, incumbent=(inc.states, inc.waypoints))
+        kept = path_cost(lat, inc.waypoints[:, :2])
+        want = inc if kept <= new * (1 + 1e-12) else sm
+        assert np.array_equal(got.waypoints, want.waypoints)
+        assert path_cost(lat, got.waypoints[:, :2]) <= new * (1 + 1e-12)
+    c = sm.states[len(sm.states) // 2]
+    ends = {tuple(plan.states[0][:2]), tuple(plan.states[-1][:2])}
+    if len(sm.states) < 3 or tuple(c[:2]) in ends:
+        return
+    blocked = lat.copy()
+    blocked.set_cells(cells_blocked=[(int(c[0]), int(c[1]))])
+    goal, start = (tuple(int(v) for v in plan.states[i]) for i in (-1, 0))
+    again = make_planner("dstar-lite", blocked, goal).plan(start)
+    got = smooth_plan(again, blocked, incumbent=(sm.states, sm.waypoints))
+    assert not np.array_equal(got.states, sm.states)
+    if again.cost is not None:  # the detour re-smoothed on the open map: the cheaper one
+        other = path_cost(lat, smooth_plan(again, lat).waypoints[:, :2])
+        keep = smooth_plan(again, lat, incumbent=(sm.states, sm.waypoints))
+        assert np.array_equal(keep.waypoints, sm.waypoints) == (new <= other * (1 + 1e-12))
+        assert path_cost(lat, keep.waypoints[:, :2]) == pytest.approx(min(new, other), rel=1e-12)
+    if again.cost is not None:
+        pts = dense_points(got.waypoints[:, :2]) / lat.cell_m
+        assert blocked.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_moving_the_vertices_never_costs_more_keeps_the_ends_and_stays_clear(scenario) -> None:
+    """The refinement (:func:`~mtvsim.planning.shortcut._refine_kernel`) of the pass's
+    vertices: the moved polyline is finite, costs no more than the same vertices at their
+    lattice states' centres (by :func:`path_cost`, and with the time cost and no shore
+    penalty by the independent dense quadrature of the frozen field), keeps both ends, stays
+    in open cells (dense sampling) and keeps the turn rule."""
+    lat, plan, current = build(scenario)
+    if plan.cost is None or len(plan.states) < 3:
+        return
+    _, wp, verts = shortcut(lat, plan.states)
+    if len(verts) == len(plan.states):
+        return  # kept as planned (nothing refined)
+    before = path_cost(lat, plan.waypoints[verts, :2])
+    after = path_cost(lat, wp[:, :2])
+    assert math.isfinite(after)
+    assert after <= before * (1 + 1e-12)
+    assert np.array_equal(wp[[0, -1], :2], plan.waypoints[[0, -1], :2])
+    pts = dense_points(wp[:, :2]) / lat.cell_m
+    assert lat.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
+    check_turns(lat, plan.states, wp)
+    if current is not None and scenario[1] is None:
+        speed, cell = lat.speed_mps, lat.cell_m
+        moved = dense_time(wp[:, :2], cell, speed, lat.held_current)
+        centred = dense_time(plan.waypoints[verts, :2], cell, speed, lat.held_current)
+        assert moved <= centred * (1 + 2e-3)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.sampled_from(["distance", "time"]),
+    st.lists(st.sampled_from([0.0, 0.5, 1.0, None]), min_size=6, max_size=6),
+    st.floats(0.05, 0.95),
+)
+def test_a_segment_split_anywhere_costs_its_two_parts(seed, cost, fracs, w) -> None:
+    """:func:`segment_cost` is additive: a segment costs its two parts split at a point on
+    it, including points and ends exactly on cell boundaries and corners (where a piece of
+    no length lies in a cell the segment does not enter: it must add nothing, not
+    ``0·inf``, a NaN). Where one of them is inf the other may not be (a segment is judged
+    clear as a whole: one through a corner needs both cells beside it, one that starts on
+    the corner does not)."""
+    rng = np.random.default_rng(seed)
+    ny, nx = 12, 12
+    mask = rng.random((ny, nx)) >= 0.1
+    lat = HeadingLattice(mask, 50.0, 1.0 + rng.random((ny, nx)))
+    if cost == "time":
+        lat.use_time_cost(2.0, 3.0)
+        lat.set_current(*random_current(rng, "gridded", (ny, nx), 3.0))
+    base = rng.integers(1, 11, 4).astype(float)
+    f = [float(rng.random()) if x is None else x for x in fracs]
+    a = (base[:2] + f[:2]) * 50.0
+    b = (base[2:] + f[2:4]) * 50.0
+    m = a + w * (b - a)
+    if f[4] is not None and rng.random() < 0.5:  # the split on a cell boundary
+        k = int(np.argmax(np.abs(b - a)))
+        edge = (math.floor(m[k] / 50.0) + 1) * 50.0
+        t = (edge - a[k]) / (b[k] - a[k]) if b[k] != a[k] else w
+        if 0.0 < t < 1.0:
+            m = a + t * (b - a)
+    whole = segment_cost(lat, a, b)
+    parts = segment_cost(lat, a, m) + segment_cost(lat, m, b)
+    assert not math.isnan(whole) and not math.isnan(parts)
+    if math.isfinite(parts) and math.isfinite(whole):  # clearance is judged per segment
+        assert whole == pytest.approx(parts, rel=1e-9, abs=1e-9)
+
+
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_the_faster_of_the_time_route_and_the_shortest_route_is_flown(scenario) -> None:
+    """``smooth_plan(..., alternatives=[shortest route])``: the smoothed path returned costs
+    the least of the two routes smoothed on their own, and keeps the ends, the turn rule and
+    the clear cells."""
+    lat, plan, _ = build(scenario)
+    if plan.cost is None or len(plan.states) < 3:
+        return
+    start, goal = (tuple(int(v) for v in plan.states[i]) for i in (0, -1))
+    alt = make_planner("astar", lat.distance_copy(), goal).plan(start)
+    if alt.cost is None:
+        return
+    own = path_cost(lat, smooth_plan(plan, lat).waypoints[:, :2])
+    other = path_cost(lat, smooth_plan(alt, lat).waypoints[:, :2])
+    got = smooth_plan(plan, lat, alternatives=[alt.states])
+    cost = path_cost(lat, got.waypoints[:, :2])
+    assert cost == pytest.approx(min(own, other), rel=1e-9) or cost <= min(own, other)
+    assert cost <= own * (1 + 1e-12)
+    assert np.array_equal(got.states[[0, -1]], plan.states[[0, -1]])
+    assert np.array_equal(got.waypoints[[0, -1]], plan.waypoints[[0, -1]])
+    pts = dense_points(got.waypoints[:, :2]) / lat.cell_m
+    assert lat.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
+    if not np.array_equal(got.waypoints, plan.waypoints) and len(vertices(got.waypoints)) > 2:
+        check_turns(lat, plan.states, got.waypoints)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(-500, 500), st.floats(-500, 500)), min_size=2, max_size=6, unique=True
+    ),
+    st.integers(0, 4),
+    st.tuples(st.floats(-600, 600), st.floats(-600, 600)),
+)
+def test_distance_to_the_next_segments_is_the_densely_sampled_one(points, i, en) -> None:
+    """``sim/pilot._off_next`` (how far a smoothed plan's vehicle is from the plan's next two
+    segments) equals the least distance to those segments sampled densely."""
+    from mtvsim.sim.pilot import _off_next
+
+    wp = np.array([[x, y, 0.0] for x, y in points])
+    got = _off_next(wp, i, en)
+    segs = list(range(i, min(i + 2, len(wp) - 1)))
+    if not segs:
+        assert got == math.inf
+        return
+    pts = np.concatenate([dense_points(wp[k : k + 2, :2]) for k in segs] + [wp[segs, :2]])
+    pts = np.concatenate([pts, wp[[segs[-1] + 1], :2]])
+    want = float(np.hypot(*(pts - np.asarray(en)).T).min())
+    scale = max(1.0, float(np.abs(wp[:, :2]).max()), float(np.abs(np.asarray(en)).max()))
+    assert got <= want + 1e-12 * scale  # the sampled distance is the exact one or more
+    assert got >= want - 1e-3 * max(1.0, float(np.abs(wp[:, :2]).max()))

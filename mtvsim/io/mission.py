@@ -837,8 +837,10 @@ class PlannerSection(_Model):
     the time of the plan and of each periodic re-plan) or ``arrival`` (the field at the
     earliest time the vehicle can reach the cell, from a time-dependent search from its cell;
     :mod:`mtvsim.planning.current_cost`)."""
-    smoothing: Literal["none", "line_of_sight"] = "none"
-    """Any-angle post-pass of every plan: ``none`` (default, the lattice path as found) or
+    smoothing: Literal["auto", "none", "line_of_sight"] = "auto"
+    """Any-angle post-pass of every plan: ``auto`` (default: ``line_of_sight`` with ``cost:
+    time``, whose promise, the fastest path, is kept only in the geometry the vehicle flies;
+    ``none`` with ``cost: distance``), ``none`` (the lattice path as found) or
     ``line_of_sight``: the lattice path's corners are cut by straight segments that stay in
     traversable cells, cost no more than the lattice path by the plan's own cost (its length
     with ``cost: distance``, its time in the frozen current with ``cost: time``), turn by at

@@ -56,9 +56,18 @@ The pass (:func:`shortcut`)
     after ``4·n²`` segment checks it gives up and keeps the lattice path, which no random
     map of the property tests needed). The cost comparison makes the pass the same for both
     costs: with ``cost: distance`` it shortens the path; with ``cost: time`` it never makes
-    it slower in the frozen field (the shore penalty counts as on the lattice). It
-    minimises the number of vertices, not the cost: on the bay the smoothed time plan is
-    within seconds of the smoothed distance plan (``bench/current_planning.py``).
+    it slower in the frozen field (the shore penalty counts as on the lattice).
+
+The fastest polyline (:func:`_refine_kernel`)
+    The search above minimises the number of vertices, not the cost. The vertices found are
+    then moved off the cell centres to lower the plan's cost (coordinate descent, steps of
+    half a cell halved down to 1/32 cell, each interior vertex tried in the 8 lattice
+    directions, the last one only along the goal's heading line): a move is taken if every
+    segment stays clear and listed clear, the turn rule above still holds and the polyline
+    costs less. So with ``cost: time`` the flown polyline is a local optimum of its time in
+    the frozen field, with ``cost: distance`` of its length (the same pipeline for both);
+    it still never costs more than the lattice path. Moving the vertices only lowers the
+    cost, so every guarantee of the search holds for the result.
 
 The smoothed plan
     Per-cell states, as a lattice plan holds them, so everything that walks a plan's cells
@@ -80,13 +89,39 @@ from dataclasses import replace
 import numpy as np
 from numba import njit
 
-from mtvsim.planning.lattice import HEADINGS, STEP
+from mtvsim.planning.lattice import DX, DY, HEADINGS, STEP
 from mtvsim.planning.plan import Plan
 
-__all__ = ["SMOOTHINGS", "path_cost", "segment_cost", "shortcut", "smooth_plan", "turn_radii"]
+__all__ = [
+    "SMOOTHINGS",
+    "path_cost",
+    "segment_cost",
+    "shortcut",
+    "smooth_plan",
+    "smoothing_for",
+    "turn_radii",
+]
 
-SMOOTHINGS = ("none", "line_of_sight")
-"""``planner.smoothing`` values; the first is the default."""
+SMOOTHINGS = ("auto", "none", "line_of_sight")
+"""``planner.smoothing`` values; the first is the default (:func:`smoothing_for`)."""
+
+
+def smoothing_for(smoothing: str, cost: str) -> str:
+    """The post-pass a plan gets: ``planner.smoothing`` as written, ``auto`` resolved by the
+    plan's ``cost`` (``line_of_sight`` with ``time``, ``none`` with ``distance``).
+
+    Why the default differs by cost: ``cost: time`` promises the fastest path, and on the
+    8-heading lattice the time-optimal lattice path is not the fastest path the vehicle
+    flies (the lattice prices an L and a zig-zag alike, the B-spline reference flies the
+    zig-zag nearly straight; on the bay that metrication is worth more than the tide). So
+    the time plan is searched on the lattice and then made any-angle, its vertices moved to
+    lower its time in the frozen field. ``cost: distance`` keeps the lattice path as found
+    (its bundled missions' logs unchanged); ``line_of_sight`` gives it the same pass.
+    """
+    if smoothing != "auto":
+        return smoothing
+    return "line_of_sight" if cost == "time" else "none"
+
 
 _MAX_TURN = math.pi / 4.0 + 1e-9
 """The largest heading change at a vertex [rad] (the lattice's one transition, 45°)."""
@@ -96,6 +131,12 @@ _CORNER = 1e-9
 """Two crossing parameters closer than this [-] pass through a cell corner."""
 _SLACK = 1e-12
 """Relative rounding slack of "not costlier than the lattice path"."""
+_REFINE_STEP = 0.5
+"""The first step [cells] of the vertex refinement (:func:`_refine_kernel`), halved down to
+1/16 of it."""
+_SWEEPS = 8
+"""Sweeps over the vertices per step size of the refinement (it stops sooner when a sweep
+moves nothing)."""
 _BUDGET = 4
 """The search gives up (and keeps the lattice path) after ``_BUDGET·n²`` segment checks of
 an ``n``-state path."""
@@ -164,7 +205,8 @@ def _seg_cost(mask, cf, cu, cv, speed, bound, cell, ax, ay, bx, by):
     seg_m = length * cell
     for _ in range(int(abs(dx)) + int(abs(dy)) + 4):
         t_next = min(tx, ty, 1.0)
-        total += (t_next - t) * seg_m * _factor(cf, cu, cv, speed, bound, ix, iy, ux, uy)
+        if t_next > t:  # a start on a cell boundary spends no length in the cell before it
+            total += (t_next - t) * seg_m * _factor(cf, cu, cv, speed, bound, ix, iy, ux, uy)
         if t_next >= 1.0:
             return total
         t = t_next
@@ -318,6 +360,110 @@ def _shortcut_kernel(arrays, cell, px, py, prefix, h0, run0, hg, radii, budget):
     return verts[:0]
 
 
+@njit(cache=True)
+def _polyline_ok(radii, vx, vy, h0, run0, cell):
+    """The turn rule of the module docstring for the polyline through ``(vx, vy)`` [cells]
+    (the start's incoming heading ``h0`` after a straight of ``run0`` [m], inf: a lead-in;
+    the last segment is kept on the goal's heading by the caller)."""
+    m = vx.shape[0]
+    turn_prev = 0.0
+    r_prev = 0.0
+    len_prev = 0.0
+    h_prev = h0
+    for i in range(m - 1):
+        dx = vx[i + 1] - vx[i]
+        dy = vy[i + 1] - vy[i]
+        seg = math.sqrt(dx * dx + dy * dy) * cell
+        if seg == 0.0:
+            return False
+        ux, uy = dx * cell / seg, dy * cell / seg
+        turn = _turn(h_prev, ux, uy)
+        if turn > _MAX_TURN:
+            return False
+        t = math.tan(0.5 * turn)
+        r = _seg_radius(radii, ux, uy)
+        if i == 0 and run0 < np.inf and turn <= 1e-12:  # the straight before goes on
+            seg += run0
+            t = math.tan(math.pi / 8.0)
+        elif i == 0 and run0 < np.inf:  # the straight before holds its arcs
+            r0 = _seg_radius(radii, math.sin(h0), math.cos(h0))
+            if r0 * (math.tan(math.pi / 8.0) + t) > run0 + 1e-9:
+                return False
+        elif i > 0 and r_prev * (turn_prev + t) > len_prev + 1e-9:
+            return False  # the previous segment holds its start's and this vertex's arcs
+        r_prev = r
+        len_prev = seg
+        turn_prev = t
+        h_prev = math.atan2(ux, uy)
+    return r_prev * turn_prev <= len_prev + 1e-9  # the last: its start's arc (goal: none)
+
+
+@njit(cache=True)
+def _polyline_cost(arrays, cell, vx, vy, i0, i1):
+    """Cost of the segments ``i0 .. i1 - 1`` of the polyline ``(vx, vy)`` [cells]; inf if
+    one is not clear or not listed clear."""
+    mask, cf, cu, cv, speed, bound = arrays
+    total = 0.0
+    for i in range(max(i0, 0), min(i1, vx.shape[0] - 1)):
+        c = _seg_cost(mask, cf, cu, cv, speed, bound, cell, vx[i], vy[i], vx[i + 1], vy[i + 1])
+        if c == np.inf or not _listing_clear(mask, vx[i], vy[i], vx[i + 1], vy[i + 1]):
+            return np.inf
+        total += c
+    return total
+
+
+@njit(cache=True, inline="always")
+def _same_cell(ax, ay, bx, by):
+    """True if the points ``(ax, ay)`` and ``(bx, by)`` [cells] are in one cell."""
+    return math.floor(ax) == math.floor(bx) and math.floor(ay) == math.floor(by)
+
+
+@njit(cache=True)
+def _refine_kernel(arrays, cell, vx, vy, h0, run0, hg, radii, step0, sweeps):
+    """Move the interior vertices of the polyline ``(vx, vy)`` [cells] (in place) to lower
+    its cost: coordinate descent, steps of ``step0`` cells halved down to 1/16 of it, each
+    vertex tried in the 8 lattice directions (the last interior one only along the goal's
+    heading line, so the goal is still reached on its heading); a move is taken if the
+    polyline stays clear, listed clear and within the turn rule and costs less. Returns the
+    number of moves taken."""
+    m = vx.shape[0]
+    gx = math.sin(hg)
+    gy = math.cos(hg)
+    moved = 0
+    step = step0
+    while step >= step0 / 16.0 - 1e-12:
+        for _ in range(sweeps):
+            better = False
+            for i in range(1, m - 1):
+                last = i == m - 2
+                base = _polyline_cost(arrays, cell, vx, vy, i - 1, i + 1)
+                ox, oy = vx[i], vy[i]
+                for k in range(2 if last else 8):
+                    if last:  # along the goal's heading line
+                        sgn = 1.0 if k == 0 else -1.0
+                        nx_ = ox + sgn * step * gx
+                        ny_ = oy + sgn * step * gy
+                    else:
+                        nx_ = ox + step * DX[k] / STEP[k]
+                        ny_ = oy + step * DY[k] / STEP[k]
+                    if _same_cell(nx_, ny_, vx[i - 1], vy[i - 1]) or _same_cell(
+                        nx_, ny_, vx[i + 1], vy[i + 1]
+                    ):
+                        continue  # one vertex per cell (the listing keeps each)
+                    vx[i], vy[i] = nx_, ny_
+                    c = _polyline_cost(arrays, cell, vx, vy, i - 1, i + 1)
+                    if c < base * (1.0 - 1e-12) and _polyline_ok(radii, vx, vy, h0, run0, cell):
+                        base = c
+                        ox, oy = nx_, ny_
+                        better = True
+                        moved += 1
+                    vx[i], vy[i] = ox, oy
+            if not better:
+                break
+        step *= 0.5
+    return moved
+
+
 def turn_radii(lattice) -> np.ndarray:
     """The radius ``R_k`` [m] per lattice heading the pass fits its arcs to: ``run[k]·cell·
     |d(k)| / (2·tan 22.5°)``, the largest the lattice's turn runs are made for (so at least
@@ -401,48 +547,121 @@ def shortcut(lattice, states, start_en=None, start_heading_rad=None, start_run_m
     radii = turn_radii(lattice)
     verts = _shortcut_kernel(arrays, cell, px, py, prefix, h0, run0, wp[-1, 2], radii, budget)
     if verts.size == 0 and run0 < math.inf:  # no room for a first turn: as after a lead-in
-        verts = _shortcut_kernel(
-            arrays, cell, px, py, prefix, h0, math.inf, wp[-1, 2], radii, budget
-        )
+        run0 = math.inf
+        verts = _shortcut_kernel(arrays, cell, px, py, prefix, h0, run0, wp[-1, 2], radii, budget)
     if verts.size == 0 or verts.size == n:
         return st, wp, np.arange(n)
-    return (*_listing(st, px, py, verts, cell), verts)
+    vx, vy = px[verts].copy(), py[verts].copy()
+    _refine_kernel(arrays, cell, vx, vy, h0, run0, wp[-1, 2], radii, _REFINE_STEP, _SWEEPS)
+    return (*_listing(st, vx, vy, cell), verts)
 
 
-def _listing(st, px, py, verts, cell):
-    """Per-cell states and waypoints of the polyline through the vertices (module
-    docstring)."""
-    rows_s = [st[:1]]
-    rows_w = [np.array([[px[0] * cell, py[0] * cell, 0.0]])]
-    for a, b in itertools.pairwise(verts):
-        ax, ay, bx, by = px[a], py[a], px[b], py[b]
+def _listing(st, vx, vy, cell):
+    """Per-cell states and waypoints of the polyline through the vertices ``(vx, vy)``
+    [cells] (module docstring). Of consecutive points in one cell the vertex is kept (a
+    moved vertex may share a cell with a point of its segment), else the first."""
+    pts, heads, ks, vertex = [[vx[0], vy[0]]], [0.0], [int(st[0, 2])], [True]
+    for a, b in itertools.pairwise(range(len(vx))):
+        ax, ay, bx, by = vx[a], vy[a], vx[b], vy[b]
         n = _n_steps(ax, ay, bx, by)
         w = np.arange(1, n + 1) / n
         qx, qy = ax + w * (bx - ax), ay + w * (by - ay)
         qx[-1], qy[-1] = bx, by
         h = math.atan2(bx - ax, by - ay) % (2.0 * math.pi)
         k = round(h / (2.0 * math.pi / HEADINGS)) % HEADINGS
-        cells = np.stack([np.floor(qx), np.floor(qy)], axis=1).astype(np.int64)
-        keep = np.ones(n, dtype=bool)
-        keep[1:] = (cells[1:] != cells[:-1]).any(axis=1)
-        keep[0] = bool((cells[0] != rows_s[-1][-1, :2]).any())
-        s = np.column_stack([cells, np.full(n, k, dtype=np.int64)])[keep]
-        rows_s.append(s)
-        rows_w.append(np.column_stack([qx * cell, qy * cell, np.full(n, h)])[keep])
-    out_s = np.concatenate(rows_s)
-    out_w = np.concatenate(rows_w)
+        pts.extend(zip(qx.tolist(), qy.tolist(), strict=True))
+        heads.extend([h] * n)
+        ks.extend([k] * n)
+        vertex.extend([False] * (n - 1) + [True])
+    p = np.asarray(pts)
+    cells = np.floor(p).astype(np.int64)
+    keep = []
+    for i in range(len(p)):  # runs of one cell: keep the vertex, else the first point
+        if keep and np.array_equal(cells[i], cells[keep[-1]]):
+            if vertex[i] and not vertex[keep[-1]]:
+                keep[-1] = i
+            continue
+        keep.append(i)
+    out_s = np.column_stack([cells[keep], np.asarray(ks, dtype=np.int64)[keep]])
+    out_w = np.column_stack([p[keep] * cell, np.asarray(heads)[keep]])
     out_s[-1] = st[-1]  # the goal state, with its own heading
     out_w[0, 2] = float(st[0, 2]) * (2.0 * math.pi / HEADINGS)
     out_w[-1, 2] = float(st[-1, 2]) * (2.0 * math.pi / HEADINGS)
     return out_s, out_w
 
 
-def smooth_plan(plan: Plan, lattice, start_en=None, start_heading_rad=None, start_run_m=None):
+def smooth_plan(
+    plan: Plan,
+    lattice,
+    start_en=None,
+    start_heading_rad=None,
+    start_run_m=None,
+    incumbent=None,
+    alternatives=(),
+):
     """:func:`shortcut` applied to a found plan (a plan with no path is returned as is);
-    the plan's ``cost`` stays the lattice's."""
+    the plan's ``cost`` stays the lattice's.
+
+    ``alternatives``: other lattice paths ``[m, 3]`` from the plan's start state to its goal
+    state (the shortest route, for a time-cost plan: ``sim/pilot.py``), smoothed alike; the
+    cheapest of the smoothed paths by :func:`path_cost` is the one returned (an alternative
+    the pass could not smooth, one that breaks this lattice's turn rule, is not taken).
+
+    ``incumbent``: ``(states [m, 3], waypoints [m, 3])``, the rest of the smoothed plan being
+    flown from the re-plan's start (its row at ``start_en``) to the same goal, or None. It
+    is kept (returned in place of the new smoothed path) while it is clear and costs no
+    more than the new one, both priced alike by :func:`path_cost` in the lattice's current
+    costs. Why: a smoothed plan's cells are not lattice states (a segment at 40° is listed
+    with heading NE through cells a NE move does not join), so the lattice re-planned from
+    one of them may not reach the goal on its heading without a loop that the smoothed
+    plan does not need (measured: ``bench/current_planning.py`` bay-ebb with ``cost:
+    time``, whose lattice turns need three cells on north headings, looped 1100 m at Fort
+    Adams, 1421 s flown against 997 s planned). A re-plan still replaces the plan as soon as
+    it is better by the plan's own measure (a blocked cell makes the incumbent's cost inf).
+    """
     if plan.cost is None or len(plan.states) < 3:
         return plan
     st, wp, _ = shortcut(lattice, plan.states, start_en, start_heading_rad, start_run_m)
     if start_en is None:
         wp[0, :2] = plan.waypoints[0, :2]
+    if len(alternatives):
+        st, wp = _fastest(lattice, st, wp, alternatives, (start_en, start_heading_rad, start_run_m))
+    if incumbent is not None and _keeps(lattice, incumbent, st, wp):
+        return replace(plan, states=incumbent[0], waypoints=incumbent[1])
     return replace(plan, states=st, waypoints=wp)
+
+
+def _fastest(lattice, st, wp, alternatives, start):
+    """``(states, waypoints)`` of the cheapest by :func:`path_cost` of the smoothed path
+    ``(st, wp)`` and the alternatives' smoothed paths (:func:`smooth_plan`; ``start`` =
+    :func:`shortcut`'s start arguments)."""
+    best = path_cost(lattice, wp[:, :2])
+    for alt in alternatives:
+        a = np.asarray(alt, dtype=np.int64).reshape(-1, 3)
+        if len(a) < 3 or not (np.array_equal(a[0], st[0]) and np.array_equal(a[-1], st[-1])):
+            continue
+        ast, awp, verts = shortcut(lattice, a, *start)
+        if len(verts) == len(a) and lattice.turn_violations(a):
+            continue  # returned unsmoothed, and not a path of this lattice's turn rule
+        awp[0, :2] = wp[0, :2]
+        c = path_cost(lattice, awp[:, :2])
+        if c < best * (1.0 - _SLACK):
+            st, wp, best = ast, awp, c
+    return st, wp
+
+
+def _keeps(lattice, incumbent, states, waypoints) -> bool:
+    """True if the incumbent ``(states, waypoints)`` ends on the same goal state as the new
+    smoothed path, its cells are listed clear (no diagonal step past a blocked cell) and its
+    polyline costs no more than the new path's (module docstring's segment cost)."""
+    ist = np.asarray(incumbent[0], dtype=np.int64).reshape(-1, 3)
+    iwp = np.asarray(incumbent[1], dtype=float).reshape(-1, 3)
+    if ist.shape[0] < 2 or not np.array_equal(ist[-1], states[-1]):
+        return False
+    mask = lattice.raw_mask
+    a, b = ist[:-1, :2], ist[1:, :2]
+    diag = (a[:, 0] != b[:, 0]) & (a[:, 1] != b[:, 1])
+    if not (mask[a[diag, 1], b[diag, 0]].all() and mask[b[diag, 1], a[diag, 0]].all()):
+        return False
+    kept = path_cost(lattice, iwp[:, :2])
+    return kept <= path_cost(lattice, waypoints[:, :2]) * (1.0 + _SLACK)

@@ -15,6 +15,7 @@ NED layout is :data:`mtvsim.vehicle.IX`.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -113,6 +114,24 @@ def _end_of_run(states: np.ndarray, j: int, run: np.ndarray, lead: np.ndarray) -
         t = int(turns[-1])
         need = t + int(run[int(k[t])]) - 1
     return min(max(j, need), len(states) - 1)
+
+
+def _off_next(waypoints: np.ndarray, i: int, en) -> float:
+    """Distance [m] from ``en`` to the plan's next two segments after row ``i`` (inf if
+    none). A smoothed plan's corners can be a few tens of metres apart, and the reference
+    cuts them before the guidance moves on, so the vehicle on the next segment reads as off
+    segment ``i`` (measured: ``bench/current_planning.py`` jet with ``cost: time``, 50.3 m
+    off a corner it had cut, re-planned from its own state into a 1.3 km loop at the goal).
+    """
+    best = math.inf
+    p = np.asarray(en, dtype=float)
+    for k in range(i, min(i + 2, len(waypoints) - 1)):
+        a, b = waypoints[k, :2], waypoints[k + 1, :2]
+        ab = b - a
+        den = float(ab @ ab)  # 0 for a repeated point (a floor would move the foot point)
+        w = float(np.clip(np.dot(p - a, ab) / den, 0.0, 1.0)) if den > 0.0 else 0.0
+        best = min(best, float(np.hypot(*(a + w * ab - p))))
+    return best
 
 
 class Pilot:
@@ -216,7 +235,26 @@ class Pilot:
         self.t = t
         planners = {id(p): p for p in (self.leg_planner, self.active_planner)}
         self.onboard.refresh_current(t, planners.values(), self.lattice_state()[:2])
+        if self._judging_arrival():
+            return
         self._replan("periodic")
+
+    def _judging_arrival(self) -> bool:
+        """True while the vehicle is past the last waypoint of a plan that ends on the leg's
+        goal, inside the leg's arrival circle: the arrival is being judged (the closest
+        approach to the leg point may lie a little beyond the goal cell's centre), and a
+        periodic re-plan from there could only go round a loop back to the goal (measured:
+        ``bench/current_planning.py`` bay-flood with ``cost: time`` and ``planner.smoothing``,
+        a re-plan 2 s before the closest approach flew a 1.3 km loop)."""
+        plan, leg = self.plan, self.leg
+        if plan is None or plan.cost is None or leg is None:
+            return False
+        if self.guidance.i_behind + 1 < len(plan.states):
+            return False
+        if tuple(int(v) for v in plan.states[-1]) != tuple(leg.goal_state):
+            return False
+        e, n, _ = self.pose()
+        return bool(np.hypot(e - leg.point_en[0], n - leg.point_en[1]) <= leg.arrival_radius_m)
 
     # -- poses --------------------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
@@ -279,7 +317,10 @@ class Pilot:
         # and drops the run the plan is in (measured: four_legs_current on 12.5 m cells
         # looped at End until the time limit).
         off_m = max(self.onboard.chart.cell_m, 0.5 * self.leg.turn_radius_m)
-        if np.hypot(*(a + w * ab - [e, n])) > off_m:
+        off = float(np.hypot(*(a + w * ab - [e, n])))
+        if off > off_m and self.onboard.smoothing != "none":
+            off = min(off, _off_next(plan.waypoints, i + 1, (e, n)))
+        if off > off_m:
             return here
         ahead = plan.states[j]
         return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)
@@ -309,7 +350,11 @@ class Pilot:
         )  # fmt: skip
         plan = self.active_planner.plan(start)
         if ob.smoothing != "none" and ob.risk is None:  # planner.smoothing (a post-pass)
-            plan = smooth_plan(plan, self.active_planner.lattice, *self._smooth_from(keep))
+            lat, kept = self.active_planner.lattice, self._kept_rest(keep)
+            alts = self._shortest_route(kind, start) if plan.cost is not None else ()
+            plan = smooth_plan(
+                plan, lat, *self._smooth_from(keep), incumbent=kept, alternatives=alts
+            )
         self.planner_cpu += time.process_time() - t0
         if isinstance(keep, np.ndarray) and plan.cost is not None:
             lat = self.active_planner.lattice
@@ -347,6 +392,29 @@ class Pilot:
         self.guidance.set_plan(plan.waypoints[:, :2], 0)
         self.no_path_since = None
         return True
+
+    def _shortest_route(self, kind: str, start) -> tuple:
+        """With ``planner.cost: time``, a leg's initial plan is smoothed from the shortest
+        lattice route too (the same lattice with the distance cost), and the faster of the
+        two smoothed routes is flown (:func:`~mtvsim.planning.shortcut.smooth_plan`); the
+        periodic re-plans then replace it only where they are faster. Why: in a weak,
+        nearly uniform tide the time-optimal lattice route is not the time-optimal
+        polyline (the lattice's metrication is worth more than the flow), and the smoothed
+        shortest route can be the faster one. Empty otherwise."""
+        lat = self.active_planner.lattice
+        if kind != "initial" or lat.cost != "time":
+            return ()
+        alt = make_planner("astar", lat.distance_copy(), self.active_planner.goal).plan(start)
+        return () if alt.cost is None else (alt.states,)
+
+    def _kept_rest(self, keep):
+        """The rest of the plan being flown from a re-plan's start (rows ``j`` on of a plan
+        kept up to row ``j``): the smoothing keeps it unless the new path is better
+        (:func:`~mtvsim.planning.shortcut.smooth_plan`); None otherwise."""
+        if not isinstance(keep, tuple):
+            return None
+        j = keep[1]
+        return self.plan.states[j:], self.plan.waypoints[j:]
 
     def _smooth_from(self, keep) -> tuple:
         """``(start point, heading, straight before it [m])`` of a re-plan's smoothing: a

@@ -22,6 +22,7 @@ from mtvsim.planning import shore_cost_factor
 from mtvsim.planning.current_cost import CellCurrents
 from mtvsim.planning.lattice import turn_radius_m
 from mtvsim.planning.risk_setup import risk_config, risk_sigma
+from mtvsim.planning.shortcut import smoothing_for
 from mtvsim.planning.strategy import ReplanStrategy, StrategySettings
 from mtvsim.sensing.belief import BeliefMap, DetectionConfirmation
 from mtvsim.sensing.navigator import ESTIMATORS, EkfNavigator, IdealNavigator, Navigator
@@ -329,7 +330,7 @@ def build_run(mission, seed: int) -> Run:
         )
     if mission.mpc.current_model == "field":
         onboard.current_field = field
-    onboard.smoothing = p.smoothing
+    onboard.smoothing = smoothing_for(p.smoothing, p.cost)
     world = World(
         depth_m=np.asarray(sonar_truth.depth_m, dtype=float),
         cell_m=grid.cell_m,

@@ -94,7 +94,9 @@ from mtvsim.planning.plan import Plan
 
 __all__ = [
     "SMOOTHINGS",
+    "cheapest",
     "path_cost",
+    "retimed",
     "segment_cost",
     "shortcut",
     "smooth_plan",
@@ -535,6 +537,18 @@ def shortcut(lattice, states, start_en=None, start_heading_rad=None, start_run_m
     n = st.shape[0]
     if n < 3:
         return st, wp, np.arange(n)
+    found = _vertices(lattice, st, wp, start_heading_rad, start_run_m)
+    if found is None:
+        return st, wp, np.arange(n)
+    verts, vx, vy, _, _ = found
+    return (*_listing(st, vx, vy, float(lattice.cell_m)), verts)
+
+
+def _vertices(lattice, st, wp, start_heading_rad, start_run_m):
+    """``(vertex indices, vx, vy [cells] refined, h0 [rad], run0 [m])`` of the pass over the
+    states ``st`` with waypoints ``wp`` (:func:`shortcut`), or None when it keeps the
+    lattice path."""
+    n = st.shape[0]
     cell = float(lattice.cell_m)
     px, py = wp[:, 0] / cell, wp[:, 1] / cell
     arrays = _cost_arrays(lattice)
@@ -550,10 +564,38 @@ def shortcut(lattice, states, start_en=None, start_heading_rad=None, start_run_m
         run0 = math.inf
         verts = _shortcut_kernel(arrays, cell, px, py, prefix, h0, run0, wp[-1, 2], radii, budget)
     if verts.size == 0 or verts.size == n:
-        return st, wp, np.arange(n)
+        return None
     vx, vy = px[verts].copy(), py[verts].copy()
     _refine_kernel(arrays, cell, vx, vy, h0, run0, wp[-1, 2], radii, _REFINE_STEP, _SWEEPS)
-    return (*_listing(st, vx, vy, cell), verts)
+    return verts, vx, vy, h0, run0
+
+
+def retimed(lattice, other, states, start_en=None, start_heading_rad=None, start_run_m=None):
+    """A path of ``other`` (another lattice on the same cells: the still-water distance
+    lattice of a ``cost: time`` plan) smoothed by :func:`shortcut` in ``other``'s cost and
+    turn rule, then its vertices moved again (:func:`_refine_kernel`) to lower its cost in
+    ``lattice``'s, still under ``other``'s turn rule: ``(states, waypoints)`` as
+    :func:`shortcut` gives them, or None when the pass keeps ``other``'s lattice path.
+
+    Why: the distance cost flies the taut string of its shortest route on its own turn
+    radius; a time plan offered it (priced in its own field, :func:`smooth_plan`'s
+    ``polylines``) is never slower in the frozen field than what ``cost: distance`` with
+    the same smoothing would fly, and the second refinement only lowers its time."""
+    st = np.asarray(states, dtype=np.int64).reshape(-1, 3)
+    wp = other.waypoints(st)
+    if start_en is not None:
+        wp[0, :2] = start_en
+    if st.shape[0] < 3:
+        return None
+    found = _vertices(other, st, wp, start_heading_rad, start_run_m)
+    if found is None:
+        return None
+    _, vx, vy, h0, run0 = found
+    cell = float(lattice.cell_m)
+    arrays = _cost_arrays(lattice)
+    radii = turn_radii(other)
+    _refine_kernel(arrays, cell, vx, vy, h0, run0, wp[-1, 2], radii, _REFINE_STEP, _SWEEPS)
+    return _listing(st, vx, vy, cell)
 
 
 def _listing(st, vx, vy, cell):
@@ -650,6 +692,36 @@ def _fastest(lattice, st, wp, alternatives, start):
     return st, wp
 
 
+def cheapest(lattice, paths):
+    """``(states, waypoints)`` of the cheapest by :func:`path_cost` (in ``lattice``'s cost)
+    of ``paths``, a list of ``(states [m, 3], waypoints [m, 3])`` of per-cell plans; the
+    first is the incumbent (an earlier one wins a tie), and a later one is taken only if it
+    starts and ends on the first's states and points, makes no diagonal step past a
+    blocked cell and costs less (its segments clear: an unclear one costs inf)."""
+    st, wp = paths[0]
+    best = path_cost(lattice, np.asarray(wp)[:, :2])
+    for pst, pwp in paths[1:]:
+        pst = np.asarray(pst, dtype=np.int64).reshape(-1, 3)
+        pwp = np.asarray(pwp, dtype=float).reshape(-1, 3)
+        if not (np.array_equal(pst[[0, -1]], st[[0, -1]]) and len(pst) == len(pwp)):
+            continue
+        if not np.array_equal(pwp[[0, -1], :2], wp[[0, -1], :2]):
+            continue
+        if not _diagonals_clear(lattice.raw_mask, pst):
+            continue
+        c = path_cost(lattice, pwp[:, :2])
+        if c < best * (1.0 - _SLACK):
+            st, wp, best = pst, pwp, c
+    return st, wp
+
+
+def _diagonals_clear(mask, states) -> bool:
+    """True if no diagonal step of the per-cell ``states`` passes a blocked cell."""
+    a, b = states[:-1, :2], states[1:, :2]
+    diag = (a[:, 0] != b[:, 0]) & (a[:, 1] != b[:, 1])
+    return bool(mask[a[diag, 1], b[diag, 0]].all() and mask[b[diag, 1], a[diag, 0]].all())
+
+
 def _keeps(lattice, incumbent, states, waypoints) -> bool:
     """True if the incumbent ``(states, waypoints)`` ends on the same goal state as the new
     smoothed path, its cells are listed clear (no diagonal step past a blocked cell) and its
@@ -658,10 +730,7 @@ def _keeps(lattice, incumbent, states, waypoints) -> bool:
     iwp = np.asarray(incumbent[1], dtype=float).reshape(-1, 3)
     if ist.shape[0] < 2 or not np.array_equal(ist[-1], states[-1]):
         return False
-    mask = lattice.raw_mask
-    a, b = ist[:-1, :2], ist[1:, :2]
-    diag = (a[:, 0] != b[:, 0]) & (a[:, 1] != b[:, 1])
-    if not (mask[a[diag, 1], b[diag, 0]].all() and mask[b[diag, 1], a[diag, 0]].all()):
+    if not _diagonals_clear(lattice.raw_mask, ist):
         return False
     kept = path_cost(lattice, iwp[:, :2])
     return kept <= path_cost(lattice, waypoints[:, :2]) * (1.0 + _SLACK)

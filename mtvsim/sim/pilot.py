@@ -32,9 +32,9 @@ from mtvsim.guidance import (
 )
 from mtvsim.io.log_tables import PLAN_KINDS
 from mtvsim.planning import make_planner
-from mtvsim.planning.lattice import DX, DY
+from mtvsim.planning.lattice import DX, DY, HeadingLattice
 from mtvsim.planning.risk_setup import make_risk_planner, refresh_contact_risk
-from mtvsim.planning.shortcut import smooth_plan
+from mtvsim.planning.shortcut import cheapest, retimed, smooth_plan
 from mtvsim.sensing.navigator import NavEstimate
 from mtvsim.sim.legs import Leg
 from mtvsim.sim.onboard import Onboard
@@ -325,11 +325,13 @@ class Pilot:
         ahead = plan.states[j]
         return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)
 
-    def _lead_in(self, here: tuple[int, int, int]):
+    def _lead_in(self, here: tuple[int, int, int], lattice=None):
         """``(start, lead-in states or None)``: the state ``lead[k]`` cells straight ahead of
-        the vehicle's, if every cell up to it is traversable (else the vehicle's own)."""
+        the vehicle's, if every cell up to it is traversable (else the vehicle's own); the
+        active planner's lattice's ``lead`` unless another ``lattice`` is given."""
         ix, iy, k = here
-        n = int(self.active_planner.lattice.lead[k])
+        lat = self.active_planner.lattice if lattice is None else lattice
+        n = int(lat.lead[k])
         if n == 0:
             return here, None
         dx, dy = int(DX[k]), int(DY[k])
@@ -382,6 +384,10 @@ class Pilot:
             wp = plan.waypoints.copy()
             wp[0, :2] = self.pose()[:2]
             plan = replace(plan, waypoints=wp)
+            if kind == "initial" and ob.smoothing != "none" and ob.risk is None:
+                t1 = time.process_time()
+                plan = self._still_string(plan)
+                self.planner_cpu += time.process_time() - t1
         index = self.journal.plan(self.t, kind, plan)
         if plan.cost is None:
             self.plan_reason = plan.reason
@@ -406,6 +412,37 @@ class Pilot:
             return ()
         alt = make_planner("astar", lat.distance_copy(), self.active_planner.goal).plan(start)
         return () if alt.cost is None else (alt.states,)
+
+    def _still_string(self, plan):
+        """A smoothed ``cost: time`` leg's initial plan (from the vehicle's own state, its
+        first waypoint at the vehicle), or the taut string that ``cost: distance`` with the
+        same smoothing would fly from there, whichever is faster in the frozen field
+        (:func:`~mtvsim.planning.shortcut.cheapest`): the shortest route on the still-water
+        lattice (its own lead-in and turn runs, which the time lattice makes longer for the
+        largest current of the map and the mission), smoothed by its length, its vertices
+        then moved to lower its time under its own turn rule
+        (:func:`~mtvsim.planning.shortcut.retimed`). So the time plan flown is never slower
+        in its own field than the distance cost's (measured: ``bench/current_planning.py``
+        bay-flood castle-hill, the time lattice's 3-cell lead-in north cost 2.3 s). A plan
+        of the distance cost, or with no path, is returned as is."""
+        lat = self.active_planner.lattice
+        if lat.cost != "time" or plan.cost is None:
+            return plan
+        still = HeadingLattice(
+            lat.raw_mask, lat.cell_m, lat.cost_factor, turn_radius_m=lat.turn_radius_m
+        )
+        start, prefix = self._lead_in(self.lattice_state(), still)
+        route = make_planner("astar", still, self.active_planner.goal).plan(start)
+        if route.cost is None:
+            return plan
+        line = retimed(lat, still, route.states)
+        st, wp = line if line is not None else (route.states, still.waypoints(route.states))
+        if prefix is not None:
+            st, wp = np.vstack([prefix, st]), np.vstack([still.waypoints(prefix), wp])
+        wp = wp.copy()
+        wp[0, :2] = plan.waypoints[0, :2]
+        st, wp = cheapest(lat, [(plan.states, plan.waypoints), (st, wp)])
+        return replace(plan, states=st, waypoints=wp)
 
     def _kept_rest(self, keep):
         """The rest of the plan being flown from a re-plan's start (rows ``j`` on of a plan

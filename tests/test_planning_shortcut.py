@@ -446,3 +446,93 @@ def test_distance_to_the_next_segments_is_the_densely_sampled_one(points, i, en)
     scale = max(1.0, float(np.abs(wp[:, :2]).max()), float(np.abs(np.asarray(en)).max()))
     assert got <= want + 1e-12 * scale  # the sampled distance is the exact one or more
     assert got >= want - 1e-3 * max(1.0, float(np.abs(wp[:, :2]).max()))
+
+
+def still_route(lat: HeadingLattice, plan):
+    """The still-water distance lattice of a time-cost lattice (same cells, cost factor and
+    turn radius) and its shortest route between the plan's end states (or None)."""
+    still = HeadingLattice(
+        lat.raw_mask, lat.cell_m, lat.cost_factor, turn_radius_m=lat.turn_radius_m
+    )
+    route = make_planner("astar", still, tuple(int(v) for v in plan.states[-1]))
+    route = route.plan(tuple(int(v) for v in plan.states[0]))
+    return still, route
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_the_retimed_taut_string_is_no_slower_clear_and_keeps_its_turn_rule(scenario) -> None:
+    """:func:`~mtvsim.planning.shortcut.retimed`: the still-water route's taut string with its
+    vertices moved again for the time cost is finite, costs no more in the time lattice than
+    the string as the distance cost smooths it (:func:`smooth_plan` on the still lattice),
+    keeps the route's end states and points, stays in open cells (dense sampling) and keeps
+    the still lattice's turn rule."""
+    from mtvsim.planning.shortcut import retimed
+
+    if scenario[4] != "time":
+        return
+    lat, plan, _ = build(scenario)
+    if plan.cost is None:
+        return
+    still, route = still_route(lat, plan)
+    if route.cost is None or len(route.states) < 3:
+        return
+    got = retimed(lat, still, route.states)
+    taut = smooth_plan(route, still)
+    if got is None:  # the pass kept the lattice path: so does the distance cost's smoothing
+        assert np.array_equal(taut.waypoints, route.waypoints)
+        return
+    st_, wp = got
+    cost = path_cost(lat, wp[:, :2])
+    assert math.isfinite(cost)
+    assert cost <= path_cost(lat, taut.waypoints[:, :2]) * (1 + 1e-12)
+    assert np.array_equal(st_[[0, -1]], route.states[[0, -1]])
+    assert np.array_equal(wp[[0, -1], :2], route.waypoints[[0, -1], :2])
+    pts = dense_points(wp[:, :2]) / lat.cell_m
+    assert lat.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
+    assert path_blocked_ahead(st_, 0, ~lat.mask) is None
+    check_turns(still, route.states, wp)
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios(), st.integers(0, 2**32 - 1))
+def test_the_cheapest_path_is_one_of_them_and_none_of_the_eligible_costs_less(scenario, s) -> None:
+    """:func:`~mtvsim.planning.shortcut.cheapest` over the lattice plan, its smoothed version,
+    the still route's taut string and a copy with a random cell of its states moved: it
+    returns one of the inputs, the first unless a later one with the same ends, no diagonal
+    past a blocked cell and a finite cost is strictly cheaper, and none of those eligible
+    costs less than the answer."""
+    from mtvsim.planning.shortcut import cheapest, retimed
+
+    lat, plan, _ = build(scenario)
+    if plan.cost is None or len(plan.states) < 3:
+        return
+    paths = [(plan.states, plan.waypoints)]
+    sm = smooth_plan(plan, lat)
+    paths.append((sm.states, sm.waypoints))
+    if lat.cost == "time":
+        still, route = still_route(lat, plan)
+        if route.cost is not None and len(route.states) >= 3:
+            line = retimed(lat, still, route.states)
+            if line is not None:
+                paths.append(line)
+    rng = np.random.default_rng(s)
+    odd_st, odd_wp = sm.states.copy(), sm.waypoints.copy()
+    i = int(rng.integers(0, len(odd_st)))
+    odd_wp[i, :2] += rng.normal(0.0, lat.cell_m, 2)  # maybe through a blocked cell, maybe not
+    paths.append((odd_st, odd_wp))
+    paths[1:] = [paths[1 + j] for j in rng.permutation(len(paths) - 1)]
+    got_st, got_wp = cheapest(lat, paths)
+    k = next(k for k, (a, b) in enumerate(paths) if a is got_st and b is got_wp)
+    c = [path_cost(lat, np.asarray(w)[:, :2]) for _, w in paths]
+    eligible = [
+        j
+        for j, (a, w) in enumerate(paths)
+        if np.array_equal(a[[0, -1]], paths[0][0][[0, -1]])
+        and np.array_equal(w[[0, -1], :2], paths[0][1][[0, -1], :2])
+        and path_blocked_ahead(np.asarray(a), 0, ~lat.mask) is None
+    ]
+    assert k == 0 or k in eligible
+    assert math.isfinite(c[k]) or k == 0
+    for j in eligible:
+        assert c[j] >= c[k] * (1 - 1e-12)

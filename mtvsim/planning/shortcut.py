@@ -578,8 +578,8 @@ def retimed(lattice, other, states, start_en=None, start_heading_rad=None, start
     :func:`shortcut` gives them, or None when the pass keeps ``other``'s lattice path.
 
     Why: the distance cost flies the taut string of its shortest route on its own turn
-    radius; a time plan offered it (priced in its own field, :func:`smooth_plan`'s
-    ``polylines``) is never slower in the frozen field than what ``cost: distance`` with
+    radius; a time plan offered it (priced in its own field, :func:`cheapest`;
+    ``sim/pilot.py``) is never slower in the frozen field than what ``cost: distance`` with
     the same smoothing would fly, and the second refinement only lowers its time."""
     st = np.asarray(states, dtype=np.int64).reshape(-1, 3)
     wp = other.waypoints(st)
@@ -700,18 +700,20 @@ def cheapest(lattice, paths):
     blocked cell and costs less (its segments clear: an unclear one costs inf)."""
     st, wp = paths[0]
     best = path_cost(lattice, np.asarray(wp)[:, :2])
-    for pst, pwp in paths[1:]:
-        pst = np.asarray(pst, dtype=np.int64).reshape(-1, 3)
-        pwp = np.asarray(pwp, dtype=float).reshape(-1, 3)
-        if not (np.array_equal(pst[[0, -1]], st[[0, -1]]) and len(pst) == len(pwp)):
+    first_st = np.asarray(st, dtype=np.int64).reshape(-1, 3)
+    first_wp = np.asarray(wp, dtype=float).reshape(-1, 3)
+    for path in paths[1:]:
+        pst = np.asarray(path[0], dtype=np.int64).reshape(-1, 3)
+        pwp = np.asarray(path[1], dtype=float).reshape(-1, 3)
+        if not (np.array_equal(pst[[0, -1]], first_st[[0, -1]]) and len(pst) == len(pwp)):
             continue
-        if not np.array_equal(pwp[[0, -1], :2], wp[[0, -1], :2]):
+        if not np.array_equal(pwp[[0, -1], :2], first_wp[[0, -1], :2]):
             continue
         if not _diagonals_clear(lattice.raw_mask, pst):
             continue
         c = path_cost(lattice, pwp[:, :2])
         if c < best * (1.0 - _SLACK):
-            st, wp, best = pst, pwp, c
+            (st, wp), best = path, c
     return st, wp
 
 

@@ -463,7 +463,8 @@ def still_route(lat: HeadingLattice, plan):
 @given(scenarios())
 def test_the_retimed_taut_string_is_no_slower_clear_and_keeps_its_turn_rule(scenario) -> None:
     """:func:`~mtvsim.planning.shortcut.retimed`: the still-water route's taut string with its
-    vertices moved again for the time cost is finite, costs no more in the time lattice than
+    vertices moved again for the time cost is finite where the string is (the still route
+    may cross a cell without headway: then both are inf), costs no more in the time lattice than
     the string as the distance cost smooths it (:func:`smooth_plan` on the still lattice),
     keeps the route's end states and points, stays in open cells (dense sampling) and keeps
     the still lattice's turn rule."""
@@ -484,8 +485,9 @@ def test_the_retimed_taut_string_is_no_slower_clear_and_keeps_its_turn_rule(scen
         return
     st_, wp = got
     cost = path_cost(lat, wp[:, :2])
-    assert math.isfinite(cost)
-    assert cost <= path_cost(lat, taut.waypoints[:, :2]) * (1 + 1e-12)
+    before = path_cost(lat, taut.waypoints[:, :2])  # inf: no headway somewhere on it
+    assert not math.isnan(cost) and (math.isfinite(cost) or not math.isfinite(before))
+    assert cost <= before * (1 + 1e-12)
     assert np.array_equal(st_[[0, -1]], route.states[[0, -1]])
     assert np.array_equal(wp[[0, -1], :2], route.waypoints[[0, -1], :2])
     pts = dense_points(wp[:, :2]) / lat.cell_m

@@ -139,6 +139,10 @@ _REFINE_STEP = 0.5
 _SWEEPS = 8
 """Sweeps over the vertices per step size of the refinement (it stops sooner when a sweep
 moves nothing)."""
+_SPLITS = 3
+"""Rounds of added vertices of a time plan's refinement (:func:`_refine`)."""
+_SPLIT_CELLS = 8.0
+"""A time plan's segment longer than this [cells] gets a vertex at its middle (:func:`_refine`)."""
 _BUDGET = 4
 """The search gives up (and keeps the lattice path) after ``_BUDGET·n²`` segment checks of
 an ``n``-state path."""
@@ -566,8 +570,50 @@ def _vertices(lattice, st, wp, start_heading_rad, start_run_m):
     if verts.size == 0 or verts.size == n:
         return None
     vx, vy = px[verts].copy(), py[verts].copy()
-    _refine_kernel(arrays, cell, vx, vy, h0, run0, wp[-1, 2], radii, _REFINE_STEP, _SWEEPS)
+    vx, vy = _refine(arrays, cell, vx, vy, (h0, run0, wp[-1, 2]), radii, lattice.cost == "time")
     return verts, vx, vy, h0, run0
+
+
+def _refine(arrays, cell, vx, vy, ends, radii, split):
+    """The polyline ``(vx, vy)`` [cells] with its vertices moved to lower its cost
+    (:func:`_refine_kernel`; ``ends = (h0, run0, hg)``); with ``split`` (the time cost)
+    then up to :data:`_SPLITS` times: every segment longer than :data:`_SPLIT_CELLS` cells
+    whose halves hold its arcs (the turn rule) gets a vertex at its middle (no turn, so the
+    cost is the same), and the vertices are moved again, the result kept only if it is
+    legal and cheaper. Why: with only the lattice path's corners to move, a time plan
+    cannot bend towards the faster water between them (a straight segment is the shortest,
+    not the fastest, path between its ends)."""
+    h0, run0, hg = ends
+    _refine_kernel(arrays, cell, vx, vy, h0, run0, hg, radii, _REFINE_STEP, _SWEEPS)
+    if not split:
+        return vx, vy
+    best = _polyline_cost(arrays, cell, vx, vy, 0, vx.shape[0])
+    for _ in range(_SPLITS):
+        sx, sy = _split_long(vx, vy, radii, h0, run0, cell)
+        if sx.shape[0] == vx.shape[0]:
+            break
+        _refine_kernel(arrays, cell, sx, sy, h0, run0, hg, radii, _REFINE_STEP, _SWEEPS)
+        c = _polyline_cost(arrays, cell, sx, sy, 0, sx.shape[0])
+        if not (c < best * (1.0 - _SLACK) and _polyline_ok(radii, sx, sy, h0, run0, cell)):
+            break
+        vx, vy, best = sx, sy, c
+    return vx, vy
+
+
+def _split_long(vx, vy, radii, h0, run0, cell):
+    """The polyline with a vertex added at the middle of each segment longer than
+    :data:`_SPLIT_CELLS` cells where the turn rule still holds with it (:func:`_refine`)."""
+    x, y = list(vx), list(vy)
+    i = 0
+    while i < len(x) - 1:
+        if math.hypot(x[i + 1] - x[i], y[i + 1] - y[i]) > _SPLIT_CELLS:
+            tx = [*x[: i + 1], 0.5 * (x[i] + x[i + 1]), *x[i + 1 :]]
+            ty = [*y[: i + 1], 0.5 * (y[i] + y[i + 1]), *y[i + 1 :]]
+            if _polyline_ok(radii, np.array(tx), np.array(ty), h0, run0, cell):
+                x, y = tx, ty
+                i += 1  # past the new vertex
+        i += 1
+    return np.array(x), np.array(y)
 
 
 def retimed(lattice, other, states, start_en=None, start_heading_rad=None, start_run_m=None):
@@ -593,8 +639,7 @@ def retimed(lattice, other, states, start_en=None, start_heading_rad=None, start
     _, vx, vy, h0, run0 = found
     cell = float(lattice.cell_m)
     arrays = _cost_arrays(lattice)
-    radii = turn_radii(other)
-    _refine_kernel(arrays, cell, vx, vy, h0, run0, wp[-1, 2], radii, _REFINE_STEP, _SWEEPS)
+    vx, vy = _refine(arrays, cell, vx, vy, (h0, run0, wp[-1, 2]), turn_radii(other), True)
     return _listing(st, vx, vy, cell)
 
 

@@ -538,3 +538,34 @@ def test_the_cheapest_path_is_one_of_them_and_none_of_the_eligible_costs_less(sc
     assert math.isfinite(c[k]) or k == 0
     for j in eligible:
         assert c[j] >= c[k] * (1 - 1e-12)
+
+
+@pytest.mark.parametrize(
+    ("cost", "written", "used"),
+    [
+        ("time", None, "line_of_sight"),
+        ("distance", None, "none"),
+        ("time", "none", "none"),
+        ("distance", "line_of_sight", "line_of_sight"),
+        ("time", "auto", "line_of_sight"),
+    ],
+)
+def test_planner_smoothing_auto_is_any_angle_for_the_time_cost_only(cost, written, used) -> None:
+    """``planner.smoothing`` left out (or ``auto``) gives the time cost the any-angle pass and
+    leaves the distance cost's lattice path as found; a value written is used as written."""
+    import yaml
+
+    from mtvsim.io.mission import parse_mission
+    from mtvsim.sim.setup import build_run
+
+    m = {
+        "mission": "s",
+        "bathymetry": "narragansett",
+        "vehicle": {"model": "mtv", "speed_knots": 5, "depth_ft": 20},
+        "start": {"east_m": 1200, "north_m": 300, "heading_deg": 0},
+        "legs": [{"name": "n", "east_m": 1200, "north_m": 1500, "heading_deg": 0}],
+        "current": {"speed_knots": 1, "toward_deg": 45},
+        "planner": {"cost": cost, **({} if written is None else {"smoothing": written})},
+    }
+    mission = parse_mission(yaml.safe_dump(m))
+    assert build_run(mission, 1).onboard.smoothing == used

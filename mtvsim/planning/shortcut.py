@@ -69,6 +69,30 @@ The fastest polyline (:func:`_refine_kernel`)
     it still never costs more than the lattice path. Moving the vertices only lowers the
     cost, so every guarantee of the search holds for the result.
 
+    With ``cost: time`` (:func:`_refine`) the lattice path's corners are too few: a straight
+    segment is the shortest path between its ends, not the fastest, so each segment longer
+    than 8 cells whose halves still hold its arcs gets a vertex at its middle (no turn:
+    the same cost) and the vertices are moved again, up to 3 rounds, each kept only if the
+    polyline is legal and faster.
+
+The still-water string (:func:`retimed`, :func:`cheapest`)
+    A ``cost: time`` lattice makes its turn runs and lead-in for the largest current of the
+    map and the mission (the turn radius over the ground), so its smoothed path can start
+    later and turn less freely than the distance cost's. ``sim/pilot.py`` therefore also
+    smooths the shortest route of the still-water distance lattice (its own lead-in and turn
+    rule) by its length, moves its vertices again for the time (:func:`retimed`), and flies
+    the faster in the frozen field (:func:`cheapest`): a leg's first time plan is never
+    slower there than what ``cost: distance`` with the same smoothing flies from the same
+    pose.
+
+Which costs get the pass (:func:`smoothing_for`)
+    ``planner.smoothing: auto`` (the default) is ``line_of_sight`` with ``cost: time`` and
+    ``none`` with ``cost: distance``: ``cost: time`` promises the fastest path, which the
+    lattice alone does not give (``bench/current_planning.py``: on bay-flood the lattice's
+    time plan flies 9.5 s later than the lattice's distance plan, the any-angle one 96 s
+    sooner), while ``cost: distance`` is kept as the paper's lattice path (its missions' logs
+    unchanged); ``line_of_sight`` smooths a distance plan alike.
+
 The smoothed plan
     Per-cell states, as a lattice plan holds them, so everything that walks a plan's cells
     (blocked-ahead checks, re-plan starts) works unchanged: each segment is listed as the

@@ -23,30 +23,37 @@ its time in the field as it is when the vehicle gets to each cell, and the flown
 
 Run: ``python bench/current_planning.py [--only CASE ...] [--variants V ...]``.
 
-Measured 2026-12-15 (session 6, the machine shared by 7 helpers; arrival [s]; none
-grounded, least water under the keel 1.4-18 m). ``los`` = ``planner.smoothing:
-line_of_sight`` (:mod:`mtvsim.planning.shortcut`); the first two columns are main's
-figures, identical on this branch (the smoothing is opt-in):
+What a user gets from each cost (``planner.smoothing`` left at its default, ``auto``): the
+distance cost flies the lattice path as found; the time cost flies it any-angle
+(:mod:`mtvsim.planning.shortcut`: corners cut, vertices moved and added to lower the time in
+the frozen field, and a leg's first plan the faster of that and the still-water distance
+route's taut string). Why the time cost's default differs: it promises the fastest path,
+and the time-optimal *lattice* path is not the fastest path flown (an L and a zig-zag cost
+the same on the 8-heading lattice; the B-spline flies the zig-zag nearly straight, worth
+more on the bay than a 0.1-0.4 m/s tide: ``time lattice``, the old default, flies bay-flood
+9.5 s later than distance). ``distance+los`` gives the distance cost the same pass (the
+comparison with both costs smoothed); ``time+los`` is ``time`` (the same settings).
 
-==============  ========  ======  ============  ========  ===========================
-case            distance  time    distance+los  time+los  time+los vs distance+los
-==============  ========  ======  ============  ========  ===========================
-bay-flood       2792.2    2801.7  2708.3        2728.0    +19.7 s later (run 3: +5.7 s)
-bay-ebb         3374.9    3370.6  3325.4        3746.3    +421 s later (run 3: +440 s) *
-direct-flood    2826.9    2797.6  2716.0        2726.6    +10.6 s later
-direct-ebb      3385.5    3346.8  3355.2        3257.1    98.1 s sooner
-jet             2472.1    1702.1  2466.4        1726.8    739.6 s sooner
-==============  ========  ======  ============  ========  ===========================
+Measured 2026-12-15 (session 8, timeplan, the machine shared by 5 helpers), arrival [s],
+all complete, none grounded; the least water under the keel [m] in brackets:
 
-The smoothing takes 65-110 s off the bay missions with either cost (the metrication the
-lattice paid), so the lattice's time-optimal route through a 0.1-0.4 m/s tide is no longer
-the deciding term: in the frozen field the smoothed distance plan is as fast as the smoothed
-time plan (bay-flood castle-hill 896.0 against 898.3 s), because the pass keeps the fewest
-vertices that cost no more than the lattice path, not the fastest polyline. bay-ebb's
-time+los loses 430 s in flight on fort-adams (*: flown 1430 s, planned 997 s; not
-diagnosed). Without smoothing the table is
-session 5's: on bay-flood the time plan is the faster by the planner's own measure on every
-leg but flown 9.5 s later (the lattice's L against a zig-zag).
+============  ==============  ==============  ======  ==============  ======  ==============
+case          distance        time            delta   distance+los    delta   time lattice
+============  ==============  ==============  ======  ==============  ======  ==============
+bay-flood     2792.2 (11.2)   2693.0 (12.6)   -99.1   2696.0 (11.2)   -3.0    2801.7 (18.0)
+bay-ebb       3374.9 (12.6)   3283.3 (11.2)   -91.6   3292.3 (11.2)   -9.0    3370.6 (17.5)
+direct-flood  2826.9 (9.9)    2663.4 (9.9)    -163.6  2663.9 (9.9)    -0.5    2797.6 (18.0)
+direct-ebb    3385.5 (11.2)   3243.9 (9.9)    -141.6  3247.8 (9.9)    -3.8    3346.8 (9.0)
+jet           2472.1 (1.4)    1623.0 (7.3)    -849.2  2513.4 (1.4)    -890.5  1702.1 (7.2)
+============  ==============  ==============  ======  ==============  ======  ==============
+
+delta = time minus the column before it [s] (negative: the time plan arrives sooner). With
+both costs smoothed the time plan's gain on the bay is small (0.5-9 s, at most 0.3 %): in a
+0.1-0.4 m/s tide the fastest polyline lies within metres of the shortest one, so the time
+cost's margin there comes from flying any-angle, which ``cost: distance`` does only when
+asked. The planner's CPU per run is 0.5-1.8 s for ``time`` and ``distance+los``, 0.1-0.5 s
+for the lattice plans; each ``cost: time`` run's process CPU (17-25 s on the bay against
+5-8 s) is mostly the time cost's field and lattice, with or without the pass.
 """
 
 from __future__ import annotations
@@ -146,8 +153,10 @@ VARIANTS = {
 }
 """The planner settings flown per case: the distance cost; the time cost with every current
 change passed on (``current_tolerance: 0``, the old behaviour), with the default change
-tolerance (1 %), with each cell's current at its forecast arrival, and both costs with the
-any-angle post-pass (``planner.smoothing: line_of_sight``, :mod:`mtvsim.planning.shortcut`)."""
+tolerance (1 %), as a lattice path (``smoothing: none``, the default before session 8), with
+each cell's current at its forecast arrival, and both costs with the any-angle post-pass
+(``planner.smoothing: line_of_sight``, :mod:`mtvsim.planning.shortcut`; the time cost's
+default, so ``time+los`` flies as ``time``)."""
 DISTANCES = ("distance", "distance+los")
 """The baselines the time-cost variants are compared with (without and with smoothing)."""
 

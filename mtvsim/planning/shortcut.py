@@ -643,9 +643,12 @@ def _split_long(vx, vy, radii, h0, run0, cell):
 def retimed(lattice, other, states, start_en=None, start_heading_rad=None, start_run_m=None):
     """A path of ``other`` (another lattice on the same cells: the still-water distance
     lattice of a ``cost: time`` plan) smoothed by :func:`shortcut` in ``other``'s cost and
-    turn rule, then its vertices moved again (:func:`_refine_kernel`) to lower its cost in
-    ``lattice``'s, still under ``other``'s turn rule: ``(states, waypoints)`` as
-    :func:`shortcut` gives them, or None when the pass keeps ``other``'s lattice path.
+    turn rule, then its vertices moved again (:func:`_refine`) to lower its cost in
+    ``lattice``'s, under ``lattice``'s turn rule: ``(states, waypoints)`` as
+    :func:`shortcut` gives them, or None when the pass keeps ``other``'s lattice path or
+    the smoothed string breaks ``lattice``'s turn rule (its radii over the ground: the
+    still-water turn radius is not flown in a strong current; measured: four_legs_current's
+    first minute 15.6 m off the plan in its 3 kn with the still-water string's first turn).
 
     Why: the distance cost flies the taut string of its shortest route on its own turn
     radius; a time plan offered it (priced in its own field, :func:`cheapest`;
@@ -662,8 +665,11 @@ def retimed(lattice, other, states, start_en=None, start_heading_rad=None, start
         return None
     _, vx, vy, h0, run0 = found
     cell = float(lattice.cell_m)
+    radii = turn_radii(lattice)
+    if not _polyline_ok(radii, vx, vy, h0, run0, cell):
+        return None  # turns that the vehicle cannot fly in this lattice's current
     arrays = _cost_arrays(lattice)
-    vx, vy = _refine(arrays, cell, vx, vy, (h0, run0, wp[-1, 2]), turn_radii(other), True)
+    vx, vy = _refine(arrays, cell, vx, vy, (h0, run0, wp[-1, 2]), radii, True)
     return _listing(st, vx, vy, cell)
 
 

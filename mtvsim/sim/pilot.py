@@ -325,13 +325,11 @@ class Pilot:
         ahead = plan.states[j]
         return (int(ahead[0]), int(ahead[1]), int(ahead[2])), (i, j)
 
-    def _lead_in(self, here: tuple[int, int, int], lattice=None):
+    def _lead_in(self, here: tuple[int, int, int]):
         """``(start, lead-in states or None)``: the state ``lead[k]`` cells straight ahead of
-        the vehicle's, if every cell up to it is traversable (else the vehicle's own); the
-        active planner's lattice's ``lead`` unless another ``lattice`` is given."""
+        the vehicle's, if every cell up to it is traversable (else the vehicle's own)."""
         ix, iy, k = here
-        lat = self.active_planner.lattice if lattice is None else lattice
-        n = int(lat.lead[k])
+        n = int(self.active_planner.lattice.lead[k])
         if n == 0:
             return here, None
         dx, dy = int(DX[k]), int(DY[k])
@@ -386,7 +384,7 @@ class Pilot:
             plan = replace(plan, waypoints=wp)
             if kind == "initial" and ob.smoothing != "none" and ob.risk is None:
                 t1 = time.process_time()
-                plan = self._still_string(plan)
+                plan = self._still_string(plan, start, keep)
                 self.planner_cpu += time.process_time() - t1
         index = self.journal.plan(self.t, kind, plan)
         if plan.cost is None:
@@ -413,32 +411,30 @@ class Pilot:
         alt = make_planner("astar", lat.distance_copy(), self.active_planner.goal).plan(start)
         return () if alt.cost is None else (alt.states,)
 
-    def _still_string(self, plan):
+    def _still_string(self, plan, start, keep):
         """A smoothed ``cost: time`` leg's initial plan (from the vehicle's own state, its
-        first waypoint at the vehicle), or the taut string that ``cost: distance`` with the
-        same smoothing would fly from there, whichever is faster in the frozen field
+        first waypoint at the vehicle; ``start`` and the lead-in ``keep`` as planned), or
+        the taut string that ``cost: distance`` with the same smoothing would fly from the
+        same start, whichever is faster in the frozen field
         (:func:`~mtvsim.planning.shortcut.cheapest`): the shortest route on the still-water
-        lattice (its own lead-in and turn runs, which the time lattice makes longer for the
-        largest current of the map and the mission), smoothed by its length, its vertices
-        then moved to lower its time under its own turn rule
-        (:func:`~mtvsim.planning.shortcut.retimed`). So the time plan flown is never slower
-        in its own field than the distance cost's (measured: ``bench/current_planning.py``
-        bay-flood castle-hill, the time lattice's 3-cell lead-in north cost 2.3 s). A plan
-        of the distance cost, or with no path, is returned as is."""
+        lattice, smoothed by its length, its vertices then moved to lower its time, taken
+        only where it keeps this lattice's turn rule (:func:`~mtvsim.planning.shortcut.
+        retimed`). Why: the time lattice's own turn runs, made for the largest current of
+        the map and the mission, can keep its smoothed route off the distance cost's
+        straighter one. A plan of the distance cost, or with no path, is returned as is."""
         lat = self.active_planner.lattice
         if lat.cost != "time" or plan.cost is None:
             return plan
         still = HeadingLattice(
             lat.raw_mask, lat.cell_m, lat.cost_factor, turn_radius_m=lat.turn_radius_m
         )
-        start, prefix = self._lead_in(self.lattice_state(), still)
         route = make_planner("astar", still, self.active_planner.goal).plan(start)
-        if route.cost is None:
+        line = None if route.cost is None else retimed(lat, still, route.states)
+        if line is None:
             return plan
-        line = retimed(lat, still, route.states)
-        st, wp = line if line is not None else (route.states, still.waypoints(route.states))
-        if prefix is not None:
-            st, wp = np.vstack([prefix, st]), np.vstack([still.waypoints(prefix), wp])
+        st, wp = line
+        if isinstance(keep, np.ndarray):
+            st, wp = np.vstack([keep, st]), np.vstack([lat.waypoints(keep), wp])
         wp = wp.copy()
         wp[0, :2] = plan.waypoints[0, :2]
         st, wp = cheapest(lat, [(plan.states, plan.waypoints), (st, wp)])

@@ -467,7 +467,8 @@ def test_the_retimed_taut_string_is_no_slower_clear_and_keeps_its_turn_rule(scen
     may cross a cell without headway: then both are inf), costs no more in the time lattice than
     the string as the distance cost smooths it (:func:`smooth_plan` on the still lattice),
     keeps the route's end states and points, stays in open cells (dense sampling) and keeps
-    the still lattice's turn rule."""
+    the time lattice's turn rule (its radii over the ground; None where the string breaks
+    it)."""
     from mtvsim.planning.shortcut import retimed
 
     if scenario[4] != "time":
@@ -480,8 +481,7 @@ def test_the_retimed_taut_string_is_no_slower_clear_and_keeps_its_turn_rule(scen
         return
     got = retimed(lat, still, route.states)
     taut = smooth_plan(route, still)
-    if got is None:  # the pass kept the lattice path: so does the distance cost's smoothing
-        assert np.array_equal(taut.waypoints, route.waypoints)
+    if got is None:  # the pass kept the lattice path, or its string breaks lat's turn rule
         return
     st_, wp = got
     cost = path_cost(lat, wp[:, :2])
@@ -493,7 +493,7 @@ def test_the_retimed_taut_string_is_no_slower_clear_and_keeps_its_turn_rule(scen
     pts = dense_points(wp[:, :2]) / lat.cell_m
     assert lat.raw_mask[pts[:, 1].astype(int), pts[:, 0].astype(int)].all()
     assert path_blocked_ahead(st_, 0, ~lat.mask) is None
-    check_turns(still, route.states, wp)
+    check_turns(lat, route.states, wp)
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -9,7 +9,7 @@
 # and C's circuit are ones the vehicle can fly in the 3 kn (with cost: distance C takes two
 # circuits and the first minute leaves 35 m of cross-track).
 # The time plan is flown any-angle (planner.smoothing: auto, the time cost's default):
-# End reached at 5207 s (5520 s with smoothing: none), C still with one circuit.
+# End reached at 5204 s (5520 s with smoothing: none), C still with one circuit.
 mission: four-legs-in-a-current
 bathymetry: narragansett
 vehicle: {model: mtv, speed_knots: 5, depth_ft: 20}

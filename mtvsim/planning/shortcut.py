@@ -77,13 +77,15 @@ The fastest polyline (:func:`_refine_kernel`)
 
 The still-water string (:func:`retimed`, :func:`cheapest`)
     A ``cost: time`` lattice makes its turn runs and lead-in for the largest current of the
-    map and the mission (the turn radius over the ground), so its smoothed path can start
-    later and turn less freely than the distance cost's. ``sim/pilot.py`` therefore also
-    smooths the shortest route of the still-water distance lattice (its own lead-in and turn
-    rule) by its length, moves its vertices again for the time (:func:`retimed`), and flies
-    the faster in the frozen field (:func:`cheapest`): a leg's first time plan is never
-    slower there than what ``cost: distance`` with the same smoothing flies from the same
-    pose.
+    map and the mission (the turn radius over the ground), so its smoothed route can turn
+    less freely than the distance cost's. ``sim/pilot.py`` therefore also smooths the
+    shortest route of the still-water distance lattice from the time plan's start by its
+    length, moves its vertices again for the time (:func:`retimed`) and flies the faster in
+    the frozen field (:func:`cheapest`), where that string keeps the time lattice's turn
+    rule: a leg's first time plan is then never slower there than that string. (It is not
+    always the string ``cost: distance`` flies: that one starts after the still-water
+    lattice's shorter lead-in, which the time lattice does not allow in its largest
+    current.)
 
 Which costs get the pass (:func:`smoothing_for`)
     ``planner.smoothing: auto`` (the default) is ``line_of_sight`` with ``cost: time`` and

@@ -34,26 +34,38 @@ more on the bay than a 0.1-0.4 m/s tide: ``time lattice``, the old default, flie
 9.5 s later than distance). ``distance+los`` gives the distance cost the same pass (the
 comparison with both costs smoothed); ``time+los`` is ``time`` (the same settings).
 
-Measured 2026-12-15 (session 8, timeplan, the machine shared by 5 helpers), arrival [s],
-all complete, none grounded; the least water under the keel [m] in brackets:
+Measured 2026-12-15 (session 8, timeplan, the machine shared by 5 helpers; the full
+default run, all seven variants), arrival [s], all complete, none grounded; the least water
+under the keel [m] in brackets:
 
-============  ==============  ==============  ======  ==============  ======  ==============
-case          distance        time            delta   distance+los    delta   time lattice
-============  ==============  ==============  ======  ==============  ======  ==============
-bay-flood     2792.2 (11.2)   2693.0 (12.6)   -99.1   2696.0 (11.2)   -3.0    2801.7 (18.0)
-bay-ebb       3374.9 (12.6)   3283.3 (11.2)   -91.6   3292.3 (11.2)   -9.0    3370.6 (17.5)
-direct-flood  2826.9 (9.9)    2663.4 (9.9)    -163.6  2663.9 (9.9)    -0.5    2797.6 (18.0)
-direct-ebb    3385.5 (11.2)   3243.9 (9.9)    -141.6  3247.8 (9.9)    -3.8    3346.8 (9.0)
-jet           2472.1 (1.4)    1623.0 (7.3)    -849.2  2513.4 (1.4)    -890.5  1702.1 (7.2)
-============  ==============  ==============  ======  ==============  ======  ==============
+============  =============  =============  ======  =============  ======  ============
+case          distance       time           delta   distance+los   delta   time lattice
+============  =============  =============  ======  =============  ======  ============
+bay-flood     2792.2 (11.2)  2697.1 (13.2)  -95.0   2696.0 (11.2)  +1.1    2801.7 (18.0)
+bay-ebb       3374.9 (12.6)  3287.6 (12.6)  -87.3   3292.3 (11.2)  -4.7    3370.6 (17.5)
+direct-flood  2826.9 (9.9)   2667.4 (9.9)   -159.6  2663.9 (9.9)   +3.5    2797.6 (18.0)
+direct-ebb    3385.5 (11.2)  3246.5 (10.0)  -139.0  3247.8 (9.9)   -1.2    3346.8 (9.0)
+jet           2472.1 (1.4)   1664.1 (7.5)   -808.0  2513.4 (1.4)   -849.3  1702.1 (7.2)
+============  =============  =============  ======  =============  ======  ============
 
-delta = time minus the column before it [s] (negative: the time plan arrives sooner). With
-both costs smoothed the time plan's gain on the bay is small (0.5-9 s, at most 0.3 %): in a
-0.1-0.4 m/s tide the fastest polyline lies within metres of the shortest one, so the time
-cost's margin there comes from flying any-angle, which ``cost: distance`` does only when
-asked. The planner's CPU per run is 0.5-1.8 s for ``time`` and ``distance+los``, 0.1-0.5 s
-for the lattice plans; each ``cost: time`` run's process CPU (17-25 s on the bay against
-5-8 s) is mostly the time cost's field and lattice, with or without the pass.
+delta = ``time`` minus the column before it [s] (negative: the time plan arrives sooner).
+``time eps=0``, ``time+arrival`` and ``time+los`` arrive within 0.5 s of ``time`` on the bay
+(``time+arrival`` 5.4 s sooner on direct-ebb) and on the jet.
+
+What the user gets (the first delta): the time plan arrives sooner in every case, by 87-808 s.
+With both costs smoothed (the second delta) the bay is a tie within 1-5 s either way
+(+1.1 s bay-flood and +3.5 s direct-flood later, sooner on bay-ebb and direct-ebb): in a
+0.1-0.4 m/s tide the fastest polyline lies within metres of the shortest one, and the time
+lattice makes its turn runs and lead-in for the largest current of the map and the mission
+window, so its smoothed route may turn less freely than the distance cost's (direct-flood:
+2668.2 s in the frozen field against the distance string's 2666.6 s). A leg's first time plan
+is offered the still-water distance string from its own start
+(:func:`~mtvsim.planning.shortcut.retimed`), but only where that string keeps the time
+lattice's turn rule (with its still-water turns four_legs_current's 3 kn start went 15.6 m
+off the plan). Closing that last gap needs turn radii from the local current (the
+``localturn`` branch), not more smoothing. The planner's CPU per run is 0.4-1.5 s for
+``time`` and ``distance+los`` (``time eps=0``: 78-115 s on the bay, every tidal change
+re-planned), 0.1-0.5 s for the lattice plans.
 """
 
 from __future__ import annotations

@@ -91,7 +91,7 @@ Which costs get the pass (:func:`smoothing_for`)
     ``planner.smoothing: auto`` (the default) is ``line_of_sight`` with ``cost: time`` and
     ``none`` with ``cost: distance``: ``cost: time`` promises the fastest path, which the
     lattice alone does not give (``bench/current_planning.py``: on bay-flood the lattice's
-    time plan flies 9.5 s later than the lattice's distance plan, the any-angle one 99 s
+    time plan flies 9.5 s later than the lattice's distance plan, the any-angle one 95 s
     sooner), while ``cost: distance`` is kept as the paper's lattice path (its missions' logs
     unchanged); ``line_of_sight`` smooths a distance plan alike.
 

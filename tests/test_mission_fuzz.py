@@ -159,7 +159,7 @@ def test_validate_and_run_agree_on_the_command_line(case):
     data = None
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError:
+    except (yaml.YAMLError, ValueError):  # ValueError: an integer over Python's 4300 digits
         pass
     if isinstance(data, dict) and ("time_limit_s",) in changed:
         data["time_limit_s"] = 0.5  # fly at most half a second

@@ -134,7 +134,9 @@ def timed_fly(self):
 pilot.Pilot._make_plan = timed
 runner._Loop.fly = timed_fly
 out = os.environ["MTVSIM_BENCH_PLANNER_WALL"]
-atexit.register(lambda: open(out, "w").write(json.dumps([wall[0], cpu[0]])))
+import mtvsim
+src = os.path.dirname(os.path.dirname(os.path.abspath(mtvsim.__file__)))
+atexit.register(lambda: open(out, "w").write(json.dumps([wall[0], cpu[0], src])))
 from mtvsim.cli.main import main
 sys.argv[0] = "mtvsim"
 main()
@@ -152,7 +154,12 @@ def measure(mission: Path, folder: Path, tree: Path | None = None) -> dict:
     if tree is not None:
         env["PYTHONPATH"] = str(tree)
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    # cwd: ``python -c`` puts the working directory first on sys.path, so a child started in a
+    # source tree imported that tree's mtvsim whatever PYTHONPATH said (the baseline columns of
+    # runs started from the repository were this tree twice); the child reports its source.
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, cwd=folder
+    )
     _pid, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
@@ -163,7 +170,10 @@ def measure(mission: Path, folder: Path, tree: Path | None = None) -> dict:
     log.unlink(missing_ok=True)
     sim = max(float(s["sim_time_s"]), 1e-9)
     planner = float(s.get("planner_cpu_s") or 0.0)
-    planner_wall, loop_cpu = json.loads(wall_file.read_text())
+    planner_wall, loop_cpu, src = json.loads(wall_file.read_text())
+    want = (tree or REPO).resolve()
+    if Path(src).resolve() != want:
+        sys.exit(f"mtvsim run {mission.name}: the child imported mtvsim from {src}, not {want}")
     cpu = usage.ru_utime + usage.ru_stime
     return {
         "status": s["status"],

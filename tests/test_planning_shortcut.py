@@ -569,3 +569,21 @@ def test_planner_smoothing_auto_is_any_angle_for_the_time_cost_only(cost, writte
     }
     mission = parse_mission(yaml.safe_dump(m))
     assert build_run(mission, 1).onboard.smoothing == used
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios(), st.integers(0, 2**32 - 1), st.integers(0, 12))
+def test_path_cost_is_the_sum_of_its_segment_costs(scenario, seed, n) -> None:
+    """The compiled path cost against the per-segment sum it replaced, bit for bit, on the
+    plan's own waypoints and on random polylines over the map (clear or not)."""
+    lat, plan, _ = build(scenario)
+    rng = np.random.default_rng(seed)
+    ny, nx = lat.raw_mask.shape
+    cell = float(lat.cell_m)
+    polylines = [rng.uniform([0.0, 0.0], [nx * cell, ny * cell], (n, 2))]
+    if plan.cost is not None:
+        polylines.append(plan.waypoints[:, :2])
+    for p in polylines:
+        old = float(sum(segment_cost(lat, a, b) for a, b in itertools.pairwise(p)))
+        new = path_cost(lat, p)
+        assert new == old or (math.isnan(new) and math.isnan(old))

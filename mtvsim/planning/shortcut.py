@@ -530,8 +530,31 @@ def segment_cost(lattice, a_en, b_en) -> float:
 def path_cost(lattice, points_en) -> float:
     """Cost of the polyline through ``points_en`` ``[n, 2]`` (east, north) [m], segment by
     segment (:func:`segment_cost`); for a lattice plan's waypoints it is the plan's cost."""
-    p = np.asarray(points_en, dtype=float).reshape(-1, 2)
-    return float(sum(segment_cost(lattice, a, b) for a, b in itertools.pairwise(p)))
+    p = np.ascontiguousarray(np.asarray(points_en, dtype=float).reshape(-1, 2))
+    return float(_path_cost_nb(*_cost_arrays(lattice), float(lattice.cell_m), p))
+
+
+@njit(cache=True)
+def _path_cost_nb(mask, cf, cu, cv, speed, bound, cell, p):
+    """:func:`path_cost` in one compiled call (a smoothed re-plan prices several paths of
+    tens of segments each, and a Python call per segment was most of that): the same
+    segment costs as :func:`segment_cost`, summed in order from 0."""
+    total = 0.0
+    for i in range(p.shape[0] - 1):
+        total += _seg_cost(
+            mask,
+            cf,
+            cu,
+            cv,
+            speed,
+            bound,
+            cell,
+            p[i, 0] / cell,
+            p[i, 1] / cell,
+            p[i + 1, 0] / cell,
+            p[i + 1, 1] / cell,
+        )
+    return total
 
 
 def shortcut(lattice, states, start_en=None, start_heading_rad=None, start_run_m=None):

@@ -717,9 +717,12 @@ def _listing(st, vx, vy, cell):
         vertex.extend([False] * (n - 1) + [True])
     p = np.asarray(pts)
     cells = np.floor(p).astype(np.int64)
+    # A run of one cell is contiguous, so a point is in the kept point's cell exactly when it
+    # is in its predecessor's: one array comparison instead of one np.array_equal per point.
+    same = [False, *(cells[1:] == cells[:-1]).all(axis=1).tolist()]
     keep = []
     for i in range(len(p)):  # runs of one cell: keep the vertex, else the first point
-        if keep and np.array_equal(cells[i], cells[keep[-1]]):
+        if keep and same[i]:
             if vertex[i] and not vertex[keep[-1]]:
                 keep[-1] = i
             continue

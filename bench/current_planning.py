@@ -209,7 +209,7 @@ def predicted_vs_flown(mission, log: Path, s) -> list[tuple]:
     ``cost: time`` minimises; its waypoint polyline, :func:`polyline_time_s`, so a smoothed
     plan is timed as it is flown), and, for a lattice plan, in the field as it is when the
     vehicle reaches each cell (:func:`~mtvsim.planning.current_cost.path_time_s`; NaN for a
-    smoothed plan); flown = the leg's arrival minus the time of its initial plan.
+    smoothed plan, printed "-"); flown = the leg's arrival minus the time of its initial plan.
     """
     run = build_run(mission, mission.seed)
     field, cell = run.world.current_field, run.world.cell_m
@@ -257,9 +257,11 @@ def main() -> None:
             for variant in args.variants:
                 s, cpu, pvf = fly(data, variant, tmp)
                 for leg, frozen, live, flown, turns in pvf:
+                    # a smoothed plan's cells are not lattice states: no per-cell timing
+                    live_s = "      - s" if np.isnan(live) else f"{live:7.1f} s"
                     print(
                         f"    {variant:12} {leg:15} plan: frozen {frozen:7.1f} s, "
-                        f"time-dependent {live:7.1f} s, flown {flown:7.1f} s, {turns} corners",
+                        f"time-dependent {live_s}, flown {flown:7.1f} s, {turns} corners",
                         flush=True,
                     )
                 legs = " ".join(

@@ -138,6 +138,7 @@ def info(log_file: Path, as_json: bool, show_all: bool) -> None:
         datasets = read_datasets(log)
         plans = read_planner_rows(log)
         kind = log.kind
+        damaged = log.damaged
     doc = {
         "status": attrs.get("status", "running"),
         "reason": attrs.get("reason") or None,
@@ -158,6 +159,8 @@ def info(log_file: Path, as_json: bool, show_all: bool) -> None:
         + (f" ({doc['reason']})" if doc["reason"] else "")
         + f", seed {doc['seed']}"
     )
+    if damaged:
+        console.print(f"its root index is damaged, so no table can be found ({damaged})")
     if summary:
         console.print(summary_table(summary, str(log_file)))
     if plans:

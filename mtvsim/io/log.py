@@ -65,6 +65,7 @@ import numpy as np
 
 from mtvsim import __version__
 from mtvsim.core.errors import InputError, RunFailed
+from mtvsim.io.h5swmr import open_swmr_read
 from mtvsim.io.log_recover import repaired_copy, stale_eoa
 from mtvsim.io.log_status import BLOCK as STATUS_BLOCK
 from mtvsim.io.log_status import StatusRecord, read_status, write_status
@@ -900,7 +901,7 @@ class LogReader:
             self._file = h5py.File(disk, "r", locking=False)
         except OSError as exc:
             try:  # an unfinished SWMR log (writer running or killed) opens in SWMR read mode
-                self._file = h5py.File(disk, "r", swmr=True, locking=False)
+                self._file = open_swmr_read(disk)
             except OSError:
                 raise InputError(
                     f"{self.path}: not a readable HDF5 file ({' '.join(str(exc).split())})"
@@ -908,12 +909,21 @@ class LogReader:
         if _plain(self._file.attrs.get("schema")) != SCHEMA:
             self._file.close()
             raise InputError(f"{self.path}: not an mtvsim log (no schema = {SCHEMA!r} attribute)")
+        self.damaged = _root_damage(self._file)
+        """None, or why the root group's attribute and link indexes cannot be listed (a writer
+        killed while it rewrote them: their blocks fail HDF5's checksum). Such a log still
+        reads its root attributes by name (:data:`ROOT_ATTRS`: status ``running``) and shows no
+        tables: nothing in it can be found by name."""
 
     @property
     def attrs(self) -> dict[str, Any]:
         """Root attributes as plain Python values (``status`` and ``reason`` as the log's
         status record says, where it says more: see :mod:`mtvsim.io.log_status`)."""
-        out = {k: _plain(v) for k, v in self._file.attrs.items()}
+        if self.damaged is None:
+            out = {k: _plain(v) for k, v in self._file.attrs.items()}
+        else:
+            found = (k for k in ROOT_ATTRS if _exists(self._file.attrs, k))
+            out = {k: _plain(self._file.attrs[k]) for k in found}
         if self._final is not None:
             out["status"], out["reason"] = self._final.status, self._final.reason
         return out
@@ -990,11 +1000,13 @@ class LogReader:
 
     def groups(self) -> list[str]:
         """Top-level group names."""
+        if self.damaged is not None:
+            return []
         return sorted(k for k, v in self._file.items() if isinstance(v, h5py.Group))
 
     def has(self, path: str) -> bool:
         """True if a group or dataset exists at ``path``."""
-        return path in self._file
+        return self.damaged is None and path in self._file
 
     def table(self, group: str, columns: Iterable[str] | None = None) -> dict[str, np.ndarray]:
         """The columns of a table as arrays (text columns as ``str`` arrays).
@@ -1036,6 +1048,8 @@ class LogReader:
     def datasets(self) -> list[str]:
         """Paths of every dataset in the file."""
         paths: list[str] = []
+        if self.damaged is not None:
+            return paths
         self._file.visititems(lambda p, o: paths.append(p) if isinstance(o, h5py.Dataset) else None)
         return sorted(paths)
 
@@ -1111,6 +1125,31 @@ class TMATables:
             return {}
         keep = np.asarray(tab["contact"]).astype(str) == contact
         return {k: np.asarray(v)[keep] for k, v in tab.items()}
+
+
+ROOT_ATTRS = (
+    "schema", "schema_version", "mtvsim_version", "created_utc", "kind", "status", "reason",
+    "seed", "mission", "summary", "maneuver",
+)  # fmt: skip
+"""Root attributes a damaged log is asked for by name (:attr:`LogReader.damaged`)."""
+
+
+def _root_damage(file: h5py.File) -> str | None:
+    """Why the root group's attributes or links cannot be listed, or None if they can."""
+    try:
+        list(file.attrs.keys())
+        list(file.keys())
+    except (RuntimeError, OSError, KeyError) as exc:
+        return " ".join(str(exc).split())
+    return None
+
+
+def _exists(attrs, name: str) -> bool:
+    """``name in attrs``, False where the lookup itself fails on a damaged block."""
+    try:
+        return name in attrs
+    except (RuntimeError, OSError, KeyError):
+        return False
 
 
 def open_log(path: str | Path) -> LogReader:

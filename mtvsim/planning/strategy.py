@@ -51,7 +51,7 @@ from scipy import ndimage
 
 from mtvsim.core.checks import FieldRules
 from mtvsim.planning.lattice import DX, DY
-from mtvsim.world.cell_box import CellList, CellSet, cell_box, in_cell_box
+from mtvsim.world.cell_box import CellList, CellSet, cell_box, cells_array, in_cell_box
 
 __all__ = [
     "Decision",
@@ -301,12 +301,7 @@ def _first_blocked_move(
     b = s[max(from_index, 0) + 1 :, :2]
     if a.shape[0] == 0:
         return None
-    if isinstance(blocked_cells, CellList):  # the belief's changes: as their array
-        cells = blocked_cells.array()
-    else:
-        cells = np.array([(int(x), int(y)) for x, y in blocked_cells], dtype=np.int64)
-        cells = cells.reshape(-1, 2)
-    box = cell_box(cells)
+    box = cell_box(cells_array(blocked_cells))  # the belief's changes: as their array
     d = b - a
     diag = (d[:, 0] != 0) & (d[:, 1] != 0)
     hit = in_cell_box(box, b[:, 0], b[:, 1])

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from mtvsim.core.errors import InputError
-from mtvsim.world.cell_box import CellList, CellSet
+from mtvsim.world.cell_box import CellList, cells_array
 
 __all__ = ["BeliefMap", "DetectionConfirmation", "inflation_offsets"]
 
@@ -495,13 +495,7 @@ def _scan_cells(scan, which: str):
 
 def _cells_to_flat(cells, nx: int, ny: int) -> np.ndarray:
     """Flat indices ``iy * nx + ix`` of the cells on the map (off-map cells dropped)."""
-    if isinstance(cells, CellSet):  # an array-backed set: no tuples to convert
-        cells = cells.array()
-    if isinstance(cells, np.ndarray):
-        a = cells.astype(np.int64, copy=False).reshape(-1, 2)
-    else:
-        a = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
-    return _flat_on_map_nb(a, nx, ny)
+    return _flat_on_map_nb(cells_array(cells), nx, ny)
 
 
 @njit(cache=True)

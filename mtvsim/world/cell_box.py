@@ -15,7 +15,7 @@ from collections.abc import Set as AbstractSet
 
 import numpy as np
 
-__all__ = ["CellBox", "CellList", "CellSet", "cell_box", "in_cell_box"]
+__all__ = ["CellBox", "CellList", "CellSet", "cell_box", "cells_array", "in_cell_box"]
 
 Cell = tuple[int, int]
 
@@ -122,3 +122,14 @@ class CellList(list):
     def array(self) -> np.ndarray:
         """The cells as an ``[n, 2]`` int array of ``(ix, iy)`` rows (do not modify)."""
         return self._array
+
+
+def cells_array(cells) -> np.ndarray:
+    """The cells ``(ix, iy)`` as an ``[n, 2]`` int64 array: a :class:`CellSet`'s or
+    :class:`CellList`'s own array (no tuples converted), an array as it is, else the array
+    made from the iterable's pairs."""
+    if isinstance(cells, CellSet | CellList):
+        cells = cells.array()
+    if isinstance(cells, np.ndarray):
+        return cells.astype(np.int64, copy=False).reshape(-1, 2)
+    return np.array(list(cells), dtype=np.int64).reshape(-1, 2)

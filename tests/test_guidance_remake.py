@@ -11,13 +11,60 @@ from mtvsim.guidance.bspline import (
     ReferenceTrajectory,
     _knots,
     _parameter_table,
-    arc_length_tables_numpy,
     bspline_values,
     clamped_uniform_knots,
     derivative_tck,
+    hermite_coefficients,
 )
 from mtvsim.guidance.kernels import arc_length_tables, spline_setup
-from mtvsim.guidance.transition import BlendedReference, _pack_chain, _pack_chain_numpy
+from mtvsim.guidance.transition import BlendedReference, _pack_chain, _side_by_side, _walk
+
+
+def arc_length_tables_numpy(
+    t: np.ndarray, c: np.ndarray, k: int, dt: np.ndarray, dc: np.ndarray, dk: int, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`~mtvsim.guidance.kernels.arc_length_tables` by numpy calls (its oracle: the
+    construction it replaced): the curve ``(t, c, k)`` at ``u``, the speed ``|C'(u)|`` of its
+    derivative ``(dt, dc, dk)``, the arc length ``s(u)`` (exact chords for degree 1, Simpson's rule
+    per interval otherwise) and the Hermite ``s(u)``."""
+    xy = bspline_values(t, c, k, u)
+    speed = np.hypot(*bspline_values(dt, dc, dk, u).T)
+    if k == 1:
+        # Constant speed on each span (knots fall on table nodes): chords are exact.
+        seg = np.hypot(*np.diff(xy, axis=0).T)
+        return xy, speed, np.concatenate([[0.0], np.cumsum(seg)]), np.zeros((4, 0))
+    # Simpson's rule on |C'(u)| per table interval, then a C1 cubic Hermite s(u).
+    um = 0.5 * (u[:-1] + u[1:])
+    speed_m = np.hypot(*bspline_values(dt, dc, dk, um).T)
+    h = np.diff(u)
+    seg = h / 6.0 * (speed[:-1] + 4.0 * speed_m + speed[1:])
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    return xy, speed, s, hermite_coefficients(u, s, speed)
+
+
+def _pack_chain_numpy(ref: BlendedReference) -> tuple[np.ndarray, ...]:
+    """:func:`_pack_chain` with ``meta`` and ``imeta`` made by numpy calls, as it was first
+    written (its tests' reference)."""
+    levels, splines = _walk(ref)
+    tb = [r._tables for r in splines]
+
+    def offsets(sizes: list[int]) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(sizes)])
+
+    imeta = np.zeros((len(tb) + 1, 8), dtype=np.int64)
+    imeta[:, 0] = offsets([x.s_tab.size for x in tb])
+    imeta[:, 1] = offsets([x.t.size for x in tb])
+    imeta[:, 2] = offsets([x.c.shape[0] for x in tb])
+    imeta[:, 3] = offsets([x.dt.size for x in tb])
+    imeta[:, 4] = offsets([x.dc.shape[0] for x in tb])
+    imeta[:, 5] = offsets([x.hc.shape[1] for x in tb])
+    imeta[:-1, 6] = [x.k for x in tb]
+    imeta[:-1, 7] = [x.dk for x in tb]
+    meta = np.array(
+        [[x.length_m, *x.first, *x.last, *x.start_dir, *x.end_dir] for x in tb], dtype=float
+    )
+    return (levels, meta, imeta, *_side_by_side(splines))
+
 
 coords = st.floats(-1e4, 1e4, allow_nan=False, allow_subnormal=False)
 

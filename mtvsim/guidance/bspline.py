@@ -192,28 +192,6 @@ def _parameter_table(m: int) -> tuple[np.ndarray, np.ndarray]:
     return u, um
 
 
-def arc_length_tables_numpy(
-    t: np.ndarray, c: np.ndarray, k: int, dt: np.ndarray, dc: np.ndarray, dk: int, u: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`~mtvsim.guidance.kernels.arc_length_tables` by numpy calls (the reference of the
-    compiled one, and the construction it replaced): the curve ``(t, c, k)`` at ``u``, the
-    speed ``|C'(u)|`` of its derivative ``(dt, dc, dk)``, the arc length ``s(u)`` (exact
-    chords for degree 1, Simpson's rule per interval otherwise) and the Hermite ``s(u)``."""
-    xy = bspline_values(t, c, k, u)
-    speed = np.hypot(*bspline_values(dt, dc, dk, u).T)
-    if k == 1:
-        # Constant speed on each span (knots fall on table nodes): chords are exact.
-        seg = np.hypot(*np.diff(xy, axis=0).T)
-        return xy, speed, np.concatenate([[0.0], np.cumsum(seg)]), np.zeros((4, 0))
-    # Simpson's rule on |C'(u)| per table interval, then a C1 cubic Hermite s(u).
-    um = 0.5 * (u[:-1] + u[1:])
-    speed_m = np.hypot(*bspline_values(dt, dc, dk, um).T)
-    h = np.diff(u)
-    seg = h / 6.0 * (speed[:-1] + 4.0 * speed_m + speed[1:])
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    return xy, speed, s, hermite_coefficients(u, s, speed)
-
-
 def _or_nan(direction: np.ndarray | None) -> np.ndarray:
     """A direction, or nan (east, north) where there is none (a curve of one point's end)."""
     return np.full(2, np.nan) if direction is None else direction
@@ -396,8 +374,9 @@ class ReferenceTrajectory(ArcLengthPath):
         # A whole number of table intervals per knot span, so knots fall on table nodes.
         per_span = max(_TABLE_PER_SPAN, -(-1024 // n_spans))
         self._u, um = _parameter_table(n_spans * per_span + 1)
-        # One compiled call (spline_setup) does what derivative_tck, arc_length_tables_numpy
-        # and the end tangents' bspline_values did in numpy, with the same numbers.
+        # One compiled call (spline_setup) does what derivative_tck, the numpy arc-length
+        # tables (tests/test_guidance_remake.py) and the end tangents' bspline_values did in
+        # numpy, with the same numbers.
         dt, dc, ddt, ddc, self._xy, self._speed, self._s, hc, ends = spline_setup(
             self.knots, c, k, self._u, um
         )

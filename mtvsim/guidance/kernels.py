@@ -468,9 +468,9 @@ def _sorted_values(t, c, k, x, o0, o1, basis, prev):
 @njit(cache=True)
 def arc_length_tables(t, c, k, dt, dc, dk, u, um):
     """A :class:`~mtvsim.guidance.bspline.ReferenceTrajectory`'s tables in one call, the
-    numbers of :func:`~mtvsim.guidance.bspline.arc_length_tables_numpy` bit for bit: on the
-    parameter table ``u[m]`` (ascending, in ``[0, 1]``; ``um`` its interval midpoints) the
-    curve ``(t, c, k)`` ``xy[m, 2]`` [m], the speed ``|C'(u)|`` [m] of its derivative
+    numbers of the numpy construction it replaced (``tests/test_guidance_remake.py``) bit for
+    bit: on the parameter table ``u[m]`` (ascending, in ``[0, 1]``; ``um`` its interval
+    midpoints) the curve ``(t, c, k)`` ``xy[m, 2]`` [m], the speed ``|C'(u)|`` [m] of its derivative
     ``(dt, dc, dk)``, the arc length ``s[m]`` [m] (exact chords for degree 1, else Simpson's
     rule per interval, summed in order as ``np.cumsum`` does) and the cubic Hermite ``s(u)``'s
     coefficients ``hc[4, m-1]`` (``[4, 0]`` for degree 1)."""

@@ -236,7 +236,8 @@ def _pack_chain(ref: BlendedReference) -> tuple[np.ndarray, ...]:
 
     Each spline's sizes and end data are read once (``ReferenceTrajectory.chain_pack``) and
     the offsets summed in Python: a re-make packs a chain of one or two levels, where numpy's
-    per-call cost was most of the packing. :func:`_pack_chain_numpy` is the reference."""
+    per-call cost was most of the packing (its numpy reference, as first written:
+    ``tests/test_guidance_remake.py``)."""
     levels, splines = _walk(ref)
     packs = [r.chain_pack for r in splines]
     offsets = [0] * 6
@@ -247,30 +248,6 @@ def _pack_chain(ref: BlendedReference) -> tuple[np.ndarray, ...]:
     imeta.append([*offsets, 0, 0])
     meta = np.array([m for _, _, m in packs], dtype=float)
     return (levels, meta, np.array(imeta, dtype=np.int64), *_side_by_side(splines))
-
-
-def _pack_chain_numpy(ref: BlendedReference) -> tuple[np.ndarray, ...]:
-    """:func:`_pack_chain` with ``meta`` and ``imeta`` made by numpy calls, as it was first
-    written (its tests' reference)."""
-    levels, splines = _walk(ref)
-    tb = [r._tables for r in splines]
-
-    def offsets(sizes: list[int]) -> np.ndarray:
-        return np.concatenate([[0], np.cumsum(sizes)])
-
-    imeta = np.zeros((len(tb) + 1, 8), dtype=np.int64)
-    imeta[:, 0] = offsets([x.s_tab.size for x in tb])
-    imeta[:, 1] = offsets([x.t.size for x in tb])
-    imeta[:, 2] = offsets([x.c.shape[0] for x in tb])
-    imeta[:, 3] = offsets([x.dt.size for x in tb])
-    imeta[:, 4] = offsets([x.dc.shape[0] for x in tb])
-    imeta[:, 5] = offsets([x.hc.shape[1] for x in tb])
-    imeta[:-1, 6] = [x.k for x in tb]
-    imeta[:-1, 7] = [x.dk for x in tb]
-    meta = np.array(
-        [[x.length_m, *x.first, *x.last, *x.start_dir, *x.end_dir] for x in tb], dtype=float
-    )
-    return (levels, meta, imeta, *_side_by_side(splines))
 
 
 def _walk(ref: BlendedReference) -> tuple[np.ndarray, list[ReferenceTrajectory]]:
